@@ -1,0 +1,288 @@
+//! Model files: TOML (serde, `deny_unknown_fields`) with every error pointing at file, line and
+//! column.
+//!
+//! ```toml
+//! [simulation]
+//! time_step_s = 1e-6
+//! stop_time_s = 0.01
+//! record_interval_s = 1e-5
+//!
+//! [[component]]
+//! name = "supply"
+//! type = "hydraulic.pressure_source"
+//! parameters = { p = 150e5 }
+//!
+//! [network]
+//! connections = [["supply.P1", "orifice.P1"]]
+//!
+//! [record]
+//! variables = ["volume.p"]
+//! ```
+
+mod error;
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::sync::Arc;
+
+use serde::Deserialize;
+use serde_spanned::Spanned;
+
+pub use error::ModelError;
+
+use crate::network::recorder::resolve_probe;
+use crate::network::{assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation};
+use crate::registry::Registry;
+
+/// `[simulation]`: time step, stop time and recording interval.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Fixed time step [s].
+    pub time_step_s: Spanned<f64>,
+    /// Stop time [s].
+    pub stop_time_s: Spanned<f64>,
+    /// Recording interval [s]; rounded to whole steps. Default: every step.
+    #[serde(default)]
+    pub record_interval_s: Option<Spanned<f64>>,
+}
+
+/// A parameter value as written: a number or a list of numbers.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ParamToml {
+    /// A number (integers are accepted).
+    Real(f64),
+    /// A list of numbers.
+    Array(Vec<f64>),
+}
+
+/// One `[[component]]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentEntry {
+    /// Instance name.
+    pub name: Spanned<String>,
+    /// Registry type name.
+    #[serde(rename = "type")]
+    pub type_name: Spanned<String>,
+    /// Parameters, by name.
+    #[serde(default)]
+    pub parameters: BTreeMap<Spanned<String>, Spanned<ParamToml>>,
+}
+
+/// `[network]`: the connections.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkSection {
+    /// Pairs `["comp.port", "comp.port"]`.
+    #[serde(default)]
+    pub connections: Vec<Spanned<[Spanned<String>; 2]>>,
+}
+
+/// `[record]`: what to record.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordSection {
+    /// `comp.variable`, `comp.port.variable` or `comp.signal_port`. Default: every component
+    /// variable.
+    #[serde(default)]
+    pub variables: Vec<Spanned<String>>,
+}
+
+/// `[model]`: descriptive metadata.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// Short name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// What the model is.
+    #[serde(default)]
+    pub description: Option<String>,
+}
+
+/// The whole model file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// `[model]`.
+    #[serde(default)]
+    pub model: ModelSection,
+    /// `[simulation]`.
+    pub simulation: SimulationSection,
+    /// `[[component]]`.
+    #[serde(default)]
+    pub component: Vec<ComponentEntry>,
+    /// `[network]`.
+    #[serde(default)]
+    pub network: NetworkSection,
+    /// `[record]`.
+    #[serde(default)]
+    pub record: RecordSection,
+}
+
+/// A parsed model with its source, ready to build.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// File name used in messages.
+    pub path: String,
+    /// The source text.
+    pub source: Arc<String>,
+    /// The parsed content.
+    pub file: ModelFile,
+}
+
+/// A model built into a simulation, with what the run needs to know.
+pub struct BuiltModel {
+    /// The simulation, initialised.
+    pub simulation: Simulation,
+    /// Stop time [s].
+    pub stop_time_s: f64,
+    /// Notes from assembly (rounded delays and the like).
+    pub notes: Vec<String>,
+}
+
+impl Model {
+    /// Parses `source`; `path` names it in messages.
+    pub fn parse(source: impl Into<String>, path: impl Into<String>) -> Result<Model, ModelError> {
+        let source = Arc::new(source.into());
+        let path = path.into();
+        let file: ModelFile = toml::from_str(&source).map_err(|e| {
+            ModelError::at(&path, &source, e.span(), e.message().to_string(), None)
+        })?;
+        Ok(Model { path, source, file })
+    }
+
+    /// Reads and parses a file.
+    pub fn load(path: &std::path::Path) -> Result<Model, ModelError> {
+        let source = std::fs::read_to_string(path).map_err(|e| ModelError::plain(path.display().to_string(), format!("cannot read model file: {e}")))?;
+        Model::parse(source, path.display().to_string())
+    }
+
+    fn err(&self, span: Option<Range<usize>>, message: impl Into<String>, help: Option<String>) -> ModelError {
+        ModelError::at(&self.path, &self.source, span, message.into(), help)
+    }
+
+    /// Sets `component.parameter` to `value` (a number or `[a, b, ...]`), as `--set` does.
+    pub fn set_parameter(&mut self, assignment: &str) -> Result<(), ModelError> {
+        let bad = |m: String, h: Option<String>| ModelError::plain(format!("--set {assignment}"), m).with_help(h);
+        let Some((target, value)) = assignment.split_once('=') else {
+            return Err(bad("expected `component.parameter=value`".into(), None));
+        };
+        let Some((comp, param)) = target.trim().split_once('.') else {
+            return Err(bad(format!("`{target}` is not `component.parameter`"), None));
+        };
+        let value = value.trim();
+        let parsed = if value.starts_with('[') {
+            toml::from_str::<BTreeMap<String, Vec<f64>>>(&format!("v = {value}")).ok().map(|m| ParamToml::Array(m["v"].clone()))
+        } else {
+            value.parse::<f64>().ok().map(ParamToml::Real)
+        };
+        let Some(parsed) = parsed else {
+            return Err(bad(format!("`{value}` is not a number or a list of numbers"), None));
+        };
+        let names: Vec<String> = self.file.component.iter().map(|c| c.name.get_ref().clone()).collect();
+        let Some(entry) = self.file.component.iter_mut().find(|c| c.name.get_ref() == comp) else {
+            return Err(bad(format!("no component named `{comp}`"), Some(format!("components: {}", names.join(", ")))));
+        };
+        let key = entry.parameters.keys().find(|k| k.get_ref() == param).cloned();
+        let key = key.unwrap_or_else(|| Spanned::new(0..0, param.to_string()));
+        entry.parameters.insert(key, Spanned::new(0..0, parsed));
+        Ok(())
+    }
+
+    /// The network description for assembly.
+    pub fn network_spec(&self) -> NetworkSpec {
+        let span = |r: Range<usize>| if r.is_empty() { None } else { Some(r) };
+        NetworkSpec {
+            dt: *self.file.simulation.time_step_s.get_ref(),
+            instances: self
+                .file
+                .component
+                .iter()
+                .map(|c| InstanceSpec {
+                    name: c.name.get_ref().clone(),
+                    name_span: span(c.name.span()),
+                    type_name: c.type_name.get_ref().clone(),
+                    type_span: span(c.type_name.span()),
+                    params: c
+                        .parameters
+                        .iter()
+                        .map(|(k, v)| {
+                            let value = match v.get_ref() {
+                                ParamToml::Real(x) => ParamValue::Real(*x),
+                                ParamToml::Array(a) => ParamValue::Array(a.clone()),
+                            };
+                            let s = span(v.span()).or(span(k.span()));
+                            (k.get_ref().clone(), value, s)
+                        })
+                        .collect(),
+                })
+                .collect(),
+            connections: self
+                .file
+                .network
+                .connections
+                .iter()
+                .map(|pair| {
+                    let [a, b] = pair.get_ref();
+                    ConnectionSpec {
+                        a: a.get_ref().clone(),
+                        a_span: span(a.span()),
+                        b: b.get_ref().clone(),
+                        b_span: span(b.span()),
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Validates and assembles the model, resolves what to record and initialises the simulation.
+    pub fn build(&self, registry: &Registry) -> Result<BuiltModel, ModelError> {
+        let sim = &self.file.simulation;
+        let dt = *sim.time_step_s.get_ref();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(self.err(Some(sim.time_step_s.span()), "time_step_s must be a positive number of seconds", None));
+        }
+        let stop = *sim.stop_time_s.get_ref();
+        if !(stop.is_finite() && stop >= 0.0) {
+            return Err(self.err(Some(sim.stop_time_s.span()), "stop_time_s must be a non-negative number of seconds", None));
+        }
+        let every = match &sim.record_interval_s {
+            None => 1,
+            Some(r) => {
+                let v = *r.get_ref();
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(self.err(Some(r.span()), "record_interval_s must be positive", None));
+                }
+                ((v / dt).round() as u64).max(1)
+            }
+        };
+        let network = assemble(&self.network_spec(), registry)
+            .map_err(|e| self.err(e.span.clone(), e.message.clone(), e.help.clone()))?;
+        let mut names = Vec::new();
+        let mut probes = Vec::new();
+        if self.file.record.variables.is_empty() {
+            for m in &network.instances {
+                for v in m.info.variables {
+                    let name = format!("{}.{}", m.name, v.name);
+                    probes.push(resolve_probe(&network, &name).map_err(|e| self.err(None, e.message, Some(e.help)))?);
+                    names.push(name);
+                }
+            }
+        } else {
+            for v in &self.file.record.variables {
+                let p = resolve_probe(&network, v.get_ref()).map_err(|e| self.err(Some(v.span()), e.message, Some(e.help)))?;
+                probes.push(p);
+                names.push(v.get_ref().clone());
+            }
+        }
+        let rows = (stop / dt / every as f64).ceil() as usize + 2;
+        let recorder = Recorder::new(names, probes, every, rows);
+        let notes = network.notes();
+        let mut simulation = Simulation::new(network, recorder);
+        simulation.initialize().map_err(|e| self.err(None, e.to_string(), None))?;
+        Ok(BuiltModel { simulation, stop_time_s: stop, notes })
+    }
+}

@@ -1,0 +1,176 @@
+//! The fixed-step scheduler: owns time, the step loop, recording, progress and instability checks.
+//!
+//! One step (DOMAIN.md §2): `t += Δt`; S components in topological order; all C; all Q; record.
+
+use super::assembly::Network;
+use super::component::StepContext;
+use super::metadata::Domain;
+use super::recorder::Recorder;
+
+/// Why a run stopped early.
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum SimulationError {
+    /// A component reported a failure.
+    #[error("simulation failed at t = {time:.6e} s in `{component}`: {message}")]
+    ComponentFailed {
+        /// Simulation time [s].
+        time: f64,
+        /// Instance name.
+        component: String,
+        /// What the component said.
+        message: String,
+    },
+    /// A node value became NaN or infinite.
+    #[error("simulation went unstable at t = {time:.6e} s: non-finite value in the {domain} node of {components}")]
+    Unstable {
+        /// Simulation time [s] of the check that found it.
+        time: f64,
+        /// Node domain.
+        domain: &'static str,
+        /// Ports attached to the node.
+        components: String,
+    },
+    /// Initialisation failed.
+    #[error("initialisation of `{component}` failed: {message}")]
+    Initialization {
+        /// Instance name.
+        component: String,
+        /// What the component said.
+        message: String,
+    },
+}
+
+/// Counters of a finished (or stopped) run.
+#[derive(Clone, Debug, Default)]
+pub struct RunStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall time of the step loop [s].
+    pub wall_time_s: f64,
+}
+
+/// A network with its clock and recorder.
+pub struct Simulation {
+    /// The network.
+    pub network: Network,
+    /// Current time [s].
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// The recorder.
+    pub recorder: Recorder,
+    /// Check node values for NaN every this many steps.
+    pub check_every: u64,
+}
+
+impl Simulation {
+    /// A simulation of `network` recording with `recorder`.
+    pub fn new(network: Network, recorder: Recorder) -> Self {
+        Simulation { network, time: 0.0, steps: 0, recorder, check_every: 64 }
+    }
+
+    fn component_name(&self, kind: super::metadata::ComponentKind, index: usize) -> String {
+        self.network
+            .instances
+            .iter()
+            .find(|m| m.slot == (kind, index))
+            .map(|m| m.name.clone())
+            .unwrap_or_default()
+    }
+
+    /// Initialises every component (S, C, Q order) and records the start row.
+    pub fn initialize(&mut self) -> Result<(), SimulationError> {
+        use super::metadata::ComponentKind::*;
+        let net = &mut self.network;
+        let mut ctx = StepContext::new(self.time, net.dt, &mut net.nodes);
+        let mut fail = None;
+        'outer: for (kind, list) in [(S, &mut net.s), (C, &mut net.c), (Q, &mut net.q)] {
+            for (i, comp) in list.iter_mut().enumerate() {
+                if let Err(message) = comp.initialize(&mut ctx) {
+                    fail = Some((kind, i, message));
+                    break 'outer;
+                }
+            }
+        }
+        if let Some((kind, i, message)) = fail {
+            return Err(SimulationError::Initialization { component: self.component_name(kind, i), message });
+        }
+        self.recorder.record(self.time, &self.network);
+        Ok(())
+    }
+
+    /// Takes one step.
+    #[inline]
+    pub fn step(&mut self) -> Result<(), SimulationError> {
+        use super::metadata::ComponentKind::*;
+        let net = &mut self.network;
+        self.steps += 1;
+        self.time = self.steps as f64 * net.dt;
+        let mut ctx = StepContext::new(self.time, net.dt, &mut net.nodes);
+        // `ctx.current` names the running component so a reported failure can be traced to it.
+        for (i, comp) in net.s.iter_mut().enumerate() {
+            ctx.current = (S, i);
+            comp.step(&mut ctx);
+        }
+        for (i, comp) in net.c.iter_mut().enumerate() {
+            ctx.current = (C, i);
+            comp.step(&mut ctx);
+        }
+        for (i, comp) in net.q.iter_mut().enumerate() {
+            ctx.current = (Q, i);
+            comp.step(&mut ctx);
+        }
+        if let Some((kind, i, message)) = ctx.take_failure() {
+            return Err(SimulationError::ComponentFailed { time: self.time, component: self.component_name(kind, i), message });
+        }
+        if self.steps % self.check_every == 0 {
+            self.check_finite()?;
+        }
+        if self.steps % self.recorder.every == 0 {
+            self.recorder.record(self.time, &self.network);
+        }
+        Ok(())
+    }
+
+    /// Fails with the node and its components when any node value is not finite.
+    pub fn check_finite(&self) -> Result<(), SimulationError> {
+        if let Some((domain, node)) = self.network.nodes.first_non_finite() {
+            let d = match domain {
+                "hydraulic" => Domain::Hydraulic,
+                "mechanical" => Domain::Mechanical,
+                _ => Domain::Signal,
+            };
+            return Err(SimulationError::Unstable {
+                time: self.time,
+                domain,
+                components: self.network.instances_at(d, node).join(", "),
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs until `stop_time`, calling `progress(time)` about every 1 % of the run.
+    ///
+    /// On error the recording holds every row up to the failing step.
+    pub fn run_until(&mut self, stop_time: f64, progress: &mut dyn FnMut(f64)) -> Result<RunStats, SimulationError> {
+        let start = std::time::Instant::now();
+        let first = self.steps;
+        let total = ((stop_time / self.network.dt) - 1e-9).ceil().max(0.0) as u64;
+        let chunk = (total.saturating_sub(first) / 100).max(1);
+        let mut result = Ok(());
+        while self.steps < total {
+            if let Err(e) = self.step() {
+                result = Err(e);
+                break;
+            }
+            if (self.steps - first) % chunk == 0 {
+                progress(self.time);
+            }
+        }
+        if result.is_ok() {
+            result = self.check_finite();
+        }
+        let stats = RunStats { steps: self.steps - first, wall_time_s: start.elapsed().as_secs_f64() };
+        result.map(|_| stats)
+    }
+}

@@ -1,0 +1,149 @@
+//! Orifice flow laws solved against TLM boundary conditions, and the pressure floor.
+//!
+//! A Q-type two-port sees `p1 = c1 + Zc1·q1`, `p2 = c2 + Zc2·q2` with `q2 = q`, `q1 = −q` for a flow
+//! `q` through the component from port 1 to port 2 (DOMAIN.md §2).
+
+use crate::network::{HydraulicPort, Nodes};
+
+/// `sqrt(2/ρ)·Cq·A`: the turbulent flow coefficient `Ks` of a sharp-edged orifice
+/// (`q = Ks·sqrt(Δp)`, DOMAIN.md §2).
+#[inline]
+pub fn turbulent_coefficient(cq: f64, area: f64, rho: f64) -> f64 {
+    cq * area * (2.0 / rho).sqrt()
+}
+
+/// The smooth orifice law of reference-hammer.md: `g(Δp) = Δp/(Δp²+p_cr²)^(1/4)`, so that
+/// `q = Ks·g(Δp)` is turbulent (`Ks·sqrt|Δp|`) for `|Δp| ≫ p_cr` and laminar near zero.
+#[inline]
+pub fn smooth_sqrt(dp: f64, p_cr: f64) -> f64 {
+    dp / (dp * dp + p_cr * p_cr).sqrt().sqrt()
+}
+
+#[inline]
+fn smooth_sqrt_derivative(dp: f64, p_cr: f64) -> f64 {
+    // d/dx [x (x²+a²)^(-1/4)] = (x²/2 + a²)/(x²+a²)^(5/4)
+    let s = dp * dp + p_cr * p_cr;
+    (0.5 * dp * dp + p_cr * p_cr) / (s * s.sqrt().sqrt())
+}
+
+/// Flow from port 1 to port 2 of a sharp-edged orifice with flow coefficient `ks`
+/// (`q = Ks·Δp/(Δp²+p_cr²)^(1/4)`) between TLM ports `(c1, Zc1)` and `(c2, Zc2)`.
+///
+/// Starts from the closed-form turbulent TLM solution
+/// `q = Ks·(sqrt(Δc + Zs²Ks²/4) − Ks·Zs/2)`, `Zs = Zc1+Zc2` (DOMAIN.md §2), then solves
+/// `Δp + Zs·Ks·g(Δp) = Δc` for `Δp` by safeguarded Newton (the left side is monotone, so the root
+/// is unique and lies between 0 and Δc).
+#[inline]
+pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
+    let dc = c1 - c2;
+    if ks <= 0.0 || dc == 0.0 {
+        return 0.0;
+    }
+    let sign = dc.signum();
+    let dc = dc.abs();
+    let zs = zc1 + zc2;
+    if zs <= 0.0 {
+        return sign * ks * smooth_sqrt(dc, p_cr);
+    }
+    let kz = ks * zs;
+    // Closed-form turbulent solution as the first guess.
+    let q0 = ks * ((dc + 0.25 * kz * kz).sqrt() - 0.5 * kz);
+    let (mut lo, mut hi) = (0.0_f64, dc);
+    let mut dp = (dc - zs * q0).clamp(0.0, dc);
+    for _ in 0..50 {
+        let r = dp + kz * smooth_sqrt(dp, p_cr) - dc;
+        if r > 0.0 {
+            hi = dp;
+        } else {
+            lo = dp;
+        }
+        let step = r / (1.0 + kz * smooth_sqrt_derivative(dp, p_cr));
+        let mut next = dp - step;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - dp).abs() <= 1e-13 * (dc + p_cr) {
+            dp = next;
+            break;
+        }
+        dp = next;
+    }
+    sign * (dc - dp) / zs
+}
+
+/// Flow from port 1 to port 2 of a laminar restriction `q = Kc·Δp` (DOMAIN.md §2):
+/// `q = Kc·(c1−c2)/(1 + Kc·(Zc1+Zc2))`.
+#[inline]
+pub fn laminar_flow(kc: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
+    kc * (c1 - c2) / (1.0 + kc * (zc1 + zc2))
+}
+
+/// Solves a two-port Q-type flow element and writes `p`, `q` at both ports, with the pressure floor.
+///
+/// `flow(c1, zc1, c2, zc2)` returns the flow from port 1 to port 2. When a resulting pressure would
+/// be negative (cavitation), that port's `c` and `Zc` are set to zero and the flow is recomputed, as
+/// Hopsan does, so no energy is pumped into a volume (DOMAIN.md §2, "Pressure floor").
+/// Returns the flow from port 1 to port 2.
+#[inline]
+pub fn solve_two_port(
+    nodes: &mut Nodes,
+    port1: HydraulicPort,
+    port2: HydraulicPort,
+    flow: impl Fn(f64, f64, f64, f64) -> f64,
+) -> f64 {
+    let (mut c1, mut zc1) = (nodes[port1].c, nodes[port1].zc);
+    let (mut c2, mut zc2) = (nodes[port2].c, nodes[port2].zc);
+    let mut q = flow(c1, zc1, c2, zc2);
+    let mut p1 = c1 - zc1 * q;
+    let mut p2 = c2 + zc2 * q;
+    if p1 < 0.0 || p2 < 0.0 {
+        if p1 < 0.0 {
+            c1 = 0.0;
+            zc1 = 0.0;
+        }
+        if p2 < 0.0 {
+            c2 = 0.0;
+            zc2 = 0.0;
+        }
+        q = flow(c1, zc1, c2, zc2);
+        p1 = (c1 - zc1 * q).max(0.0);
+        p2 = (c2 + zc2 * q).max(0.0);
+    }
+    let n1 = &mut nodes[port1];
+    n1.q = -q;
+    n1.p = p1;
+    let n2 = &mut nodes[port2];
+    n2.q = q;
+    n2.p = p2;
+    q
+}
+
+/// Hydraulic power dissipated in a two-port with flow `q` from 1 to 2 [W]: `(p1 − p2)·q`.
+#[inline]
+pub fn dissipated_power(nodes: &Nodes, port1: HydraulicPort, port2: HydraulicPort) -> f64 {
+    (nodes[port1].p - nodes[port2].p) * nodes[port2].q
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn turbulent_flow_satisfies_the_orifice_law_and_port_equations() {
+        let (ks, pcr) = (turbulent_coefficient(0.65, 1e-5, 870.0), 1e4);
+        for &(c1, zc1, c2, zc2) in &[(150e5, 1e10, 3e5, 5e9), (1e5, 1e12, 2e5, 1e12), (2e6, 1e8, 1.99e6, 0.0), (5e5, 1e11, 5e5, 1e11)] {
+            let q = turbulent_flow(ks, pcr, c1, zc1, c2, zc2);
+            let dp = (c1 - zc1 * q) - (c2 + zc2 * q);
+            let law = ks * smooth_sqrt(dp, pcr);
+            assert!((q - law).abs() <= 1e-9 * law.abs().max(1e-12), "q = {q}, law = {law}");
+        }
+    }
+
+    #[test]
+    fn laminar_flow_satisfies_the_port_equations() {
+        let (kc, c1, zc1, c2, zc2) = (1e-11, 1e7, 3e9, 1e6, 7e9);
+        let q = laminar_flow(kc, c1, zc1, c2, zc2);
+        let dp = (c1 - zc1 * q) - (c2 + zc2 * q);
+        assert!((q - kc * dp).abs() < 1e-15 * q.abs());
+    }
+}
