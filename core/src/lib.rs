@@ -12,5 +12,6 @@ pub mod network;
 pub mod physics;
 pub mod registry;
 pub mod results;
+pub mod structure;
 
 pub use inventory;

@@ -1,0 +1,231 @@
+//! Meshes of one part: nodes, 8-node hexahedra, named node sets and segment sets.
+//!
+//! Hexahedron node order (the LS-DYNA / VTK / Gmsh convention): nodes 0–3 are the bottom face
+//! (ζ = −1), counter-clockwise seen from the top, nodes 4–7 the top face above them. A segment is
+//! a quadrilateral element face `[a, b, c, d]` whose normal `(x_c − x_a) × (x_d − x_b)` points out
+//! of the solid; a triangle is stored as the degenerate quad `[a, b, c, c]`.
+
+use std::collections::HashMap;
+
+/// Outward-oriented faces of a hexahedron, as local node indices (see the module docs).
+pub const HEX_FACES: [[usize; 4]; 6] = [
+    [0, 3, 2, 1], // ζ = −1
+    [4, 5, 6, 7], // ζ = +1
+    [0, 1, 5, 4], // η = −1
+    [1, 2, 6, 5], // ξ = +1
+    [2, 3, 7, 6], // η = +1
+    [3, 0, 4, 7], // ξ = −1
+];
+
+/// A named list of nodes (indices into the owning mesh).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeSet {
+    /// Set name, unique within its mesh.
+    pub name: String,
+    /// Node indices, sorted and unique.
+    pub nodes: Vec<u32>,
+}
+
+/// A named list of element faces (segments), each with an outward normal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentSet {
+    /// Set name, unique within its mesh.
+    pub name: String,
+    /// Segments `[a, b, c, d]` (node indices into the owning mesh).
+    pub segments: Vec<[u32; 4]>,
+}
+
+/// The mesh of one part.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Node coordinates [m].
+    pub nodes: Vec<[f64; 3]>,
+    /// Hexahedra, 8 node indices each.
+    pub elements: Vec<[u32; 8]>,
+    /// Named node sets.
+    pub node_sets: Vec<NodeSet>,
+    /// Named segment sets.
+    pub segment_sets: Vec<SegmentSet>,
+}
+
+/// Area vector of a (possibly non-planar) quadrilateral: `½ (x_c − x_a) × (x_d − x_b)`.
+/// It is the exact area vector of the bilinear surface through the four nodes.
+#[inline]
+pub fn quad_area_vector(p: [[f64; 3]; 4]) -> [f64; 3] {
+    let d1 = sub(p[2], p[0]);
+    let d2 = sub(p[3], p[1]);
+    scale(cross(d1, d2), 0.5)
+}
+
+#[inline]
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline]
+pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+impl Mesh {
+    /// The node set called `name`.
+    pub fn node_set(&self, name: &str) -> Option<&NodeSet> {
+        self.node_sets.iter().find(|s| s.name == name)
+    }
+
+    /// The segment set called `name`.
+    pub fn segment_set(&self, name: &str) -> Option<&SegmentSet> {
+        self.segment_sets.iter().find(|s| s.name == name)
+    }
+
+    /// Coordinates of the four nodes of a segment.
+    pub fn segment_points(&self, s: &[u32; 4]) -> [[f64; 3]; 4] {
+        [
+            self.nodes[s[0] as usize],
+            self.nodes[s[1] as usize],
+            self.nodes[s[2] as usize],
+            self.nodes[s[3] as usize],
+        ]
+    }
+
+    /// Moves every node by `offset` [m].
+    pub fn translate(&mut self, offset: [f64; 3]) {
+        for p in &mut self.nodes {
+            *p = add(*p, offset);
+        }
+    }
+
+    /// Exterior faces (faces used by exactly one element), outward oriented, each with the index of
+    /// its element. Faces that collapse to fewer than three distinct nodes are dropped.
+    pub fn exterior_faces(&self) -> Vec<([u32; 4], usize)> {
+        let mut count: HashMap<[u32; 4], (u32, [u32; 4], usize)> = HashMap::new();
+        for (e, conn) in self.elements.iter().enumerate() {
+            for f in HEX_FACES {
+                let seg = [conn[f[0]], conn[f[1]], conn[f[2]], conn[f[3]]];
+                let Some(key) = face_key(&seg) else { continue };
+                count.entry(key).and_modify(|c| c.0 += 1).or_insert((
+                    1,
+                    normalize_degenerate(seg),
+                    e,
+                ));
+            }
+        }
+        let mut out: Vec<([u32; 4], usize)> = count
+            .into_values()
+            .filter(|c| c.0 == 1)
+            .map(|c| (c.1, c.2))
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// Adds a segment set of the exterior faces for which `keep(centroid, unit_normal)` is true,
+    /// and a node set of the same name holding their nodes.
+    pub fn add_face_sets_where(&mut self, name: &str, keep: impl Fn([f64; 3], [f64; 3]) -> bool) {
+        let faces = self.exterior_faces();
+        let mut segs = Vec::new();
+        for (s, _) in faces {
+            let p = self.segment_points(&s);
+            let a = quad_area_vector(p);
+            let an = norm(a);
+            if an <= 0.0 {
+                continue;
+            }
+            let c = scale(add(add(p[0], p[1]), add(p[2], p[3])), 0.25);
+            if keep(c, scale(a, 1.0 / an)) {
+                segs.push(s);
+            }
+        }
+        self.push_segment_set(name, segs);
+    }
+
+    /// Adds (or replaces) a segment set and a node set of the same name with its nodes.
+    pub fn push_segment_set(&mut self, name: &str, segments: Vec<[u32; 4]>) {
+        let mut nodes: Vec<u32> = segments.iter().flat_map(|s| s.iter().copied()).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        self.segment_sets.retain(|s| s.name != name);
+        self.node_sets.retain(|s| s.name != name);
+        self.segment_sets.push(SegmentSet {
+            name: name.to_string(),
+            segments,
+        });
+        self.node_sets.push(NodeSet {
+            name: name.to_string(),
+            nodes,
+        });
+    }
+
+    /// Adds (or replaces) the node set `all` holding every node.
+    pub fn add_all_node_set(&mut self) {
+        self.node_sets.retain(|s| s.name != "all");
+        self.node_sets.push(NodeSet {
+            name: "all".into(),
+            nodes: (0..self.nodes.len() as u32).collect(),
+        });
+    }
+
+    /// Orients each segment of `segments` outward by matching it to an exterior face of this mesh.
+    /// Returns the number of segments that match no exterior face (left as given).
+    pub fn orient_segments(&self, segments: &mut [[u32; 4]]) -> usize {
+        let map: HashMap<[u32; 4], [u32; 4]> = self
+            .exterior_faces()
+            .into_iter()
+            .filter_map(|(s, _)| face_key(&s).map(|k| (k, s)))
+            .collect();
+        let mut unmatched = 0;
+        for s in segments.iter_mut() {
+            match face_key(s).and_then(|k| map.get(&k)) {
+                Some(f) => *s = *f,
+                None => unmatched += 1,
+            }
+        }
+        unmatched
+    }
+}
+
+/// A canonical key for a face: its distinct nodes sorted, padded with `u32::MAX`; `None` when it
+/// has fewer than three distinct nodes.
+pub(crate) fn face_key(s: &[u32; 4]) -> Option<[u32; 4]> {
+    let mut k = *s;
+    k.sort_unstable();
+    let mut out = [u32::MAX; 4];
+    let mut n = 0;
+    for (i, v) in k.iter().enumerate() {
+        if i == 0 || *v != k[i - 1] {
+            out[n] = *v;
+            n += 1;
+        }
+    }
+    (n >= 3).then_some(out)
+}
+
+/// A face with a repeated node is rotated into the `[a, b, c, c]` form (triangle).
+fn normalize_degenerate(s: [u32; 4]) -> [u32; 4] {
+    for r in 0..4 {
+        let t = [s[r], s[(r + 1) % 4], s[(r + 2) % 4], s[(r + 3) % 4]];
+        if t[2] == t[3] && t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            return t;
+        }
+    }
+    s
+}

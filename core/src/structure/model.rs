@@ -1,0 +1,505 @@
+//! Model-building types: materials, part options, loads, constraints, discrete elements and the
+//! [`StructureBuilder`] that assembles part meshes into one [`super::Structure`].
+
+use super::contact::{ContactLaw, PenaltyLaw};
+use super::error::StructureError;
+use super::mesh::Mesh;
+
+/// Linear elastic isotropic material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Name the parts refer to.
+    pub name: String,
+    /// Young's modulus E [Pa].
+    pub youngs_modulus_pa: f64,
+    /// Poisson's ratio ν [-].
+    pub poisson_ratio: f64,
+    /// Density ρ [kg/m³].
+    pub density_kg_m3: f64,
+}
+
+impl Material {
+    /// A material from E [Pa], ν and ρ [kg/m³].
+    pub fn new(name: &str, youngs_modulus_pa: f64, poisson_ratio: f64, density_kg_m3: f64) -> Self {
+        Material {
+            name: name.into(),
+            youngs_modulus_pa,
+            poisson_ratio,
+            density_kg_m3,
+        }
+    }
+
+    /// Lamé constants (λ, μ) [Pa].
+    pub fn lame(&self) -> (f64, f64) {
+        let (e, nu) = (self.youngs_modulus_pa, self.poisson_ratio);
+        (
+            e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+            e / (2.0 * (1.0 + nu)),
+        )
+    }
+
+    /// Bulk modulus K = E / (3(1−2ν)) [Pa].
+    pub fn bulk_modulus_pa(&self) -> f64 {
+        self.youngs_modulus_pa / (3.0 * (1.0 - 2.0 * self.poisson_ratio))
+    }
+
+    /// Dilatational wave speed `c = sqrt(E(1−ν)/((1+ν)(1−2ν)ρ))` [m/s] (DOMAIN §7).
+    pub fn wave_speed_m_s(&self) -> f64 {
+        let (e, nu) = (self.youngs_modulus_pa, self.poisson_ratio);
+        (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * self.density_kg_m3)).sqrt()
+    }
+
+    /// Bar wave speed `c0 = sqrt(E/ρ)` [m/s].
+    pub fn bar_wave_speed_m_s(&self) -> f64 {
+        (self.youngs_modulus_pa / self.density_kg_m3).sqrt()
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), StructureError> {
+        let ok = self.youngs_modulus_pa.is_finite()
+            && self.youngs_modulus_pa > 0.0
+            && self.density_kg_m3.is_finite()
+            && self.density_kg_m3 > 0.0
+            && self.poisson_ratio > -1.0
+            && self.poisson_ratio < 0.5;
+        if ok {
+            Ok(())
+        } else {
+            Err(StructureError::invalid(
+                format!("material '{}'", self.name),
+                format!(
+                    "need E > 0, ρ > 0 and −1 < ν < 0.5; got E = {}, ν = {}, ρ = {}",
+                    self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3
+                ),
+            ))
+        }
+    }
+}
+
+/// The Flanagan–Belytschko hourglass form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum HourglassForm {
+    /// Viscous: force ∝ hourglass velocity (LS-DYNA IHQ 2/3).
+    #[default]
+    Viscous,
+    /// Stiffness: force ∝ integrated hourglass velocity (LS-DYNA IHQ 4/5).
+    Stiffness,
+}
+
+/// How a rigid part is held.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum RigidConstraint {
+    /// Free: Newton–Euler on the resultant force and moment.
+    #[default]
+    Free,
+    /// Fixed in space (a rigid wall or anvil).
+    Fixed,
+}
+
+/// Options of one part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartOptions {
+    /// Rigid part: 6 DOF, Newton–Euler; its E only sets the contact stiffness.
+    pub rigid: bool,
+    /// Constraint of a rigid part.
+    pub rigid_constraint: RigidConstraint,
+    /// Given rigid-body mass [kg] (default: from the elements).
+    pub rigid_mass_kg: Option<f64>,
+    /// Given rigid-body inertia about the centre of mass, `[Ixx, Iyy, Izz, Ixy, Iyz, Izx]` [kg·m²]
+    /// in global axes (default: from the elements' lumped masses).
+    pub rigid_inertia_kg_m2: Option<[f64; 6]>,
+    /// Mass scaling refused for this part (piston, tool: it changes wave speed and impedance).
+    pub unscalable: bool,
+    /// Mass-proportional damping coefficient α [1/s] (`C = α M`).
+    pub damping_per_s: f64,
+    /// Initial velocity [m/s].
+    pub initial_velocity_m_s: [f64; 3],
+    /// Initial angular velocity about the centre of mass [rad/s] (rigid and deformable parts).
+    pub initial_angular_velocity_rad_s: [f64; 3],
+    /// Hourglass form.
+    pub hourglass: HourglassForm,
+    /// Hourglass coefficient QH (default 0.1).
+    pub hourglass_qh: f64,
+}
+
+impl Default for PartOptions {
+    fn default() -> Self {
+        PartOptions {
+            rigid: false,
+            rigid_constraint: RigidConstraint::Free,
+            rigid_mass_kg: None,
+            rigid_inertia_kg_m2: None,
+            unscalable: false,
+            damping_per_s: 0.0,
+            initial_velocity_m_s: [0.0; 3],
+            initial_angular_velocity_rad_s: [0.0; 3],
+            hourglass: HourglassForm::Viscous,
+            hourglass_qh: 0.1,
+        }
+    }
+}
+
+/// A scalar function of time: constant, or piecewise linear through `(t, value)` points
+/// (held constant outside them).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TimeFunction {
+    /// The same value at all times.
+    Constant(f64),
+    /// Piecewise linear through `[t_s, value]` points sorted by time.
+    Table(Vec<[f64; 2]>),
+}
+
+impl TimeFunction {
+    /// Value at time `t` [s] (no allocation).
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            TimeFunction::Constant(v) => *v,
+            TimeFunction::Table(p) => {
+                if p.is_empty() {
+                    return 0.0;
+                }
+                if t <= p[0][0] {
+                    return p[0][1];
+                }
+                for w in p.windows(2) {
+                    if t <= w[1][0] {
+                        let dt = w[1][0] - w[0][0];
+                        let s = if dt > 0.0 { (t - w[0][0]) / dt } else { 1.0 };
+                        return w[0][1] + s * (w[1][1] - w[0][1]);
+                    }
+                }
+                p[p.len() - 1][1]
+            }
+        }
+    }
+}
+
+/// Degrees of freedom as a bit mask: bit 0 = x, bit 1 = y, bit 2 = z.
+pub type DofMask = u8;
+/// All three translational degrees of freedom.
+pub const DOF_XYZ: DofMask = 0b111;
+
+/// Parses `"x"`, `"xy"`, `"xyz"`, ... into a [`DofMask`].
+pub fn parse_dofs(s: &str) -> Result<DofMask, StructureError> {
+    let mut m = 0;
+    for ch in s.chars() {
+        m |= match ch {
+            'x' | 'X' => 1,
+            'y' | 'Y' => 2,
+            'z' | 'Z' => 4,
+            _ => {
+                return Err(StructureError::invalid(
+                    "dofs",
+                    format!("'{s}': use letters x, y, z"),
+                ))
+            }
+        };
+    }
+    if m == 0 {
+        return Err(StructureError::invalid("dofs", "empty"));
+    }
+    Ok(m)
+}
+
+/// A kinematic constraint on a node set ("part.set").
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConstraintSpec {
+    /// Velocity zero in `dofs`.
+    Fixed {
+        /// Node set name.
+        node_set: String,
+        /// Constrained degrees of freedom.
+        dofs: DofMask,
+    },
+    /// Velocity `velocity_m_s[k]·scale(t)` in `dofs`.
+    Velocity {
+        /// Node set name.
+        node_set: String,
+        /// Constrained degrees of freedom.
+        dofs: DofMask,
+        /// Velocity vector [m/s].
+        velocity_m_s: [f64; 3],
+        /// Time scale factor.
+        scale: TimeFunction,
+    },
+    /// Symmetry plane normal to a global axis (0 = x, 1 = y, 2 = z): normal velocity zero.
+    Symmetry {
+        /// Node set name (the nodes lying on the plane).
+        node_set: String,
+        /// Axis normal to the plane.
+        axis: usize,
+    },
+}
+
+/// A load.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LoadSpec {
+    /// Pressure `p(t)` on a segment set (positive pushes into the solid).
+    Pressure {
+        /// Segment set name.
+        segment_set: String,
+        /// Pressure [Pa].
+        pressure_pa: TimeFunction,
+    },
+    /// Force `force_n·scale(t)` shared equally by the nodes of a set.
+    NodeForce {
+        /// Node set name.
+        node_set: String,
+        /// Total force [N].
+        force_n: [f64; 3],
+        /// Time scale factor.
+        scale: TimeFunction,
+    },
+}
+
+/// A fluid cavity acting on segment sets through the cavity rule of the seed (Section 4.2.1): a
+/// segment is loaded only while its centroid lies inside the axial interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CavitySpec {
+    /// Cavity name (the coupling addresses it by name).
+    pub name: String,
+    /// Segment sets wetted by the cavity.
+    pub segment_sets: Vec<String>,
+    /// A point on the cavity axis [m].
+    pub axis_origin_m: [f64; 3],
+    /// Axis direction (normalised on build).
+    pub axis_direction: [f64; 3],
+    /// Axial interval `[s_min, s_max]` measured from the origin along the axis [m].
+    pub interval_m: [f64; 2],
+    /// Initial pressure [Pa].
+    pub initial_pressure_pa: f64,
+}
+
+/// A linear spring–damper (small relative displacement) between two node sets, or from a node set
+/// to ground. Each node of `node_set_a` gets `k/n` and `c/n`; with `node_set_b` the sets are
+/// paired by order (equal sizes) or all to the single node of b.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DiscreteSpec {
+    /// First node set.
+    pub node_set_a: String,
+    /// Second node set, or `None` for ground.
+    pub node_set_b: Option<String>,
+    /// Total stiffness [N/m].
+    pub stiffness_n_m: f64,
+    /// Total damping [N·s/m].
+    pub damping_n_s_m: f64,
+    /// Acting direction (normalised), or `None` for all three directions.
+    pub direction: Option<[f64; 3]>,
+}
+
+/// A contact between two segment sets.
+pub struct ContactSpec {
+    /// Contact name.
+    pub name: String,
+    /// First surface (segment set name).
+    pub surface_a: String,
+    /// Second surface (segment set name).
+    pub surface_b: String,
+    /// Normal law.
+    pub law: Box<dyn ContactLaw>,
+    /// Coulomb friction coefficient μ.
+    pub friction: f64,
+    /// Penalty scale factor f (default 0.1).
+    pub penalty_scale: f64,
+    /// Soft option: `k = max(f·K·A²/V, 0.5·f·m*/Δt²)` (for dissimilar parts).
+    pub soft: bool,
+    /// Node-to-surface both ways (`true`, default) or a slaves → b segments only.
+    pub two_way: bool,
+}
+
+impl ContactSpec {
+    /// A two-way penalty contact with f = 0.1 and no friction.
+    pub fn penalty(name: &str, surface_a: &str, surface_b: &str) -> Self {
+        ContactSpec {
+            name: name.into(),
+            surface_a: surface_a.into(),
+            surface_b: surface_b.into(),
+            law: Box::new(PenaltyLaw),
+            friction: 0.0,
+            penalty_scale: 0.1,
+            soft: false,
+            two_way: true,
+        }
+    }
+}
+
+/// Integration parameters of the explicit solver, in one place.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IntegrationParameters {
+    /// Time step scale factor on the critical step (TSSFAC, default 0.9).
+    pub tssfac: f64,
+    /// Fixed time step [s]; `None`: the stable step. With `mass_scaling` it is the target step.
+    pub time_step_s: Option<f64>,
+    /// Add mass to elements whose stable step is below `time_step_s`.
+    pub mass_scaling: bool,
+    /// Quadratic bulk viscosity coefficient Q1 (default 1.5).
+    pub bulk_q1: f64,
+    /// Linear bulk viscosity coefficient Q2 (default 0.06).
+    pub bulk_q2: f64,
+    /// Gravity [m/s²].
+    pub gravity_m_s2: [f64; 3],
+    /// Threads for the element and node loops (1: serial, no thread pool).
+    pub threads: usize,
+    /// Stop when kinetic energy exceeds this many times the reference energy.
+    pub blow_up_factor: f64,
+}
+
+impl Default for IntegrationParameters {
+    fn default() -> Self {
+        IntegrationParameters {
+            tssfac: 0.9,
+            time_step_s: None,
+            mass_scaling: false,
+            bulk_q1: 1.5,
+            bulk_q2: 0.06,
+            gravity_m_s2: [0.0; 3],
+            threads: 1,
+            blow_up_factor: 10.0,
+        }
+    }
+}
+
+pub(crate) struct PartDef {
+    pub name: String,
+    pub material: usize,
+    pub mesh: Mesh,
+    pub options: PartOptions,
+}
+
+/// Assembles materials and part meshes into a [`super::Structure`].
+///
+/// Sets are addressed as `"part.set"` (for example `"striker.zmin"`); every part has the node set
+/// `"part.all"`.
+#[derive(Default)]
+pub struct StructureBuilder {
+    pub(crate) params: IntegrationParameters,
+    pub(crate) materials: Vec<Material>,
+    pub(crate) parts: Vec<PartDef>,
+    pub(crate) contacts: Vec<ContactSpec>,
+    pub(crate) constraints: Vec<ConstraintSpec>,
+    pub(crate) loads: Vec<LoadSpec>,
+    pub(crate) cavities: Vec<CavitySpec>,
+    pub(crate) discretes: Vec<DiscreteSpec>,
+    pub(crate) masses: Vec<(String, f64)>,
+}
+
+impl StructureBuilder {
+    /// An empty model with the given integration parameters.
+    pub fn new(params: IntegrationParameters) -> Self {
+        StructureBuilder {
+            params,
+            ..Default::default()
+        }
+    }
+
+    /// Adds a material; names must be unique.
+    pub fn add_material(&mut self, m: Material) -> Result<&mut Self, StructureError> {
+        m.validate()?;
+        if self.materials.iter().any(|x| x.name == m.name) {
+            return Err(StructureError::invalid(
+                format!("material '{}'", m.name),
+                "defined twice",
+            ));
+        }
+        self.materials.push(m);
+        Ok(self)
+    }
+
+    /// Adds a part made of `material` with its mesh (in global coordinates).
+    pub fn add_part(
+        &mut self,
+        name: &str,
+        material: &str,
+        mesh: Mesh,
+        options: PartOptions,
+    ) -> Result<&mut Self, StructureError> {
+        if name.is_empty() || name.contains('.') {
+            return Err(StructureError::invalid(
+                format!("part '{name}'"),
+                "names must be non-empty and contain no '.'",
+            ));
+        }
+        if self.parts.iter().any(|p| p.name == name) {
+            return Err(StructureError::invalid(
+                format!("part '{name}'"),
+                "defined twice",
+            ));
+        }
+        let mat = self
+            .materials
+            .iter()
+            .position(|m| m.name == material)
+            .ok_or_else(|| {
+                StructureError::unknown(
+                    "material",
+                    material,
+                    self.materials.iter().map(|m| m.name.as_str()),
+                )
+            })?;
+        if mesh.elements.is_empty() {
+            return Err(StructureError::invalid(
+                format!("part '{name}'"),
+                "mesh has no elements",
+            ));
+        }
+        let nn = mesh.nodes.len() as u32;
+        if let Some(e) = mesh
+            .elements
+            .iter()
+            .position(|e| e.iter().any(|&n| n >= nn))
+        {
+            return Err(StructureError::invalid(
+                format!("part '{name}' element {e}"),
+                "node index out of range",
+            ));
+        }
+        if options.damping_per_s < 0.0 || !options.damping_per_s.is_finite() {
+            return Err(StructureError::invalid(
+                format!("part '{name}' damping"),
+                "must be ≥ 0",
+            ));
+        }
+        self.parts.push(PartDef {
+            name: name.into(),
+            material: mat,
+            mesh,
+            options,
+        });
+        Ok(self)
+    }
+
+    /// Adds a contact.
+    pub fn add_contact(&mut self, c: ContactSpec) -> &mut Self {
+        self.contacts.push(c);
+        self
+    }
+
+    /// Adds a constraint.
+    pub fn add_constraint(&mut self, c: ConstraintSpec) -> &mut Self {
+        self.constraints.push(c);
+        self
+    }
+
+    /// Adds a load.
+    pub fn add_load(&mut self, l: LoadSpec) -> &mut Self {
+        self.loads.push(l);
+        self
+    }
+
+    /// Adds a cavity (pressure settable each step with [`super::Structure::set_cavity_pressure`]).
+    pub fn add_cavity(&mut self, c: CavitySpec) -> &mut Self {
+        self.cavities.push(c);
+        self
+    }
+
+    /// Adds a discrete spring–damper.
+    pub fn add_discrete(&mut self, d: DiscreteSpec) -> &mut Self {
+        self.discretes.push(d);
+        self
+    }
+
+    /// Adds a discrete mass [kg] shared equally by the nodes of a set.
+    pub fn add_mass(&mut self, node_set: &str, mass_kg: f64) -> &mut Self {
+        self.masses.push((node_set.into(), mass_kg));
+        self
+    }
+}

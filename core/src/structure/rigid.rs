@@ -1,0 +1,115 @@
+//! Rigid parts: six degrees of freedom, Newton–Euler on the resultant force and moment of the
+//! forces on their nodes.
+//!
+//! Integration (leapfrog, matching the central difference of the deformable nodes): momentum
+//! `P += F·Δt`, angular momentum about the centre of mass `L += M·Δt`; `ω = I_w⁻¹ L` with the
+//! world inertia `I_w = R I_b Rᵀ`; `R ← exp(ω Δt)·R`. Node positions follow exactly from
+//! `x_a = x_c + R X_a` and velocities from `v_a = v_c + ω' × (x_a − x_c)` with `ω'` re-evaluated for
+//! the new orientation, so the nodal momentum and angular momentum equal the body's to round-off.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+/// One rigid body.
+#[derive(Clone, Debug)]
+pub struct RigidBody {
+    /// Part index.
+    pub part: usize,
+    /// Global node range of the part.
+    pub nodes: std::ops::Range<usize>,
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Inertia about the centre of mass in body axes [kg·m²].
+    pub inertia_body: Matrix3<f64>,
+    /// Inverse body inertia.
+    pub inertia_body_inv: Matrix3<f64>,
+    /// Centre of mass [m].
+    pub com_m: Vector3<f64>,
+    /// Centre-of-mass velocity [m/s].
+    pub velocity_m_s: Vector3<f64>,
+    /// Orientation (body to world).
+    pub rotation: Rotation3<f64>,
+    /// Angular momentum about the centre of mass, world axes [kg·m²/s].
+    pub angular_momentum: Vector3<f64>,
+    /// Angular velocity, world axes [rad/s].
+    pub angular_velocity_rad_s: Vector3<f64>,
+    /// Node positions relative to the centre of mass in body axes [m].
+    pub body_coords: Vec<Vector3<f64>>,
+    /// Held fixed in space.
+    pub fixed: bool,
+}
+
+impl RigidBody {
+    /// Kinetic energy `½ m v² + ½ ω·L` [J].
+    pub fn kinetic_energy_j(&self) -> f64 {
+        0.5 * self.mass_kg * self.velocity_m_s.norm_squared()
+            + 0.5 * self.angular_velocity_rad_s.dot(&self.angular_momentum)
+    }
+
+    /// World inertia for the current orientation.
+    pub fn inertia_world(&self) -> Matrix3<f64> {
+        let r = self.rotation.matrix();
+        r * self.inertia_body * r.transpose()
+    }
+
+    fn omega_for(&self, rot: &Rotation3<f64>) -> Vector3<f64> {
+        let r = rot.matrix();
+        r * (self.inertia_body_inv * (r.transpose() * self.angular_momentum))
+    }
+
+    /// One step: resultants from `force`, update of the body, then positions and velocities of its
+    /// nodes. Clears the nodes' forces. Returns the work of gravity over the step [J].
+    pub(crate) fn step(
+        &mut self,
+        pos: &mut [[f64; 3]],
+        vel: &mut [[f64; 3]],
+        vel_old: &mut [[f64; 3]],
+        force: &mut [[f64; 3]],
+        gravity: [f64; 3],
+        dt: f64,
+    ) -> f64 {
+        let g = Vector3::from(gravity);
+        let mut f = self.mass_kg * g;
+        let mut m = Vector3::zeros();
+        for i in self.nodes.clone() {
+            let fi = Vector3::from(force[i]);
+            let r = Vector3::from(pos[i]) - self.com_m;
+            f += fi;
+            m += r.cross(&fi);
+            force[i] = [0.0; 3];
+            vel_old[i] = vel[i];
+        }
+        if self.fixed {
+            for i in self.nodes.clone() {
+                vel[i] = [0.0; 3];
+            }
+            return 0.0;
+        }
+        let v_old = self.velocity_m_s;
+        self.velocity_m_s += f * (dt / self.mass_kg);
+        self.angular_momentum += m * dt;
+        let w = self.omega_for(&self.rotation);
+        self.rotation = Rotation3::new(w * dt) * self.rotation;
+        self.rotation.renormalize();
+        self.com_m += self.velocity_m_s * dt;
+        self.angular_velocity_rad_s = self.omega_for(&self.rotation);
+        let r = *self.rotation.matrix();
+        for (k, i) in self.nodes.clone().enumerate() {
+            let d = r * self.body_coords[k];
+            let x = self.com_m + d;
+            let v = self.velocity_m_s + self.angular_velocity_rad_s.cross(&d);
+            pos[i] = [x.x, x.y, x.z];
+            vel[i] = [v.x, v.y, v.z];
+        }
+        self.mass_kg * g.dot(&(0.5 * (v_old + self.velocity_m_s))) * dt
+    }
+}
+
+/// Inertia tensor `Σ m (r² I − r rᵀ)` of point masses about `c`.
+pub(crate) fn point_inertia(pos: &[[f64; 3]], mass: &[f64], c: Vector3<f64>) -> Matrix3<f64> {
+    let mut i = Matrix3::zeros();
+    for (p, &m) in pos.iter().zip(mass) {
+        let r = Vector3::from(*p) - c;
+        i += m * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
+    }
+    i
+}

@@ -1,0 +1,13 @@
+//! Verification of the explicit FE structural solver against analytical solutions.
+//!
+//! Bars use ν = 0: the hexahedral bar is then exactly one-dimensional (no lateral inertia, no
+//! Poisson coupling), its dilatational speed equals the bar speed c0 = sqrt(E/ρ), and the 1D
+//! elementary wave theory is the exact reference.
+
+mod bar_impact;
+mod cantilever;
+mod common;
+mod energy;
+mod lame;
+mod patch;
+mod rigid_body;
