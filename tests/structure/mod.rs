@@ -8,6 +8,8 @@ mod bar_impact;
 mod cantilever;
 mod common;
 mod energy;
+mod gmsh_import;
 mod lame;
+mod model_file;
 mod patch;
 mod rigid_body;

@@ -1,18 +1,48 @@
 //! Explicit finite-element structural solver (tracker issue 4).
+//!
+//! A 3D explicit FE model of the hammer's structural parts, to be coupled to the TLM fluid network:
+//!
+//! - [`mesh`], [`mesher`], [`gmsh`]: part meshes (nodes, hex8, named node and segment sets) from
+//!   parametric meshers (block, O-grid cylinder, tube) or Gmsh MSH 4.1 files.
+//! - [`model`]: materials, part options, loads, cavities, constraints, discrete elements, contacts,
+//!   [`IntegrationParameters`], and the [`StructureBuilder`] that assembles a [`Structure`].
+//! - [`element`]: the one-point hexahedron with Flanagan–Belytschko hourglass control.
+//! - [`solver`]: the [`Structure`] and its explicit step (central difference, seed Eqs. 8–10).
+//! - [`contact`]: node-to-surface contact through the object-safe [`ContactLaw`] trait.
+//! - [`rigid`]: rigid parts (Newton–Euler).
+//! - [`output`]: VTU/PVD, history and energy files, the run driver.
+//! - [`input`]: [`StructureSection`], the `[structure]` table of model files.
+//!
+//! Coupling hooks: [`Structure::set_cavity_pressure`], [`Structure::cavity_volume_rate_m3_s`],
+//! [`Structure::add_prescribed_velocity`], and per-contact-node pressure and sliding speed in
+//! [`contact::ContactSideState`] for a future wear law.
 
 // Kernels index several fixed-size arrays with one index (clearer than zips), and `!(x > 0.0)`
-// deliberately rejects NaN as well as non-positive values.
-#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// deliberately rejects NaN as well as non-positive values; `%` instead of `is_multiple_of` keeps
+// the workspace's minimum Rust version (1.80).
+#![allow(
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord,
+    unknown_lints,
+    clippy::manual_is_multiple_of
+)]
+
 pub mod contact;
 pub mod element;
 pub mod error;
+pub mod gmsh;
+pub mod input;
 pub mod mesh;
 pub mod mesher;
 pub mod model;
+pub mod output;
 pub mod rigid;
 pub mod solver;
-pub use contact::{ContactBatch, ContactLaw, PenaltyLaw};
+
+pub use contact::{ContactBatch, ContactLaw, ContactSideState, PenaltyLaw};
 pub use error::StructureError;
+pub use input::StructureSection;
 pub use mesh::Mesh;
 pub use model::*;
+pub use output::{HistorySpec, RunSettings, StructureSummary};
 pub use solver::{EnergyReport, PartEnergy, PartInfo, SectionSelection, Structure};

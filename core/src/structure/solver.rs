@@ -206,6 +206,7 @@ pub struct Structure {
     abs_work: f64,
     initial_energy: f64,
     pub(crate) warnings: Vec<String>,
+    pub(crate) run_settings: Option<super::output::RunSettings>,
 }
 
 impl StructureBuilder {
@@ -233,7 +234,7 @@ impl StructureBuilder {
             let n0 = pos0.len();
             let e0 = conn.len();
             pos0.extend_from_slice(&pd.mesh.nodes);
-            node_part.extend(std::iter::repeat_n(pi as u32, pd.mesh.nodes.len()));
+            node_part.resize(node_part.len() + pd.mesh.nodes.len(), pi as u32);
             for e in &pd.mesh.elements {
                 conn.push(e.map(|n| n + n0 as u32));
                 elem_part.push(pi as u32);
@@ -850,6 +851,7 @@ impl StructureBuilder {
             abs_work: 0.0,
             initial_energy: 0.0,
             warnings: Vec::new(),
+            run_settings: None,
         };
         s.compute_kinetic_energy_now();
         s.initial_energy = s.ke_part.iter().sum();
@@ -896,7 +898,10 @@ impl SegmentLoad {
     /// `F = −p·A` on each segment, a quarter to each node (LS-DYNA one-point pressure load).
     fn apply(&mut self, pos: &[[f64; 3]], force: &mut [[f64; 3]], p: f64, inside: Option<&[bool]>) {
         for (j, s) in self.segments.iter().enumerate() {
-            let loaded = inside.is_none_or(|m| m[j]);
+            let loaded = match inside {
+                Some(m) => m[j],
+                None => true,
+            };
             if !loaded || p == 0.0 {
                 self.seg_force[j] = [0.0; 3];
                 continue;
@@ -1401,6 +1406,10 @@ impl Structure {
             });
         }
         Ok(())
+    }
+
+    pub(crate) fn ke_part_value(&self, part: usize) -> f64 {
+        self.ke_part[part]
     }
 
     fn compute_kinetic_energy_now(&mut self) {

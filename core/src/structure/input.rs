@@ -1,0 +1,743 @@
+//! The `[structure]` table of a model file: a serde description of a structure-only model.
+//!
+//! ```toml
+//! [structure]
+//! end_time_s = 8e-5
+//! output_interval_s = 2e-5
+//! history_interval_s = 1e-7
+//!
+//! [[structure.material]]
+//! name = "steel"
+//! youngs_modulus_pa = 2.1e11
+//! poisson_ratio = 0.0
+//! density_kg_m3 = 7850.0
+//!
+//! [[structure.part]]
+//! name = "striker"
+//! material = "steel"
+//! mesh = { kind = "block", size_m = [0.01, 0.01, 0.1], divisions = [1, 1, 100] }
+//! offset_m = [0.0, 0.0, -0.1]
+//! initial_velocity_m_s = [0.0, 0.0, 10.0]
+//! unscalable = true
+//!
+//! [[structure.contact]]
+//! name = "impact"
+//! surface_a = "striker.zmax"
+//! surface_b = "rod.zmin"
+//!
+//! [[structure.history]]
+//! kind = "section"
+//! name = "rod_mid"
+//! part = "rod"
+//! point_m = [0.0, 0.0, 0.1005]
+//! normal = [0.0, 0.0, 1.0]
+//! ```
+//!
+//! Sets are named `"part.set"`; the meshers' set names are listed in [`super::mesher`], Gmsh
+//! physical group names become set names.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::contact::PenaltyLaw;
+use super::error::StructureError;
+use super::gmsh;
+use super::mesh::Mesh;
+use super::mesher;
+use super::model::{
+    parse_dofs, CavitySpec, ConstraintSpec, ContactSpec, DiscreteSpec, HourglassForm,
+    IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, StructureBuilder,
+    TimeFunction,
+};
+use super::output::{HistorySpec, RunSettings};
+use super::solver::Structure;
+
+/// `[structure]`: a structure-only model.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSection {
+    /// End time [s].
+    pub end_time_s: f64,
+    /// Fixed time step [s]; default: the stable step. With `mass_scaling` the target step.
+    #[serde(default)]
+    pub time_step_s: Option<f64>,
+    /// Scale mass of elements whose stable step is below `time_step_s`.
+    #[serde(default)]
+    pub mass_scaling: bool,
+    /// Time step scale factor (default 0.9).
+    #[serde(default)]
+    pub tssfac: Option<f64>,
+    /// Interval between VTU frames [s]; default: first and last frame.
+    #[serde(default)]
+    pub output_interval_s: Option<f64>,
+    /// Interval between history rows [s]; default: every step.
+    #[serde(default)]
+    pub history_interval_s: Option<f64>,
+    /// Gravity [m/s²].
+    #[serde(default)]
+    pub gravity_m_s2: [f64; 3],
+    /// Threads for the element and node loops (default 1).
+    #[serde(default)]
+    pub threads: Option<usize>,
+    /// Bulk viscosity coefficients.
+    #[serde(default)]
+    pub bulk_viscosity: Option<BulkViscosityToml>,
+    /// Materials.
+    #[serde(default)]
+    pub material: Vec<MaterialToml>,
+    /// Parts.
+    #[serde(default)]
+    pub part: Vec<PartToml>,
+    /// Contacts.
+    #[serde(default)]
+    pub contact: Vec<ContactToml>,
+    /// Loads.
+    #[serde(default)]
+    pub load: Vec<LoadToml>,
+    /// Cavities (pressures set by the fluid side through the coupling).
+    #[serde(default)]
+    pub cavity: Vec<CavityToml>,
+    /// Constraints.
+    #[serde(default)]
+    pub constraint: Vec<ConstraintToml>,
+    /// Discrete springs, dampers and masses.
+    #[serde(default)]
+    pub discrete: Vec<DiscreteToml>,
+    /// History channels.
+    #[serde(default)]
+    pub history: Vec<HistoryToml>,
+}
+
+/// `bulk_viscosity = { q1 = 1.5, q2 = 0.06 }`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BulkViscosityToml {
+    /// Quadratic coefficient.
+    pub q1: f64,
+    /// Linear coefficient.
+    pub q2: f64,
+}
+
+/// `[[structure.material]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialToml {
+    /// Name.
+    pub name: String,
+    /// Young's modulus [Pa].
+    pub youngs_modulus_pa: f64,
+    /// Poisson's ratio.
+    pub poisson_ratio: f64,
+    /// Density [kg/m³].
+    pub density_kg_m3: f64,
+}
+
+/// `mesh = { kind = ..., ... }`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum MeshToml {
+    /// Rectangular block `[0, size]`.
+    Block {
+        /// Edge lengths [m].
+        size_m: [f64; 3],
+        /// Elements per direction.
+        divisions: [usize; 3],
+    },
+    /// Solid cylinder along z (O-grid).
+    Cylinder {
+        /// Radius [m].
+        radius_m: f64,
+        /// Length [m].
+        length_m: f64,
+        /// Elements across the central square (4× this around).
+        core_divisions: usize,
+        /// Rings between the square and the surface.
+        radial_divisions: usize,
+        /// Elements along z.
+        axial_divisions: usize,
+    },
+    /// Tube along z.
+    Tube {
+        /// Inner radius [m].
+        inner_radius_m: f64,
+        /// Outer radius [m].
+        outer_radius_m: f64,
+        /// Length [m].
+        length_m: f64,
+        /// Elements around.
+        circumferential_divisions: usize,
+        /// Elements through the wall.
+        radial_divisions: usize,
+        /// Elements along z.
+        axial_divisions: usize,
+    },
+    /// Gmsh MSH 4.1 ASCII file.
+    Gmsh {
+        /// File path (relative to the model file's directory).
+        file: String,
+        /// Physical volume to take; default: all volume elements.
+        #[serde(default)]
+        volume: Option<String>,
+    },
+}
+
+/// `[[structure.part]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PartToml {
+    /// Name.
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Mesh source.
+    pub mesh: MeshToml,
+    /// Translation applied to the mesh [m].
+    #[serde(default)]
+    pub offset_m: [f64; 3],
+    /// Initial velocity [m/s].
+    #[serde(default)]
+    pub initial_velocity_m_s: [f64; 3],
+    /// Initial angular velocity about the centre of mass [rad/s].
+    #[serde(default)]
+    pub initial_angular_velocity_rad_s: [f64; 3],
+    /// Rigid part.
+    #[serde(default)]
+    pub rigid: bool,
+    /// Rigid part fixed in space.
+    #[serde(default)]
+    pub rigid_fixed: bool,
+    /// Rigid-body mass [kg] (default: from the elements).
+    #[serde(default)]
+    pub rigid_mass_kg: Option<f64>,
+    /// Refuse mass scaling for this part.
+    #[serde(default)]
+    pub unscalable: bool,
+    /// Mass-proportional damping α [1/s].
+    #[serde(default)]
+    pub damping_per_s: f64,
+    /// `"viscous"` (default) or `"stiffness"`.
+    #[serde(default)]
+    pub hourglass: Option<String>,
+    /// Hourglass coefficient QH (default 0.1).
+    #[serde(default)]
+    pub hourglass_qh: Option<f64>,
+}
+
+/// `[[structure.contact]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactToml {
+    /// Name.
+    pub name: String,
+    /// Segment set of the first surface.
+    pub surface_a: String,
+    /// Segment set of the second surface.
+    pub surface_b: String,
+    /// Normal law (only `"penalty"` built in).
+    #[serde(default)]
+    pub law: Option<String>,
+    /// Coulomb friction coefficient.
+    #[serde(default)]
+    pub friction: f64,
+    /// Penalty scale f (default 0.1).
+    #[serde(default)]
+    pub penalty_scale: Option<f64>,
+    /// Soft option `k = 0.5·f·m*/Δt²`.
+    #[serde(default)]
+    pub soft: bool,
+    /// Only a's nodes against b's segments.
+    #[serde(default)]
+    pub one_way: bool,
+}
+
+/// A time function: a number or `[[t_s, value], ...]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum TimeFunctionToml {
+    /// Constant.
+    Constant(f64),
+    /// Piecewise linear table.
+    Table(Vec<[f64; 2]>),
+}
+
+impl TimeFunctionToml {
+    fn to_fn(&self) -> TimeFunction {
+        match self {
+            TimeFunctionToml::Constant(v) => TimeFunction::Constant(*v),
+            TimeFunctionToml::Table(t) => TimeFunction::Table(t.clone()),
+        }
+    }
+}
+
+fn one() -> TimeFunctionToml {
+    TimeFunctionToml::Constant(1.0)
+}
+fn xyz() -> String {
+    "xyz".into()
+}
+
+/// `[[structure.load]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LoadToml {
+    /// Pressure on a segment set.
+    Pressure {
+        /// Segment set.
+        segment_set: String,
+        /// Pressure [Pa] (number or table).
+        pressure_pa: TimeFunctionToml,
+    },
+    /// Force on a node set, shared equally.
+    NodeForce {
+        /// Node set.
+        node_set: String,
+        /// Total force [N].
+        force_n: [f64; 3],
+        /// Time scale (default 1).
+        #[serde(default = "one")]
+        scale: TimeFunctionToml,
+    },
+}
+
+/// `[[structure.cavity]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CavityToml {
+    /// Name.
+    pub name: String,
+    /// Wetted segment sets.
+    pub segment_sets: Vec<String>,
+    /// A point on the axis [m].
+    #[serde(default)]
+    pub axis_origin_m: [f64; 3],
+    /// Axis direction (default +z).
+    #[serde(default)]
+    pub axis_direction: Option<[f64; 3]>,
+    /// Axial interval [m].
+    pub interval_m: [f64; 2],
+    /// Initial pressure [Pa].
+    #[serde(default)]
+    pub initial_pressure_pa: f64,
+}
+
+/// `[[structure.constraint]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ConstraintToml {
+    /// Zero velocity in `dofs` (default `"xyz"`).
+    Fixed {
+        /// Node set.
+        node_set: String,
+        /// Degrees of freedom.
+        #[serde(default = "xyz")]
+        dofs: String,
+    },
+    /// Prescribed velocity.
+    Velocity {
+        /// Node set.
+        node_set: String,
+        /// Degrees of freedom.
+        #[serde(default = "xyz")]
+        dofs: String,
+        /// Velocity [m/s].
+        velocity_m_s: [f64; 3],
+        /// Time scale (default 1).
+        #[serde(default = "one")]
+        scale: TimeFunctionToml,
+    },
+    /// Symmetry plane normal to `axis` (`"x"`, `"y"` or `"z"`).
+    Symmetry {
+        /// Node set on the plane.
+        node_set: String,
+        /// Plane normal axis.
+        axis: String,
+    },
+}
+
+/// `[[structure.discrete]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DiscreteToml {
+    /// Spring (with optional damping) between two node sets or to ground.
+    Spring {
+        /// First node set.
+        node_set_a: String,
+        /// Second node set (default: ground).
+        #[serde(default)]
+        node_set_b: Option<String>,
+        /// Stiffness [N/m].
+        stiffness_n_m: f64,
+        /// Damping [N·s/m].
+        #[serde(default)]
+        damping_n_s_m: f64,
+        /// Direction (default: all three).
+        #[serde(default)]
+        direction: Option<[f64; 3]>,
+    },
+    /// Damper between two node sets or to ground.
+    Damper {
+        /// First node set.
+        node_set_a: String,
+        /// Second node set (default: ground).
+        #[serde(default)]
+        node_set_b: Option<String>,
+        /// Damping [N·s/m].
+        damping_n_s_m: f64,
+        /// Direction (default: all three).
+        #[serde(default)]
+        direction: Option<[f64; 3]>,
+    },
+    /// Point mass shared by the nodes of a set.
+    Mass {
+        /// Node set.
+        node_set: String,
+        /// Mass [kg].
+        mass_kg: f64,
+    },
+}
+
+/// `[[structure.history]]`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum HistoryToml {
+    /// Node nearest to a point.
+    Node {
+        /// Column prefix.
+        name: String,
+        /// Part.
+        part: String,
+        /// Point [m].
+        point_m: [f64; 3],
+    },
+    /// Part energy and centre of mass.
+    Part {
+        /// Column prefix.
+        name: String,
+        /// Part.
+        part: String,
+    },
+    /// Cross-section mean normal stress.
+    Section {
+        /// Column prefix.
+        name: String,
+        /// Part.
+        part: String,
+        /// Point on the plane [m].
+        point_m: [f64; 3],
+        /// Plane normal.
+        normal: [f64; 3],
+    },
+}
+
+fn axis_index(s: &str) -> Result<usize, StructureError> {
+    match s {
+        "x" | "X" => Ok(0),
+        "y" | "Y" => Ok(1),
+        "z" | "Z" => Ok(2),
+        _ => Err(StructureError::invalid(
+            "symmetry axis",
+            format!("'{s}': use \"x\", \"y\" or \"z\""),
+        )),
+    }
+}
+
+impl MeshToml {
+    /// Builds the mesh (Gmsh files relative to `base_dir`); appends import warnings.
+    pub fn build(
+        &self,
+        base_dir: &Path,
+        warnings: &mut Vec<String>,
+    ) -> Result<Mesh, StructureError> {
+        match self {
+            MeshToml::Block { size_m, divisions } => mesher::block(*size_m, *divisions),
+            MeshToml::Cylinder {
+                radius_m,
+                length_m,
+                core_divisions,
+                radial_divisions,
+                axial_divisions,
+            } => mesher::cylinder(
+                *radius_m,
+                *length_m,
+                *core_divisions,
+                *radial_divisions,
+                *axial_divisions,
+            ),
+            MeshToml::Tube {
+                inner_radius_m,
+                outer_radius_m,
+                length_m,
+                circumferential_divisions,
+                radial_divisions,
+                axial_divisions,
+            } => mesher::tube(
+                *inner_radius_m,
+                *outer_radius_m,
+                *length_m,
+                *circumferential_divisions,
+                *radial_divisions,
+                *axial_divisions,
+            ),
+            MeshToml::Gmsh { file, volume } => {
+                let path = base_dir.join(file);
+                let g = gmsh::read_msh(&path)?;
+                warnings.extend(g.warnings.iter().cloned());
+                g.part_mesh(volume.as_deref())
+            }
+        }
+    }
+}
+
+impl StructureSection {
+    /// Integration parameters from this section.
+    pub fn integration_parameters(&self) -> IntegrationParameters {
+        let mut p = IntegrationParameters {
+            time_step_s: self.time_step_s,
+            mass_scaling: self.mass_scaling,
+            gravity_m_s2: self.gravity_m_s2,
+            threads: self.threads.unwrap_or(1),
+            ..Default::default()
+        };
+        if let Some(t) = self.tssfac {
+            p.tssfac = t;
+        }
+        if let Some(b) = &self.bulk_viscosity {
+            p.bulk_q1 = b.q1;
+            p.bulk_q2 = b.q2;
+        }
+        p
+    }
+
+    /// Builds the structure: meshes (Gmsh paths relative to `base_dir`), parts, contacts, loads,
+    /// cavities, constraints, discrete elements, and the run settings [`Structure::run`] uses.
+    pub fn build(&self, base_dir: &Path) -> Result<Structure, StructureError> {
+        let mut b = StructureBuilder::new(self.integration_parameters());
+        for m in &self.material {
+            b.add_material(Material::new(
+                &m.name,
+                m.youngs_modulus_pa,
+                m.poisson_ratio,
+                m.density_kg_m3,
+            ))?;
+        }
+        let mut warnings = Vec::new();
+        for p in &self.part {
+            let mut mesh = p.mesh.build(base_dir, &mut warnings).map_err(|e| match e {
+                StructureError::Invalid { what, reason } => StructureError::Invalid {
+                    what: format!("part '{}' mesh: {what}", p.name),
+                    reason,
+                },
+                other => other,
+            })?;
+            mesh.translate(p.offset_m);
+            let hourglass = match p.hourglass.as_deref() {
+                None | Some("viscous") => HourglassForm::Viscous,
+                Some("stiffness") => HourglassForm::Stiffness,
+                Some(o) => {
+                    return Err(StructureError::invalid(
+                        format!("part '{}' hourglass", p.name),
+                        format!("'{o}': use \"viscous\" or \"stiffness\""),
+                    ))
+                }
+            };
+            let opts = PartOptions {
+                rigid: p.rigid,
+                rigid_constraint: if p.rigid_fixed {
+                    RigidConstraint::Fixed
+                } else {
+                    RigidConstraint::Free
+                },
+                rigid_mass_kg: p.rigid_mass_kg,
+                rigid_inertia_kg_m2: None,
+                unscalable: p.unscalable,
+                damping_per_s: p.damping_per_s,
+                initial_velocity_m_s: p.initial_velocity_m_s,
+                initial_angular_velocity_rad_s: p.initial_angular_velocity_rad_s,
+                hourglass,
+                hourglass_qh: p.hourglass_qh.unwrap_or(0.1),
+            };
+            if p.rigid_fixed && !p.rigid {
+                return Err(StructureError::invalid(
+                    format!("part '{}'", p.name),
+                    "rigid_fixed needs rigid = true",
+                ));
+            }
+            b.add_part(&p.name, &p.material, mesh, opts)?;
+        }
+        for c in &self.contact {
+            match c.law.as_deref() {
+                None | Some("penalty") => {}
+                Some(o) => {
+                    return Err(StructureError::invalid(
+                        format!("contact '{}' law", c.name),
+                        format!("'{o}': built-in laws: penalty"),
+                    ))
+                }
+            }
+            b.add_contact(ContactSpec {
+                name: c.name.clone(),
+                surface_a: c.surface_a.clone(),
+                surface_b: c.surface_b.clone(),
+                law: Box::new(PenaltyLaw),
+                friction: c.friction,
+                penalty_scale: c.penalty_scale.unwrap_or(0.1),
+                soft: c.soft,
+                two_way: !c.one_way,
+            });
+        }
+        for l in &self.load {
+            b.add_load(match l {
+                LoadToml::Pressure {
+                    segment_set,
+                    pressure_pa,
+                } => LoadSpec::Pressure {
+                    segment_set: segment_set.clone(),
+                    pressure_pa: pressure_pa.to_fn(),
+                },
+                LoadToml::NodeForce {
+                    node_set,
+                    force_n,
+                    scale,
+                } => LoadSpec::NodeForce {
+                    node_set: node_set.clone(),
+                    force_n: *force_n,
+                    scale: scale.to_fn(),
+                },
+            });
+        }
+        for c in &self.cavity {
+            b.add_cavity(CavitySpec {
+                name: c.name.clone(),
+                segment_sets: c.segment_sets.clone(),
+                axis_origin_m: c.axis_origin_m,
+                axis_direction: c.axis_direction.unwrap_or([0.0, 0.0, 1.0]),
+                interval_m: c.interval_m,
+                initial_pressure_pa: c.initial_pressure_pa,
+            });
+        }
+        for c in &self.constraint {
+            b.add_constraint(match c {
+                ConstraintToml::Fixed { node_set, dofs } => ConstraintSpec::Fixed {
+                    node_set: node_set.clone(),
+                    dofs: parse_dofs(dofs)?,
+                },
+                ConstraintToml::Velocity {
+                    node_set,
+                    dofs,
+                    velocity_m_s,
+                    scale,
+                } => ConstraintSpec::Velocity {
+                    node_set: node_set.clone(),
+                    dofs: parse_dofs(dofs)?,
+                    velocity_m_s: *velocity_m_s,
+                    scale: scale.to_fn(),
+                },
+                ConstraintToml::Symmetry { node_set, axis } => ConstraintSpec::Symmetry {
+                    node_set: node_set.clone(),
+                    axis: axis_index(axis)?,
+                },
+            });
+        }
+        for d in &self.discrete {
+            match d {
+                DiscreteToml::Spring {
+                    node_set_a,
+                    node_set_b,
+                    stiffness_n_m,
+                    damping_n_s_m,
+                    direction,
+                } => {
+                    b.add_discrete(DiscreteSpec {
+                        node_set_a: node_set_a.clone(),
+                        node_set_b: node_set_b.clone(),
+                        stiffness_n_m: *stiffness_n_m,
+                        damping_n_s_m: *damping_n_s_m,
+                        direction: *direction,
+                    });
+                }
+                DiscreteToml::Damper {
+                    node_set_a,
+                    node_set_b,
+                    damping_n_s_m,
+                    direction,
+                } => {
+                    b.add_discrete(DiscreteSpec {
+                        node_set_a: node_set_a.clone(),
+                        node_set_b: node_set_b.clone(),
+                        stiffness_n_m: 0.0,
+                        damping_n_s_m: *damping_n_s_m,
+                        direction: *direction,
+                    });
+                }
+                DiscreteToml::Mass { node_set, mass_kg } => {
+                    b.add_mass(node_set, *mass_kg);
+                }
+            }
+        }
+        let mut s = b.build()?;
+        s.warnings.extend(warnings);
+        let history = self
+            .history
+            .iter()
+            .map(|h| match h {
+                HistoryToml::Node {
+                    name,
+                    part,
+                    point_m,
+                } => HistorySpec::Node {
+                    name: name.clone(),
+                    part: part.clone(),
+                    point_m: *point_m,
+                },
+                HistoryToml::Part { name, part } => HistorySpec::Part {
+                    name: name.clone(),
+                    part: part.clone(),
+                },
+                HistoryToml::Section {
+                    name,
+                    part,
+                    point_m,
+                    normal,
+                } => HistorySpec::Section {
+                    name: name.clone(),
+                    part: part.clone(),
+                    point_m: *point_m,
+                    normal: *normal,
+                },
+            })
+            .collect::<Vec<_>>();
+        let settings = RunSettings {
+            end_time_s: self.end_time_s,
+            output_interval_s: self.output_interval_s,
+            history_interval_s: self.history_interval_s,
+            history,
+        };
+        s.resolve_history(&settings.history)?; // fail at build time on bad names
+        s.run_settings = Some(settings);
+        Ok(s)
+    }
+}
+
+impl Structure {
+    /// Runs with the settings from the model file ([`StructureSection::build`]) or
+    /// [`Structure::set_run_settings`]; see [`Structure::run_with`] for the files written.
+    pub fn run(
+        &mut self,
+        out_dir: &Path,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<super::output::StructureSummary, StructureError> {
+        let settings = self.run_settings.clone().ok_or_else(|| {
+            StructureError::invalid(
+                "run",
+                "no run settings: build from a StructureSection or call set_run_settings",
+            )
+        })?;
+        self.run_with(&settings, out_dir, progress)
+    }
+
+    /// Sets the run settings used by [`Structure::run`].
+    pub fn set_run_settings(&mut self, settings: RunSettings) {
+        self.run_settings = Some(settings);
+    }
+}

@@ -1,0 +1,128 @@
+//! The `[structure]` table: parse the example model, build it, run it and check its outputs.
+
+use std::path::PathBuf;
+
+use percussim_core::structure::StructureSection;
+
+#[derive(serde::Deserialize)]
+struct Wrapper {
+    structure: StructureSection,
+}
+
+fn models_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("models")
+}
+
+#[test]
+fn bar_impact_model_file_runs_and_writes_outputs() {
+    let text = std::fs::read_to_string(models_dir().join("bar_impact.toml")).unwrap();
+    let w: Wrapper = toml::from_str(&text).unwrap();
+    let mut s = w.structure.build(&models_dir()).unwrap();
+    let out = std::env::temp_dir().join(format!("percussim_bar_impact_{}", std::process::id()));
+    let mut last = 0.0;
+    let summary = s.run(&out, &mut |f| last = f).unwrap();
+    assert!((last - 1.0).abs() < 1e-12);
+    let dir = out.join("structure");
+    for f in [
+        "structure.pvd",
+        "history.csv",
+        "energy.csv",
+        "energy_report.txt",
+        "frame_00000.vtu",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    // 80 µs at 20 µs intervals: frames at 0, 20, 40, 60 and the final one.
+    let pvd = std::fs::read_to_string(dir.join("structure.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 5);
+    let vtu = std::fs::read_to_string(dir.join("frame_00001.vtu")).unwrap();
+    for field in [
+        "displacement",
+        "velocity",
+        "contact_pressure",
+        "stress",
+        "von_mises",
+        "part_id",
+    ] {
+        assert!(
+            vtu.contains(&format!("Name=\"{field}\"")),
+            "VTU lacks {field}"
+        );
+    }
+    // Eq. 19 from the history CSV: W = (A c0/E) ∫σ² dt ≈ ½ m v0² = 3.925 J.
+    let csv = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "rod_section.sigma_n_pa")
+        .unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let dt = rows[1][0] - rows[0][0];
+    let (e, c0, a) = (2.1e11, (2.1e11f64 / 7850.0).sqrt(), 1e-4);
+    let w_eq19: f64 = a * c0 / e * rows.iter().map(|r| r[col] * r[col] * dt).sum::<f64>();
+    eprintln!("model file: Eq. 19 energy {w_eq19:.4} J vs 3.925 J; summary {} steps, {:.3e} element-cycles/s", summary.steps, summary.element_cycles_per_s);
+    assert!((w_eq19 - 3.925).abs() / 3.925 < 0.03);
+    assert!(
+        summary.energy.balance_error_j.abs() < 0.01 * 3.925,
+        "energy balance {}",
+        summary.energy.balance_error_j
+    );
+    let json = serde_json::to_string(&summary).unwrap();
+    assert!(json.contains("\"steps\""));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn unknown_fields_are_rejected() {
+    let bad = r#"
+[structure]
+end_time_s = 1e-5
+stop_time = 3
+
+[[structure.material]]
+name = "steel"
+youngs_modulus_pa = 2.1e11
+poisson_ratio = 0.3
+density_kg_m3 = 7850.0
+"#;
+    let err = toml::from_str::<Wrapper>(bad).err().expect("must fail");
+    assert!(err.to_string().contains("stop_time"), "{err}");
+    let bad_mesh = r#"
+[structure]
+end_time_s = 1e-5
+[[structure.part]]
+name = "p"
+material = "steel"
+mesh = { kind = "block", size_m = [1.0, 1.0, 1.0], divisions = [1, 1, 1], radius = 2.0 }
+"#;
+    assert!(toml::from_str::<Wrapper>(bad_mesh).is_err());
+    let unknown_set = r#"
+[structure]
+end_time_s = 1e-5
+[[structure.material]]
+name = "steel"
+youngs_modulus_pa = 2.1e11
+poisson_ratio = 0.3
+density_kg_m3 = 7850.0
+[[structure.part]]
+name = "p"
+material = "steel"
+mesh = { kind = "block", size_m = [0.01, 0.01, 0.01], divisions = [1, 1, 1] }
+[[structure.constraint]]
+kind = "fixed"
+node_set = "p.bottom"
+"#;
+    let w: Wrapper = toml::from_str(unknown_set).unwrap();
+    let e = w
+        .structure
+        .build(std::path::Path::new("."))
+        .err()
+        .expect("unknown set must fail");
+    let msg = e.to_string();
+    assert!(msg.contains("p.bottom") && msg.contains("p.zmin"), "{msg}");
+}
