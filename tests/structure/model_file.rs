@@ -34,9 +34,12 @@ fn bar_impact_model_file_runs_and_writes_outputs() {
     ] {
         assert!(dir.join(f).is_file(), "missing {f}");
     }
-    // 80 µs at 20 µs intervals: frames at 0, 20, 40, 60 and the final one.
+    // Frames: the initial one, one every round(20 µs/Δt) steps before the last step, the final one.
     let pvd = std::fs::read_to_string(dir.join("structure.pvd")).unwrap();
-    assert_eq!(pvd.matches("<DataSet").count(), 5);
+    let every = (2e-5 / summary.time_step_s).round() as u64;
+    let expected = 2 + ((summary.steps - 1) / every) as usize;
+    assert!(expected >= 5);
+    assert_eq!(pvd.matches("<DataSet").count(), expected);
     let vtu = std::fs::read_to_string(dir.join("frame_00001.vtu")).unwrap();
     for field in [
         "displacement",

@@ -310,7 +310,13 @@ impl StructureBuilder {
             vol[e] = v;
             elem_len[e] = [element_critical_step(&p, 1.0), v.powf(2.0 / 3.0)];
             if !self.parts[elem_part[e] as usize].options.rigid {
-                dt_e[e] = params.tssfac * element_critical_step(&p, part.params.c);
+                // Stable step with the linear bulk viscosity (LS-DYNA Theory Manual §20.2):
+                // Δt_e = TSSFAC·L_e/(Q + sqrt(Q² + c²)), Q = Q2·c (the quadratic term vanishes
+                // at rest). Without it, Q2 = 0.06 with viscous hourglass control at QH = 0.1
+                // goes unstable at 0.9·L_e/c on cube meshes.
+                let q = params.bulk_q2 * part.params.c;
+                let c_eff = q + (q * q + part.params.c * part.params.c).sqrt();
+                dt_e[e] = params.tssfac * element_critical_step(&p, c_eff);
             }
             let me = part.params.rho * v;
             for &n in &conn[e] {

@@ -1,0 +1,147 @@
+//! Element-cycles per second of the explicit step on a ~50 000-hex elastic block with FB viscous
+//! hourglass control: serial, two threads, and a naive baseline (per-element heap allocation,
+//! Jacobian-inverse gradients, nalgebra matrices) for the ratio.
+//!
+//! `cargo bench -p percussim-core --bench structure`
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use nalgebra::{Matrix3, Vector3};
+use percussim_core::structure::{
+    mesher, IntegrationParameters, Material, PartOptions, Structure, StructureBuilder,
+};
+
+const N: usize = 37; // 37³ = 50 653 hexes
+
+fn block(threads: usize) -> Structure {
+    let mesh = mesher::block([0.037, 0.037, 0.037], [N, N, N]).unwrap();
+    let nodes = mesh.nodes.clone();
+    let mut b = StructureBuilder::new(IntegrationParameters {
+        threads,
+        ..Default::default()
+    });
+    b.add_material(Material::new("steel", 2.1e11, 0.3, 7850.0))
+        .unwrap();
+    b.add_part("block", "steel", mesh, PartOptions::default())
+        .unwrap();
+    let mut s = b.build().unwrap();
+    // A non-uniform velocity field so stresses, spin and hourglass rates are all non-zero.
+    for (i, p) in nodes.iter().enumerate() {
+        let v = [
+            (300.0 * p[1]).sin(),
+            (200.0 * p[2]).cos() * 0.5,
+            (250.0 * p[0]).sin() * 0.3,
+        ];
+        s.set_node_velocity(i, v);
+    }
+    for _ in 0..3 {
+        s.step().unwrap();
+    }
+    s
+}
+
+/// The naive baseline: a textbook one-point hex with nalgebra and a heap vector per element.
+struct Naive {
+    x: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    f: Vec<Vector3<f64>>,
+    m: Vec<f64>,
+    conn: Vec<[u32; 8]>,
+    sig: Vec<Matrix3<f64>>,
+    dt: f64,
+}
+
+const XI: [[f64; 3]; 8] = [
+    [-1., -1., -1.],
+    [1., -1., -1.],
+    [1., 1., -1.],
+    [-1., 1., -1.],
+    [-1., -1., 1.],
+    [1., -1., 1.],
+    [1., 1., 1.],
+    [-1., 1., 1.],
+];
+const GAM: [[f64; 8]; 4] = [
+    [1., 1., -1., -1., -1., -1., 1., 1.],
+    [1., -1., -1., 1., -1., 1., 1., -1.],
+    [1., -1., 1., -1., 1., -1., 1., -1.],
+    [-1., 1., -1., 1., 1., -1., 1., -1.],
+];
+
+impl Naive {
+    fn new(s: &Structure) -> Self {
+        Naive {
+            x: s.positions().iter().map(|p| Vector3::from(*p)).collect(),
+            v: s.velocities().iter().map(|p| Vector3::from(*p)).collect(),
+            f: vec![Vector3::zeros(); s.node_count()],
+            m: s.masses().to_vec(),
+            conn: s.elements().to_vec(),
+            sig: vec![Matrix3::zeros(); s.element_count()],
+            dt: s.time_step_s(),
+        }
+    }
+    fn step(&mut self) {
+        let (lambda, mu, rho, c) = (1.21e11, 8.08e10, 7850.0, 6001.0);
+        for f in &mut self.f {
+            *f = Vector3::zeros();
+        }
+        for (e, conn) in self.conn.iter().enumerate() {
+            let xs: Vec<Vector3<f64>> = conn.iter().map(|&n| self.x[n as usize]).collect();
+            let vs: Vec<Vector3<f64>> = conn.iter().map(|&n| self.v[n as usize]).collect();
+            let mut j = Matrix3::zeros();
+            for a in 0..8 {
+                j += xs[a] * Vector3::from(XI[a]).transpose() / 8.0;
+            }
+            let det = j.determinant();
+            let vol = 8.0 * det;
+            let jinv_t = j.try_inverse().unwrap().transpose();
+            let b: Vec<Vector3<f64>> = (0..8)
+                .map(|a| jinv_t * Vector3::from(XI[a]) / 8.0)
+                .collect();
+            let mut l = Matrix3::zeros();
+            for a in 0..8 {
+                l += vs[a] * b[a].transpose();
+            }
+            let d = 0.5 * (l + l.transpose());
+            let w = 0.5 * (l - l.transpose());
+            let s = self.sig[e];
+            let ds = Matrix3::identity() * (lambda * d.trace()) + d * (2.0 * mu) + w * s - s * w;
+            self.sig[e] = s + ds * self.dt;
+            let a_h = 0.1 * rho * c * vol.powf(2.0 / 3.0) / 4.0;
+            for a in 0..8 {
+                let fa = -(self.sig[e] * b[a]) * vol;
+                self.f[conn[a] as usize] += fa;
+            }
+            for g in GAM {
+                let hx: Vector3<f64> = (0..8).map(|a| xs[a] * g[a]).sum();
+                let gam: Vec<f64> = (0..8).map(|a| g[a] - hx.dot(&b[a])).collect();
+                let q: Vector3<f64> = (0..8).map(|a| vs[a] * gam[a]).sum();
+                for a in 0..8 {
+                    self.f[conn[a] as usize] -= q * (a_h * gam[a]);
+                }
+            }
+        }
+        for i in 0..self.x.len() {
+            let a = self.f[i] / self.m[i];
+            self.v[i] += a * self.dt;
+            self.x[i] += self.v[i] * self.dt;
+        }
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("structure");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(8));
+    let ne = (N * N * N) as u64;
+    g.throughput(Throughput::Elements(ne));
+    let mut s1 = block(1);
+    g.bench_function("step_serial", |b| b.iter(|| s1.step().unwrap()));
+    let mut s2 = block(2);
+    g.bench_function("step_2_threads", |b| b.iter(|| s2.step().unwrap()));
+    let mut naive = Naive::new(&block(1));
+    g.bench_function("naive_baseline", |b| b.iter(|| naive.step()));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
