@@ -1,0 +1,5 @@
+//! Verification of percussim against analytical solutions (DOMAIN.md §8).
+//!
+//! One test binary; each module is one subsystem.
+
+mod network;

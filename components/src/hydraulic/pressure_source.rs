@@ -1,0 +1,65 @@
+//! `hydraulic.pressure_source` (C): an ideal pressure source.
+//!
+//! `c = p`, `Zc = 0` at its port (Hopsan's HydraulicPressureSourceC), so the node pressure equals
+//! the source pressure whatever the flow. The pressure is the parameter `p`, or the signal `p_in`
+//! when connected.
+
+use percussim_core::network::*;
+use percussim_core::registry::ComponentRegistration;
+
+/// Metadata.
+pub static INFO: ComponentInfo = ComponentInfo {
+    type_name: "hydraulic.pressure_source",
+    kind: ComponentKind::C,
+    description: "Ideal pressure source: c = p, Zc = 0 (Hopsan HydraulicPressureSourceC).",
+    ports: &[
+        PortSpec::power("P1", Domain::Hydraulic, "pressure port"),
+        PortSpec::optional_signal_in("p_in", "pressure [Pa]; overrides `p` when connected"),
+    ],
+    params: &[ParamSpec::real("p", "Pa", 1e5, 0.0, 1e10, "source pressure")],
+    variables: &[
+        VariableSpec::new("p", "Pa", "source pressure"),
+        VariableSpec::new("q", "m^3/s", "flow delivered by the source into the network"),
+    ],
+};
+
+inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    Ok(Box::new(PressureSource { port: setup.hydraulic("P1")?, p_in: setup.signal("p_in")?, p: setup.real("p")? }))
+}
+
+struct PressureSource {
+    port: HydraulicPort,
+    p_in: Option<SignalPort>,
+    p: f64,
+}
+
+impl PressureSource {
+    fn write(&mut self, nodes: &mut Nodes) {
+        if let Some(s) = self.p_in {
+            self.p = nodes[s];
+        }
+        let n = &mut nodes[self.port];
+        n.c = self.p;
+        n.zc = 0.0;
+    }
+}
+
+impl Component for PressureSource {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.write(ctx.nodes);
+        ctx.nodes[self.port].p = self.p;
+        Ok(())
+    }
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        self.write(ctx.nodes);
+    }
+    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+        match index {
+            0 => self.p,
+            // q is positive from the Q-side into this C-side component: the source delivers −q.
+            _ => -nodes[self.port].q,
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Mechanical (translational) components (force / velocity ports).

@@ -1,0 +1,1 @@
+//! Signal blocks (S-type).

@@ -1,0 +1,6 @@
+//! TLM network: components against analytical solutions, model-file errors.
+
+mod hydraulic;
+mod mechanical;
+mod model_errors;
+mod signal;

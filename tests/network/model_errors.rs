@@ -1,0 +1,1 @@
+//! Bad model files give clear errors with line and column.

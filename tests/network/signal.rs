@@ -1,0 +1,1 @@
+//! Signal blocks against exact values.
