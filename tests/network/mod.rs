@@ -3,4 +3,5 @@
 mod hydraulic;
 mod mechanical;
 mod model_errors;
+mod scheduler;
 mod signal;

@@ -1,1 +1,154 @@
-//! Bad model files give clear errors with line and column.
+//! Bad model files give clear errors with line and column, never a panic.
+
+use percussim_tests::build_error;
+
+const HEAD: &str = "[simulation]\ntime_step_s = 1e-6\nstop_time_s = 1e-3\n";
+
+fn model(body: &str) -> String {
+    format!("{HEAD}{body}")
+}
+
+/// Line and column of the first occurrence of `needle` in `source` (1-based).
+fn position_of(source: &str, needle: &str) -> (usize, usize) {
+    let at = source.find(needle).expect("needle in source");
+    let before = &source[..at];
+    (before.matches('\n').count() + 1, before.rsplit('\n').next().unwrap().chars().count() + 1)
+}
+
+#[test]
+fn unknown_type_lists_the_known_types() {
+    let src = model("[[component]]\nname = \"v\"\ntype = \"hydraulic.volumee\"\n");
+    let e = build_error(&src);
+    assert!(e.message.contains("unknown component type `hydraulic.volumee`"), "{e}");
+    let help = e.help.as_deref().unwrap_or("");
+    assert!(help.contains("hydraulic.volume") && help.contains("hydraulic.turbulent_orifice"), "{e}");
+    assert_eq!((e.line, e.column), (Some(6), Some(8)), "{e}");
+}
+
+#[test]
+fn unknown_port_lists_the_ports() {
+    let src = model(
+        "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+         [[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+         [network]\nconnections = [[\"s.P1\", \"o.P3\"]]\n",
+    );
+    let e = build_error(&src);
+    assert!(e.message.contains("has no port `P3`"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("P1, P2"), "{e}");
+    let (l, c) = position_of(&src, "\"o.P3\"");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+#[test]
+fn c_to_c_connection_is_refused() {
+    let src = model(
+        "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+         [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\n\
+         [network]\nconnections = [[\"s.P1\", \"v.P1\"]]\n",
+    );
+    let e = build_error(&src);
+    assert!(e.message.contains("C–C connection"), "{e}");
+    assert!(e.message.contains("s.P1") && e.message.contains("v.P1"), "{e}");
+    let (l, _) = position_of(&src, "\"s.P1\"");
+    assert_eq!(e.line, Some(l), "{e}");
+}
+
+#[test]
+fn q_to_q_connection_is_refused() {
+    let src = model(
+        "[[component]]\nname = \"a\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+         [[component]]\nname = \"b\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+         [network]\nconnections = [[\"a.P2\", \"b.P1\"]]\n",
+    );
+    let e = build_error(&src);
+    assert!(e.message.contains("Q–Q connection"), "{e}");
+}
+
+#[test]
+fn unconnected_required_port_is_refused() {
+    let src = model(
+        "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+         [[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+         [network]\nconnections = [[\"s.P1\", \"o.P1\"]]\n",
+    );
+    let e = build_error(&src);
+    assert!(e.message.contains("`o.P2`") && e.message.contains("must be connected"), "{e}");
+    let (l, c) = position_of(&src, "\"o\"");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+#[test]
+fn domain_mismatch_is_refused() {
+    let src = model(
+        "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+         [[component]]\nname = \"k\"\ntype = \"signal.constant\"\n\
+         [network]\nconnections = [[\"s.P1\", \"k.out\"]]\n",
+    );
+    let e = build_error(&src);
+    assert!(e.message.contains("cannot connect hydraulic port `s.P1` to signal port `k.out`"), "{e}");
+}
+
+#[test]
+fn missing_parameter_names_it() {
+    let src = model("[[component]]\nname = \"t\"\ntype = \"signal.table\"\nparameters = { x = [0.0, 1.0] }\n");
+    let e = build_error(&src);
+    assert!(e.message.contains("needs parameter `y`"), "{e}");
+    let (l, c) = position_of(&src, "\"t\"");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+#[test]
+fn unknown_parameter_lists_the_parameters() {
+    let src = model("[[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\nparameters = { Cd = 0.6 }\n");
+    let e = build_error(&src);
+    assert!(e.message.contains("has no parameter `Cd`"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("A, Cq, rho, p_cr"), "{e}");
+    assert_eq!(e.line, Some(7), "{e}");
+}
+
+#[test]
+fn out_of_range_value_gives_the_range() {
+    let src = model("[[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\nparameters = { Cq = 1.5 }\n");
+    let e = build_error(&src);
+    assert!(e.message.contains("`Cq`") && e.message.contains("outside its range"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("[0, 1]"), "{e}");
+    let (l, c) = position_of(&src, "1.5");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+#[test]
+fn toml_syntax_error_has_line_and_column() {
+    let src = model("[[component]\nname = \"o\"\n");
+    let e = build_error(&src);
+    assert_eq!(e.line, Some(4), "{e}");
+    assert!(e.column.is_some(), "{e}");
+}
+
+#[test]
+fn unknown_field_is_refused_with_the_expected_ones() {
+    let src = "[simulation]\ntime_step_s = 1e-6\nstop_time = 1e-3\n";
+    let e = build_error(src);
+    assert!(e.message.contains("unknown field `stop_time`"), "{e}");
+    assert!(e.message.contains("stop_time_s"), "{e}");
+    assert_eq!((e.line, e.column), (Some(3), Some(1)), "{e}");
+}
+
+#[test]
+fn missing_simulation_section_is_named() {
+    let e = build_error("[[component]]\nname = \"o\"\ntype = \"hydraulic.tank\"\n");
+    assert!(e.message.contains("simulation"), "{e}");
+}
+
+#[test]
+fn unknown_record_variable_lists_the_recordable_ones() {
+    let src = model(
+        "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+         [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\n\
+         [[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+         [network]\nconnections = [[\"s.P1\", \"o.P1\"], [\"o.P2\", \"v.P1\"]]\n\
+         [record]\nvariables = [\"o.flow\"]\n",
+    );
+    let e = build_error(&src);
+    assert!(e.message.contains("cannot record `o.flow`"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("o.q"), "{e}");
+}

@@ -21,13 +21,13 @@ pub enum SimulationError {
         message: String,
     },
     /// A node value became NaN or infinite.
-    #[error("simulation went unstable at t = {time:.6e} s: non-finite value in the {domain} node of {components}")]
+    #[error("simulation went unstable at t = {time:.6e} s: non-finite values in {domain} nodes joining {components}")]
     Unstable {
         /// Simulation time [s] of the check that found it.
         time: f64,
-        /// Node domain.
-        domain: &'static str,
-        /// Ports attached to the node.
+        /// Domains of the non-finite nodes.
+        domain: String,
+        /// Ports attached to each non-finite node (up to eight nodes), `[a.P1, b.P2] [...]`.
         components: String,
     },
     /// Initialisation failed.
@@ -132,21 +132,38 @@ impl Simulation {
         Ok(())
     }
 
-    /// Fails with the node and its components when any node value is not finite.
+    /// Fails with the nodes and their components when any node value is not finite.
     pub fn check_finite(&self) -> Result<(), SimulationError> {
-        if let Some((domain, node)) = self.network.nodes.first_non_finite() {
-            let d = match domain {
-                "hydraulic" => Domain::Hydraulic,
-                "mechanical" => Domain::Mechanical,
-                _ => Domain::Signal,
-            };
-            return Err(SimulationError::Unstable {
-                time: self.time,
-                domain,
-                components: self.network.instances_at(d, node).join(", "),
-            });
+        if self.network.nodes.first_non_finite().is_none() {
+            return Ok(());
         }
-        Ok(())
+        let nodes = &self.network.nodes;
+        let mut bad: Vec<String> = Vec::new();
+        let mut domains: Vec<&'static str> = Vec::new();
+        let mut add = |domain: Domain, i: usize| {
+            if bad.len() < 8 {
+                bad.push(format!("[{}]", self.network.instances_at(domain, i).join(", ")));
+                if !domains.contains(&domain.name()) {
+                    domains.push(domain.name());
+                }
+            }
+        };
+        for (i, n) in nodes.hydraulic.iter().enumerate() {
+            if !(n.p.is_finite() && n.q.is_finite() && n.c.is_finite() && n.zc.is_finite()) {
+                add(Domain::Hydraulic, i);
+            }
+        }
+        for (i, n) in nodes.mechanical.iter().enumerate() {
+            if !(n.f.is_finite() && n.v.is_finite() && n.x.is_finite() && n.c.is_finite() && n.zc.is_finite()) {
+                add(Domain::Mechanical, i);
+            }
+        }
+        for (i, v) in nodes.signal.iter().enumerate() {
+            if !v.is_finite() {
+                add(Domain::Signal, i);
+            }
+        }
+        Err(SimulationError::Unstable { time: self.time, domain: domains.join("/"), components: bad.join(" ") })
     }
 
     /// Runs until `stop_time`, calling `progress(time)` about every 1 % of the run.

@@ -36,6 +36,10 @@ fn smooth_sqrt_derivative(dp: f64, p_cr: f64) -> f64 {
 #[inline]
 pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
     let dc = c1 - c2;
+    if !dc.is_finite() || !zc1.is_finite() || !zc2.is_finite() {
+        // Let a non-finite state reach the node, where the scheduler's check reports it.
+        return f64::NAN;
+    }
     if ks <= 0.0 || dc == 0.0 {
         return 0.0;
     }

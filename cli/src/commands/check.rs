@@ -1,0 +1,32 @@
+//! `percussim check MODEL`.
+
+use std::path::Path;
+
+use crate::diagnostics::model_report;
+
+/// Parses, validates and assembles a model; prints what it holds.
+pub fn check(path: &Path) -> miette::Result<()> {
+    let model = super::load_model(Some(path))?;
+    let registry = percussim_components::builtin_registry();
+    let built = model.build(&registry).map_err(model_report)?;
+    let net = &built.simulation.network;
+    println!(
+        "{}: ok — {} components ({} S, {} C, {} Q), {} hydraulic / {} mechanical / {} signal nodes, \
+         Δt = {:e} s, stop time {} s, {} recorded variables",
+        path.display(),
+        net.instances.len(),
+        net.s.len(),
+        net.c.len(),
+        net.q.len(),
+        net.nodes.hydraulic.len(),
+        net.nodes.mechanical.len(),
+        net.nodes.signal.len(),
+        net.dt,
+        built.stop_time_s,
+        built.simulation.recorder.probes.len()
+    );
+    for note in &built.notes {
+        println!("note: {note}");
+    }
+    Ok(())
+}

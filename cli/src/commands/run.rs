@@ -1,0 +1,118 @@
+//! `percussim run`: run a model, show progress, write `timeseries.csv` and `summary.json`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use miette::{miette, IntoDiagnostic};
+use percussim_core::results::{write_json, write_timeseries_csv};
+use serde_json::json;
+
+use crate::diagnostics::model_report;
+
+/// Arguments of `percussim run`.
+pub struct RunArgs {
+    pub model: Option<PathBuf>,
+    pub set: Vec<String>,
+    pub out: Option<PathBuf>,
+    pub stop_time: Option<f64>,
+    pub quiet: bool,
+}
+
+fn default_out(model: Option<&Path>) -> PathBuf {
+    let stem = model.and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "ref200".into());
+    PathBuf::from("results").join(stem)
+}
+
+/// Runs a model and writes its results.
+pub fn run(args: RunArgs) -> miette::Result<()> {
+    let mut model = super::load_model(args.model.as_deref())?;
+    for s in &args.set {
+        model.set_parameter(s).map_err(model_report)?;
+    }
+    if let Some(t) = args.stop_time {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(miette!("--stop-time must be a non-negative number of seconds, got {t}"));
+        }
+        model.file.simulation.stop_time_s = serde_spanned::Spanned::new(0..0, t);
+    }
+    let registry = percussim_components::builtin_registry();
+    let mut built = model.build(&registry).map_err(model_report)?;
+    let out = args.out.clone().unwrap_or_else(|| default_out(args.model.as_deref()));
+    std::fs::create_dir_all(&out).into_diagnostic()?;
+    if !args.quiet {
+        for note in &built.notes {
+            eprintln!("note: {note}");
+        }
+    }
+
+    let stop = built.stop_time_s;
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let result = built.simulation.run_until(stop, &mut |t| {
+        bar.set_position(((t / stop.max(1e-300)) * 1000.0) as u64);
+        bar.set_message(format!("t = {t:.4} s"));
+    });
+    bar.finish_and_clear();
+
+    // Results are written whether or not the run finished: nothing is lost.
+    let sim = &built.simulation;
+    let rec = &sim.recorder.recording;
+    write_timeseries_csv(&out.join("timeseries.csv"), rec).into_diagnostic()?;
+    let final_values: serde_json::Map<String, serde_json::Value> = rec
+        .names
+        .iter()
+        .zip(rec.last_row().unwrap_or(&[]))
+        .map(|(n, v)| (n.clone(), json!(v)))
+        .collect();
+    let model_name = args.model.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
+    let (status, error, wall) = match &result {
+        Ok(stats) => ("completed", None, stats.wall_time_s),
+        Err(e) => ("failed", Some(e.to_string()), f64::NAN),
+    };
+    let summary = json!({
+        "model": model_name,
+        "status": status,
+        "error": error,
+        "steps": sim.steps,
+        "time_step_s": sim.network.dt,
+        "stop_time_s": stop,
+        "end_time_s": sim.time,
+        "wall_time_s": wall,
+        "components": sim.network.instances.len(),
+        "final_values": final_values,
+    });
+    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+
+    match result {
+        Ok(stats) => {
+            if !args.quiet {
+                println!(
+                    "{model_name}: {} steps of {:e} s to t = {} s in {:.3} s wall ({:.2}× real time)",
+                    stats.steps,
+                    sim.network.dt,
+                    sim.time,
+                    stats.wall_time_s,
+                    sim.time / stats.wall_time_s.max(1e-12)
+                );
+                for (n, v) in rec.names.iter().zip(rec.last_row().unwrap_or(&[])).skip(1) {
+                    println!("  {n:<32} {v:>14.6e}");
+                }
+                println!("results: {}", out.display());
+            }
+            Ok(())
+        }
+        Err(e) => Err(miette!(
+            help = format!("results up to t = {:.6e} s are in {}", sim.time, out.display()),
+            "{e}"
+        )),
+    }
+}
