@@ -128,6 +128,78 @@ pub fn dissipated_power(nodes: &Nodes, port1: HydraulicPort, port2: HydraulicPor
     (nodes[port1].p - nodes[port2].p) * nodes[port2].q
 }
 
+/// Solves `Δp + Zs·q(Δp) = Δc` for a flow law `q(Δp)` that is odd-symmetric in use, continuous
+/// and nondecreasing, with `q(0) = 0`, and returns the flow from port 1 to port 2.
+///
+/// `law(Δp)` returns `(q, dq/dΔp)` for `Δp ≥ 0`. The TLM port equations of a two-port
+/// (`p1 = c1 − Zc1·q`, `p2 = c2 + Zc2·q`, DOMAIN.md §2) give `Δp = Δc − Zs·q`, `Zs = Zc1 + Zc2`;
+/// the left side is strictly increasing in `Δp`, so the root is unique and lies in `[0, Δc]`.
+/// Safeguarded Newton: a step that leaves the current bracket is replaced by bisection.
+/// For `Δc < 0` the law is applied to `−Δc` and the flow negated.
+#[inline]
+pub fn solve_pressure_drop_law(dc: f64, zs: f64, law: impl Fn(f64) -> (f64, f64)) -> f64 {
+    if dc == 0.0 {
+        return 0.0;
+    }
+    let sign = dc.signum();
+    let dc = dc.abs();
+    if zs <= 0.0 {
+        return sign * law(dc).0;
+    }
+    let (mut lo, mut hi) = (0.0_f64, dc);
+    // First guess: the linearised law at Δc, Δp = Δc/(1 + Zs·q(Δc)/Δc).
+    let (q_hi, _) = law(dc);
+    let mut dp = dc / (1.0 + zs * q_hi / dc);
+    for _ in 0..60 {
+        let (q, dq) = law(dp);
+        let r = dp + zs * q - dc;
+        if r == 0.0 {
+            break;
+        }
+        if r > 0.0 {
+            hi = dp;
+        } else {
+            lo = dp;
+        }
+        let mut next = dp - r / (1.0 + zs * dq.max(0.0));
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - dp).abs() <= 1e-14 * dc || hi - lo <= 1e-14 * dc {
+            dp = next;
+            break;
+        }
+        dp = next;
+    }
+    sign * (dc - dp) / zs
+}
+
+/// Flow from port 1 to port 2 of a sharp-edged orifice in parallel with a laminar leakage
+/// (a control edge over a sealing-gap land, DOMAIN.md §3):
+/// `q = Ks·Δp/(Δp²+p_cr²)^(1/4) + Kl·Δp` (orifice law of reference-hammer.md plus Eq. 15),
+/// solved against the TLM ports `(c1, Zc1)`, `(c2, Zc2)` in one monotone Newton solve
+/// ([`solve_pressure_drop_law`]). `ks = 0` gives the closed-form laminar solution
+/// [`laminar_flow`], `kl = 0` the orifice alone ([`turbulent_flow`]).
+#[inline]
+pub fn orifice_with_leakage_flow(ks: f64, p_cr: f64, kl: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
+    let (ks, kl) = (ks.max(0.0), kl.max(0.0));
+    if ks == 0.0 {
+        return laminar_flow(kl, c1, zc1, c2, zc2);
+    }
+    if kl == 0.0 {
+        return turbulent_flow(ks, p_cr, c1, zc1, c2, zc2);
+    }
+    solve_pressure_drop_law(c1 - c2, zc1 + zc2, |dp| {
+        (ks * smooth_sqrt(dp, p_cr) + kl * dp, ks * smooth_sqrt_derivative(dp, p_cr) + kl)
+    })
+}
+
+/// The derivative `dg/dΔp` of [`smooth_sqrt`] (for Newton solves of laws built on it).
+#[inline]
+pub fn smooth_sqrt_slope(dp: f64, p_cr: f64) -> f64 {
+    smooth_sqrt_derivative(dp, p_cr)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,5 +221,28 @@ mod tests {
         let q = laminar_flow(kc, c1, zc1, c2, zc2);
         let dp = (c1 - zc1 * q) - (c2 + zc2 * q);
         assert!((q - kc * dp).abs() < 1e-15 * q.abs());
+    }
+
+    #[test]
+    fn orifice_with_leakage_satisfies_the_parallel_law_and_port_equations() {
+        let (ks, pcr) = (turbulent_coefficient(0.65, 2e-6, 870.0), 1e4);
+        let kl = 4e-13;
+        for &(c1, zc1, c2, zc2) in &[
+            (150e5, 1e10, 3e5, 5e9),
+            (3e5, 1e12, 150e5, 1e11),
+            (2e6, 1e8, 1.99e6, 0.0),
+            (1e7, 0.0, 1e5, 0.0),
+            (0.0, 1e13, 1.0, 1e13),
+        ] {
+            let q = orifice_with_leakage_flow(ks, pcr, kl, c1, zc1, c2, zc2);
+            let (p1, p2) = (c1 - zc1 * q, c2 + zc2 * q);
+            let law = ks * smooth_sqrt(p1 - p2, pcr) + kl * (p1 - p2);
+            assert!((q - law).abs() <= 1e-9 * law.abs().max(1e-15), "q = {q}, law = {law}");
+        }
+        // The limits are the single laws.
+        let q = orifice_with_leakage_flow(0.0, pcr, kl, 1e7, 1e10, 1e5, 1e10);
+        assert_eq!(q, laminar_flow(kl, 1e7, 1e10, 1e5, 1e10));
+        let q = orifice_with_leakage_flow(ks, pcr, 0.0, 1e7, 1e10, 1e5, 1e10);
+        assert_eq!(q, turbulent_flow(ks, pcr, 1e7, 1e10, 1e5, 1e10));
     }
 }

@@ -16,33 +16,44 @@ pub fn narrow_annulus_conductance(diameter: f64, height: f64, length: f64, visco
 ///
 /// For `e → 0` it uses the exact concentric formula
 /// `Q = πΔp/(8μl)·[rc⁴ − rp⁴ − (rc² − rp²)²/ln(rc/rp)]`.
+///
+/// Evaluated in a cancellation-free form (narrow gaps have `F ≫ rc`, where the textbook form
+/// loses every digit): with `F = (rc² − rp² + e²)/(2e)` and `M = sqrt(F² − rc²)` (Eq. 13a,b),
+/// `F − M = rc²/(F + M)` and `F − e − M = rp²/(F − e + M)`, so Eq. 13c,d become
+/// `α = ln((F+M)/rc)`, `β = ln((F−e+M)/rp)` and `β − α = ln(1 + h/rp) + ln(1 − e/(F+M))`
+/// (`h = rc − rp`), computed with `ln_1p`. The series term of Eq. 12,
+/// `n·e^(−n(β+α))/sinh(n(β−α))`, is written `2n·e^(−2nβ)/(1 − e^(−2n(β−α)))`.
 pub fn white_annulus_conductance(rc: f64, rp: f64, eccentricity: f64, length: f64, viscosity: f64) -> f64 {
     let pre = PI / (8.0 * viscosity * length);
-    let e = eccentricity.abs();
     let h = rc - rp;
+    // Touching walls (e = h) make Eq. 13 singular (0/0); its limit is taken at e = (1 − 1e-6)·h,
+    // which changes the conductance by about 1e-6 relative.
+    let e = eccentricity.abs().min((1.0 - 1e-6) * h);
+    let d = h * (rc + rp); // rc² − rp², without cancellation
+    let r4 = d * (rc * rc + rp * rp); // rc⁴ − rp⁴
     if e <= 1e-9 * h {
-        let d = rc * rc - rp * rp;
-        return pre * (rc.powi(4) - rp.powi(4) - d * d / (rc / rp).ln());
+        return pre * (r4 - d * d / (h / rp).ln_1p());
     }
     // Eq. 13a,b
-    let b = (rc * rc - rp * rp + e * e) / (2.0 * e);
-    let a = (b * b - rc * rc).sqrt();
-    // Eq. 13c,d
-    let alpha = 0.5 * ((b + a) / (b - a)).ln();
-    let beta = 0.5 * ((b - e + a) / (b - e - a)).ln();
-    let e2a2 = e * e * a * a;
-    // Eq. 12: the series converges like exp(−2nα); sum until the terms stop counting.
+    let f = (d + e * e) / (2.0 * e);
+    let m2 = (f - rc) * (f + rc);
+    let m = m2.sqrt();
+    // Eq. 13c,d in the stable form above (α itself is only needed through β − α)
+    let beta = ((f - e + m) / rp).ln();
+    let beta_minus_alpha = (h / rp).ln_1p() + (-e / (f + m)).ln_1p();
+    let e2m2 = e * e * m2;
+    // Eq. 12: the series converges like exp(−2nβ); sum until the terms stop counting.
     let mut sum = 0.0;
     let mut n = 1.0_f64;
     loop {
-        let term = n * (-n * (beta + alpha)).exp() / (n * (beta - alpha)).sinh();
+        let term = 2.0 * n * (-2.0 * n * beta).exp() / -(-2.0 * n * beta_minus_alpha).exp_m1();
         sum += term;
-        if term.abs() <= 1e-17 * sum.abs() || n > 1e6 {
+        if !(term.abs() > 1e-17 * sum.abs()) || n > 1e6 {
             break;
         }
         n += 1.0;
     }
-    pre * (rc.powi(4) - rp.powi(4) - 4.0 * e2a2 / (beta - alpha) - 8.0 * e2a2 * sum)
+    pre * (r4 - 4.0 * e2m2 / beta_minus_alpha - 8.0 * e2m2 * sum)
 }
 
 /// Couette (drag) flow of a narrow annulus whose inner wall moves axially at `wall_speed` relative
@@ -70,5 +81,17 @@ mod tests {
         let k0 = white_annulus_conductance(rc, rp, 0.0, 0.01, 0.04);
         let k1 = white_annulus_conductance(rc, rp, 1e-3 * 20e-6, 0.01, 0.04);
         assert!((k1 / k0 - 1.0).abs() < 1e-4, "{k1} vs {k0}");
+    }
+
+    #[test]
+    fn white_matches_eq14_factor_for_a_narrow_gap() {
+        // h/R = 6e-4: White's exact eccentric annulus reproduces the 1 + 1.5·ε² factor (Eq. 14).
+        let (rp, h, l, mu) = (0.0342, 20e-6, 0.01, 0.04);
+        let k0 = white_annulus_conductance(rp + h, rp, 0.0, l, mu);
+        for &eps in &[0.25, 0.5, 0.9, 0.99, 1.0] {
+            let k = white_annulus_conductance(rp + h, rp, eps * h, l, mu);
+            let factor = 1.0 + 1.5 * eps * eps;
+            assert!((k / k0 / factor - 1.0).abs() < 1e-5, "ε = {eps}: {} vs {factor}", k / k0);
+        }
     }
 }
