@@ -1,1 +1,342 @@
 //! Mechanical components against analytical solutions.
+
+use std::f64::consts::PI;
+
+use percussim_tests::{build_error, rel, run};
+
+/// Times at which `y` crosses zero upwards, linearly interpolated between samples.
+fn upward_zero_crossings(t: &[f64], y: &[f64]) -> Vec<f64> {
+    (1..y.len())
+        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
+        .map(|i| t[i - 1] + (t[i] - t[i - 1]) * (-y[i - 1]) / (y[i] - y[i - 1]))
+        .collect()
+}
+
+/// Mean period between the first and the last upward zero crossing.
+fn mean_period(t: &[f64], y: &[f64]) -> f64 {
+    let z = upward_zero_crossings(t, y);
+    assert!(z.len() >= 3, "too few zero crossings: {}", z.len());
+    (z[z.len() - 1] - z[0]) / (z.len() - 1) as f64
+}
+
+fn max_rel_deviation(values: &[f64], reference: f64) -> f64 {
+    values
+        .iter()
+        .map(|v| rel(*v, reference))
+        .fold(0.0, f64::max)
+}
+
+/// Free mass on its own spring to ground: `f = sqrt(k/m)/2π` within 1 %.
+#[test]
+fn mass_with_own_spring_natural_frequency() {
+    let (m, k): (f64, f64) = (2.0, 5e4);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 0.5
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, k = {k}, x0 = 0.01 }}
+        [record]
+        variables = ["mass.x", "mass.energy"]
+    "#
+    ));
+    let (t, x) = (rec.column(0), rec.column_by_name("mass.x").unwrap());
+    let f = 1.0 / mean_period(&t, &x);
+    let expected = (k / m).sqrt() / (2.0 * PI);
+    let err = rel(f, expected);
+    println!("mass_with_own_spring_natural_frequency: f = {f} Hz, expected {expected} Hz, error {err:.2e}");
+    assert!(err < 0.01, "f = {f}, expected {expected}");
+}
+
+/// Mass + TLM spring + fixed wall: `f = sqrt(k/m)/2π` within 1 %.
+#[test]
+fn mass_spring_fixed_natural_frequency() {
+    let (m, k): (f64, f64) = (1.0, 1e4);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 0.7
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, v0 = 1.0 }}
+        [[component]]
+        name = "spring"
+        type = "mechanical.spring"
+        parameters = {{ k = {k} }}
+        [[component]]
+        name = "wall"
+        type = "mechanical.fixed"
+        [network]
+        connections = [["mass.P2", "spring.P1"], ["spring.P2", "wall.P1"]]
+        [record]
+        variables = ["mass.x"]
+    "#
+    ));
+    let (t, x) = (rec.column(0), rec.column_by_name("mass.x").unwrap());
+    let f = 1.0 / mean_period(&t, &x);
+    let expected = (k / m).sqrt() / (2.0 * PI);
+    let err = rel(f, expected);
+    println!(
+        "mass_spring_fixed_natural_frequency: f = {f} Hz, expected {expected} Hz, error {err:.2e}"
+    );
+    assert!(err < 0.01, "f = {f}, expected {expected}");
+}
+
+/// Undamped mass on its own spring keeps ½mv² + ½kx² within 1 % over 100 periods.
+#[test]
+fn mass_own_spring_energy_over_100_periods() {
+    let (m, k, x0): (f64, f64, f64) = (1.0, 4e4, 0.02);
+    let period = 2.0 * PI * (m / k as f64).sqrt();
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = {stop}
+        record_interval_s = 1e-4
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, k = {k}, x0 = {x0} }}
+        [record]
+        variables = ["mass.energy"]
+    "#,
+        stop = 100.0 * period
+    ));
+    let e = rec.column_by_name("mass.energy").unwrap();
+    let e0 = 0.5 * k * x0 * x0;
+    let err = max_rel_deviation(&e, e0);
+    println!("mass_own_spring_energy_over_100_periods: max energy deviation {err:.2e}");
+    assert!(err < 0.01, "energy deviates by {err}");
+}
+
+/// Mass + TLM spring + wall: mass energy + spring energy stays within 1 % over 100 periods.
+#[test]
+fn mass_spring_fixed_energy_over_100_periods() {
+    let (m, k, v0): (f64, f64, f64) = (1.0, 1e4, 1.0);
+    let period = 2.0 * PI * (m / k as f64).sqrt();
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = {stop}
+        record_interval_s = 1e-4
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, v0 = {v0} }}
+        [[component]]
+        name = "spring"
+        type = "mechanical.spring"
+        parameters = {{ k = {k} }}
+        [[component]]
+        name = "wall"
+        type = "mechanical.fixed"
+        [network]
+        connections = [["mass.P2", "spring.P1"], ["spring.P2", "wall.P1"]]
+        [record]
+        variables = ["mass.energy", "spring.energy"]
+    "#,
+        stop = 100.0 * period
+    ));
+    let em = rec.column_by_name("mass.energy").unwrap();
+    let es = rec.column_by_name("spring.energy").unwrap();
+    let total: Vec<f64> = em.iter().zip(&es).map(|(a, b)| a + b).collect();
+    let e0 = 0.5 * m * v0 * v0;
+    let err = max_rel_deviation(&total, e0);
+    // The spring really stores energy (it is not a trivially zero column).
+    let es_max = es.iter().cloned().fold(0.0, f64::max);
+    println!("mass_spring_fixed_energy_over_100_periods: max deviation {err:.2e}, spring peak {es_max} J");
+    assert!(
+        rel(es_max, e0) < 0.01,
+        "spring peak energy {es_max}, expected {e0}"
+    );
+    assert!(err < 0.01, "total energy deviates by {err}");
+}
+
+/// Mass dropped onto a hard stop under gravity: impact speed `sqrt(2gh)`, rebound speed `e·v`,
+/// energy lost `½m(1−e²)v²`, each within 1 %; exactly one impact.
+#[test]
+fn hard_stop_rebound_speed() {
+    let (m, g, h, e): (f64, f64, f64, f64) = (3.0, 9.81, 0.05, 0.5);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 0.15
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, g = {g_neg}, x0 = {h}, x_min = 0.0, e_min = {e} }}
+        [record]
+        variables = ["mass.x", "mass.v", "mass.n_impacts", "mass.v_impact", "mass.energy_loss", "mass.energy"]
+    "#,
+        g_neg = -g
+    ));
+    let v = rec.column_by_name("mass.v").unwrap();
+    let n = rec.column_by_name("mass.n_impacts").unwrap();
+    let v_impact = *rec.column_by_name("mass.v_impact").unwrap().last().unwrap();
+    let loss = *rec
+        .column_by_name("mass.energy_loss")
+        .unwrap()
+        .last()
+        .unwrap();
+    let energy = rec.column_by_name("mass.energy").unwrap();
+    let x = rec.column_by_name("mass.x").unwrap();
+    assert_eq!(*n.last().unwrap(), 1.0, "one impact expected");
+    let i = n.iter().position(|&k| k == 1.0).unwrap();
+    let expected_impact = (2.0 * g * h).sqrt();
+    let (err_impact, err_rebound) = (
+        rel(v_impact, expected_impact),
+        rel(v[i], e * expected_impact),
+    );
+    let err_loss = rel(loss, 0.5 * m * (1.0 - e * e) * expected_impact.powi(2));
+    // Energy audit: stored energy + impact loss is constant (no other loss here).
+    let err_audit = rel(energy.last().unwrap() + loss, energy[0]);
+    println!(
+        "hard_stop_rebound_speed: impact {v_impact} (err {err_impact:.2e}), rebound {} (err {err_rebound:.2e}), \
+         loss {loss} J (err {err_loss:.2e}), audit err {err_audit:.2e}",
+        v[i]
+    );
+    assert!(
+        err_impact < 0.01,
+        "impact speed {v_impact}, expected {expected_impact}"
+    );
+    assert!(
+        err_rebound < 0.01,
+        "rebound speed {}, expected {}",
+        v[i],
+        e * expected_impact
+    );
+    assert!(x[i] == 0.0, "position clamped to the stop, got {}", x[i]);
+    assert!(err_loss < 0.01, "energy loss {loss}");
+    assert!(err_audit < 1e-3, "energy audit off by {err_audit}");
+}
+
+/// Hard upper stop hit without gravity: rebound speed exactly `e·v`.
+#[test]
+fn hard_upper_stop_rebound_speed() {
+    let (v0, e) = (4.0, 0.3);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 2e-3
+        [[component]]
+        name = "spool"
+        type = "mechanical.mass"
+        parameters = {{ m = 0.15, v0 = {v0}, x_max = 5e-3, e_max = {e} }}
+        [record]
+        variables = ["spool.v", "spool.x", "spool.n_impacts", "spool.v_impact"]
+    "#
+    ));
+    let v_end = *rec.column_by_name("spool.v").unwrap().last().unwrap();
+    let x_max = rec
+        .column_by_name("spool.x")
+        .unwrap()
+        .iter()
+        .cloned()
+        .fold(f64::MIN, f64::max);
+    let err = rel(-v_end, e * v0);
+    println!("hard_upper_stop_rebound_speed: rebound {v_end} m/s, error {err:.2e}");
+    assert_eq!(
+        *rec.column_by_name("spool.n_impacts")
+            .unwrap()
+            .last()
+            .unwrap(),
+        1.0
+    );
+    assert!(
+        rel(
+            *rec.column_by_name("spool.v_impact")
+                .unwrap()
+                .last()
+                .unwrap(),
+            v0
+        ) < 1e-9
+    );
+    assert!(err < 0.01, "rebound {v_end}, expected {}", -e * v0);
+    assert!(x_max <= 5e-3, "position beyond the hard stop: {x_max}");
+}
+
+/// REF-200 spool resting on its soft lower stop (k = 5e7, b = 5e3, m = 0.15, Δt = 1e-6) under
+/// gravity: static deflection `m·g/k_stop` within 1 %.
+#[test]
+fn soft_stop_static_deflection() {
+    let (m, g, k) = (0.15, 9.81, 5e7);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 0.02
+        [[component]]
+        name = "spool"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, g = -9.81, B = 60.0, x0 = 1e-4, x_min = 0.0, x_max = 5e-3, k_stop_min = {k}, b_stop_min = 5e3, k_stop_max = {k}, b_stop_max = 5e3 }}
+        [record]
+        variables = ["spool.x", "spool.f_stop"]
+    "#
+    ));
+    let x = *rec.column_by_name("spool.x").unwrap().last().unwrap();
+    let f = *rec.column_by_name("spool.f_stop").unwrap().last().unwrap();
+    let expected = -m * g / k;
+    let err = rel(x, expected);
+    println!("soft_stop_static_deflection: x = {x:e} m, expected {expected:e} m, error {err:.2e}");
+    assert!(err < 0.01, "deflection {x}, expected {expected}");
+    assert!(rel(f, m * g) < 0.01, "stop force {f}, expected {}", m * g);
+}
+
+/// Undamped soft stop at REF-200 stiffness: elastic rebound (speed kept within 1 %) and maximum
+/// penetration `v·sqrt(m/k)` within 1 %, stable at Δt = 1e-6.
+#[test]
+fn soft_stop_elastic_rebound_and_penetration() {
+    let (m, k, v0): (f64, f64, f64) = (0.15, 5e7, 3.0);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 3e-3
+        [[component]]
+        name = "spool"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, v0 = {v0}, x0 = 4e-3, x_max = 5e-3, k_stop_max = {k} }}
+        [record]
+        variables = ["spool.x", "spool.v"]
+    "#
+    ));
+    let x = rec.column_by_name("spool.x").unwrap();
+    let v_end = *rec.column_by_name("spool.v").unwrap().last().unwrap();
+    let penetration = x.iter().cloned().fold(f64::MIN, f64::max) - 5e-3;
+    let expected = v0 * (m / k).sqrt();
+    let (err_pen, err_v) = (rel(penetration, expected), rel(-v_end, v0));
+    println!("soft_stop_elastic_rebound_and_penetration: penetration err {err_pen:.2e}, rebound err {err_v:.2e}");
+    assert!(
+        err_pen < 0.01,
+        "penetration {penetration}, expected {expected}"
+    );
+    assert!(err_v < 0.01, "rebound {v_end}, expected {}", -v0);
+}
+
+/// The mass refuses a start position outside its hard stops.
+#[test]
+fn mass_refuses_start_outside_hard_stops() {
+    let err = build_error(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 1e-3
+        [[component]]
+        name = "piston"
+        type = "mechanical.mass"
+        parameters = { x0 = -0.01, x_min = 0.0 }
+    "#,
+    );
+    assert!(
+        err.to_string().contains("outside the hard end stops"),
+        "{err}"
+    );
+}
