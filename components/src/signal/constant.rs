@@ -1,0 +1,45 @@
+//! `signal.constant` (S): a constant signal, `out = value` (Hopsan SignalConstant).
+
+use percussim_core::network::*;
+use percussim_core::registry::ComponentRegistration;
+
+/// Metadata.
+pub static INFO: ComponentInfo = ComponentInfo {
+    type_name: "signal.constant",
+    kind: ComponentKind::S,
+    description: "Constant signal: out = value (Hopsan SignalConstant).",
+    ports: &[PortSpec::signal_out("out", "the constant")],
+    params: &[ParamSpec::real(
+        "value",
+        "",
+        1.0,
+        -1e30,
+        1e30,
+        "output value",
+    )],
+    variables: &[],
+};
+
+inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    Ok(Box::new(Constant {
+        out: setup.signal_required("out")?,
+        value: setup.real("value")?,
+    }))
+}
+
+struct Constant {
+    out: SignalPort,
+    value: f64,
+}
+
+impl Component for Constant {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.step(ctx);
+        Ok(())
+    }
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        ctx.nodes[self.out] = self.value;
+    }
+}

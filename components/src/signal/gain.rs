@@ -1,0 +1,43 @@
+//! `signal.gain` (S): `out = k·in` (Hopsan SignalGain).
+
+use percussim_core::network::*;
+use percussim_core::registry::ComponentRegistration;
+
+/// Metadata.
+pub static INFO: ComponentInfo = ComponentInfo {
+    type_name: "signal.gain",
+    kind: ComponentKind::S,
+    description: "Gain: out = k·in (Hopsan SignalGain).",
+    ports: &[
+        PortSpec::signal_in("in", "input"),
+        PortSpec::signal_out("out", "k·in"),
+    ],
+    params: &[ParamSpec::real("k", "", 1.0, -1e30, 1e30, "gain")],
+    variables: &[],
+};
+
+inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    Ok(Box::new(Gain {
+        input: setup.signal_required("in")?,
+        out: setup.signal_required("out")?,
+        k: setup.real("k")?,
+    }))
+}
+
+struct Gain {
+    input: SignalPort,
+    out: SignalPort,
+    k: f64,
+}
+
+impl Component for Gain {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.step(ctx);
+        Ok(())
+    }
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        ctx.nodes[self.out] = self.k * ctx.nodes[self.input];
+    }
+}
