@@ -39,6 +39,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         p2: setup.hydraulic("P2")?,
         ks: turbulent_coefficient(setup.real("Cq")?, setup.real("A")?, setup.real("rho")?),
         p_cr: setup.real("p_cr")?,
+        q: 0.0,
     }))
 }
 
@@ -47,6 +48,8 @@ struct TurbulentOrifice {
     p2: HydraulicPort,
     ks: f64,
     p_cr: f64,
+    /// Flow of the previous step [m³/s], the Newton warm start.
+    q: f64,
 }
 
 impl Component for TurbulentOrifice {
@@ -55,8 +58,8 @@ impl Component for TurbulentOrifice {
         Ok(())
     }
     fn step(&mut self, ctx: &mut StepContext<'_>) {
-        let (ks, p_cr) = (self.ks, self.p_cr);
-        solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| turbulent_flow(ks, p_cr, c1, zc1, c2, zc2));
+        let (ks, p_cr, guess) = (self.ks, self.p_cr, self.q);
+        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess));
     }
     fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);

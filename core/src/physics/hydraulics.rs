@@ -29,12 +29,15 @@ fn smooth_sqrt_derivative(dp: f64, p_cr: f64) -> f64 {
 /// Flow from port 1 to port 2 of a sharp-edged orifice with flow coefficient `ks`
 /// (`q = Ks·Δp/(Δp²+p_cr²)^(1/4)`) between TLM ports `(c1, Zc1)` and `(c2, Zc2)`.
 ///
-/// Starts from the closed-form turbulent TLM solution
-/// `q = Ks·(sqrt(Δc + Zs²Ks²/4) − Ks·Zs/2)`, `Zs = Zc1+Zc2` (DOMAIN.md §2), then solves
-/// `Δp + Zs·Ks·g(Δp) = Δc` for `Δp` by safeguarded Newton (the left side is monotone, so the root
-/// is unique and lies between 0 and Δc).
+/// With `Δp = Δc − Zs·q`, `Zs = Zc1+Zc2`, the residual `f(q) = q − Ks·g(Δc − Zs·q)` is convex and
+/// increasing in `q` (g is concave for Δp > 0), so Newton converges monotonically from any point
+/// above the root, and lands above it from any point below. Without a warm start it starts from
+/// the smaller of two closed forms that bound the root from above: the turbulent TLM solution
+/// `q = Ks·(sqrt(Δc + Zs²Ks²/4) − Ks·Zs/2)` (DOMAIN.md §2; `g ≤ sqrt`) and the laminar one
+/// `q = Kl·Δc/(1 + Kl·Zs)`, `Kl = Ks/sqrt(p_cr)` (`g ≤ Δp/sqrt(p_cr)`). `guess` (the previous
+/// step's flow) warm-starts the iteration when it lies in `(0, Δc/Zs)`.
 #[inline]
-pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
+pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64, guess: f64) -> f64 {
     let dc = c1 - c2;
     if !dc.is_finite() || !zc1.is_finite() || !zc2.is_finite() {
         // Let a non-finite state reach the node, where the scheduler's check reports it.
@@ -50,29 +53,32 @@ pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) 
         return sign * ks * smooth_sqrt(dc, p_cr);
     }
     let kz = ks * zs;
-    // Closed-form turbulent solution as the first guess.
-    let q0 = ks * ((dc + 0.25 * kz * kz).sqrt() - 0.5 * kz);
-    let (mut lo, mut hi) = (0.0_f64, dc);
-    let mut dp = (dc - zs * q0).clamp(0.0, dc);
-    for _ in 0..50 {
-        let r = dp + kz * smooth_sqrt(dp, p_cr) - dc;
-        if r > 0.0 {
-            hi = dp;
-        } else {
-            lo = dp;
-        }
-        let step = r / (1.0 + kz * smooth_sqrt_derivative(dp, p_cr));
-        let mut next = dp - step;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - dp).abs() <= 1e-13 * (dc + p_cr) {
-            dp = next;
+    // Δp ≥ 0 bounds the root by Δc/Zs; Newton iterates stay in [0, Δc/Zs].
+    let q_max = dc / zs;
+    let g = sign * guess;
+    let mut q = if g > 0.0 && g < q_max {
+        g
+    } else {
+        let q_turbulent = ks * ((dc + 0.25 * kz * kz).sqrt() - 0.5 * kz);
+        let kl = ks / p_cr.sqrt();
+        q_turbulent.min(kl * dc / (1.0 + kl * zs))
+    };
+    for _ in 0..40 {
+        let dp = dc - zs * q;
+        let s = dp * dp + p_cr * p_cr;
+        let r = s.sqrt().sqrt();
+        let f = q - ks * dp / r;
+        // f'(q) = 1 + Ks·Zs·g'(Δp), g'(x) = (x²/2 + a²)/(x²+a²)^(5/4)
+        let df = 1.0 + kz * (0.5 * dp * dp + p_cr * p_cr) / (s * r);
+        let next = (q - f / df).clamp(0.0, q_max);
+        let step = (next - q).abs();
+        q = next;
+        // Quadratic convergence: after a step of 1e-8·q the error is of order 1e-16·q.
+        if step <= 1e-8 * q {
             break;
         }
-        dp = next;
     }
-    sign * (dc - dp) / zs
+    sign * q
 }
 
 /// Flow from port 1 to port 2 of a laminar restriction `q = Kc·Δp` (DOMAIN.md §2):
@@ -187,7 +193,7 @@ pub fn orifice_with_leakage_flow(ks: f64, p_cr: f64, kl: f64, c1: f64, zc1: f64,
         return laminar_flow(kl, c1, zc1, c2, zc2);
     }
     if kl == 0.0 {
-        return turbulent_flow(ks, p_cr, c1, zc1, c2, zc2);
+        return turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, 0.0);
     }
     solve_pressure_drop_law(c1 - c2, zc1 + zc2, |dp| {
         (ks * smooth_sqrt(dp, p_cr) + kl * dp, ks * smooth_sqrt_derivative(dp, p_cr) + kl)
@@ -208,7 +214,7 @@ mod tests {
     fn turbulent_flow_satisfies_the_orifice_law_and_port_equations() {
         let (ks, pcr) = (turbulent_coefficient(0.65, 1e-5, 870.0), 1e4);
         for &(c1, zc1, c2, zc2) in &[(150e5, 1e10, 3e5, 5e9), (1e5, 1e12, 2e5, 1e12), (2e6, 1e8, 1.99e6, 0.0), (5e5, 1e11, 5e5, 1e11)] {
-            let q = turbulent_flow(ks, pcr, c1, zc1, c2, zc2);
+            let q = turbulent_flow(ks, pcr, c1, zc1, c2, zc2, 0.0);
             let dp = (c1 - zc1 * q) - (c2 + zc2 * q);
             let law = ks * smooth_sqrt(dp, pcr);
             assert!((q - law).abs() <= 1e-9 * law.abs().max(1e-12), "q = {q}, law = {law}");
@@ -243,6 +249,6 @@ mod tests {
         let q = orifice_with_leakage_flow(0.0, pcr, kl, 1e7, 1e10, 1e5, 1e10);
         assert_eq!(q, laminar_flow(kl, 1e7, 1e10, 1e5, 1e10));
         let q = orifice_with_leakage_flow(ks, pcr, 0.0, 1e7, 1e10, 1e5, 1e10);
-        assert_eq!(q, turbulent_flow(ks, pcr, 1e7, 1e10, 1e5, 1e10));
+        assert_eq!(q, turbulent_flow(ks, pcr, 1e7, 1e10, 1e5, 1e10, 0.0));
     }
 }
