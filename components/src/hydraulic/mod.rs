@@ -1,9 +1,14 @@
 //! Hydraulic components (pressure / flow ports).
 
+pub mod accumulator;
+pub mod check_valve;
 pub mod flow_source;
 pub mod laminar_orifice;
 pub mod line;
+pub mod piston;
 pub mod pressure_source;
+pub mod relief_valve;
 pub mod tank;
 pub mod turbulent_orifice;
+pub mod variable_orifice;
 pub mod volume;

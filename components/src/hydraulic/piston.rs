@@ -1,0 +1,290 @@
+//! `hydraulic.piston` (C): a double-acting piston — two oil chambers and a mechanical port.
+//!
+//! Geometry (reference-hammer.md): the mechanical node position `x` is the position of the
+//! mass connected to `mech` (through the mass's port P2), and
+//!
+//! ```text
+//! V1 = V01 + A1·(stroke − x)      chamber 1 (P1), compressed by positive v
+//! V2 = V02 + A2·x                 chamber 2 (P2), expanded by positive v
+//! ```
+//!
+//! Each chamber is a multiport TLM volume (DOMAIN.md §2; as Hopsan HydraulicCylinderC) with
+//! one internal port for the displacement flow: `qi1 = A1·v`, `qi2 = −A2·v` (flow into the
+//! chamber), `Zc_k = (N_k + 1)·β·Δt/(2·V_k·(1 − α))` for `N_k` external ports, mean
+//! `p̄ = Σ(cᵢ + 2Zc·qᵢ)/(N + 1)` over all its ports, `cᵢ ← α·cᵢ + (1−α)·(2p̄ − cᵢ − 2Zc·qᵢ)`.
+//! The mechanical port sees the internal waves through the areas:
+//! `c3 = A1·ci1 − A2·ci2`, `Zc3 = A1²·Zc1 + A2²·Zc2` (DOMAIN.md §2), so the force on the mass
+//! `F = A1·p1 − A2·p2` is compressive positive (chamber 1 pushes against positive v).
+//!
+//! Volume floor (Hopsan): `V_k ≥ Vmin_k = β·Δt²·A_k²/(0.1·me)`, `me` the equivalent mass the
+//! mass writes into the mechanical node (parameter `m_e` when it writes none), so the oil
+//! stiffness `A²β/V` keeps `Zc3·Δt/me ≤ 0.1`, inside the explicit limit. Cavitation (Hopsan):
+//! when an external port of a chamber is at 0 Pa, that chamber acts on the mechanics with
+//! `max(ci, 0)` and `Zc = 0`. Unconnected P1/P2 leave a closed chamber.
+
+use percussim_core::network::*;
+use percussim_core::registry::ComponentRegistration;
+
+/// Hopsan's safety factor of the volume floor.
+const W_FAK: f64 = 0.1;
+
+const fn chamber_port(name: &'static str, description: &'static str) -> PortSpec {
+    PortSpec {
+        name,
+        domain: Domain::Hydraulic,
+        role: PortRole::Power,
+        required: false,
+        multi: true,
+        description,
+    }
+}
+
+/// Metadata.
+pub static INFO: ComponentInfo = ComponentInfo {
+    type_name: "hydraulic.piston",
+    kind: ComponentKind::C,
+    description:
+        "Double-acting piston: chambers V1 = V01 + A1(stroke − x), V2 = V02 + A2·x as multiport \
+                  TLM volumes with displacement flows A1·v, −A2·v; mech port c3 = A1·ci1 − A2·ci2, \
+                  Zc3 = A1²Zc1 + A2²Zc2; volume floor β·Δt²·A²/(0.1·me) (DOMAIN.md §2, Hopsan \
+                  HydraulicCylinderC).",
+    ports: &[
+        chamber_port(
+            "P1",
+            "chamber 1 (compressed by positive v), multiport; closed when unconnected",
+        ),
+        chamber_port(
+            "P2",
+            "chamber 2 (expanded by positive v), multiport; closed when unconnected",
+        ),
+        PortSpec::power(
+            "mech",
+            Domain::Mechanical,
+            "piston rod: connect the mass's P2 (x, v of the mass)",
+        ),
+    ],
+    params: &[
+        ParamSpec::real("A1", "m^2", 6.9e-4, 0.0, 10.0, "area of chamber 1"),
+        ParamSpec::real("A2", "m^2", 3.56e-4, 0.0, 10.0, "area of chamber 2"),
+        ParamSpec::real(
+            "V01",
+            "m^3",
+            40e-6,
+            0.0,
+            1e3,
+            "dead volume of chamber 1 (at x = stroke)",
+        ),
+        ParamSpec::real(
+            "V02",
+            "m^3",
+            40e-6,
+            0.0,
+            1e3,
+            "dead volume of chamber 2 (at x = 0)",
+        ),
+        ParamSpec::real(
+            "stroke",
+            "m",
+            0.11,
+            0.0,
+            1e3,
+            "stroke: x at which chamber 1 is at its dead volume",
+        ),
+        ParamSpec::real("beta", "Pa", 1.4e9, 1e3, 1e12, "effective bulk modulus"),
+        ParamSpec::real("alpha", "-", 0.1, 0.0, 0.99, "numerical damping factor"),
+        ParamSpec::real("p1_0", "Pa", 1e5, 0.0, 1e10, "start pressure of chamber 1"),
+        ParamSpec::real("p2_0", "Pa", 1e5, 0.0, 1e10, "start pressure of chamber 2"),
+        ParamSpec::real(
+            "m_e",
+            "kg",
+            1.0,
+            1e-12,
+            1e12,
+            "equivalent mass for the volume floor if the node gives none",
+        ),
+    ],
+    variables: &[
+        VariableSpec::new("p1", "Pa", "chamber 1 pressure"),
+        VariableSpec::new("p2", "Pa", "chamber 2 pressure"),
+        VariableSpec::new("V1", "m^3", "chamber 1 volume (after the floor)"),
+        VariableSpec::new("V2", "m^3", "chamber 2 volume (after the floor)"),
+        VariableSpec::new("x", "m", "piston position"),
+        VariableSpec::new(
+            "force",
+            "N",
+            "hydraulic force A1·p1 − A2·p2 (compressive on the mech port)",
+        ),
+        VariableSpec::new("energy", "J", "oil compression energy Σ p²·V/(2β)"),
+    ],
+};
+
+inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    let chamber = |port: &str, a: &str, v0: &str, p0: &str| -> Result<Chamber, String> {
+        let ports = setup.hydraulic_multi(port)?;
+        Ok(Chamber {
+            ports,
+            area: setup.real(a)?,
+            v_dead: setup.real(v0)?,
+            p_start: setup.real(p0)?,
+            ci: 0.0,
+            zc: 0.0,
+            p: 0.0,
+            v: 0.0,
+        })
+    };
+    Ok(Box::new(Piston {
+        ch: [
+            chamber("P1", "A1", "V01", "p1_0")?,
+            chamber("P2", "A2", "V02", "p2_0")?,
+        ],
+        mech: setup.mechanical("mech")?,
+        stroke: setup.real("stroke")?,
+        beta: setup.real("beta")?,
+        alpha: setup.real("alpha")?,
+        me_default: setup.real("m_e")?,
+        dt: setup.dt,
+        x: 0.0,
+    }))
+}
+
+struct Chamber {
+    ports: Vec<HydraulicPort>,
+    area: f64,
+    v_dead: f64,
+    p_start: f64,
+    /// Wave of the internal (displacement) port.
+    ci: f64,
+    zc: f64,
+    /// Mean pressure p̄.
+    p: f64,
+    /// Volume used this step.
+    v: f64,
+}
+
+impl Chamber {
+    /// Volume after the floor, and its impedance.
+    #[inline]
+    fn volume(&mut self, raw: f64, beta: f64, dt: f64, alpha: f64, me: f64) -> f64 {
+        let v_min = beta * dt * dt * self.area * self.area / (W_FAK * me);
+        self.v = raw.max(v_min).max(1e-300);
+        self.zc = (self.ports.len() as f64 + 1.0) * beta * dt / (2.0 * self.v * (1.0 - alpha));
+        self.zc
+    }
+
+    /// One multiport-volume step with internal flow `qi`; returns the wave and impedance the
+    /// mechanics sees (cavitation rule applied).
+    #[inline]
+    fn step(&mut self, nodes: &mut Nodes, qi: f64, alpha: f64) -> (f64, f64) {
+        let zc = self.zc;
+        let mut sum = self.ci + 2.0 * zc * qi;
+        let mut cavitating = false;
+        for &port in &self.ports {
+            let n = &nodes[port];
+            sum += n.c + 2.0 * zc * n.q;
+            cavitating |= n.p <= 0.0;
+        }
+        let p_bar = sum / (self.ports.len() as f64 + 1.0);
+        self.p = p_bar;
+        self.ci = alpha * self.ci + (1.0 - alpha) * (2.0 * p_bar - self.ci - 2.0 * zc * qi);
+        for &port in &self.ports {
+            let n = &mut nodes[port];
+            n.c = alpha * n.c + (1.0 - alpha) * (2.0 * p_bar - n.c - 2.0 * zc * n.q);
+            n.zc = zc;
+        }
+        if cavitating {
+            (self.ci.max(0.0), 0.0)
+        } else {
+            (self.ci, zc)
+        }
+    }
+}
+
+struct Piston {
+    ch: [Chamber; 2],
+    mech: MechanicalPort,
+    stroke: f64,
+    beta: f64,
+    alpha: f64,
+    me_default: f64,
+    dt: f64,
+    x: f64,
+}
+
+impl Piston {
+    fn raw_volumes(&self, x: f64) -> [f64; 2] {
+        [
+            self.ch[0].v_dead + self.ch[0].area * (self.stroke - x),
+            self.ch[1].v_dead + self.ch[1].area * x,
+        ]
+    }
+    fn equivalent_mass(&self, nodes: &Nodes) -> f64 {
+        let me = nodes[self.mech].me;
+        if me > 0.0 {
+            me
+        } else {
+            self.me_default
+        }
+    }
+}
+
+impl Component for Piston {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        let nodes = &mut *ctx.nodes;
+        self.x = nodes[self.mech].x;
+        let me = self.equivalent_mass(nodes);
+        let raw = self.raw_volumes(self.x);
+        let (beta, dt, alpha) = (self.beta, self.dt, self.alpha);
+        for (k, ch) in self.ch.iter_mut().enumerate() {
+            ch.volume(raw[k], beta, dt, alpha, me);
+            ch.ci = ch.p_start;
+            ch.p = ch.p_start;
+            for &port in &ch.ports {
+                let n = &mut nodes[port];
+                n.c = ch.p_start;
+                n.zc = ch.zc;
+                n.p = ch.p_start;
+                n.q = 0.0;
+            }
+        }
+        let [c1, c2] = &self.ch;
+        let m = &mut nodes[self.mech];
+        m.c = c1.area * c1.ci - c2.area * c2.ci;
+        m.zc = c1.area * c1.area * c1.zc + c2.area * c2.area * c2.zc;
+        Ok(())
+    }
+
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        let nodes = &mut *ctx.nodes;
+        let (x, v) = (nodes[self.mech].x, nodes[self.mech].v);
+        self.x = x;
+        let me = self.equivalent_mass(nodes);
+        let raw = self.raw_volumes(x);
+        let (beta, dt, alpha) = (self.beta, self.dt, self.alpha);
+        // Displacement flows into the chambers: positive v compresses chamber 1.
+        let qi = [self.ch[0].area * v, -self.ch[1].area * v];
+        let mut waves = [(0.0, 0.0); 2];
+        for (k, ch) in self.ch.iter_mut().enumerate() {
+            ch.volume(raw[k], beta, dt, alpha, me);
+            waves[k] = ch.step(nodes, qi[k], alpha);
+        }
+        let (a1, a2) = (self.ch[0].area, self.ch[1].area);
+        let m = &mut nodes[self.mech];
+        m.c = a1 * waves[0].0 - a2 * waves[1].0;
+        m.zc = a1 * a1 * waves[0].1 + a2 * a2 * waves[1].1;
+    }
+
+    fn variable(&self, index: usize, _nodes: &Nodes) -> f64 {
+        let [c1, c2] = &self.ch;
+        match index {
+            0 => c1.p,
+            1 => c2.p,
+            2 => c1.v,
+            3 => c2.v,
+            4 => self.x,
+            5 => c1.area * c1.p - c2.area * c2.p,
+            _ => (c1.p * c1.p * c1.v + c2.p * c2.p * c2.v) / (2.0 * self.beta),
+        }
+    }
+}
