@@ -340,3 +340,264 @@ fn mass_refuses_start_outside_hard_stops() {
         "{err}"
     );
 }
+
+/// Sensors read what the mass writes: the position sensor on P2 reads `x`, the velocity sensor on
+/// P1 reads `−v`, both one step late (signal blocks run before the Q side); the mass's own signal
+/// outputs carry x, v, a of the same step.
+#[test]
+fn sensors_read_what_the_mass_writes() {
+    let rec = run(r#"
+        [simulation]
+        time_step_s = 1e-4
+        stop_time_s = 0.05
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = { m = 0.5, k = 2e3, x0 = 0.01, v0 = 0.3 }
+        [[component]]
+        name = "pos"
+        type = "mechanical.position_sensor"
+        [[component]]
+        name = "vel"
+        type = "mechanical.velocity_sensor"
+        [network]
+        connections = [["pos.P1", "mass.P2"], ["vel.P1", "mass.P1"]]
+        [record]
+        variables = ["mass.x", "mass.v", "mass.a", "pos.out", "vel.out", "mass.x_out", "mass.v_out", "mass.a_out"]
+    "#);
+    let col = |n: &str| rec.column_by_name(n).unwrap();
+    let (x, v, a) = (col("mass.x"), col("mass.v"), col("mass.a"));
+    let (pos, vel) = (col("pos.out"), col("vel.out"));
+    assert_eq!(x[0], 0.01);
+    assert_eq!(v[0], 0.3);
+    // The motion is not trivial: x changes sign.
+    assert!(x.iter().any(|&x| x < -0.005), "the mass oscillates");
+    for n in 1..x.len() {
+        assert_eq!(pos[n], x[n - 1], "position sensor at row {n}");
+        assert_eq!(vel[n], -v[n - 1], "velocity sensor at row {n}");
+    }
+    assert_eq!(col("mass.x_out"), x);
+    assert_eq!(col("mass.v_out"), v);
+    assert_eq!(col("mass.a_out"), a);
+    // a = −k·x/m at every step (no other force).
+    let err = x
+        .iter()
+        .zip(&a)
+        .map(|(x, a)| (a + 2e3 * x / 0.5).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 1e-9, "a = −kx/m off by {err}");
+}
+
+/// Force source on a free mass (F from a signal step): `v = F·t/m`, `x = x0 + F·t²/(2m)`,
+/// delivered power `F·v`.
+#[test]
+fn force_source_accelerates_free_mass() {
+    let (f, m) = (6.0, 1.5);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-4
+        stop_time_s = 0.2
+        [[component]]
+        name = "force"
+        type = "signal.step"
+        parameters = {{ y_before = 0.0, y_after = {f}, t_step = 0.0 }}
+        [[component]]
+        name = "src"
+        type = "mechanical.force_source"
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, x0 = 0.1 }}
+        [network]
+        connections = [["force.out", "src.F_in"], ["src.P1", "mass.P1"]]
+        [record]
+        variables = ["mass.x", "mass.v", "src.power"]
+    "#
+    ));
+    let t = rec.column(0);
+    let n = t.len() - 1;
+    let (x, v) = (
+        rec.column_by_name("mass.x").unwrap(),
+        rec.column_by_name("mass.v").unwrap(),
+    );
+    let p = rec.column_by_name("src.power").unwrap();
+    let (ev, ex, ep) = (
+        rel(v[n], f * t[n] / m),
+        rel(x[n], 0.1 + f * t[n] * t[n] / (2.0 * m)),
+        rel(p[n], f * f * t[n] / m),
+    );
+    println!(
+        "force_source_accelerates_free_mass: v err {ev:.2e}, x err {ex:.2e}, power err {ep:.2e}"
+    );
+    assert!(
+        ev < 1e-9 && ex < 1e-9 && ep < 1e-9,
+        "v {ev}, x {ex}, power {ep}"
+    );
+}
+
+/// Mass on its own spring, tied to a wall through stiff springs and a damper: decay rate
+/// `B/(2m)` and damped frequency `ω·sqrt(1 − ζ²)` within 1 %; energy audit (mass + springs +
+/// ∫ damper power_loss) within 1 %.
+#[test]
+fn mass_damper_decay_and_energy_audit() {
+    let (m, k, b, v0): (f64, f64, f64, f64) = (1.0, 1e4, 20.0, 1.0);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 0.4
+        [[component]]
+        name = "mass"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, k = {k}, v0 = {v0} }}
+        [[component]]
+        name = "s1"
+        type = "mechanical.spring"
+        parameters = {{ k = 1e7 }}
+        [[component]]
+        name = "damper"
+        type = "mechanical.damper"
+        parameters = {{ B = {b} }}
+        [[component]]
+        name = "s2"
+        type = "mechanical.spring"
+        parameters = {{ k = 1e7 }}
+        [[component]]
+        name = "wall"
+        type = "mechanical.fixed"
+        [network]
+        connections = [["mass.P2", "s1.P1"], ["s1.P2", "damper.P1"], ["damper.P2", "s2.P1"], ["s2.P2", "wall.P1"]]
+        [record]
+        variables = ["mass.x", "mass.energy", "s1.energy", "s2.energy", "damper.power_loss"]
+    "#
+    ));
+    let t = rec.column(0);
+    let col = |n: &str| rec.column_by_name(n).unwrap();
+    let x = col("mass.x");
+    // One peak per period: the maximum between successive upward zero crossings (robust to the
+    // ~1e-9 m ripple of the stiff-spring sub-network).
+    let z = upward_zero_crossings(&t, &x);
+    let peaks: Vec<(f64, f64)> = z
+        .windows(2)
+        .map(|w| {
+            let (i0, i1) = (
+                t.partition_point(|&ti| ti < w[0]),
+                t.partition_point(|&ti| ti < w[1]),
+            );
+            let i = (i0..i1).max_by(|&a, &b| x[a].total_cmp(&x[b])).unwrap();
+            (t[i], x[i])
+        })
+        .collect();
+    assert!(peaks.len() >= 5, "{} peaks", peaks.len());
+    let (p0, p4) = (peaks[0], peaks[4]);
+    let sigma = (p0.1 / p4.1).ln() / (p4.0 - p0.0);
+    let omega_d = 2.0 * PI * 4.0 / (p4.0 - p0.0);
+    let zeta = b / (2.0 * (k * m).sqrt());
+    let (err_sigma, err_omega) = (
+        rel(sigma, b / (2.0 * m)),
+        rel(omega_d, (k / m).sqrt() * (1.0 - zeta * zeta).sqrt()),
+    );
+    // Energy audit.
+    let (em, e1, e2, pl) = (
+        col("mass.energy"),
+        col("s1.energy"),
+        col("s2.energy"),
+        col("damper.power_loss"),
+    );
+    let e0 = 0.5 * m * v0 * v0;
+    let mut dissipated = 0.0;
+    let mut worst = 0.0_f64;
+    for i in 1..t.len() {
+        dissipated += 0.5 * (pl[i] + pl[i - 1]) * (t[i] - t[i - 1]);
+        worst = worst.max(((em[i] + e1[i] + e2[i] + dissipated) - e0).abs() / e0);
+    }
+    println!(
+        "mass_damper_decay_and_energy_audit: decay rate err {err_sigma:.2e}, damped frequency err {err_omega:.2e}, \
+         energy audit err {worst:.2e}, dissipated {dissipated:.4} J of {e0} J"
+    );
+    assert!(
+        err_sigma < 0.01,
+        "decay rate {sigma}, expected {}",
+        b / (2.0 * m)
+    );
+    assert!(err_omega < 0.01, "damped frequency {omega_d}");
+    assert!(
+        dissipated > 0.9 * e0,
+        "most of the energy is dissipated: {dissipated}"
+    );
+    assert!(worst < 0.01, "energy audit off by {worst}");
+}
+
+/// Force source pushing through a damper into a spring on a wall: the spring carries F, the
+/// source end creeps at F/B, and the source's power equals the damper's loss. (A lossless one-step
+/// spring between an ideal force and a wall rings for ever at a period of four steps, a TLM
+/// artefact; α = 0.5 damps it out so the steady state can be checked.)
+#[test]
+fn damper_creep_under_constant_force() {
+    let (f, b, k) = (50.0, 200.0, 1e5);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 0.05
+        [[component]]
+        name = "src"
+        type = "mechanical.force_source"
+        parameters = {{ F = {f} }}
+        [[component]]
+        name = "damper"
+        type = "mechanical.damper"
+        parameters = {{ B = {b} }}
+        [[component]]
+        name = "spring"
+        type = "mechanical.spring"
+        parameters = {{ k = {k}, alpha = 0.5 }}
+        [[component]]
+        name = "wall"
+        type = "mechanical.fixed"
+        [network]
+        connections = [["src.P1", "damper.P1"], ["damper.P2", "spring.P1"], ["spring.P2", "wall.P1"]]
+        [record]
+        variables = ["damper.P1.v", "damper.P1.x", "damper.P2.x", "spring.f", "src.power", "damper.power_loss", "wall.f"]
+    "#
+    ));
+    let last = |n: &str| *rec.column_by_name(n).unwrap().last().unwrap();
+    let t_end = *rec.column(0).last().unwrap();
+    let (v1, x1, x2) = (
+        last("damper.P1.v"),
+        last("damper.P1.x"),
+        last("damper.P2.x"),
+    );
+    let err_v = rel(-v1, f / b);
+    // The damper's length changes by ∫(v1 + v2) = −F/B·t.
+    let err_x = rel(-(x1 + x2), f / b * t_end);
+    println!("damper_creep_under_constant_force: creep speed err {err_v:.2e}, shortening err {err_x:.2e}");
+    assert!(err_v < 1e-9, "creep speed {v1}, expected {}", -f / b);
+    assert!(
+        err_x < 1e-9,
+        "damper shortening {}, expected {}",
+        -(x1 + x2),
+        f / b * t_end
+    );
+    assert!(
+        rel(last("spring.f"), f) < 1e-9,
+        "spring force {}",
+        last("spring.f")
+    );
+    assert!(
+        rel(last("wall.f"), f) < 1e-9,
+        "wall reaction {}",
+        last("wall.f")
+    );
+    assert!(
+        rel(last("src.power"), f * f / b) < 1e-9,
+        "source power {}",
+        last("src.power")
+    );
+    assert!(
+        rel(last("damper.power_loss"), f * f / b) < 1e-9,
+        "damper loss {}",
+        last("damper.power_loss")
+    );
+}
