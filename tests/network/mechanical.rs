@@ -601,3 +601,101 @@ fn damper_creep_under_constant_force() {
         last("damper.power_loss")
     );
 }
+
+/// REF-200 piston upper cushion (m = 10 kg, k = 2e7 N/m, b = 2e4 N·s/m beyond x_geo = 0.110 m,
+/// Δt = 1e-6), entered at 5 m/s without other forces: the damped half-cycle gives the exit speed
+/// `v0·exp(−π·ζ/sqrt(1 − ζ²))` and the time inside `π/ω_d`, each within 1 %.
+#[test]
+fn soft_stop_damped_cushion_exit_speed() {
+    let (m, k, b, v0): (f64, f64, f64, f64) = (10.0, 2e7, 2e4, 5.0);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 8e-3
+        [[component]]
+        name = "piston"
+        type = "mechanical.mass"
+        parameters = {{ m = {m}, v0 = {v0}, x0 = 0.1, x_min = 0.0, e_min = 0.1, x_max = 0.110, k_stop_max = {k}, b_stop_max = {b} }}
+        [record]
+        variables = ["piston.x", "piston.v", "piston.energy", "piston.power_loss"]
+    "#
+    ));
+    let (t, x) = (rec.column(0), rec.column_by_name("piston.x").unwrap());
+    let v = rec.column_by_name("piston.v").unwrap();
+    let inside: Vec<usize> = (0..x.len()).filter(|&i| x[i] > 0.110).collect();
+    let (first, last) = (inside[0], *inside.last().unwrap());
+    assert!(last + 1 < x.len(), "the piston leaves the cushion");
+    let zeta = b / (2.0 * (k * m).sqrt());
+    let omega_d = (k / m).sqrt() * (1.0 - zeta * zeta).sqrt();
+    let expected_exit = v0 * (-PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+    let exit = -v[last + 1];
+    let time_inside = t[last + 1] - t[first];
+    let (err_v, err_t) = (rel(exit, expected_exit), rel(time_inside, PI / omega_d));
+    // Energy audit: kinetic energy lost = ∫ power_loss dt.
+    let (e, pl) = (
+        rec.column_by_name("piston.energy").unwrap(),
+        rec.column_by_name("piston.power_loss").unwrap(),
+    );
+    let dissipated: f64 = (1..t.len())
+        .map(|i| 0.5 * (pl[i] + pl[i - 1]) * (t[i] - t[i - 1]))
+        .sum();
+    let n = last + 1;
+    let err_audit = rel(e[0] - e[n], dissipated);
+    println!(
+        "soft_stop_damped_cushion_exit_speed: exit {exit} m/s (err {err_v:.2e}), time inside err {err_t:.2e}, \
+         audit err {err_audit:.2e}"
+    );
+    assert!(err_v < 0.01, "exit speed {exit}, expected {expected_exit}");
+    assert!(
+        err_t < 0.01,
+        "time inside {time_inside}, expected {}",
+        PI / omega_d
+    );
+    assert!(
+        err_audit < 0.01,
+        "energy lost {} vs dissipated {dissipated}",
+        e[0] - e[n]
+    );
+}
+
+/// Bouncing under gravity on a hard stop with e = 0.5 and v_contact = 0.3 m/s: impacts at
+/// sqrt(2gh) ≈ 0.99 and 0.495 m/s count, the third arrival (0.2475 m/s) is resting contact; the
+/// mass then rests on the stop, and stored energy + energy_loss equals the start energy.
+#[test]
+fn hard_stop_bounces_come_to_rest() {
+    let (g, h, e): (f64, f64, f64) = (9.81, 0.05, 0.5);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 0.4
+        [[component]]
+        name = "ball"
+        type = "mechanical.mass"
+        parameters = {{ m = 2.0, g = {g_neg}, x0 = {h}, x_min = 0.0, e_min = {e}, v_contact = 0.3 }}
+        [record]
+        variables = ["ball.x", "ball.v", "ball.a", "ball.n_impacts", "ball.t_impact", "ball.energy", "ball.energy_loss"]
+    "#,
+        g_neg = -g
+    ));
+    let last = |n: &str| *rec.column_by_name(n).unwrap().last().unwrap();
+    let e0 = rec.column_by_name("ball.energy").unwrap()[0];
+    let t1 = (2.0 * h / g).sqrt();
+    let t2 = t1 + 2.0 * e * (2.0 * g * h).sqrt() / g;
+    let err_t2 = rel(last("ball.t_impact"), t2);
+    let err_audit = rel(last("ball.energy") + last("ball.energy_loss"), e0);
+    println!("hard_stop_bounces_come_to_rest: second impact time err {err_t2:.2e}, audit err {err_audit:.2e}");
+    assert_eq!(last("ball.n_impacts"), 2.0);
+    assert!(
+        err_t2 < 0.01,
+        "second impact at {}, expected {t2}",
+        last("ball.t_impact")
+    );
+    assert_eq!(
+        (last("ball.x"), last("ball.v"), last("ball.a")),
+        (0.0, 0.0, 0.0),
+        "at rest on the stop"
+    );
+    assert!(err_audit < 1e-6, "energy audit off by {err_audit}");
+}

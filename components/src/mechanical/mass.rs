@@ -23,9 +23,10 @@
 //!   the step on the limit);
 //! - hard (`k_stop_* = 0`): on crossing, `x` is clamped to the limit and `v → −e·v`. The kinetic
 //!   energy lost, `½·m·(1 − e²)·v²` (plus the potential of the tiny position correction), is added
-//!   to the cumulative `energy_loss`. An arrival slower than `|a|·Δt` (what the present force gives
-//!   in one step) is resting contact, not an impact: the mass stays on the limit at rest and no
-//!   impact is counted (this ends the Zeno sequence of ever smaller bounces).
+//!   to the cumulative `energy_loss`. An arrival slower than `max(|a|·Δt, v_contact)` (`|a|·Δt` is
+//!   what the present force gives in one step) is resting contact, not an impact: the mass stays on
+//!   the limit at rest and no impact is counted (this ends the Zeno sequence of ever smaller
+//!   bounces).
 //!
 //! Energy audit: `energy` = ½·m·v² − m·g·x + ½·k·x² + ½·k_stop·δ² (δ: soft-stop penetration);
 //! `power_loss` = B·v² + b_stop·v² (viscous friction and soft-stop damping, instantaneous);
@@ -64,6 +65,14 @@ pub static INFO: ComponentInfo = ComponentInfo {
         ParamSpec::real("k_stop_max", "N/m", 0.0, 0.0, 1e15, "stiffness of a soft upper stop (0: hard stop)"),
         ParamSpec::real("b_stop_min", "N s/m", 0.0, 0.0, 1e12, "damping of a soft lower stop"),
         ParamSpec::real("b_stop_max", "N s/m", 0.0, 0.0, 1e12, "damping of a soft upper stop"),
+        ParamSpec::real(
+            "v_contact",
+            "m/s",
+            0.0,
+            0.0,
+            1e6,
+            "hard-stop arrivals slower than this (or than |a|·Δt) are resting contact, not impacts",
+        ),
     ],
     variables: &[
         VariableSpec::new("x", "m", "position"),
@@ -74,7 +83,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
         VariableSpec::new("energy_loss", "J", "cumulative energy lost in hard-stop impacts and contact"),
         VariableSpec::new("n_impacts", "-", "number of hard-stop impacts so far"),
         VariableSpec::new("v_impact", "m/s", "speed just before the last hard-stop impact"),
-        VariableSpec::new("t_impact", "s", "time of the last hard-stop impact (NaN before the first)"),
+        VariableSpec::new("t_impact", "s", "time of the last hard-stop impact (0 before the first)"),
         VariableSpec::new("f_stop", "N", "soft end-stop force on the mass along +x"),
     ],
 };
@@ -155,7 +164,8 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         energy_loss: 0.0,
         n_impacts: 0,
         v_impact: 0.0,
-        t_impact: f64::NAN,
+        t_impact: 0.0,
+        v_contact: setup.real("v_contact")?,
     }))
 }
 
@@ -182,6 +192,7 @@ struct Mass {
     n_impacts: u64,
     v_impact: f64,
     t_impact: f64,
+    v_contact: f64,
 }
 
 impl Mass {
@@ -302,7 +313,7 @@ impl Mass {
     /// `toward` is the sign of a velocity into the stop.
     fn hard_stop(&mut self, s: State, stop: Stop, toward: f64, time: f64, u: f64, bt: f64) {
         let into = s.v * toward;
-        if into <= self.h * s.a.abs() {
+        if into <= (self.h * s.a.abs()).max(self.v_contact) {
             // Resting contact (or leaving): stay on the limit at rest. The energy the step would
             // have changed is taken out by the stop, counted from the state before the step.
             self.energy_loss += self.energy_at(self.x, self.v) - self.energy_at(stop.lim, 0.0);
@@ -354,7 +365,7 @@ impl Component for Mass {
         self.energy_loss = 0.0;
         self.n_impacts = 0;
         self.v_impact = 0.0;
-        self.t_impact = f64::NAN;
+        self.t_impact = 0.0;
         let (u, bt) = self.inputs(ctx.nodes);
         self.a = self.acceleration(self.region(self.x), u, bt, self.x, self.v);
         self.write(ctx.nodes);
