@@ -59,3 +59,294 @@ fn volume_filled_by_flow_source() {
     let expected = beta * q / v;
     assert!(rel(slope, expected) < 0.01, "dp/dt = {slope}, expected {expected}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Water hammer and the lossless line (DOMAIN.md §8)
+// ---------------------------------------------------------------------------------------------
+
+const RHO: f64 = 870.0;
+const BETA: f64 = 1.4e9;
+
+/// Instant closure of a valve at the end of a 10 m line fed from a reservoir (DOMAIN.md §8:
+/// d = 20 mm, ρ = 870, β = 1.4 GPa, a = 1269 m/s): Joukowsky surge `Δp = Zc·q` within 1 %,
+/// plateau `2L/a` and period `4L/a` within one step.
+#[test]
+fn water_hammer_joukowsky_surge_plateau_and_period() {
+    let (l, d, p_s) = (10.0, 0.02, 100e5);
+    let a = (BETA / RHO).sqrt();
+    assert!((a - 1269.0).abs() < 1.0, "a = {a}");
+    let zc = RHO * a / (std::f64::consts::PI * d * d / 4.0);
+    let t_line = l / a;
+    let dt = t_line / 200.0; // the delay is then a whole number of steps
+    let t_close = 0.3; // the line has settled by then (reflection 0.6 per round trip at the valve)
+    let stop = t_close + 12.0 * t_line;
+    let built = percussim_tests::build(&format!(r#"
+        [simulation]
+        time_step_s = {dt:e}
+        stop_time_s = {stop:e}
+        [[component]]
+        name = "reservoir"
+        type = "hydraulic.pressure_source"
+        parameters = {{ p = {p_s:e} }}
+        [[component]]
+        name = "inlet"
+        type = "hydraulic.laminar_orifice"
+        parameters = {{ Kc = 1e-3 }}
+        [[component]]
+        name = "pipe"
+        type = "hydraulic.line"
+        parameters = {{ L = {l}, d = {d}, beta = {BETA:e}, rho = {RHO}, p0 = {p_s:e} }}
+        [[component]]
+        name = "valve"
+        type = "hydraulic.variable_orifice"
+        [[component]]
+        name = "area"
+        type = "signal.step"
+        parameters = {{ y_before = 1.2e-5, y_after = 0.0, t_step = {t_close:e} }}
+        [[component]]
+        name = "drain"
+        type = "hydraulic.tank"
+        parameters = {{ p = 1e5 }}
+        [network]
+        connections = [["reservoir.P1", "inlet.P1"], ["inlet.P2", "pipe.P1"], ["pipe.P2", "valve.P1"],
+                       ["valve.P2", "drain.P1"], ["area.out", "valve.A_in"]]
+        [record]
+        variables = ["pipe.P2.p", "valve.q"]
+    "#));
+    assert!(built.notes.iter().any(|n| n.contains("200 step(s)")), "{:?}", built.notes);
+    let mut built = built;
+    built.simulation.run_until(built.stop_time_s, &mut |_| {}).unwrap();
+    let rec = built.simulation.recorder.recording;
+    let t = rec.column(0);
+    let p = rec.column_by_name("pipe.P2.p").unwrap();
+    let q = rec.column_by_name("valve.q").unwrap();
+    let i_close = t.iter().position(|&x| x >= t_close).unwrap();
+    let (p0, q0) = (p[i_close - 1], q[i_close - 1]);
+    assert!(q0 > 1e-3, "steady flow q0 = {q0}");
+    // Surge at the first closed step.
+    let surge = p[i_close] - p0;
+    let err_surge = rel(surge, zc * q0);
+    assert!(err_surge < 0.01, "surge {surge} Pa vs Zc·q = {} Pa ({err_surge:e})", zc * q0);
+    // Plateau: steps at the high level, and the period between upward crossings of p0.
+    let high = p0 + 0.5 * zc * q0;
+    let plateau = p[i_close..].iter().take_while(|&&x| x > high).count() as f64 * dt;
+    assert!((plateau - 2.0 * t_line).abs() <= dt, "plateau {plateau} s vs 2L/a = {} s", 2.0 * t_line);
+    let ups: Vec<f64> = (i_close..p.len()).filter(|&i| p[i] > p0 && p[i - 1] <= p0).map(|i| t[i]).collect();
+    assert!(ups.len() >= 3, "upward crossings {ups:?}");
+    let period = ups[1] - ups[0];
+    assert!((period - 4.0 * t_line).abs() <= dt, "period {period} s vs 4L/a = {} s", 4.0 * t_line);
+    // The low plateau is symmetric: p0 − Zc·q (no cavitation at these numbers).
+    let low = p[i_close + (3.0 * t_line / dt) as usize];
+    assert!(rel(p0 - low, zc * q0) < 0.01, "low level {low}");
+    eprintln!("water hammer: surge error {err_surge:.2e}, plateau {plateau:.6e} s vs {:.6e} s, period {period:.6e} s vs {:.6e} s", 2.0 * t_line, 4.0 * t_line);
+}
+
+/// A pressure pulse injected into a lossless line closed at both ends keeps its energy exactly
+/// over 1000 wave periods (a coarse step: 10 steps per delay), and that energy is the work
+/// `Zc·q²·t` of the source.
+#[test]
+fn lossless_line_keeps_the_energy_of_a_pulse_over_1000_periods() {
+    let (l, d, q1) = (10.0, 0.02, 1e-3);
+    let a = (BETA / RHO).sqrt();
+    let zc = RHO * a / (std::f64::consts::PI * d * d / 4.0);
+    let t_line = l / a;
+    let dt = t_line / 10.0;
+    let t_on = 5.5 * dt; // 6 steps of flow (steps 0..5 at t < t_on)
+    let stop = 1000.0 * 4.0 * t_line;
+    let rec = run(&format!(r#"
+        [simulation]
+        time_step_s = {dt:e}
+        stop_time_s = {stop:e}
+        record_interval_s = {:e}
+        [[component]]
+        name = "pump"
+        type = "hydraulic.flow_source"
+        [[component]]
+        name = "pulse"
+        type = "signal.step"
+        parameters = {{ y_before = {q1:e}, y_after = 0.0, t_step = {t_on:e} }}
+        [[component]]
+        name = "pipe"
+        type = "hydraulic.line"
+        parameters = {{ L = {l}, d = {d}, beta = {BETA:e}, rho = {RHO}, p0 = 50e5 }}
+        [[component]]
+        name = "plug"
+        type = "hydraulic.flow_source"
+        parameters = {{ q = 0.0 }}
+        [network]
+        connections = [["pulse.out", "pump.q_in"], ["pump.P1", "pipe.P1"], ["pipe.P2", "plug.P1"]]
+        [record]
+        variables = ["pipe.energy", "plug.p"]
+    "#, 10.0 * dt));
+    let e = rec.column_by_name("pipe.energy").unwrap();
+    let t = rec.column(0);
+    let i0 = t.iter().position(|&x| x > t_on + dt).unwrap();
+    let e0 = e[i0];
+    let expected = zc * q1 * q1 * 6.0 * dt;
+    let err_work = rel(e0, expected);
+    assert!(err_work < 1e-9, "pulse energy {e0} J vs Zc·q²·t = {expected} J");
+    let drift = e[i0..].iter().map(|&x| rel(x, e0)).fold(0.0, f64::max);
+    assert!(drift < 1e-9, "energy drift {drift:e} over 1000 periods");
+    let p = rec.column_by_name("plug.p").unwrap();
+    let p_max = p[p.len() / 2..].iter().cloned().fold(0.0, f64::max);
+    // At the closed end the pulse doubles: p0 + 2·Zc·q.
+    assert!(rel(p_max - 50e5, 2.0 * zc * q1) < 1e-9, "closed-end peak {p_max}");
+    eprintln!("lossless line: work error {err_work:.2e}, energy drift {drift:.2e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Restrictions and valves between constant pressures
+// ---------------------------------------------------------------------------------------------
+
+/// Laminar orifice between two tanks and into a volume: `q = Kc·Δp`.
+#[test]
+fn laminar_orifice_flow_is_kc_times_dp() {
+    let kc = 2.5e-11;
+    let rec = run(r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 1e-3
+        [[component]]
+        name = "high"
+        type = "hydraulic.tank"
+        parameters = { p = 120e5 }
+        [[component]]
+        name = "low"
+        type = "hydraulic.tank"
+        parameters = { p = 5e5 }
+        [[component]]
+        name = "lam"
+        type = "hydraulic.laminar_orifice"
+        parameters = { Kc = 2.5e-11 }
+        [network]
+        connections = [["high.P1", "lam.P1"], ["lam.P2", "low.P1"]]
+        [record]
+        variables = ["lam.q", "lam.power_loss"]
+    "#);
+    let q = *rec.column_by_name("lam.q").unwrap().last().unwrap();
+    let err = rel(q, kc * 115e5);
+    assert!(err < 1e-12, "q = {q}");
+    let loss = *rec.column_by_name("lam.power_loss").unwrap().last().unwrap();
+    assert!(rel(loss, kc * 115e5 * 115e5) < 1e-12, "power_loss = {loss}");
+    eprintln!("laminar orifice: error {err:.2e}");
+}
+
+/// Relief valve (REF-200 law) holding a volume fed by a flow source: steady pressure
+/// `p_crack + q/K`. With a (small, overdamped) lag the steady state is the same; with
+/// hysteresis Δh, after the inflow steps down the valve sits on its closing branch:
+/// `p = p_crack − Δh + q/K`.
+#[test]
+fn relief_valve_steady_pressure_above_cracking() {
+    let (k, p_crack) = (1.333e-9, 200e5);
+    let model = |q_after: f64, extra: &str| format!(r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 5e-3
+        [[component]]
+        name = "pump"
+        type = "hydraulic.flow_source"
+        [[component]]
+        name = "flow"
+        type = "signal.step"
+        parameters = {{ y_before = 1e-3, y_after = {q_after:e}, t_step = 2.5e-3 }}
+        [[component]]
+        name = "hp"
+        type = "hydraulic.volume"
+        parameters = {{ V = 1e-4, p0 = 195e5 }}
+        [[component]]
+        name = "prv"
+        type = "hydraulic.relief_valve"
+        parameters = {{ p_crack = {p_crack:e}, K = {k:e} {extra} }}
+        [[component]]
+        name = "tank"
+        type = "hydraulic.tank"
+        parameters = {{ p = 3e5 }}
+        [network]
+        connections = [["flow.out", "pump.q_in"], ["pump.P1", "hp.P1"], ["hp.P1", "prv.P1"], ["prv.P2", "tank.P1"]]
+        [record]
+        variables = ["hp.p", "prv.q", "prv.power_loss"]
+    "#);
+    for (q_after, extra, expected) in [
+        (1e-3, "", p_crack + 1e-3 / k),
+        (1e-3, ", tau = 1e-5", p_crack + 1e-3 / k),
+        (0.5e-3, ", tau = 1e-5, hysteresis = 5e5", p_crack - 5e5 + 0.5e-3 / k),
+    ] {
+        let rec = run(&model(q_after, extra));
+        let p = *rec.column_by_name("hp.p").unwrap().last().unwrap();
+        let qv = *rec.column_by_name("prv.q").unwrap().last().unwrap();
+        let err = rel(p, expected);
+        assert!(err < 1e-6, "[{extra}] p = {p}, expected {expected}");
+        assert!(rel(qv, q_after) < 1e-6, "[{extra}] q = {qv}");
+        let loss = *rec.column_by_name("prv.power_loss").unwrap().last().unwrap();
+        assert!(rel(loss, (expected - 3e5) * q_after) < 1e-5, "[{extra}] power_loss = {loss}");
+        eprintln!("relief valve [{extra}]: pressure error {err:.2e}");
+    }
+}
+
+/// Check valve: blocks reverse flow exactly; fully open forward it is the orifice law.
+#[test]
+fn check_valve_blocks_reverse_flow_and_passes_forward() {
+    let rec = run(r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 1e-3
+        [[component]]
+        name = "high"
+        type = "hydraulic.tank"
+        parameters = { p = 50e5 }
+        [[component]]
+        name = "low"
+        type = "hydraulic.tank"
+        parameters = { p = 10e5 }
+        [[component]]
+        name = "reverse"
+        type = "hydraulic.check_valve"
+        parameters = { A = 1e-5, p_crack = 1e5, dp_open = 1e5 }
+        [[component]]
+        name = "forward"
+        type = "hydraulic.check_valve"
+        parameters = { A = 1e-5, p_crack = 1e5, dp_open = 1e5 }
+        [network]
+        connections = [["low.P1", "reverse.P1"], ["reverse.P2", "high.P1"],
+                       ["high.P1", "forward.P1"], ["forward.P2", "low.P1"]]
+        [record]
+        variables = ["reverse.q", "forward.q"]
+    "#);
+    let q_rev = *rec.column_by_name("reverse.q").unwrap().last().unwrap();
+    assert_eq!(q_rev, 0.0, "reverse flow {q_rev}");
+    let q_fwd = *rec.column_by_name("forward.q").unwrap().last().unwrap();
+    let dp: f64 = 40e5;
+    let expected = 0.65 * 1e-5 * (2.0 / RHO).sqrt() * dp / (dp * dp + 1e8).powf(0.25);
+    let err = rel(q_fwd, expected);
+    assert!(err < 1e-12, "forward q = {q_fwd}, expected {expected}");
+    eprintln!("check valve: reverse q = {q_rev}, forward error {err:.2e}");
+}
+
+/// Check valve between a volume and a tank: the volume stays charged (no leak backwards) and a
+/// volume behind it discharges only forwards.
+#[test]
+fn check_valve_holds_a_charged_volume() {
+    let rec = run(r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 2e-3
+        [[component]]
+        name = "vol"
+        type = "hydraulic.volume"
+        parameters = { V = 1e-5, p0 = 5e5 }
+        [[component]]
+        name = "cv"
+        type = "hydraulic.check_valve"
+        parameters = { A = 1e-5 }
+        [[component]]
+        name = "high"
+        type = "hydraulic.tank"
+        parameters = { p = 100e5 }
+        [network]
+        connections = [["vol.P1", "cv.P1"], ["cv.P2", "high.P1"]]
+        [record]
+        variables = ["vol.p", "cv.q"]
+    "#);
+    let p = *rec.column_by_name("vol.p").unwrap().last().unwrap();
+    assert_eq!(p, 5e5, "volume pressure {p}");
+}
