@@ -350,3 +350,169 @@ fn check_valve_holds_a_charged_volume() {
     let p = *rec.column_by_name("vol.p").unwrap().last().unwrap();
     assert_eq!(p, 5e5, "volume pressure {p}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Accumulator and piston
+// ---------------------------------------------------------------------------------------------
+
+/// Accumulator charged above its pre-charge by a known oil volume: the pressure satisfies the
+/// state equation `V_oil·(p − p_s)/β + Vg(p_s) − Vg(p) = ΔV`, `Vg = V0·(p0/p)^(1/n)`
+/// (REF-200 gas: p0 = 60 bar, V0 = 0.5 l, n = 1.4, V_oil = 60 cm³).
+#[test]
+fn accumulator_pressure_after_adding_oil_follows_the_polytropic_law() {
+    let (p0, v0, n, v_oil, p_s, q, dt) = (60e5, 0.5e-3, 1.4, 60e-6, 100e5, 2e-3, 1e-5);
+    let t_on = 0.05 + 0.5 * dt;
+    let rec = run(&format!(r#"
+        [simulation]
+        time_step_s = {dt:e}
+        stop_time_s = 0.08
+        [[component]]
+        name = "pump"
+        type = "hydraulic.flow_source"
+        [[component]]
+        name = "flow"
+        type = "signal.step"
+        parameters = {{ y_before = {q:e}, y_after = 0.0, t_step = {t_on:e} }}
+        [[component]]
+        name = "acc"
+        type = "hydraulic.accumulator"
+        parameters = {{ p0 = {p0:e}, V0 = {v0:e}, n = {n}, V_oil = {v_oil:e}, p_start = {p_s:e} }}
+        [network]
+        connections = [["flow.out", "pump.q_in"], ["pump.P1", "acc.P1"]]
+        [record]
+        variables = ["acc.p", "acc.V_in", "acc.Vg", "acc.energy", "pump.power"]
+    "#));
+    let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
+    let (p, dv) = (last("acc.p"), last("acc.V_in"));
+    // 5001 steps of flow (t = 0 … 0.05 s).
+    assert!(rel(dv, q * 5001.0 * dt) < 1e-12, "ΔV = {dv}");
+    let vg = |p: f64| v0 * (p0 / p).powf(1.0 / n);
+    let w = |p: f64| v_oil * (p - p_s) / BETA + vg(p_s) - vg(p);
+    let (mut lo, mut hi) = (p_s, 1e9);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if w(mid) < dv { lo = mid } else { hi = mid }
+    }
+    let err = rel(p, lo);
+    assert!(err < 1e-9, "p = {p}, polytropic law {lo}");
+    assert!(rel(last("acc.Vg"), vg(lo)) < 1e-9);
+    // Energy: the source's work ∫p·q dt equals the energy taken in, ∫p·dV (the flow is
+    // constant, so the rectangle sum of the work is exact up to the pressure's curvature).
+    let work: f64 = rec.column_by_name("pump.power").unwrap().iter().sum::<f64>() * dt;
+    let stored = last("acc.energy");
+    assert!(rel(stored, work) < 1e-6, "stored {stored} J vs work {work} J");
+    eprintln!("accumulator: p = {p:.6e} Pa, law error {err:.2e}, energy error {:.2e}", rel(stored, work));
+}
+
+/// Below its pre-charge the accumulator is only its oil volume: `Δp = β·ΔV/V_oil`.
+#[test]
+fn accumulator_below_precharge_is_an_oil_volume() {
+    let (v_oil, q, dt) = (60e-6, 1.5e-3, 1e-6);
+    let rec = run(&format!(r#"
+        [simulation]
+        time_step_s = {dt:e}
+        stop_time_s = 1e-4
+        [[component]]
+        name = "pump"
+        type = "hydraulic.flow_source"
+        parameters = {{ q = {q:e} }}
+        [[component]]
+        name = "acc"
+        type = "hydraulic.accumulator"
+        parameters = {{ p0 = 60e5, V0 = 0.5e-3, V_oil = {v_oil:e}, p_start = 10e5 }}
+        [network]
+        connections = [["pump.P1", "acc.P1"]]
+        [record]
+        variables = ["acc.p", "acc.V_in", "acc.Vg"]
+    "#));
+    let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
+    let expected = 10e5 + BETA * last("acc.V_in") / v_oil;
+    assert!(expected < 60e5 && expected > 15e5, "test set-up: {expected}");
+    let err = rel(last("acc.p"), expected);
+    assert!(err < 1e-12, "p = {}, expected {expected}", last("acc.p"));
+    assert_eq!(last("acc.Vg"), 0.5e-3);
+    eprintln!("accumulator below p0: error {err:.2e}");
+}
+
+/// Piston held still by a fixed point, chambers fed from two tanks: static force
+/// `F = A1·p1 − A2·p2` on the mechanical port.
+#[test]
+fn piston_static_force_balance() {
+    let (a1, a2, p1, p2) = (6.9e-4, 3.56e-4, 40e5, 150e5);
+    let rec = run(&format!(r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 5e-3
+        [[component]]
+        name = "t1"
+        type = "hydraulic.tank"
+        parameters = {{ p = {p1:e} }}
+        [[component]]
+        name = "t2"
+        type = "hydraulic.tank"
+        parameters = {{ p = {p2:e} }}
+        [[component]]
+        name = "o1"
+        type = "hydraulic.laminar_orifice"
+        parameters = {{ Kc = 1e-9 }}
+        [[component]]
+        name = "o2"
+        type = "hydraulic.laminar_orifice"
+        parameters = {{ Kc = 1e-9 }}
+        [[component]]
+        name = "cyl"
+        type = "hydraulic.piston"
+        parameters = {{ A1 = {a1:e}, A2 = {a2:e}, p1_0 = 1e5, p2_0 = 1e5 }}
+        [[component]]
+        name = "wall"
+        type = "mechanical.fixed"
+        [network]
+        connections = [["t1.P1", "o1.P1"], ["o1.P2", "cyl.P1"], ["t2.P1", "o2.P1"], ["o2.P2", "cyl.P2"],
+                       ["cyl.mech", "wall.P1"]]
+        [record]
+        variables = ["cyl.mech.f", "cyl.p1", "cyl.p2", "cyl.force"]
+    "#));
+    let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
+    let expected = a1 * p1 - a2 * p2;
+    let err = rel(last("cyl.mech.f"), expected);
+    assert!(err < 1e-6, "F = {}, expected {expected}", last("cyl.mech.f"));
+    assert!(rel(last("cyl.p1"), p1) < 1e-6 && rel(last("cyl.p2"), p2) < 1e-6);
+    eprintln!("piston static force: error {err:.2e}");
+}
+
+/// Piston driven at a (practically) prescribed speed by a heavy mass, chambers closed:
+/// `dp1/dt = β·A1·v/V1`, `dp2/dt = −β·A2·v/V2` (V1 = V01 + A1·(stroke − x), V2 = V02 + A2·x).
+#[test]
+fn piston_chamber_pressure_rise_for_prescribed_motion() {
+    let (a1, a2, v01, v02, stroke, x0, v) = (6.9e-4, 3.56e-4, 40e-6, 40e-6, 0.11, 0.05, 0.5);
+    let (dt, t_end) = (1e-7, 2e-5);
+    let rec = run(&format!(r#"
+        [simulation]
+        time_step_s = {dt:e}
+        stop_time_s = {t_end:e}
+        [[component]]
+        name = "cyl"
+        type = "hydraulic.piston"
+        parameters = {{ A1 = {a1:e}, A2 = {a2:e}, V01 = {v01:e}, V02 = {v02:e}, stroke = {stroke}, alpha = 0.0, p1_0 = 100e5, p2_0 = 100e5 }}
+        [[component]]
+        name = "ram"
+        type = "mechanical.mass"
+        parameters = {{ m = 1e7, x0 = {x0}, v0 = {v} }}
+        [network]
+        connections = [["ram.P2", "cyl.mech"]]
+        [record]
+        variables = ["cyl.p1", "cyl.p2", "cyl.V1", "cyl.x", "ram.v"]
+    "#));
+    let t = rec.column(0);
+    let (p1, p2) = (rec.column_by_name("cyl.p1").unwrap(), rec.column_by_name("cyl.p2").unwrap());
+    let n = t.len();
+    let (i, j) = (n / 4, n - 1);
+    let x_mid = x0 + v * 0.5 * (t[i] + t[j]);
+    let (vol1, vol2) = (v01 + a1 * (stroke - x_mid), v02 + a2 * x_mid);
+    let rate1 = (p1[j] - p1[i]) / (t[j] - t[i]);
+    let rate2 = (p2[j] - p2[i]) / (t[j] - t[i]);
+    let (e1, e2) = (rel(rate1, BETA * a1 * v / vol1), rel(rate2, -BETA * a2 * v / vol2));
+    assert!(e1 < 0.01, "dp1/dt = {rate1}, expected {}", BETA * a1 * v / vol1);
+    assert!(e2 < 0.01, "dp2/dt = {rate2}, expected {}", -BETA * a2 * v / vol2);
+    eprintln!("piston prescribed motion: dp1/dt error {e1:.2e}, dp2/dt error {e2:.2e}");
+}

@@ -86,7 +86,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
         VariableSpec::new(
             "energy",
             "J",
-            "energy stored (oil compression + gas) relative to the start",
+            "energy taken in since the start, ∫p·dV (oil compression + gas work)",
         ),
     ],
 };
@@ -182,7 +182,7 @@ impl Gas {
         }
         p
     }
-    /// Energy stored relative to the start: oil V_oil·(p² − p_s²)/(2β) plus the polytropic
+    /// Energy taken in since the start, ∫p·dW: oil V_oil·(p² − p_s²)/(2β) plus the polytropic
     /// work on the gas (pg·Vg − pg_s·Vg_s)/(n − 1) (p0·V0·ln(Vg_s/Vg) for n = 1).
     fn energy(&self, p: f64) -> f64 {
         let oil = self.v_oil * (p * p - self.p_start * self.p_start) / (2.0 * self.beta);
