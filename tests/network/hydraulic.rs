@@ -516,3 +516,222 @@ fn piston_chamber_pressure_rise_for_prescribed_motion() {
     assert!(e2 < 0.01, "dp2/dt = {rate2}, expected {}", -BETA * a2 * v / vol2);
     eprintln!("piston prescribed motion: dp1/dt error {e1:.2e}, dp2/dt error {e2:.2e}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Spool valve, control edge, sealing gap (REF-200 geometry)
+// ---------------------------------------------------------------------------------------------
+
+fn orifice_law(area: f64, dp: f64) -> f64 {
+    0.65 * area * (2.0 / RHO).sqrt() * dp / (dp * dp + 1e8).powf(0.25)
+}
+
+fn annulus(d: f64, h: f64, l: f64, eps: f64) -> f64 {
+    std::f64::consts::PI * d * h.powi(3) / (12.0 * 0.04 * l) * (1.0 + 1.5 * eps * eps)
+}
+
+/// REF-200 control valve between constant pressures (P 150 bar, A 50 bar, T 3 bar) at several
+/// spool positions: areas `π·d·max(0, y − ov)` and flows (orifice, or the covered land's
+/// laminar leakage with length max(remaining overlap, 0.2 mm)).
+#[test]
+fn spool_valve_areas_and_flows_at_several_positions() {
+    let (d, h, ymax, ov, lmin) = (25e-3, 8e-6, 5e-3, 0.8e-3, 0.2e-3);
+    let ys = [0.0, 0.9e-3, 2.5e-3, 4.3e-3, 4.5e-3, 4.95e-3];
+    let mut toml = String::from(r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 1e-4
+        [[component]]
+        name = "P"
+        type = "hydraulic.tank"
+        parameters = { p = 150e5 }
+        [[component]]
+        name = "A"
+        type = "hydraulic.tank"
+        parameters = { p = 50e5 }
+        [[component]]
+        name = "T"
+        type = "hydraulic.tank"
+        parameters = { p = 3e5 }
+    "#);
+    let mut conns = Vec::new();
+    let mut vars = Vec::new();
+    for (k, y) in ys.iter().enumerate() {
+        toml += &format!(r#"
+        [[component]]
+        name = "v{k}"
+        type = "hydraulic.spool_valve"
+        [[component]]
+        name = "y{k}"
+        type = "signal.constant"
+        parameters = {{ value = {y:e} }}
+        "#);
+        conns.push(format!(r#"["P.P1", "v{k}.P"], ["v{k}.A", "A.P1"], ["v{k}.T", "T.P1"], ["y{k}.out", "v{k}.y"]"#));
+        for v in ["A_PA", "A_AT", "q_PA", "q_AT", "power_loss"] {
+            vars.push(format!(r#""v{k}.{v}""#));
+        }
+    }
+    toml += &format!("[network]\nconnections = [{}]\n[record]\nvariables = [{}]\n", conns.join(", "), vars.join(", "));
+    let rec = run(&toml);
+    let last = |name: String| *rec.column_by_name(&name).unwrap().last().unwrap();
+    let path = |x: f64, dp: f64| -> (f64, f64) {
+        if x > 0.0 {
+            let a = std::f64::consts::PI * d * x;
+            (a, orifice_law(a, dp))
+        } else {
+            (0.0, annulus(d, h, (-x).max(lmin), 0.0) * dp)
+        }
+    };
+    let mut worst: f64 = 0.0;
+    for (k, &y) in ys.iter().enumerate() {
+        let (a_pa, q_pa) = path(y - ov, 100e5);
+        let (a_at, q_at) = path(ymax - y - ov, 47e5);
+        assert!((last(format!("v{k}.A_PA")) - a_pa).abs() <= 1e-18, "y = {y}: A_PA");
+        assert!((last(format!("v{k}.A_AT")) - a_at).abs() <= 1e-18, "y = {y}: A_AT");
+        let (e1, e2) = (rel(last(format!("v{k}.q_PA")), q_pa), rel(last(format!("v{k}.q_AT")), q_at));
+        assert!(e1 < 1e-9 && e2 < 1e-9, "y = {y}: q_PA {} vs {q_pa}, q_AT {} vs {q_at}", last(format!("v{k}.q_PA")), last(format!("v{k}.q_AT")));
+        let loss = 100e5 * q_pa + 47e5 * q_at;
+        assert!(rel(last(format!("v{k}.power_loss")), loss) < 1e-9, "y = {y}: power_loss");
+        worst = worst.max(e1).max(e2);
+    }
+    eprintln!("spool valve: worst flow error {worst:.2e}");
+}
+
+/// REF-200 control edges between constant pressures (B 150 bar → C 40 bar): leakage only while
+/// covered (land x_sw − x), edge + leakage (land l_min) once open, area capped at A_sig_max;
+/// the tank edge (direction −1) the same way round; eccentricity factor 1 + 1.5·ε².
+#[test]
+fn control_edge_area_and_leakage_flows() {
+    let (d, h, x_sw, x_t, a_max, lmin) = (68.4e-3, 20e-6, 0.045, 0.006, 20e-6, 1e-3);
+    // (name, x, x_open, direction, e/h)
+    let cases = [
+        ("bc_closed", 0.030, x_sw, 1.0, 0.0),
+        ("bc_ecc", 0.030, x_sw, 1.0, 0.5),
+        ("bc_edge", 0.045 + 50e-6, x_sw, 1.0, 0.0),
+        ("bc_capped", 0.060, x_sw, 1.0, 0.0),
+        ("ct_closed", 0.020, x_t, -1.0, 0.0),
+        ("ct_open", 0.006 - 20e-6, x_t, -1.0, 1.0),
+    ];
+    let mut toml = String::from(r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 1e-4
+        [[component]]
+        name = "B"
+        type = "hydraulic.tank"
+        parameters = { p = 150e5 }
+        [[component]]
+        name = "C"
+        type = "hydraulic.tank"
+        parameters = { p = 40e5 }
+    "#);
+    let (mut conns, mut vars) = (Vec::new(), Vec::new());
+    for (name, x, x_open, dir, eps) in cases {
+        let e = eps * h;
+        toml += &format!(r#"
+        [[component]]
+        name = "{name}"
+        type = "hydraulic.control_edge"
+        parameters = {{ x_open = {x_open}, direction = {dir}, d = {d}, A_max = {a_max:e}, h = {h:e}, e = {e:e}, l_min = {lmin} }}
+        [[component]]
+        name = "x_{name}"
+        type = "signal.constant"
+        parameters = {{ value = {x:e} }}
+        "#);
+        conns.push(format!(r#"["B.P1", "{name}.P1"], ["{name}.P2", "C.P1"], ["x_{name}.out", "{name}.x"]"#));
+        vars.push(format!(r#""{name}.q", "{name}.A", "{name}.q_leak""#));
+    }
+    toml += &format!("[network]\nconnections = [{}]\n[record]\nvariables = [{}]\n", conns.join(", "), vars.join(", "));
+    let rec = run(&toml);
+    let last = |name: String| *rec.column_by_name(&name).unwrap().last().unwrap();
+    let dp = 110e5;
+    let mut worst: f64 = 0.0;
+    for (name, x, x_open, dir, eps) in cases {
+        let opening: f64 = dir * (x - x_open);
+        let area = (std::f64::consts::PI * d * opening.max(0.0)).min(a_max);
+        let leak = annulus(d, h, (-opening).max(lmin), eps) * dp;
+        let q = orifice_law(area, dp) + leak;
+        assert!((last(format!("{name}.A")) - area).abs() <= 1e-18, "{name}: A = {} vs {area}", last(format!("{name}.A")));
+        let (eq, el) = (rel(last(format!("{name}.q")), q), rel(last(format!("{name}.q_leak")), leak));
+        assert!(eq < 1e-9, "{name}: q = {} vs {q}", last(format!("{name}.q")));
+        assert!(el < 1e-9, "{name}: q_leak = {} vs {leak}", last(format!("{name}.q_leak")));
+        worst = worst.max(eq).max(el);
+    }
+    assert!(rel(last("bc_capped.A".into()), a_max) == 0.0);
+    eprintln!("control edge: worst flow error {worst:.2e}");
+}
+
+fn gap_model(d: f64, h: f64, e: f64, l: f64, u: f64, formula: u8, dp: f64) -> String {
+    format!(r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 1e-4
+        [[component]]
+        name = "hi"
+        type = "hydraulic.tank"
+        parameters = {{ p = {:e} }}
+        [[component]]
+        name = "lo"
+        type = "hydraulic.tank"
+        parameters = {{ p = 1e5 }}
+        [[component]]
+        name = "gap"
+        type = "hydraulic.sealing_gap"
+        parameters = {{ D = {d:e}, h = {h:e}, e = {e:e}, l = {l:e}, U = {u:e}, formula = {formula} }}
+        [network]
+        connections = [["hi.P1", "gap.P1"], ["gap.P2", "lo.P1"]]
+        [record]
+        variables = ["gap.q", "gap.K"]
+    "#, 1e5 + dp)
+}
+
+fn gap_flow(d: f64, h: f64, e: f64, l: f64, u: f64, formula: u8, dp: f64) -> f64 {
+    *run(&gap_model(d, h, e, l, u, formula, dp)).column_by_name("gap.q").unwrap().last().unwrap()
+}
+
+/// Sealing gap through the component: Eq. 15 × Eq. 14 against the exact White formula within
+/// 0.2 % at h/R = 0.1 (fully eccentric, where they differ most), and to 1e-5 for a narrow
+/// REF-200 gap; the Eq. 14 factor is 2.5 at e = h; Eq. 15 itself is the closed form.
+#[test]
+fn sealing_gap_eq15x14_against_white_and_eccentric_factor() {
+    let dp = 100e5;
+    // Thick gap: R = 10 mm (mean), h = 1 mm.
+    let (d, h, l) = (20e-3, 1e-3, 40e-3);
+    let mut worst_thick: f64 = 0.0;
+    for eps in [0.0, 0.5, 1.0] {
+        let (q15, qw) = (gap_flow(d, h, eps * h, l, 0.0, 0, dp), gap_flow(d, h, eps * h, l, 0.0, 1, dp));
+        let err = rel(q15, qw);
+        assert!(err < 2e-3, "h/R = 0.1, ε = {eps}: Eq.15×14 {q15} vs White {qw} ({err:e})");
+        worst_thick = worst_thick.max(err);
+    }
+    // Narrow REF-200 seal: D = 65 mm, h = 20 µm, l = 40 mm.
+    let (d, h, l) = (65e-3, 20e-6, 40e-3);
+    let q0 = gap_flow(d, h, 0.0, l, 0.0, 0, dp);
+    let eq15 = annulus(d, h, l, 0.0) * dp;
+    assert!(rel(q0, eq15) < 1e-14, "Eq. 15: {q0} vs {eq15}");
+    let q1 = gap_flow(d, h, h, l, 0.0, 0, dp);
+    let factor_err = (q1 / q0 - 2.5).abs();
+    assert!(factor_err < 1e-14, "Eq. 14 factor at e = h: {}", q1 / q0);
+    let mut worst_narrow: f64 = 0.0;
+    for eps in [0.0, 0.5, 1.0] {
+        let err = rel(gap_flow(d, h, eps * h, l, 0.0, 1, dp), gap_flow(d, h, eps * h, l, 0.0, 0, dp));
+        assert!(err < 1e-5, "narrow gap, ε = {eps}: White vs Eq.15×14 differ by {err:e}");
+        worst_narrow = worst_narrow.max(err);
+    }
+    eprintln!("sealing gap: thick (h/R = 0.1) worst {worst_thick:.2e}, narrow worst {worst_narrow:.2e}, factor error {factor_err:.2e}");
+}
+
+/// Couette (drag) flow of the moving piston: with no pressure difference the gap passes
+/// `π·D·h·U/2`, and at 9 m/s it exceeds the pressure-driven leakage of a 100 bar REF-200 seal.
+#[test]
+fn sealing_gap_couette_flow() {
+    let (d, h, l, u) = (65e-3, 20e-6, 40e-3, 9.0);
+    let q = gap_flow(d, h, 0.0, l, u, 0, 0.0);
+    let expected = std::f64::consts::PI * d * h * u / 2.0;
+    let err = rel(q, expected);
+    assert!(err < 1e-14, "Couette q = {q} vs {expected}");
+    let q_both = gap_flow(d, h, 0.0, l, u, 0, 100e5);
+    let q_p = annulus(d, h, l, 0.0) * 100e5;
+    assert!(expected > q_p, "drag {expected} vs pressure-driven {q_p}");
+    assert!(rel(q_both, expected + q_p) < 1e-14, "superposition {q_both}");
+    eprintln!("sealing gap Couette: error {err:.2e}");
+}
