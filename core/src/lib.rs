@@ -7,6 +7,7 @@
 //! Start with [`network`] (nodes, the [`network::Component`] trait, assembly and the scheduler),
 //! [`registry`] (the table of component types) and [`model`] (TOML model files).
 
+pub mod analysis;
 pub mod model;
 pub mod network;
 pub mod physics;

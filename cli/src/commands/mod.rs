@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod components;
+pub mod report;
 pub mod run;
 
 use std::path::Path;

@@ -78,7 +78,8 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         Ok(stats) => ("completed", None, stats.wall_time_s),
         Err(e) => ("failed", Some(e.to_string()), f64::NAN),
     };
-    let summary = json!({
+    let hammer = percussim_core::analysis::hammer_results(sim);
+    let mut summary = json!({
         "model": model_name,
         "status": status,
         "error": error,
@@ -90,6 +91,13 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         "components": sim.network.instances.len(),
         "final_values": final_values,
     });
+    if let Some(h) = &hammer {
+        // The hammer quantities sit at the top level of summary.json, the audit beside them.
+        if let (Some(obj), Ok(serde_json::Value::Object(hs))) = (summary.as_object_mut(), serde_json::to_value(&h.summary)) {
+            obj.extend(hs);
+            obj.insert("energy_audit".into(), serde_json::to_value(&h.energy_audit).unwrap_or_default());
+        }
+    }
     write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
 
     match result {
@@ -103,8 +111,13 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
                     stats.wall_time_s,
                     sim.time / stats.wall_time_s.max(1e-12)
                 );
-                for (n, v) in rec.names.iter().zip(rec.last_row().unwrap_or(&[])).skip(1) {
-                    println!("  {n:<32} {v:>14.6e}");
+                match &hammer {
+                    Some(h) => print!("{}", super::report::hammer_table(&h.summary, &h.energy_audit)),
+                    None => {
+                        for (n, v) in rec.names.iter().zip(rec.last_row().unwrap_or(&[])).skip(1) {
+                            println!("  {n:<32} {v:>14.6e}");
+                        }
+                    }
                 }
                 println!("results: {}", out.display());
             }

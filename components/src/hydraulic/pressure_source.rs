@@ -20,6 +20,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[
         VariableSpec::new("p", "Pa", "source pressure"),
         VariableSpec::new("q", "m^3/s", "flow delivered by the source into the network"),
+        VariableSpec::new("power", "W", "hydraulic power delivered into the network p·q"),
     ],
 };
 
@@ -56,10 +57,12 @@ impl Component for PressureSource {
         self.write(ctx.nodes);
     }
     fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+        // q is positive from the Q-side into this C-side component: the source delivers −q.
+        let n = &nodes[self.port];
         match index {
             0 => self.p,
-            // q is positive from the Q-side into this C-side component: the source delivers −q.
-            _ => -nodes[self.port].q,
+            1 => -n.q,
+            _ => -n.p * n.q,
         }
     }
 }

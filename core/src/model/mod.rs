@@ -30,6 +30,8 @@ use serde_spanned::Spanned;
 
 pub use error::ModelError;
 
+use crate::analysis::hammer::HammerProbes;
+use crate::analysis::{EnergyAuditObserver, HammerAnalysisSpec, HammerObserver};
 use crate::network::recorder::resolve_probe;
 use crate::network::{assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation};
 use crate::registry::Registry;
@@ -120,6 +122,9 @@ pub struct ModelFile {
     /// `[record]`.
     #[serde(default)]
     pub record: RecordSection,
+    /// `[analysis]`: hammer analysis and energy audit.
+    #[serde(default)]
+    pub analysis: Option<Spanned<HammerAnalysisSpec>>,
 }
 
 /// A parsed model with its source, ready to build.
@@ -278,11 +283,41 @@ impl Model {
                 names.push(v.get_ref().clone());
             }
         }
+        // The tool stress of an analysis is post-processed from the recording.
+        if let Some(a) = &self.file.analysis {
+            if let Some(stress) = &a.get_ref().tool_stress {
+                if !names.contains(stress) {
+                    let p = resolve_probe(&network, stress).map_err(|e| self.err(Some(a.span()), e.message, Some(e.help)))?;
+                    probes.push(p);
+                    names.push(stress.clone());
+                }
+            }
+        }
         let rows = (stop / dt / every as f64).ceil() as usize + 2;
         let recorder = Recorder::new(names, probes, every, rows);
         let notes = network.notes();
+        let mut observers: Vec<Box<dyn crate::network::Observer>> = Vec::new();
+        if let Some(a) = &self.file.analysis {
+            let spec = a.get_ref().clone();
+            let probe = |name: &str| resolve_probe(&network, name).map_err(|e| self.err(Some(a.span()), format!("[analysis]: {}", e.message), Some(e.help)));
+            let probes = HammerProbes {
+                x: probe(&spec.piston_position)?,
+                v: probe(&spec.piston_velocity)?,
+                supply_flow: probe(&spec.supply_flow)?,
+                supply_pressure: probe(&spec.supply_pressure)?,
+                hp_pressure: spec.hp_pressure.as_deref().map(probe).transpose()?,
+            };
+            let component_of = |name: &str| name.split('.').next().unwrap_or_default().to_string();
+            let supply = spec.supply_component.clone().unwrap_or_else(|| component_of(&spec.supply_flow));
+            let impact = spec.impact_component.clone().unwrap_or_else(|| component_of(&spec.piston_position));
+            observers.push(Box::new(EnergyAuditObserver::new(&network, &supply, &impact)));
+            observers.push(Box::new(HammerObserver::new(spec, probes)));
+        }
         let mut simulation = Simulation::new(network, recorder);
         simulation.initialize().map_err(|e| self.err(None, e.to_string(), None))?;
+        for o in observers {
+            simulation.add_observer(o);
+        }
         Ok(BuiltModel { simulation, stop_time_s: stop, notes })
     }
 }

@@ -12,4 +12,4 @@ pub use component::{Component, ComponentFactory, ComponentSetup, ParamValue, Por
 pub use metadata::{ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec, VariableSpec};
 pub use nodes::{HydraulicNode, HydraulicPort, MechanicalNode, MechanicalPort, Nodes, SignalPort};
 pub use recorder::{Probe, Recorder, Recording};
-pub use scheduler::{RunStats, Simulation, SimulationError};
+pub use scheduler::{Observer, RunStats, Simulation, SimulationError};

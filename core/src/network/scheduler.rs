@@ -49,6 +49,17 @@ pub struct RunStats {
     pub wall_time_s: f64,
 }
 
+/// Something that watches every step at full resolution (analysis, energy audits).
+///
+/// `observe` runs after the Q components of each step (and once after initialisation); it must
+/// not allocate, lock or do I/O.
+pub trait Observer: Send {
+    /// Reads what it needs from the network at `time`.
+    fn observe(&mut self, time: f64, network: &Network);
+    /// Lets the observer be downcast to its concrete type after the run.
+    fn as_any(&self) -> &dyn std::any::Any;
+}
+
 /// A network with its clock and recorder.
 pub struct Simulation {
     /// The network.
@@ -61,12 +72,14 @@ pub struct Simulation {
     pub recorder: Recorder,
     /// Check node values for NaN every this many steps.
     pub check_every: u64,
+    /// Observers called every step.
+    pub observers: Vec<Box<dyn Observer>>,
 }
 
 impl Simulation {
     /// A simulation of `network` recording with `recorder`.
     pub fn new(network: Network, recorder: Recorder) -> Self {
-        Simulation { network, time: 0.0, steps: 0, recorder, check_every: 64 }
+        Simulation { network, time: 0.0, steps: 0, recorder, check_every: 64, observers: Vec::new() }
     }
 
     fn component_name(&self, kind: super::metadata::ComponentKind, index: usize) -> String {
@@ -96,7 +109,21 @@ impl Simulation {
             return Err(SimulationError::Initialization { component: self.component_name(kind, i), message });
         }
         self.recorder.record(self.time, &self.network);
+        for o in &mut self.observers {
+            o.observe(self.time, &self.network);
+        }
         Ok(())
+    }
+
+    /// Adds an observer and shows it the current state.
+    pub fn add_observer(&mut self, mut observer: Box<dyn Observer>) {
+        observer.observe(self.time, &self.network);
+        self.observers.push(observer);
+    }
+
+    /// The first observer of type `T`.
+    pub fn observer<T: 'static>(&self) -> Option<&T> {
+        self.observers.iter().find_map(|o| o.as_any().downcast_ref::<T>())
     }
 
     /// Takes one step.
@@ -122,6 +149,9 @@ impl Simulation {
         }
         if let Some((kind, i, message)) = ctx.take_failure() {
             return Err(SimulationError::ComponentFailed { time: self.time, component: self.component_name(kind, i), message });
+        }
+        for o in &mut self.observers {
+            o.observe(self.time, &self.network);
         }
         if self.steps % self.check_every == 0 {
             self.check_finite()?;

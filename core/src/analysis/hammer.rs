@@ -1,0 +1,339 @@
+//! Hammer analysis: impacts, frequency (Eq. 1), impact energy (½mv², or Eq. 19–20 from a tool
+//! stress), stroke, supply flow and pressure, input and output power (Eq. 21–22), efficiency.
+//!
+//! [`HammerObserver`] watches every step at full resolution (so an impact is timed to one step and
+//! its velocity is the last one before contact); [`HammerObserver::summary`] turns what it saw into
+//! a [`HammerSummary`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::network::recorder::{read_probe, Probe};
+use crate::network::{Network, Observer};
+
+/// `[analysis]` of a hammer model: which variables are the piston, the supply and the HP node.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HammerAnalysisSpec {
+    /// Piston position, x above the impact point, positive up (`piston_mass.x`).
+    pub piston_position: String,
+    /// Piston velocity, positive up (`piston_mass.v`).
+    pub piston_velocity: String,
+    /// Piston mass [kg] for ½mv².
+    pub piston_mass_kg: f64,
+    /// Flow delivered by the supply [m³/s] (`supply.q`).
+    pub supply_flow: String,
+    /// Supply pressure [Pa] (`supply.p`).
+    pub supply_pressure: String,
+    /// Tank pressure [Pa] for the input power `(p_src − p_tank)·Q` (Eq. 21).
+    #[serde(default)]
+    pub tank_pressure_pa: f64,
+    /// High-pressure node pressure [Pa], for its mean, min and max.
+    #[serde(default)]
+    pub hp_pressure: Option<String>,
+    /// Averages and impacts count from this time on [s] (start-up skipped).
+    #[serde(default = "default_startup")]
+    pub startup_time_s: f64,
+    /// Position of impact [m].
+    #[serde(default)]
+    pub impact_position_m: f64,
+    /// A downward crossing of `impact_position_m + impact_tolerance_m` is an impact [m].
+    #[serde(default = "default_tolerance")]
+    pub impact_tolerance_m: f64,
+    /// After an impact, the next one counts only once the piston has risen this high [m].
+    #[serde(default = "default_rearm")]
+    pub rearm_height_m: f64,
+    /// Optional tool stress at a gauge section [Pa, compression negative or positive], for Eq. 19.
+    #[serde(default)]
+    pub tool_stress: Option<String>,
+    /// Tool cross-section [m²] (Eq. 19).
+    #[serde(default)]
+    pub tool_area_m2: Option<f64>,
+    /// Tool Young's modulus [Pa] (Eq. 19–20).
+    #[serde(default)]
+    pub tool_youngs_modulus_pa: Option<f64>,
+    /// Tool density [kg/m³] (Eq. 20).
+    #[serde(default)]
+    pub tool_density_kg_m3: Option<f64>,
+    /// Cut-off of the zero-phase low-pass used for plots [Hz] (the seed used 500 Hz).
+    #[serde(default = "default_cutoff")]
+    pub filter_cutoff_hz: f64,
+    /// The component whose cumulative `energy_loss` is the energy delivered in impacts (energy
+    /// audit). Default: the component of `piston_position`.
+    #[serde(default)]
+    pub impact_component: Option<String>,
+    /// The supply component (energy audit). Default: the component of `supply_flow`.
+    #[serde(default)]
+    pub supply_component: Option<String>,
+}
+
+fn default_startup() -> f64 {
+    0.1
+}
+fn default_tolerance() -> f64 {
+    1e-6
+}
+fn default_rearm() -> f64 {
+    5e-3
+}
+fn default_cutoff() -> f64 {
+    500.0
+}
+
+/// One detected impact.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Impact {
+    /// Time [s].
+    pub time_s: f64,
+    /// Piston speed just before contact [m/s] (positive).
+    pub velocity_m_s: f64,
+    /// Highest position since the previous impact [m] (NaN for the first).
+    pub upper_turning_point_m: f64,
+}
+
+/// What the hammer analysis reports (the keys of `summary.json`).
+// Field names are the `summary.json` keys, with their units as written there (`_Hz`, `_J`, `_Pa`).
+#[allow(non_snake_case)]
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct HammerSummary {
+    /// Impacts after start-up.
+    pub n_impacts: usize,
+    /// Eq. 1: 1 / mean interval between impacts after start-up [Hz].
+    pub impact_frequency_Hz: f64,
+    /// Relative spread (max − min)/mean of the impact intervals after start-up.
+    pub impact_interval_spread: f64,
+    /// Mean impact energy [J]: ½·m·v² (1D) or Eq. 19 when a tool stress is given.
+    pub impact_energy_J: f64,
+    /// Mean ½·m·v² [J] (always).
+    pub impact_energy_kinetic_J: f64,
+    /// Mean Eq. 19 energy from the tool stress [J], when given.
+    pub impact_energy_stress_J: Option<f64>,
+    /// Mean impact velocity [m/s].
+    pub impact_velocity_m_s: f64,
+    /// Mean stroke: upper turning point minus impact position [m].
+    pub stroke_m: f64,
+    /// Mean upper turning point [m].
+    pub upper_turning_point_m: f64,
+    /// Mean supply flow after start-up [l/min].
+    pub supply_flow_lpm: f64,
+    /// Mean supply pressure after start-up [Pa].
+    pub supply_pressure_mean_Pa: f64,
+    /// Mean HP pressure after start-up [Pa].
+    pub hp_pressure_mean_Pa: f64,
+    /// Minimum HP pressure after start-up [Pa].
+    pub hp_pressure_min_Pa: f64,
+    /// Maximum HP pressure after start-up [Pa].
+    pub hp_pressure_max_Pa: f64,
+    /// Eq. 21: `(p_src − p_tank)·Q_mean` [W].
+    pub power_in_W: f64,
+    /// Eq. 22: mean impact energy × frequency [W].
+    pub power_out_W: f64,
+    /// `power_out / power_in`.
+    pub efficiency: f64,
+    /// Every impact after start-up.
+    pub impacts: Vec<Impact>,
+}
+
+/// Resolved probes of a hammer analysis.
+#[derive(Clone, Debug)]
+pub struct HammerProbes {
+    /// Piston position.
+    pub x: Probe,
+    /// Piston velocity.
+    pub v: Probe,
+    /// Supply flow.
+    pub supply_flow: Probe,
+    /// Supply pressure.
+    pub supply_pressure: Probe,
+    /// HP pressure.
+    pub hp_pressure: Option<Probe>,
+}
+
+/// Watches a hammer simulation step by step.
+#[derive(Clone, Debug)]
+pub struct HammerObserver {
+    spec: HammerAnalysisSpec,
+    probes: HammerProbes,
+    prev: Option<(f64, f64, f64)>, // (t, x, v)
+    armed: bool,
+    max_x_since_impact: f64,
+    impacts: Vec<Impact>,
+    window_time: f64,
+    q_integral: f64,
+    ps_integral: f64,
+    hp_integral: f64,
+    hp_min: f64,
+    hp_max: f64,
+}
+
+impl HammerObserver {
+    /// An observer for `spec` with resolved probes.
+    pub fn new(spec: HammerAnalysisSpec, probes: HammerProbes) -> Self {
+        HammerObserver {
+            spec,
+            probes,
+            prev: None,
+            armed: true,
+            max_x_since_impact: f64::NAN,
+            impacts: Vec::with_capacity(4096),
+            window_time: 0.0,
+            q_integral: 0.0,
+            ps_integral: 0.0,
+            hp_integral: 0.0,
+            hp_min: f64::INFINITY,
+            hp_max: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &HammerAnalysisSpec {
+        &self.spec
+    }
+
+    /// Feeds one sample (the observer calls this every step; tests may call it directly).
+    pub fn sample(&mut self, t: f64, x: f64, v: f64, q_supply: f64, p_supply: f64, p_hp: Option<f64>) {
+        let s = &self.spec;
+        let threshold = s.impact_position_m + s.impact_tolerance_m;
+        if let Some((t0, x0, v0)) = self.prev {
+            let dt = t - t0;
+            // Impact: a downward crossing of the impact threshold; the speed is the last one
+            // before contact.
+            if self.armed && x0 > threshold && x <= threshold && v0 < 0.0 {
+                self.impacts.push(Impact { time_s: t, velocity_m_s: -v0, upper_turning_point_m: self.max_x_since_impact });
+                self.armed = false;
+                self.max_x_since_impact = x;
+            }
+            if !self.armed && x > s.impact_position_m + s.rearm_height_m {
+                self.armed = true;
+            }
+            if t > s.startup_time_s && dt > 0.0 {
+                self.window_time += dt;
+                self.q_integral += q_supply * dt;
+                self.ps_integral += p_supply * dt;
+                if let Some(p) = p_hp {
+                    self.hp_integral += p * dt;
+                    self.hp_min = self.hp_min.min(p);
+                    self.hp_max = self.hp_max.max(p);
+                }
+            }
+        }
+        if self.max_x_since_impact.is_nan() || x > self.max_x_since_impact {
+            self.max_x_since_impact = x;
+        }
+        self.prev = Some((t, x, v));
+    }
+
+    /// All impacts seen so far, start-up included.
+    pub fn all_impacts(&self) -> &[Impact] {
+        &self.impacts
+    }
+
+    /// The summary; `stress_energies` are Eq. 19 energies per impact (all impacts, in order)
+    /// when a tool stress was analysed.
+    pub fn summary(&self, stress_energies: Option<&[f64]>) -> HammerSummary {
+        let s = &self.spec;
+        let after: Vec<(usize, &Impact)> =
+            self.impacts.iter().enumerate().filter(|(_, i)| i.time_s > s.startup_time_s).collect();
+        let n = after.len();
+        let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+        let intervals: Vec<f64> = after.windows(2).map(|w| w[1].1.time_s - w[0].1.time_s).collect();
+        let mean_interval = mean(&intervals);
+        let spread = if intervals.is_empty() {
+            f64::NAN
+        } else {
+            let (lo, hi) = intervals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            (hi - lo) / mean_interval
+        };
+        let velocities: Vec<f64> = after.iter().map(|(_, i)| i.velocity_m_s).collect();
+        let kinetic: Vec<f64> = velocities.iter().map(|v| 0.5 * s.piston_mass_kg * v * v).collect();
+        let turning: Vec<f64> =
+            after.iter().map(|(_, i)| i.upper_turning_point_m).filter(|v| v.is_finite()).collect();
+        let stress = stress_energies.map(|e| mean(&after.iter().filter_map(|(k, _)| e.get(*k).copied()).collect::<Vec<_>>()));
+        let energy = stress.unwrap_or(mean(&kinetic));
+        let frequency = 1.0 / mean_interval;
+        let q_mean = self.q_integral / self.window_time;
+        let ps_mean = self.ps_integral / self.window_time;
+        let power_in = (ps_mean - s.tank_pressure_pa) * q_mean;
+        let power_out = if n >= 2 { energy * frequency } else { 0.0 };
+        let has_hp = self.probes.hp_pressure.is_some() && self.window_time > 0.0;
+        HammerSummary {
+            n_impacts: n,
+            impact_frequency_Hz: if n >= 2 { frequency } else { 0.0 },
+            impact_interval_spread: spread,
+            impact_energy_J: energy,
+            impact_energy_kinetic_J: mean(&kinetic),
+            impact_energy_stress_J: stress,
+            impact_velocity_m_s: mean(&velocities),
+            stroke_m: mean(&turning) - s.impact_position_m,
+            upper_turning_point_m: mean(&turning),
+            supply_flow_lpm: q_mean * 60_000.0,
+            supply_pressure_mean_Pa: ps_mean,
+            hp_pressure_mean_Pa: if has_hp { self.hp_integral / self.window_time } else { f64::NAN },
+            hp_pressure_min_Pa: if has_hp { self.hp_min } else { f64::NAN },
+            hp_pressure_max_Pa: if has_hp { self.hp_max } else { f64::NAN },
+            power_in_W: power_in,
+            power_out_W: power_out,
+            efficiency: power_out / power_in,
+            impacts: after.into_iter().map(|(_, i)| *i).collect(),
+        }
+    }
+}
+
+impl Observer for HammerObserver {
+    fn observe(&mut self, time: f64, network: &Network) {
+        let p = &self.probes;
+        let (x, v) = (read_probe(network, &p.x), read_probe(network, &p.v));
+        let (q, ps) = (read_probe(network, &p.supply_flow), read_probe(network, &p.supply_pressure));
+        let hp = p.hp_pressure.as_ref().map(|h| read_probe(network, h));
+        self.sample(time, x, v, q, ps, hp);
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+/// Eq. 19–20 (seed): impact energy from the stress wave at a tool gauge section,
+/// `W = (A·c0/E)·∫σ² dt`, `c0 = sqrt(E/ρ)`, integrated over the primary pulse of each impact.
+///
+/// For each impact time, the primary pulse is the first one after it whose peak |σ| exceeds 10 %
+/// of the largest |σ| of the record; it is integrated between the last sample before the peak and
+/// the first after it where |σ| falls below 2 % of that pulse's peak (the limits t1, t2 of the
+/// seed's Fig. 18d). Samples `t` must be increasing.
+pub fn impact_energy_from_stress(
+    t: &[f64],
+    sigma: &[f64],
+    impact_times: &[f64],
+    area_m2: f64,
+    youngs_modulus_pa: f64,
+    density_kg_m3: f64,
+) -> Vec<f64> {
+    let c0 = (youngs_modulus_pa / density_kg_m3).sqrt();
+    let factor = area_m2 * c0 / youngs_modulus_pa;
+    let global_peak = sigma.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let mut out = Vec::with_capacity(impact_times.len());
+    for (k, &ti) in impact_times.iter().enumerate() {
+        let next = impact_times.get(k + 1).copied().unwrap_or(f64::INFINITY);
+        let start = t.partition_point(|&x| x < ti);
+        let end = t.partition_point(|&x| x < next);
+        // First sample of the pulse: |σ| above 10 % of the global peak.
+        let Some(first) = (start..end).find(|&i| sigma[i].abs() > 0.1 * global_peak) else {
+            out.push(0.0);
+            continue;
+        };
+        // Peak of this pulse: follow while |σ| stays above 2 % of the running peak.
+        let mut peak = sigma[first].abs();
+        let mut i2 = first;
+        while i2 + 1 < end && sigma[i2 + 1].abs() >= 0.02 * peak {
+            i2 += 1;
+            peak = peak.max(sigma[i2].abs());
+        }
+        let mut i1 = first;
+        while i1 > start && sigma[i1 - 1].abs() >= 0.02 * peak {
+            i1 -= 1;
+        }
+        let (lo, hi) = (i1.saturating_sub(1), (i2 + 1).min(t.len() - 1));
+        // Trapezoidal ∫σ² dt.
+        let integral: f64 = (lo..hi).map(|i| 0.5 * (sigma[i] * sigma[i] + sigma[i + 1] * sigma[i + 1]) * (t[i + 1] - t[i])).sum();
+        out.push(factor * integral);
+    }
+    out
+}

@@ -1,0 +1,40 @@
+//! Analysis of simulation results: the hammer quantities (impact energy, frequency, stroke,
+//! power, efficiency), the energy audit, and zero-phase filtering.
+
+pub mod audit;
+pub mod filter;
+pub mod hammer;
+
+pub use audit::{EnergyAudit, EnergyAuditObserver};
+pub use hammer::{HammerAnalysisSpec, HammerObserver, HammerSummary};
+
+use serde::Serialize;
+
+use crate::network::Simulation;
+
+/// The hammer results of a finished (or stopped) run.
+#[derive(Clone, Debug, Serialize)]
+pub struct HammerResults {
+    /// Impacts, frequency, energy, powers.
+    pub summary: HammerSummary,
+    /// The energy audit.
+    pub energy_audit: EnergyAudit,
+}
+
+/// The hammer results of a simulation built from a model with an `[analysis]` table.
+pub fn hammer_results(simulation: &Simulation) -> Option<HammerResults> {
+    let hammer = simulation.observer::<HammerObserver>()?;
+    let audit = simulation.observer::<EnergyAuditObserver>()?.audit();
+    let spec = hammer.spec();
+    let stress = match (&spec.tool_stress, spec.tool_area_m2, spec.tool_youngs_modulus_pa, spec.tool_density_kg_m3) {
+        (Some(name), Some(a), Some(e), Some(rho)) => {
+            let rec = &simulation.recorder.recording;
+            rec.column_by_name(name).map(|sigma| {
+                let times: Vec<f64> = hammer.all_impacts().iter().map(|i| i.time_s).collect();
+                hammer::impact_energy_from_stress(&rec.column(0), &sigma, &times, a, e, rho)
+            })
+        }
+        _ => None,
+    };
+    Some(HammerResults { summary: hammer.summary(stress.as_deref()), energy_audit: audit })
+}
