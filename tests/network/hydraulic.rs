@@ -35,7 +35,8 @@ fn turbulent_orifice_between_pressure_sources() {
 #[test]
 fn volume_filled_by_flow_source() {
     let (beta, v, q) = (1.4e9, 1e-4, 1e-5);
-    let rec = run(&format!(r#"
+    let rec = run(&format!(
+        r#"
         [simulation]
         time_step_s = 1e-6
         stop_time_s = 2e-3
@@ -51,13 +52,17 @@ fn volume_filled_by_flow_source() {
         connections = [["pump.P1", "vol.P1"]]
         [record]
         variables = ["vol.p"]
-    "#));
+    "#
+    ));
     let p = rec.column_by_name("vol.p").unwrap();
     let t = rec.column(0);
     let n = p.len();
     let slope = (p[n - 1] - p[n / 2]) / (t[n - 1] - t[n / 2]);
     let expected = beta * q / v;
-    assert!(rel(slope, expected) < 0.01, "dp/dt = {slope}, expected {expected}");
+    assert!(
+        rel(slope, expected) < 0.01,
+        "dp/dt = {slope}, expected {expected}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -80,7 +85,8 @@ fn water_hammer_joukowsky_surge_plateau_and_period() {
     let dt = t_line / 200.0; // the delay is then a whole number of steps
     let t_close = 0.3; // the line has settled by then (reflection 0.6 per round trip at the valve)
     let stop = t_close + 12.0 * t_line;
-    let built = percussim_tests::build(&format!(r#"
+    let built = percussim_tests::build(&format!(
+        r#"
         [simulation]
         time_step_s = {dt:e}
         stop_time_s = {stop:e}
@@ -112,10 +118,18 @@ fn water_hammer_joukowsky_surge_plateau_and_period() {
                        ["valve.P2", "drain.P1"], ["area.out", "valve.A_in"]]
         [record]
         variables = ["pipe.P2.p", "valve.q"]
-    "#));
-    assert!(built.notes.iter().any(|n| n.contains("200 step(s)")), "{:?}", built.notes);
+    "#
+    ));
+    assert!(
+        built.notes.iter().any(|n| n.contains("200 step(s)")),
+        "{:?}",
+        built.notes
+    );
     let mut built = built;
-    built.simulation.run_until(built.stop_time_s, &mut |_| {}).unwrap();
+    built
+        .simulation
+        .run_until(built.stop_time_s, &mut |_| {})
+        .unwrap();
     let rec = built.simulation.recorder.recording;
     let t = rec.column(0);
     let p = rec.column_by_name("pipe.P2.p").unwrap();
@@ -126,15 +140,30 @@ fn water_hammer_joukowsky_surge_plateau_and_period() {
     // Surge at the first closed step.
     let surge = p[i_close] - p0;
     let err_surge = rel(surge, zc * q0);
-    assert!(err_surge < 0.01, "surge {surge} Pa vs Zc·q = {} Pa ({err_surge:e})", zc * q0);
+    assert!(
+        err_surge < 0.01,
+        "surge {surge} Pa vs Zc·q = {} Pa ({err_surge:e})",
+        zc * q0
+    );
     // Plateau: steps at the high level, and the period between upward crossings of p0.
     let high = p0 + 0.5 * zc * q0;
     let plateau = p[i_close..].iter().take_while(|&&x| x > high).count() as f64 * dt;
-    assert!((plateau - 2.0 * t_line).abs() <= dt, "plateau {plateau} s vs 2L/a = {} s", 2.0 * t_line);
-    let ups: Vec<f64> = (i_close..p.len()).filter(|&i| p[i] > p0 && p[i - 1] <= p0).map(|i| t[i]).collect();
+    assert!(
+        (plateau - 2.0 * t_line).abs() <= dt,
+        "plateau {plateau} s vs 2L/a = {} s",
+        2.0 * t_line
+    );
+    let ups: Vec<f64> = (i_close..p.len())
+        .filter(|&i| p[i] > p0 && p[i - 1] <= p0)
+        .map(|i| t[i])
+        .collect();
     assert!(ups.len() >= 3, "upward crossings {ups:?}");
     let period = ups[1] - ups[0];
-    assert!((period - 4.0 * t_line).abs() <= dt, "period {period} s vs 4L/a = {} s", 4.0 * t_line);
+    assert!(
+        (period - 4.0 * t_line).abs() <= dt,
+        "period {period} s vs 4L/a = {} s",
+        4.0 * t_line
+    );
     // The low plateau is symmetric: p0 − Zc·q (no cavitation at these numbers).
     let low = p[i_close + (3.0 * t_line / dt) as usize];
     assert!(rel(p0 - low, zc * q0) < 0.01, "low level {low}");
@@ -153,7 +182,8 @@ fn lossless_line_keeps_the_energy_of_a_pulse_over_1000_periods() {
     let dt = t_line / 10.0;
     let t_on = 5.5 * dt; // 6 steps of flow (steps 0..5 at t < t_on)
     let stop = 1000.0 * 4.0 * t_line;
-    let rec = run(&format!(r#"
+    let rec = run(&format!(
+        r#"
         [simulation]
         time_step_s = {dt:e}
         stop_time_s = {stop:e}
@@ -177,20 +207,28 @@ fn lossless_line_keeps_the_energy_of_a_pulse_over_1000_periods() {
         connections = [["pulse.out", "pump.q_in"], ["pump.P1", "pipe.P1"], ["pipe.P2", "plug.P1"]]
         [record]
         variables = ["pipe.energy", "plug.p"]
-    "#, 10.0 * dt));
+    "#,
+        10.0 * dt
+    ));
     let e = rec.column_by_name("pipe.energy").unwrap();
     let t = rec.column(0);
     let i0 = t.iter().position(|&x| x > t_on + dt).unwrap();
     let e0 = e[i0];
     let expected = zc * q1 * q1 * 6.0 * dt;
     let err_work = rel(e0, expected);
-    assert!(err_work < 1e-9, "pulse energy {e0} J vs Zc·q²·t = {expected} J");
+    assert!(
+        err_work < 1e-9,
+        "pulse energy {e0} J vs Zc·q²·t = {expected} J"
+    );
     let drift = e[i0..].iter().map(|&x| rel(x, e0)).fold(0.0, f64::max);
     assert!(drift < 1e-9, "energy drift {drift:e} over 1000 periods");
     let p = rec.column_by_name("plug.p").unwrap();
     let p_max = p[p.len() / 2..].iter().cloned().fold(0.0, f64::max);
     // At the closed end the pulse doubles: p0 + 2·Zc·q.
-    assert!(rel(p_max - 50e5, 2.0 * zc * q1) < 1e-9, "closed-end peak {p_max}");
+    assert!(
+        rel(p_max - 50e5, 2.0 * zc * q1) < 1e-9,
+        "closed-end peak {p_max}"
+    );
     eprintln!("lossless line: work error {err_work:.2e}, energy drift {drift:.2e}");
 }
 
@@ -226,7 +264,11 @@ fn laminar_orifice_flow_is_kc_times_dp() {
     let q = *rec.column_by_name("lam.q").unwrap().last().unwrap();
     let err = rel(q, kc * 115e5);
     assert!(err < 1e-12, "q = {q}");
-    let loss = *rec.column_by_name("lam.power_loss").unwrap().last().unwrap();
+    let loss = *rec
+        .column_by_name("lam.power_loss")
+        .unwrap()
+        .last()
+        .unwrap();
     assert!(rel(loss, kc * 115e5 * 115e5) < 1e-12, "power_loss = {loss}");
     eprintln!("laminar orifice: error {err:.2e}");
 }
@@ -238,7 +280,9 @@ fn laminar_orifice_flow_is_kc_times_dp() {
 #[test]
 fn relief_valve_steady_pressure_above_cracking() {
     let (k, p_crack) = (1.333e-9, 200e5);
-    let model = |q_after: f64, extra: &str| format!(r#"
+    let model = |q_after: f64, extra: &str| {
+        format!(
+            r#"
         [simulation]
         time_step_s = 1e-6
         stop_time_s = 5e-3
@@ -265,11 +309,17 @@ fn relief_valve_steady_pressure_above_cracking() {
         connections = [["flow.out", "pump.q_in"], ["pump.P1", "hp.P1"], ["hp.P1", "prv.P1"], ["prv.P2", "tank.P1"]]
         [record]
         variables = ["hp.p", "prv.q", "prv.power_loss"]
-    "#);
+    "#
+        )
+    };
     for (q_after, extra, expected) in [
         (1e-3, "", p_crack + 1e-3 / k),
         (1e-3, ", tau = 1e-5", p_crack + 1e-3 / k),
-        (0.5e-3, ", tau = 1e-5, hysteresis = 5e5", p_crack - 5e5 + 0.5e-3 / k),
+        (
+            0.5e-3,
+            ", tau = 1e-5, hysteresis = 5e5",
+            p_crack - 5e5 + 0.5e-3 / k,
+        ),
     ] {
         let rec = run(&model(q_after, extra));
         let p = *rec.column_by_name("hp.p").unwrap().last().unwrap();
@@ -277,8 +327,15 @@ fn relief_valve_steady_pressure_above_cracking() {
         let err = rel(p, expected);
         assert!(err < 1e-6, "[{extra}] p = {p}, expected {expected}");
         assert!(rel(qv, q_after) < 1e-6, "[{extra}] q = {qv}");
-        let loss = *rec.column_by_name("prv.power_loss").unwrap().last().unwrap();
-        assert!(rel(loss, (expected - 3e5) * q_after) < 1e-5, "[{extra}] power_loss = {loss}");
+        let loss = *rec
+            .column_by_name("prv.power_loss")
+            .unwrap()
+            .last()
+            .unwrap();
+        assert!(
+            rel(loss, (expected - 3e5) * q_after) < 1e-5,
+            "[{extra}] power_loss = {loss}"
+        );
         eprintln!("relief valve [{extra}]: pressure error {err:.2e}");
     }
 }
@@ -362,7 +419,8 @@ fn check_valve_holds_a_charged_volume() {
 fn accumulator_pressure_after_adding_oil_follows_the_polytropic_law() {
     let (p0, v0, n, v_oil, p_s, q, dt) = (60e5, 0.5e-3, 1.4, 60e-6, 100e5, 2e-3, 1e-5);
     let t_on = 0.05 + 0.5 * dt;
-    let rec = run(&format!(r#"
+    let rec = run(&format!(
+        r#"
         [simulation]
         time_step_s = {dt:e}
         stop_time_s = 0.08
@@ -381,7 +439,8 @@ fn accumulator_pressure_after_adding_oil_follows_the_polytropic_law() {
         connections = [["flow.out", "pump.q_in"], ["pump.P1", "acc.P1"]]
         [record]
         variables = ["acc.p", "acc.V_in", "acc.Vg", "acc.energy", "pump.power"]
-    "#));
+    "#
+    ));
     let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
     let (p, dv) = (last("acc.p"), last("acc.V_in"));
     // 5001 steps of flow (t = 0 … 0.05 s).
@@ -391,24 +450,40 @@ fn accumulator_pressure_after_adding_oil_follows_the_polytropic_law() {
     let (mut lo, mut hi) = (p_s, 1e9);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if w(mid) < dv { lo = mid } else { hi = mid }
+        if w(mid) < dv {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let err = rel(p, lo);
     assert!(err < 1e-9, "p = {p}, polytropic law {lo}");
     assert!(rel(last("acc.Vg"), vg(lo)) < 1e-9);
     // Energy: the source's work ∫p·q dt equals the energy taken in, ∫p·dV (the flow is
     // constant, so the rectangle sum of the work is exact up to the pressure's curvature).
-    let work: f64 = rec.column_by_name("pump.power").unwrap().iter().sum::<f64>() * dt;
+    let work: f64 = rec
+        .column_by_name("pump.power")
+        .unwrap()
+        .iter()
+        .sum::<f64>()
+        * dt;
     let stored = last("acc.energy");
-    assert!(rel(stored, work) < 1e-6, "stored {stored} J vs work {work} J");
-    eprintln!("accumulator: p = {p:.6e} Pa, law error {err:.2e}, energy error {:.2e}", rel(stored, work));
+    assert!(
+        rel(stored, work) < 1e-6,
+        "stored {stored} J vs work {work} J"
+    );
+    eprintln!(
+        "accumulator: p = {p:.6e} Pa, law error {err:.2e}, energy error {:.2e}",
+        rel(stored, work)
+    );
 }
 
 /// Below its pre-charge the accumulator is only its oil volume: `Δp = β·ΔV/V_oil`.
 #[test]
 fn accumulator_below_precharge_is_an_oil_volume() {
     let (v_oil, q, dt) = (60e-6, 1.5e-3, 1e-6);
-    let rec = run(&format!(r#"
+    let rec = run(&format!(
+        r#"
         [simulation]
         time_step_s = {dt:e}
         stop_time_s = 1e-4
@@ -424,10 +499,14 @@ fn accumulator_below_precharge_is_an_oil_volume() {
         connections = [["pump.P1", "acc.P1"]]
         [record]
         variables = ["acc.p", "acc.V_in", "acc.Vg"]
-    "#));
+    "#
+    ));
     let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
     let expected = 10e5 + BETA * last("acc.V_in") / v_oil;
-    assert!(expected < 60e5 && expected > 15e5, "test set-up: {expected}");
+    assert!(
+        expected < 60e5 && expected > 15e5,
+        "test set-up: {expected}"
+    );
     let err = rel(last("acc.p"), expected);
     assert!(err < 1e-12, "p = {}, expected {expected}", last("acc.p"));
     assert_eq!(last("acc.Vg"), 0.5e-3);
@@ -439,7 +518,8 @@ fn accumulator_below_precharge_is_an_oil_volume() {
 #[test]
 fn piston_static_force_balance() {
     let (a1, a2, p1, p2) = (6.9e-4, 3.56e-4, 40e5, 150e5);
-    let rec = run(&format!(r#"
+    let rec = run(&format!(
+        r#"
         [simulation]
         time_step_s = 1e-6
         stop_time_s = 5e-3
@@ -471,11 +551,16 @@ fn piston_static_force_balance() {
                        ["cyl.mech", "wall.P1"]]
         [record]
         variables = ["cyl.mech.f", "cyl.p1", "cyl.p2", "cyl.force"]
-    "#));
+    "#
+    ));
     let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
     let expected = a1 * p1 - a2 * p2;
     let err = rel(last("cyl.mech.f"), expected);
-    assert!(err < 1e-6, "F = {}, expected {expected}", last("cyl.mech.f"));
+    assert!(
+        err < 1e-6,
+        "F = {}, expected {expected}",
+        last("cyl.mech.f")
+    );
     assert!(rel(last("cyl.p1"), p1) < 1e-6 && rel(last("cyl.p2"), p2) < 1e-6);
     eprintln!("piston static force: error {err:.2e}");
 }
@@ -486,7 +571,8 @@ fn piston_static_force_balance() {
 fn piston_chamber_pressure_rise_for_prescribed_motion() {
     let (a1, a2, v01, v02, stroke, x0, v) = (6.9e-4, 3.56e-4, 40e-6, 40e-6, 0.11, 0.05, 0.5);
     let (dt, t_end) = (1e-7, 2e-5);
-    let rec = run(&format!(r#"
+    let rec = run(&format!(
+        r#"
         [simulation]
         time_step_s = {dt:e}
         stop_time_s = {t_end:e}
@@ -502,18 +588,33 @@ fn piston_chamber_pressure_rise_for_prescribed_motion() {
         connections = [["ram.P2", "cyl.mech"]]
         [record]
         variables = ["cyl.p1", "cyl.p2", "cyl.V1", "cyl.x", "ram.v"]
-    "#));
+    "#
+    ));
     let t = rec.column(0);
-    let (p1, p2) = (rec.column_by_name("cyl.p1").unwrap(), rec.column_by_name("cyl.p2").unwrap());
+    let (p1, p2) = (
+        rec.column_by_name("cyl.p1").unwrap(),
+        rec.column_by_name("cyl.p2").unwrap(),
+    );
     let n = t.len();
     let (i, j) = (n / 4, n - 1);
     let x_mid = x0 + v * 0.5 * (t[i] + t[j]);
     let (vol1, vol2) = (v01 + a1 * (stroke - x_mid), v02 + a2 * x_mid);
     let rate1 = (p1[j] - p1[i]) / (t[j] - t[i]);
     let rate2 = (p2[j] - p2[i]) / (t[j] - t[i]);
-    let (e1, e2) = (rel(rate1, BETA * a1 * v / vol1), rel(rate2, -BETA * a2 * v / vol2));
-    assert!(e1 < 0.01, "dp1/dt = {rate1}, expected {}", BETA * a1 * v / vol1);
-    assert!(e2 < 0.01, "dp2/dt = {rate2}, expected {}", -BETA * a2 * v / vol2);
+    let (e1, e2) = (
+        rel(rate1, BETA * a1 * v / vol1),
+        rel(rate2, -BETA * a2 * v / vol2),
+    );
+    assert!(
+        e1 < 0.01,
+        "dp1/dt = {rate1}, expected {}",
+        BETA * a1 * v / vol1
+    );
+    assert!(
+        e2 < 0.01,
+        "dp2/dt = {rate2}, expected {}",
+        -BETA * a2 * v / vol2
+    );
     eprintln!("piston prescribed motion: dp1/dt error {e1:.2e}, dp2/dt error {e2:.2e}");
 }
 
@@ -536,7 +637,8 @@ fn annulus(d: f64, h: f64, l: f64, eps: f64) -> f64 {
 fn spool_valve_areas_and_flows_at_several_positions() {
     let (d, h, ymax, ov, lmin) = (25e-3, 8e-6, 5e-3, 0.8e-3, 0.2e-3);
     let ys = [0.0, 0.9e-3, 2.5e-3, 4.3e-3, 4.5e-3, 4.95e-3];
-    let mut toml = String::from(r#"
+    let mut toml = String::from(
+        r#"
         [simulation]
         time_step_s = 1e-5
         stop_time_s = 1e-4
@@ -552,11 +654,13 @@ fn spool_valve_areas_and_flows_at_several_positions() {
         name = "T"
         type = "hydraulic.tank"
         parameters = { p = 3e5 }
-    "#);
+    "#,
+    );
     let mut conns = Vec::new();
     let mut vars = Vec::new();
     for (k, y) in ys.iter().enumerate() {
-        toml += &format!(r#"
+        toml += &format!(
+            r#"
         [[component]]
         name = "v{k}"
         type = "hydraulic.spool_valve"
@@ -564,13 +668,20 @@ fn spool_valve_areas_and_flows_at_several_positions() {
         name = "y{k}"
         type = "signal.constant"
         parameters = {{ value = {y:e} }}
-        "#);
-        conns.push(format!(r#"["P.P1", "v{k}.P"], ["v{k}.A", "A.P1"], ["v{k}.T", "T.P1"], ["y{k}.out", "v{k}.y"]"#));
+        "#
+        );
+        conns.push(format!(
+            r#"["P.P1", "v{k}.P"], ["v{k}.A", "A.P1"], ["v{k}.T", "T.P1"], ["y{k}.out", "v{k}.y"]"#
+        ));
         for v in ["A_PA", "A_AT", "q_PA", "q_AT", "power_loss"] {
             vars.push(format!(r#""v{k}.{v}""#));
         }
     }
-    toml += &format!("[network]\nconnections = [{}]\n[record]\nvariables = [{}]\n", conns.join(", "), vars.join(", "));
+    toml += &format!(
+        "[network]\nconnections = [{}]\n[record]\nvariables = [{}]\n",
+        conns.join(", "),
+        vars.join(", ")
+    );
     let rec = run(&toml);
     let last = |name: String| *rec.column_by_name(&name).unwrap().last().unwrap();
     let path = |x: f64, dp: f64| -> (f64, f64) {
@@ -585,12 +696,29 @@ fn spool_valve_areas_and_flows_at_several_positions() {
     for (k, &y) in ys.iter().enumerate() {
         let (a_pa, q_pa) = path(y - ov, 100e5);
         let (a_at, q_at) = path(ymax - y - ov, 47e5);
-        assert!((last(format!("v{k}.A_PA")) - a_pa).abs() <= 1e-18, "y = {y}: A_PA");
-        assert!((last(format!("v{k}.A_AT")) - a_at).abs() <= 1e-18, "y = {y}: A_AT");
-        let (e1, e2) = (rel(last(format!("v{k}.q_PA")), q_pa), rel(last(format!("v{k}.q_AT")), q_at));
-        assert!(e1 < 1e-9 && e2 < 1e-9, "y = {y}: q_PA {} vs {q_pa}, q_AT {} vs {q_at}", last(format!("v{k}.q_PA")), last(format!("v{k}.q_AT")));
+        assert!(
+            (last(format!("v{k}.A_PA")) - a_pa).abs() <= 1e-18,
+            "y = {y}: A_PA"
+        );
+        assert!(
+            (last(format!("v{k}.A_AT")) - a_at).abs() <= 1e-18,
+            "y = {y}: A_AT"
+        );
+        let (e1, e2) = (
+            rel(last(format!("v{k}.q_PA")), q_pa),
+            rel(last(format!("v{k}.q_AT")), q_at),
+        );
+        assert!(
+            e1 < 1e-9 && e2 < 1e-9,
+            "y = {y}: q_PA {} vs {q_pa}, q_AT {} vs {q_at}",
+            last(format!("v{k}.q_PA")),
+            last(format!("v{k}.q_AT"))
+        );
         let loss = 100e5 * q_pa + 47e5 * q_at;
-        assert!(rel(last(format!("v{k}.power_loss")), loss) < 1e-9, "y = {y}: power_loss");
+        assert!(
+            rel(last(format!("v{k}.power_loss")), loss) < 1e-9,
+            "y = {y}: power_loss"
+        );
         worst = worst.max(e1).max(e2);
     }
     eprintln!("spool valve: worst flow error {worst:.2e}");
@@ -611,7 +739,8 @@ fn control_edge_area_and_leakage_flows() {
         ("ct_closed", 0.020, x_t, -1.0, 0.0),
         ("ct_open", 0.006 - 20e-6, x_t, -1.0, 1.0),
     ];
-    let mut toml = String::from(r#"
+    let mut toml = String::from(
+        r#"
         [simulation]
         time_step_s = 1e-5
         stop_time_s = 1e-4
@@ -623,11 +752,13 @@ fn control_edge_area_and_leakage_flows() {
         name = "C"
         type = "hydraulic.tank"
         parameters = { p = 40e5 }
-    "#);
+    "#,
+    );
     let (mut conns, mut vars) = (Vec::new(), Vec::new());
     for (name, x, x_open, dir, eps) in cases {
         let e = eps * h;
-        toml += &format!(r#"
+        toml += &format!(
+            r#"
         [[component]]
         name = "{name}"
         type = "hydraulic.control_edge"
@@ -636,11 +767,18 @@ fn control_edge_area_and_leakage_flows() {
         name = "x_{name}"
         type = "signal.constant"
         parameters = {{ value = {x:e} }}
-        "#);
-        conns.push(format!(r#"["B.P1", "{name}.P1"], ["{name}.P2", "C.P1"], ["x_{name}.out", "{name}.x"]"#));
+        "#
+        );
+        conns.push(format!(
+            r#"["B.P1", "{name}.P1"], ["{name}.P2", "C.P1"], ["x_{name}.out", "{name}.x"]"#
+        ));
         vars.push(format!(r#""{name}.q", "{name}.A", "{name}.q_leak""#));
     }
-    toml += &format!("[network]\nconnections = [{}]\n[record]\nvariables = [{}]\n", conns.join(", "), vars.join(", "));
+    toml += &format!(
+        "[network]\nconnections = [{}]\n[record]\nvariables = [{}]\n",
+        conns.join(", "),
+        vars.join(", ")
+    );
     let rec = run(&toml);
     let last = |name: String| *rec.column_by_name(&name).unwrap().last().unwrap();
     let dp = 110e5;
@@ -650,10 +788,25 @@ fn control_edge_area_and_leakage_flows() {
         let area = (std::f64::consts::PI * d * opening.max(0.0)).min(a_max);
         let leak = annulus(d, h, (-opening).max(lmin), eps) * dp;
         let q = orifice_law(area, dp) + leak;
-        assert!((last(format!("{name}.A")) - area).abs() <= 1e-18, "{name}: A = {} vs {area}", last(format!("{name}.A")));
-        let (eq, el) = (rel(last(format!("{name}.q")), q), rel(last(format!("{name}.q_leak")), leak));
-        assert!(eq < 1e-9, "{name}: q = {} vs {q}", last(format!("{name}.q")));
-        assert!(el < 1e-9, "{name}: q_leak = {} vs {leak}", last(format!("{name}.q_leak")));
+        assert!(
+            (last(format!("{name}.A")) - area).abs() <= 1e-18,
+            "{name}: A = {} vs {area}",
+            last(format!("{name}.A"))
+        );
+        let (eq, el) = (
+            rel(last(format!("{name}.q")), q),
+            rel(last(format!("{name}.q_leak")), leak),
+        );
+        assert!(
+            eq < 1e-9,
+            "{name}: q = {} vs {q}",
+            last(format!("{name}.q"))
+        );
+        assert!(
+            el < 1e-9,
+            "{name}: q_leak = {} vs {leak}",
+            last(format!("{name}.q_leak"))
+        );
         worst = worst.max(eq).max(el);
     }
     assert!(rel(last("bc_capped.A".into()), a_max) == 0.0);
@@ -661,7 +814,8 @@ fn control_edge_area_and_leakage_flows() {
 }
 
 fn gap_model(d: f64, h: f64, e: f64, l: f64, u: f64, formula: u8, dp: f64) -> String {
-    format!(r#"
+    format!(
+        r#"
         [simulation]
         time_step_s = 1e-5
         stop_time_s = 1e-4
@@ -681,11 +835,17 @@ fn gap_model(d: f64, h: f64, e: f64, l: f64, u: f64, formula: u8, dp: f64) -> St
         connections = [["hi.P1", "gap.P1"], ["gap.P2", "lo.P1"]]
         [record]
         variables = ["gap.q", "gap.K"]
-    "#, 1e5 + dp)
+    "#,
+        1e5 + dp
+    )
 }
 
 fn gap_flow(d: f64, h: f64, e: f64, l: f64, u: f64, formula: u8, dp: f64) -> f64 {
-    *run(&gap_model(d, h, e, l, u, formula, dp)).column_by_name("gap.q").unwrap().last().unwrap()
+    *run(&gap_model(d, h, e, l, u, formula, dp))
+        .column_by_name("gap.q")
+        .unwrap()
+        .last()
+        .unwrap()
 }
 
 /// Sealing gap through the component: Eq. 15 × Eq. 14 against the exact White formula within
@@ -698,9 +858,15 @@ fn sealing_gap_eq15x14_against_white_and_eccentric_factor() {
     let (d, h, l) = (20e-3, 1e-3, 40e-3);
     let mut worst_thick: f64 = 0.0;
     for eps in [0.0, 0.5, 1.0] {
-        let (q15, qw) = (gap_flow(d, h, eps * h, l, 0.0, 0, dp), gap_flow(d, h, eps * h, l, 0.0, 1, dp));
+        let (q15, qw) = (
+            gap_flow(d, h, eps * h, l, 0.0, 0, dp),
+            gap_flow(d, h, eps * h, l, 0.0, 1, dp),
+        );
         let err = rel(q15, qw);
-        assert!(err < 2e-3, "h/R = 0.1, ε = {eps}: Eq.15×14 {q15} vs White {qw} ({err:e})");
+        assert!(
+            err < 2e-3,
+            "h/R = 0.1, ε = {eps}: Eq.15×14 {q15} vs White {qw} ({err:e})"
+        );
         worst_thick = worst_thick.max(err);
     }
     // Narrow REF-200 seal: D = 65 mm, h = 20 µm, l = 40 mm.
@@ -713,8 +879,14 @@ fn sealing_gap_eq15x14_against_white_and_eccentric_factor() {
     assert!(factor_err < 1e-14, "Eq. 14 factor at e = h: {}", q1 / q0);
     let mut worst_narrow: f64 = 0.0;
     for eps in [0.0, 0.5, 1.0] {
-        let err = rel(gap_flow(d, h, eps * h, l, 0.0, 1, dp), gap_flow(d, h, eps * h, l, 0.0, 0, dp));
-        assert!(err < 1e-5, "narrow gap, ε = {eps}: White vs Eq.15×14 differ by {err:e}");
+        let err = rel(
+            gap_flow(d, h, eps * h, l, 0.0, 1, dp),
+            gap_flow(d, h, eps * h, l, 0.0, 0, dp),
+        );
+        assert!(
+            err < 1e-5,
+            "narrow gap, ε = {eps}: White vs Eq.15×14 differ by {err:e}"
+        );
         worst_narrow = worst_narrow.max(err);
     }
     eprintln!("sealing gap: thick (h/R = 0.1) worst {worst_thick:.2e}, narrow worst {worst_narrow:.2e}, factor error {factor_err:.2e}");
@@ -732,6 +904,55 @@ fn sealing_gap_couette_flow() {
     let q_both = gap_flow(d, h, 0.0, l, u, 0, 100e5);
     let q_p = annulus(d, h, l, 0.0) * 100e5;
     assert!(expected > q_p, "drag {expected} vs pressure-driven {q_p}");
-    assert!(rel(q_both, expected + q_p) < 1e-14, "superposition {q_both}");
+    assert!(
+        rel(q_both, expected + q_p) < 1e-14,
+        "superposition {q_both}"
+    );
     eprintln!("sealing gap Couette: error {err:.2e}");
+}
+
+/// Spool at mid-stroke with the service port on a volume (TLM impedance on A): both paths
+/// equally open, so the cavity settles at the mean of supply and tank, `(pP + pT)/2`, and the
+/// flows P → A and A → T balance.
+#[test]
+fn spool_valve_mid_stroke_cavity_pressure() {
+    let rec = run(r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 5e-3
+        [[component]]
+        name = "P"
+        type = "hydraulic.tank"
+        parameters = { p = 150e5 }
+        [[component]]
+        name = "T"
+        type = "hydraulic.tank"
+        parameters = { p = 3e5 }
+        [[component]]
+        name = "cavity"
+        type = "hydraulic.volume"
+        parameters = { V = 40e-6, p0 = 3e5 }
+        [[component]]
+        name = "valve"
+        type = "hydraulic.spool_valve"
+        [[component]]
+        name = "y"
+        type = "signal.constant"
+        parameters = { value = 2.5e-3 }
+        [network]
+        connections = [["P.P1", "valve.P"], ["valve.A", "cavity.P1"], ["valve.T", "T.P1"], ["y.out", "valve.y"]]
+        [record]
+        variables = ["cavity.p", "valve.q_PA", "valve.q_AT"]
+    "#);
+    let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
+    let err = rel(last("cavity.p"), 76.5e5);
+    assert!(err < 1e-9, "cavity p = {}", last("cavity.p"));
+    assert!(rel(last("valve.q_PA"), last("valve.q_AT")) < 1e-9);
+    // Each path is solved against A's (c, Zc) alone (Hopsan's valves), so with both paths open the
+    // flow differs from the orifice law at the node pressure by about Zc_A·q/Δp (reported only).
+    let law_dev = rel(
+        last("valve.q_PA"),
+        orifice_law(std::f64::consts::PI * 25e-3 * 1.7e-3, 73.5e5),
+    );
+    eprintln!("spool valve mid-stroke: cavity pressure error {err:.2e}, path flow vs law at node pressure {law_dev:.2e}");
 }

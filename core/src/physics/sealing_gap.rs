@@ -6,7 +6,13 @@ use std::f64::consts::PI;
 /// `Q = π·D·h³·Δp/(12·μ·l)`, times the eccentricity factor of Eq. 14 (seed, White):
 /// `Q_ecc/Q = 1 + 1.5·(e/h)²`.
 #[inline]
-pub fn narrow_annulus_conductance(diameter: f64, height: f64, length: f64, viscosity: f64, eccentricity: f64) -> f64 {
+pub fn narrow_annulus_conductance(
+    diameter: f64,
+    height: f64,
+    length: f64,
+    viscosity: f64,
+    eccentricity: f64,
+) -> f64 {
     let eps = eccentricity / height;
     PI * diameter * height.powi(3) / (12.0 * viscosity * length) * (1.0 + 1.5 * eps * eps)
 }
@@ -23,7 +29,13 @@ pub fn narrow_annulus_conductance(diameter: f64, height: f64, length: f64, visco
 /// `α = ln((F+M)/rc)`, `β = ln((F−e+M)/rp)` and `β − α = ln(1 + h/rp) + ln(1 − e/(F+M))`
 /// (`h = rc − rp`), computed with `ln_1p`. The series term of Eq. 12,
 /// `n·e^(−n(β+α))/sinh(n(β−α))`, is written `2n·e^(−2nβ)/(1 − e^(−2n(β−α)))`.
-pub fn white_annulus_conductance(rc: f64, rp: f64, eccentricity: f64, length: f64, viscosity: f64) -> f64 {
+pub fn white_annulus_conductance(
+    rc: f64,
+    rp: f64,
+    eccentricity: f64,
+    length: f64,
+    viscosity: f64,
+) -> f64 {
     let pre = PI / (8.0 * viscosity * length);
     let h = rc - rp;
     // Touching walls (e = h) make Eq. 13 singular (0/0); its limit is taken at e = (1 − 1e-6)·h,
@@ -48,7 +60,7 @@ pub fn white_annulus_conductance(rc: f64, rp: f64, eccentricity: f64, length: f6
     loop {
         let term = 2.0 * n * (-2.0 * n * beta).exp() / -(-2.0 * n * beta_minus_alpha).exp_m1();
         sum += term;
-        if !(term.abs() > 1e-17 * sum.abs()) || n > 1e6 {
+        if term.is_nan() || term.abs() <= 1e-17 * sum.abs() || n > 1e6 {
             break;
         }
         n += 1.0;
@@ -91,7 +103,11 @@ mod tests {
         for &eps in &[0.25, 0.5, 0.9, 0.99, 1.0] {
             let k = white_annulus_conductance(rp + h, rp, eps * h, l, mu);
             let factor = 1.0 + 1.5 * eps * eps;
-            assert!((k / k0 / factor - 1.0).abs() < 1e-5, "ε = {eps}: {} vs {factor}", k / k0);
+            assert!(
+                (k / k0 / factor - 1.0).abs() < 1e-5,
+                "ε = {eps}: {} vs {factor}",
+                k / k0
+            );
         }
     }
 }
