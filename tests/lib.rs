@@ -13,7 +13,10 @@ pub fn build(source: &str) -> BuiltModel {
 /// Builds and runs a model to its stop time; returns the recording.
 pub fn run(source: &str) -> Recording {
     let mut built = build(source);
-    built.simulation.run_until(built.stop_time_s, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    built
+        .simulation
+        .run_until(built.stop_time_s, &mut |_| {})
+        .unwrap_or_else(|e| panic!("{e}"));
     built.simulation.recorder.recording
 }
 

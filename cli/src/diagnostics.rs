@@ -23,7 +23,10 @@ impl std::error::Error for ModelDiagnostic {}
 
 impl Diagnostic for ModelDiagnostic {
     fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        self.error.help.as_ref().map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
+        self.error
+            .help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
     }
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
         self.source.as_ref().map(|s| s as &dyn miette::SourceCode)
@@ -31,8 +34,14 @@ impl Diagnostic for ModelDiagnostic {
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         let span = self.error.span.clone()?;
         self.source.as_ref()?;
-        let s = SourceSpan::new(span.start.into(), span.end.saturating_sub(span.start).max(1));
-        Some(Box::new(std::iter::once(LabeledSpan::new_with_span(Some("here".into()), s))))
+        let s = SourceSpan::new(
+            span.start.into(),
+            span.end.saturating_sub(span.start).max(1),
+        );
+        Some(Box::new(std::iter::once(LabeledSpan::new_with_span(
+            Some("here".into()),
+            s,
+        ))))
     }
 }
 

@@ -61,12 +61,24 @@ pub enum Format {
 
 fn main() -> ExitCode {
     // Long file paths in messages stay on one line (they are what users copy).
-    let _ = miette::set_hook(Box::new(|_| Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())));
+    let _ = miette::set_hook(Box::new(|_| {
+        Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { model, set, out, stop_time, quiet } => {
-            commands::run::run(commands::run::RunArgs { model, set, out, stop_time, quiet })
-        }
+        Command::Run {
+            model,
+            set,
+            out,
+            stop_time,
+            quiet,
+        } => commands::run::run(commands::run::RunArgs {
+            model,
+            set,
+            out,
+            stop_time,
+            quiet,
+        }),
         Command::Check { model } => commands::check::check(&model),
         Command::Components { format } => commands::components::components(format),
     };

@@ -85,11 +85,27 @@ impl Registry {
     }
 
     /// Adds a type; a taken name is an error naming both origins.
-    pub fn add(&mut self, info: &'static ComponentInfo, factory: ComponentFactory, origin: Origin) -> Result<(), NameClash> {
+    pub fn add(
+        &mut self,
+        info: &'static ComponentInfo,
+        factory: ComponentFactory,
+        origin: Origin,
+    ) -> Result<(), NameClash> {
         if let Some(existing) = self.components.get(info.type_name) {
-            return Err(NameClash { type_name: info.type_name.to_string(), existing: existing.origin.clone(), new: origin });
+            return Err(NameClash {
+                type_name: info.type_name.to_string(),
+                existing: existing.origin.clone(),
+                new: origin,
+            });
         }
-        self.components.insert(info.type_name, RegisteredComponent { info, factory, origin });
+        self.components.insert(
+            info.type_name,
+            RegisteredComponent {
+                info,
+                factory,
+                origin,
+            },
+        );
         Ok(())
     }
 
@@ -115,6 +131,10 @@ impl Registry {
 
     /// Comma-separated type names (for error messages).
     pub fn type_names(&self) -> String {
-        self.components.keys().copied().collect::<Vec<_>>().join(", ")
+        self.components
+            .keys()
+            .copied()
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }

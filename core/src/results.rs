@@ -24,12 +24,22 @@ pub fn write_timeseries_csv(path: &Path, recording: &Recording) -> std::io::Resu
 /// Reads a CSV written by [`write_timeseries_csv`].
 pub fn read_timeseries_csv(path: &Path) -> Result<Recording, String> {
     let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let names: Vec<String> = r.headers().map_err(|e| format!("{}: {e}", path.display()))?.iter().map(String::from).collect();
+    let names: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .iter()
+        .map(String::from)
+        .collect();
     let mut data = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
         for field in rec.iter() {
-            data.push(field.trim().parse::<f64>().map_err(|e| format!("{} row {}: {e}", path.display(), i + 2))?);
+            data.push(
+                field
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|e| format!("{} row {}: {e}", path.display(), i + 2))?,
+            );
         }
     }
     Ok(Recording { names, data })

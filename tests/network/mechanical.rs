@@ -91,7 +91,7 @@ fn mass_spring_fixed_natural_frequency() {
 #[test]
 fn mass_own_spring_energy_over_100_periods() {
     let (m, k, x0): (f64, f64, f64) = (1.0, 4e4, 0.02);
-    let period = 2.0 * PI * (m / k as f64).sqrt();
+    let period = 2.0 * PI * (m / k).sqrt();
     let rec = run(&format!(
         r#"
         [simulation]
@@ -118,7 +118,7 @@ fn mass_own_spring_energy_over_100_periods() {
 #[test]
 fn mass_spring_fixed_energy_over_100_periods() {
     let (m, k, v0): (f64, f64, f64) = (1.0, 1e4, 1.0);
-    let period = 2.0 * PI * (m / k as f64).sqrt();
+    let period = 2.0 * PI * (m / k).sqrt();
     let rec = run(&format!(
         r#"
         [simulation]

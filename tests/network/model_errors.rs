@@ -12,16 +12,26 @@ fn model(body: &str) -> String {
 fn position_of(source: &str, needle: &str) -> (usize, usize) {
     let at = source.find(needle).expect("needle in source");
     let before = &source[..at];
-    (before.matches('\n').count() + 1, before.rsplit('\n').next().unwrap().chars().count() + 1)
+    (
+        before.matches('\n').count() + 1,
+        before.rsplit('\n').next().unwrap().chars().count() + 1,
+    )
 }
 
 #[test]
 fn unknown_type_lists_the_known_types() {
     let src = model("[[component]]\nname = \"v\"\ntype = \"hydraulic.volumee\"\n");
     let e = build_error(&src);
-    assert!(e.message.contains("unknown component type `hydraulic.volumee`"), "{e}");
+    assert!(
+        e.message
+            .contains("unknown component type `hydraulic.volumee`"),
+        "{e}"
+    );
     let help = e.help.as_deref().unwrap_or("");
-    assert!(help.contains("hydraulic.volume") && help.contains("hydraulic.turbulent_orifice"), "{e}");
+    assert!(
+        help.contains("hydraulic.volume") && help.contains("hydraulic.turbulent_orifice"),
+        "{e}"
+    );
     assert_eq!((e.line, e.column), (Some(6), Some(8)), "{e}");
 }
 
@@ -48,7 +58,10 @@ fn c_to_c_connection_is_refused() {
     );
     let e = build_error(&src);
     assert!(e.message.contains("C–C connection"), "{e}");
-    assert!(e.message.contains("s.P1") && e.message.contains("v.P1"), "{e}");
+    assert!(
+        e.message.contains("s.P1") && e.message.contains("v.P1"),
+        "{e}"
+    );
     let (l, _) = position_of(&src, "\"s.P1\"");
     assert_eq!(e.line, Some(l), "{e}");
 }
@@ -72,7 +85,10 @@ fn unconnected_required_port_is_refused() {
          [network]\nconnections = [[\"s.P1\", \"o.P1\"]]\n",
     );
     let e = build_error(&src);
-    assert!(e.message.contains("`o.P2`") && e.message.contains("must be connected"), "{e}");
+    assert!(
+        e.message.contains("`o.P2`") && e.message.contains("must be connected"),
+        "{e}"
+    );
     let (l, c) = position_of(&src, "\"o\"");
     assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
 }
@@ -85,12 +101,18 @@ fn domain_mismatch_is_refused() {
          [network]\nconnections = [[\"s.P1\", \"k.out\"]]\n",
     );
     let e = build_error(&src);
-    assert!(e.message.contains("cannot connect hydraulic port `s.P1` to signal port `k.out`"), "{e}");
+    assert!(
+        e.message
+            .contains("cannot connect hydraulic port `s.P1` to signal port `k.out`"),
+        "{e}"
+    );
 }
 
 #[test]
 fn missing_parameter_names_it() {
-    let src = model("[[component]]\nname = \"t\"\ntype = \"signal.table\"\nparameters = { x = [0.0, 1.0] }\n");
+    let src = model(
+        "[[component]]\nname = \"t\"\ntype = \"signal.table\"\nparameters = { x = [0.0, 1.0] }\n",
+    );
     let e = build_error(&src);
     assert!(e.message.contains("needs parameter `y`"), "{e}");
     let (l, c) = position_of(&src, "\"t\"");
@@ -102,7 +124,10 @@ fn unknown_parameter_lists_the_parameters() {
     let src = model("[[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\nparameters = { Cd = 0.6 }\n");
     let e = build_error(&src);
     assert!(e.message.contains("has no parameter `Cd`"), "{e}");
-    assert!(e.help.as_deref().unwrap_or("").contains("A, Cq, rho, p_cr"), "{e}");
+    assert!(
+        e.help.as_deref().unwrap_or("").contains("A, Cq, rho, p_cr"),
+        "{e}"
+    );
     assert_eq!(e.line, Some(7), "{e}");
 }
 
@@ -110,7 +135,10 @@ fn unknown_parameter_lists_the_parameters() {
 fn out_of_range_value_gives_the_range() {
     let src = model("[[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\nparameters = { Cq = 1.5 }\n");
     let e = build_error(&src);
-    assert!(e.message.contains("`Cq`") && e.message.contains("outside its range"), "{e}");
+    assert!(
+        e.message.contains("`Cq`") && e.message.contains("outside its range"),
+        "{e}"
+    );
     assert!(e.help.as_deref().unwrap_or("").contains("[0, 1]"), "{e}");
     let (l, c) = position_of(&src, "1.5");
     assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");

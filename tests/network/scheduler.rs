@@ -1,9 +1,9 @@
 //! The scheduler: step order, instability and failure reports that keep the results so far.
 
 use percussim_core::model::Model;
+use percussim_core::network::SimulationError;
 use percussim_core::network::*;
 use percussim_core::registry::{Origin, Registry};
-use percussim_core::network::SimulationError;
 
 /// A C-type test component whose wave variable turns to NaN (or which reports a failure) after
 /// `t_fail`.
@@ -14,7 +14,14 @@ static BREAKER: ComponentInfo = ComponentInfo {
     ports: &[PortSpec::power("P1", Domain::Hydraulic, "port")],
     params: &[
         ParamSpec::real("t_fail", "s", 1e-3, 0.0, 1.0, "failure time"),
-        ParamSpec::real("report", "-", 0.0, 0.0, 1.0, "1: report a failure instead of a NaN"),
+        ParamSpec::real(
+            "report",
+            "-",
+            0.0,
+            0.0,
+            1.0,
+            "1: report a failure instead of a NaN",
+        ),
     ],
     variables: &[],
 };
@@ -41,7 +48,11 @@ impl Component for Breaker {
 }
 
 fn create(s: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
-    Ok(Box::new(Breaker { port: s.hydraulic("P1")?, t_fail: s.real("t_fail")?, report: s.real("report")? > 0.5 }))
+    Ok(Box::new(Breaker {
+        port: s.hydraulic("P1")?,
+        t_fail: s.real("t_fail")?,
+        report: s.real("report")? > 0.5,
+    }))
 }
 
 fn run_breaker(report: bool) -> (SimulationError, Simulation) {
@@ -69,8 +80,14 @@ fn run_breaker(report: bool) -> (SimulationError, Simulation) {
     "#,
         if report { 1 } else { 0 }
     );
-    let mut built = Model::parse(src, "t.toml").unwrap().build(&registry).unwrap();
-    let err = built.simulation.run_until(built.stop_time_s, &mut |_| {}).unwrap_err();
+    let mut built = Model::parse(src, "t.toml")
+        .unwrap()
+        .build(&registry)
+        .unwrap();
+    let err = built
+        .simulation
+        .run_until(built.stop_time_s, &mut |_| {})
+        .unwrap_err();
     (err, built.simulation)
 }
 
@@ -78,30 +95,43 @@ fn run_breaker(report: bool) -> (SimulationError, Simulation) {
 fn instability_names_time_and_components_and_keeps_results() {
     let (err, sim) = run_breaker(false);
     match &err {
-        SimulationError::Unstable { time, components, .. } => {
+        SimulationError::Unstable {
+            time, components, ..
+        } => {
             assert!(*time > 2e-3 && *time <= 2e-3 + 65e-5, "found at {time}");
             assert!(components.contains("[orifice.P2, bad.P1]"), "{components}");
         }
         other => panic!("expected instability, got {other}"),
     }
     let rows = sim.recorder.recording.rows();
-    assert!(rows >= 200 && rows <= 266, "rows kept: {rows}");
+    assert!((200..=266).contains(&rows), "rows kept: {rows}");
     let q = sim.recorder.recording.column(1);
-    assert!(q[..200].iter().all(|v| v.is_finite()), "rows before the failure are finite");
+    assert!(
+        q[..200].iter().all(|v| v.is_finite()),
+        "rows before the failure are finite"
+    );
 }
 
 #[test]
 fn component_failure_names_component_and_time() {
     let (err, sim) = run_breaker(true);
     match &err {
-        SimulationError::ComponentFailed { time, component, message } => {
+        SimulationError::ComponentFailed {
+            time,
+            component,
+            message,
+        } => {
             assert!((time - 2.01e-3).abs() < 1e-9, "{time}");
             assert_eq!(component, "bad");
             assert_eq!(message, "pressure table exhausted");
         }
         other => panic!("expected a component failure, got {other}"),
     }
-    assert_eq!(sim.recorder.recording.rows(), 201, "t = 0 .. 2.00 ms recorded");
+    assert_eq!(
+        sim.recorder.recording.rows(),
+        201,
+        "t = 0 .. 2.00 ms recorded"
+    );
 }
 
 #[test]
@@ -132,7 +162,9 @@ fn step_order_is_s_then_c_then_q() {
     let mut built = model.build(&registry).unwrap();
     built.simulation.step().unwrap();
     let net = &built.simulation.network;
-    let q = net.component(net.instance("orifice").unwrap()).variable(0, &net.nodes);
+    let q = net
+        .component(net.instance("orifice").unwrap())
+        .variable(0, &net.nodes);
     let ks = 0.65 * 1e-5 * (2.0_f64 / 870.0).sqrt();
     let expected = ks * 2e5 / (4e10_f64 + 1e8).sqrt().sqrt();
     assert!((q / expected - 1.0).abs() < 1e-12, "{q} vs {expected}");

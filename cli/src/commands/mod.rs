@@ -18,6 +18,7 @@ pub const DEFAULT_MODEL_NAME: &str = "ref200.toml (embedded)";
 pub fn load_model(path: Option<&Path>) -> miette::Result<Model> {
     match path {
         Some(p) => Model::load(p).map_err(crate::diagnostics::model_report),
-        None => Model::parse(DEFAULT_MODEL, DEFAULT_MODEL_NAME).map_err(crate::diagnostics::model_report),
+        None => Model::parse(DEFAULT_MODEL, DEFAULT_MODEL_NAME)
+            .map_err(crate::diagnostics::model_report),
     }
 }

@@ -20,7 +20,10 @@ pub struct RunArgs {
 }
 
 fn default_out(model: Option<&Path>) -> PathBuf {
-    let stem = model.and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "ref200".into());
+    let stem = model
+        .and_then(|p| p.file_stem())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "ref200".into());
     PathBuf::from("results").join(stem)
 }
 
@@ -32,13 +35,18 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     }
     if let Some(t) = args.stop_time {
         if !(t.is_finite() && t >= 0.0) {
-            return Err(miette!("--stop-time must be a non-negative number of seconds, got {t}"));
+            return Err(miette!(
+                "--stop-time must be a non-negative number of seconds, got {t}"
+            ));
         }
         model.file.simulation.stop_time_s = serde_spanned::Spanned::new(0..0, t);
     }
     let registry = percussim_components::builtin_registry();
     let mut built = model.build(&registry).map_err(model_report)?;
-    let out = args.out.clone().unwrap_or_else(|| default_out(args.model.as_deref()));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(args.model.as_deref()));
     std::fs::create_dir_all(&out).into_diagnostic()?;
     if !args.quiet {
         for note in &built.notes {
@@ -50,8 +58,10 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(1000);
         bar.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         bar
     } else {
@@ -73,7 +83,11 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         .zip(rec.last_row().unwrap_or(&[]))
         .map(|(n, v)| (n.clone(), json!(v)))
         .collect();
-    let model_name = args.model.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
+    let model_name = args
+        .model
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
     let (status, error, wall) = match &result {
         Ok(stats) => ("completed", None, stats.wall_time_s),
         Err(e) => ("failed", Some(e.to_string()), f64::NAN),
@@ -93,9 +107,14 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     });
     if let Some(h) = &hammer {
         // The hammer quantities sit at the top level of summary.json, the audit beside them.
-        if let (Some(obj), Ok(serde_json::Value::Object(hs))) = (summary.as_object_mut(), serde_json::to_value(&h.summary)) {
+        if let (Some(obj), Ok(serde_json::Value::Object(hs))) =
+            (summary.as_object_mut(), serde_json::to_value(&h.summary))
+        {
             obj.extend(hs);
-            obj.insert("energy_audit".into(), serde_json::to_value(&h.energy_audit).unwrap_or_default());
+            obj.insert(
+                "energy_audit".into(),
+                serde_json::to_value(&h.energy_audit).unwrap_or_default(),
+            );
         }
     }
     write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
@@ -112,7 +131,10 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
                     sim.time / stats.wall_time_s.max(1e-12)
                 );
                 match &hammer {
-                    Some(h) => print!("{}", super::report::hammer_table(&h.summary, &h.energy_audit)),
+                    Some(h) => print!(
+                        "{}",
+                        super::report::hammer_table(&h.summary, &h.energy_audit)
+                    ),
                     None => {
                         for (n, v) in rec.names.iter().zip(rec.last_row().unwrap_or(&[])).skip(1) {
                             println!("  {n:<32} {v:>14.6e}");
@@ -124,7 +146,11 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
             Ok(())
         }
         Err(e) => Err(miette!(
-            help = format!("results up to t = {:.6e} s are in {}", sim.time, out.display()),
+            help = format!(
+                "results up to t = {:.6e} s are in {}",
+                sim.time,
+                out.display()
+            ),
             "{e}"
         )),
     }

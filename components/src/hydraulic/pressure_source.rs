@@ -16,18 +16,37 @@ pub static INFO: ComponentInfo = ComponentInfo {
         PortSpec::power("P1", Domain::Hydraulic, "pressure port"),
         PortSpec::optional_signal_in("p_in", "pressure [Pa]; overrides `p` when connected"),
     ],
-    params: &[ParamSpec::real("p", "Pa", 1e5, 0.0, 1e10, "source pressure")],
+    params: &[ParamSpec::real(
+        "p",
+        "Pa",
+        1e5,
+        0.0,
+        1e10,
+        "source pressure",
+    )],
     variables: &[
         VariableSpec::new("p", "Pa", "source pressure"),
-        VariableSpec::new("q", "m^3/s", "flow delivered by the source into the network"),
-        VariableSpec::new("power", "W", "hydraulic power delivered into the network p·q"),
+        VariableSpec::new(
+            "q",
+            "m^3/s",
+            "flow delivered by the source into the network",
+        ),
+        VariableSpec::new(
+            "power",
+            "W",
+            "hydraulic power delivered into the network p·q",
+        ),
     ],
 };
 
 inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
-    Ok(Box::new(PressureSource { port: setup.hydraulic("P1")?, p_in: setup.signal("p_in")?, p: setup.real("p")? }))
+    Ok(Box::new(PressureSource {
+        port: setup.hydraulic("P1")?,
+        p_in: setup.signal("p_in")?,
+        p: setup.real("p")?,
+    }))
 }
 
 struct PressureSource {

@@ -12,7 +12,8 @@ use percussim_core::registry::ComponentRegistration;
 pub static INFO: ComponentInfo = ComponentInfo {
     type_name: "hydraulic.turbulent_orifice",
     kind: ComponentKind::Q,
-    description: "Sharp-edged orifice q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4), closed-form TLM solution \
+    description:
+        "Sharp-edged orifice q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4), closed-form TLM solution \
                   refined by Newton (DOMAIN.md §2), pressure floor at 0 Pa.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
@@ -59,7 +60,9 @@ impl Component for TurbulentOrifice {
     }
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         let (ks, p_cr, guess) = (self.ks, self.p_cr, self.q);
-        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess));
+        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
+            turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess)
+        });
     }
     fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);

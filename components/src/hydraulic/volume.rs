@@ -13,7 +13,11 @@ pub static INFO: ComponentInfo = ComponentInfo {
     kind: ComponentKind::C,
     description: "Fluid volume, one-step TLM line with N ports: Zc = N·β·Δt/(2V(1−α)), \
                   p̄ = Σ(cᵢ+2Zc·qᵢ)/N, cᵢ ← αcᵢ + (1−α)(2p̄ − cᵢ − 2Zc·qᵢ) (DOMAIN.md §2, Hopsan).",
-    ports: &[PortSpec::multi_power("P1", Domain::Hydraulic, "ports (multiport: connect any number)")],
+    ports: &[PortSpec::multi_power(
+        "P1",
+        Domain::Hydraulic,
+        "ports (multiport: connect any number)",
+    )],
     params: &[
         ParamSpec::real("V", "m^3", 1e-3, 1e-15, 1e3, "volume"),
         ParamSpec::real("beta", "Pa", 1.4e9, 1e3, 1e12, "effective bulk modulus"),

@@ -83,7 +83,11 @@ impl EnergyAuditObserver {
                 terms.push(Term {
                     component: m.name.clone(),
                     kind,
-                    probe: Probe::Variable { kind: k, index: i, variable: j },
+                    probe: Probe::Variable {
+                        kind: k,
+                        index: i,
+                        variable: j,
+                    },
                     first: f64::NAN,
                     last: f64::NAN,
                     integral: 0.0,
@@ -106,14 +110,24 @@ impl EnergyAuditObserver {
                 TermKind::Power if t.component == self.supply_component => a.supply_J += t.integral,
                 TermKind::Power if t.integral < 0.0 => a.returned_to_tank_J -= t.integral,
                 TermKind::Power => a.other_sources_J += t.integral,
-                TermKind::PowerLoss => *a.losses_J.entry(t.component.clone()).or_default() += t.integral,
+                TermKind::PowerLoss => {
+                    *a.losses_J.entry(t.component.clone()).or_default() += t.integral
+                }
                 TermKind::Energy => a.stored_change_J += t.last - t.first,
-                TermKind::EnergyLoss if t.component == self.impact_component => a.impacts_J += t.last - t.first,
-                TermKind::EnergyLoss => *a.losses_J.entry(t.component.clone()).or_default() += t.last - t.first,
+                TermKind::EnergyLoss if t.component == self.impact_component => {
+                    a.impacts_J += t.last - t.first
+                }
+                TermKind::EnergyLoss => {
+                    *a.losses_J.entry(t.component.clone()).or_default() += t.last - t.first
+                }
             }
         }
         a.losses_total_J = a.losses_J.values().sum();
-        a.residual_J = a.supply_J + a.other_sources_J - a.returned_to_tank_J - a.impacts_J - a.losses_total_J - a.stored_change_J;
+        a.residual_J = a.supply_J + a.other_sources_J
+            - a.returned_to_tank_J
+            - a.impacts_J
+            - a.losses_total_J
+            - a.stored_change_J;
         a.residual_relative = a.residual_J / a.supply_J;
         a
     }

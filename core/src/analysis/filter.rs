@@ -69,7 +69,9 @@ mod tests {
     use super::*;
 
     fn sine(f: f64, fs: f64, n: usize) -> Vec<f64> {
-        (0..n).map(|i| (2.0 * PI * f * i as f64 / fs).sin()).collect()
+        (0..n)
+            .map(|i| (2.0 * PI * f * i as f64 / fs).sin())
+            .collect()
     }
 
     #[test]
@@ -79,7 +81,11 @@ mod tests {
         let y = zero_phase_low_pass(&x, fs, 500.0);
         // Butterworth |H|² at f/fc = 0.04: 1/(1 + 0.04⁴) ≈ 1 − 2.6e-6.
         let mid = &y[n / 4..3 * n / 4];
-        let err = mid.iter().zip(&x[n / 4..3 * n / 4]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = mid
+            .iter()
+            .zip(&x[n / 4..3 * n / 4])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-4, "max deviation {err}");
     }
 
@@ -87,10 +93,20 @@ mod tests {
     fn halves_amplitude_at_the_cutoff_and_kills_high_frequencies() {
         let (fs, n) = (100_000.0, 200_000);
         let at_cut = zero_phase_low_pass(&sine(500.0, fs, n), fs, 500.0);
-        let amp = at_cut[n / 4..3 * n / 4].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        assert!((amp - 0.5).abs() < 0.01, "amplitude at cutoff {amp} (expected |H|² = 0.5)");
+        let amp = at_cut[n / 4..3 * n / 4]
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(
+            (amp - 0.5).abs() < 0.01,
+            "amplitude at cutoff {amp} (expected |H|² = 0.5)"
+        );
         let high = zero_phase_low_pass(&sine(10_000.0, fs, n), fs, 500.0);
-        let amp = high[n / 4..3 * n / 4].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        assert!(amp < 1e-4, "amplitude at 20·fc {amp} (expected (1/20)⁴ = 6e-6)");
+        let amp = high[n / 4..3 * n / 4]
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(
+            amp < 1e-4,
+            "amplitude at 20·fc {amp} (expected (1/20)⁴ = 6e-6)"
+        );
     }
 }

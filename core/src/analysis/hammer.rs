@@ -190,7 +190,15 @@ impl HammerObserver {
     }
 
     /// Feeds one sample (the observer calls this every step; tests may call it directly).
-    pub fn sample(&mut self, t: f64, x: f64, v: f64, q_supply: f64, p_supply: f64, p_hp: Option<f64>) {
+    pub fn sample(
+        &mut self,
+        t: f64,
+        x: f64,
+        v: f64,
+        q_supply: f64,
+        p_supply: f64,
+        p_hp: Option<f64>,
+    ) {
         let s = &self.spec;
         let threshold = s.impact_position_m + s.impact_tolerance_m;
         if let Some((t0, x0, v0)) = self.prev {
@@ -198,7 +206,11 @@ impl HammerObserver {
             // Impact: a downward crossing of the impact threshold; the speed is the last one
             // before contact.
             if self.armed && x0 > threshold && x <= threshold && v0 < 0.0 {
-                self.impacts.push(Impact { time_s: t, velocity_m_s: -v0, upper_turning_point_m: self.max_x_since_impact });
+                self.impacts.push(Impact {
+                    time_s: t,
+                    velocity_m_s: -v0,
+                    upper_turning_point_m: self.max_x_since_impact,
+                });
                 self.armed = false;
                 self.max_x_since_impact = x;
             }
@@ -231,23 +243,53 @@ impl HammerObserver {
     /// when a tool stress was analysed.
     pub fn summary(&self, stress_energies: Option<&[f64]>) -> HammerSummary {
         let s = &self.spec;
-        let after: Vec<(usize, &Impact)> =
-            self.impacts.iter().enumerate().filter(|(_, i)| i.time_s > s.startup_time_s).collect();
+        let after: Vec<(usize, &Impact)> = self
+            .impacts
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| i.time_s > s.startup_time_s)
+            .collect();
         let n = after.len();
-        let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
-        let intervals: Vec<f64> = after.windows(2).map(|w| w[1].1.time_s - w[0].1.time_s).collect();
+        let mean = |v: &[f64]| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        let intervals: Vec<f64> = after
+            .windows(2)
+            .map(|w| w[1].1.time_s - w[0].1.time_s)
+            .collect();
         let mean_interval = mean(&intervals);
         let spread = if intervals.is_empty() {
             f64::NAN
         } else {
-            let (lo, hi) = intervals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let (lo, hi) = intervals
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
             (hi - lo) / mean_interval
         };
         let velocities: Vec<f64> = after.iter().map(|(_, i)| i.velocity_m_s).collect();
-        let kinetic: Vec<f64> = velocities.iter().map(|v| 0.5 * s.piston_mass_kg * v * v).collect();
-        let turning: Vec<f64> =
-            after.iter().map(|(_, i)| i.upper_turning_point_m).filter(|v| v.is_finite()).collect();
-        let stress = stress_energies.map(|e| mean(&after.iter().filter_map(|(k, _)| e.get(*k).copied()).collect::<Vec<_>>()));
+        let kinetic: Vec<f64> = velocities
+            .iter()
+            .map(|v| 0.5 * s.piston_mass_kg * v * v)
+            .collect();
+        let turning: Vec<f64> = after
+            .iter()
+            .map(|(_, i)| i.upper_turning_point_m)
+            .filter(|v| v.is_finite())
+            .collect();
+        let stress = stress_energies.map(|e| {
+            mean(
+                &after
+                    .iter()
+                    .filter_map(|(k, _)| e.get(*k).copied())
+                    .collect::<Vec<_>>(),
+            )
+        });
         let energy = stress.unwrap_or(mean(&kinetic));
         let frequency = 1.0 / mean_interval;
         let q_mean = self.q_integral / self.window_time;
@@ -267,7 +309,11 @@ impl HammerObserver {
             upper_turning_point_m: mean(&turning),
             supply_flow_lpm: q_mean * 60_000.0,
             supply_pressure_mean_Pa: ps_mean,
-            hp_pressure_mean_Pa: if has_hp { self.hp_integral / self.window_time } else { f64::NAN },
+            hp_pressure_mean_Pa: if has_hp {
+                self.hp_integral / self.window_time
+            } else {
+                f64::NAN
+            },
             hp_pressure_min_Pa: if has_hp { self.hp_min } else { f64::NAN },
             hp_pressure_max_Pa: if has_hp { self.hp_max } else { f64::NAN },
             power_in_W: power_in,
@@ -282,7 +328,10 @@ impl Observer for HammerObserver {
     fn observe(&mut self, time: f64, network: &Network) {
         let p = &self.probes;
         let (x, v) = (read_probe(network, &p.x), read_probe(network, &p.v));
-        let (q, ps) = (read_probe(network, &p.supply_flow), read_probe(network, &p.supply_pressure));
+        let (q, ps) = (
+            read_probe(network, &p.supply_flow),
+            read_probe(network, &p.supply_pressure),
+        );
         let hp = p.hp_pressure.as_ref().map(|h| read_probe(network, h));
         self.sample(time, x, v, q, ps, hp);
     }
@@ -332,7 +381,9 @@ pub fn impact_energy_from_stress(
         }
         let (lo, hi) = (i1.saturating_sub(1), (i2 + 1).min(t.len() - 1));
         // Trapezoidal ∫σ² dt.
-        let integral: f64 = (lo..hi).map(|i| 0.5 * (sigma[i] * sigma[i] + sigma[i + 1] * sigma[i + 1]) * (t[i + 1] - t[i])).sum();
+        let integral: f64 = (lo..hi)
+            .map(|i| 0.5 * (sigma[i] * sigma[i] + sigma[i + 1] * sigma[i + 1]) * (t[i + 1] - t[i]))
+            .sum();
         out.push(factor * integral);
     }
     out

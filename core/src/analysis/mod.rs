@@ -26,7 +26,12 @@ pub fn hammer_results(simulation: &Simulation) -> Option<HammerResults> {
     let hammer = simulation.observer::<HammerObserver>()?;
     let audit = simulation.observer::<EnergyAuditObserver>()?.audit();
     let spec = hammer.spec();
-    let stress = match (&spec.tool_stress, spec.tool_area_m2, spec.tool_youngs_modulus_pa, spec.tool_density_kg_m3) {
+    let stress = match (
+        &spec.tool_stress,
+        spec.tool_area_m2,
+        spec.tool_youngs_modulus_pa,
+        spec.tool_density_kg_m3,
+    ) {
         (Some(name), Some(a), Some(e), Some(rho)) => {
             let rec = &simulation.recorder.recording;
             rec.column_by_name(name).map(|sigma| {
@@ -36,5 +41,8 @@ pub fn hammer_results(simulation: &Simulation) -> Option<HammerResults> {
         }
         _ => None,
     };
-    Some(HammerResults { summary: hammer.summary(stress.as_deref()), energy_audit: audit })
+    Some(HammerResults {
+        summary: hammer.summary(stress.as_deref()),
+        energy_audit: audit,
+    })
 }

@@ -3,9 +3,27 @@
 use std::ops::Range;
 use std::sync::Arc;
 
-/// An error in a model, pointing at where it is.
+/// An error in a model, pointing at where it is (the details behind one pointer, so results
+/// that carry it stay small).
 #[derive(Clone, Debug)]
-pub struct ModelError {
+pub struct ModelError(Box<ModelErrorDetails>);
+
+impl std::ops::Deref for ModelError {
+    type Target = ModelErrorDetails;
+    fn deref(&self) -> &ModelErrorDetails {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for ModelError {
+    fn deref_mut(&mut self) -> &mut ModelErrorDetails {
+        &mut self.0
+    }
+}
+
+/// What a [`ModelError`] says.
+#[derive(Clone, Debug)]
+pub struct ModelErrorDetails {
     /// File (or `--set ...` for command-line overrides).
     pub file: String,
     /// 1-based line, when known.
@@ -24,7 +42,13 @@ pub struct ModelError {
 
 impl ModelError {
     /// An error at a byte range of `source`.
-    pub fn at(file: &str, source: &Arc<String>, span: Option<Range<usize>>, message: String, help: Option<String>) -> Self {
+    pub fn at(
+        file: &str,
+        source: &Arc<String>,
+        span: Option<Range<usize>>,
+        message: String,
+        help: Option<String>,
+    ) -> Self {
         let (line, column) = match &span {
             Some(r) => {
                 let (l, c) = line_column(source, r.start);
@@ -32,11 +56,27 @@ impl ModelError {
             }
             None => (None, None),
         };
-        ModelError { file: file.to_string(), line, column, message, help, span, source_text: Some(source.clone()) }
+        ModelError(Box::new(ModelErrorDetails {
+            file: file.to_string(),
+            line,
+            column,
+            message,
+            help,
+            span,
+            source_text: Some(source.clone()),
+        }))
     }
     /// An error with no position.
     pub fn plain(file: String, message: String) -> Self {
-        ModelError { file, line: None, column: None, message, help: None, span: None, source_text: None }
+        ModelError(Box::new(ModelErrorDetails {
+            file,
+            line: None,
+            column: None,
+            message,
+            help: None,
+            span: None,
+            source_text: None,
+        }))
     }
     /// Adds a help line.
     pub fn with_help(mut self, help: Option<String>) -> Self {
@@ -50,7 +90,12 @@ pub fn line_column(source: &str, pos: usize) -> (usize, usize) {
     let pos = pos.min(source.len());
     let before = &source[..pos];
     let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    let col = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
     (line, col)
 }
 

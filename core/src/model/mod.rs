@@ -28,12 +28,14 @@ use std::sync::Arc;
 use serde::Deserialize;
 use serde_spanned::Spanned;
 
-pub use error::ModelError;
+pub use error::{ModelError, ModelErrorDetails};
 
 use crate::analysis::hammer::HammerProbes;
 use crate::analysis::{EnergyAuditObserver, HammerAnalysisSpec, HammerObserver};
 use crate::network::recorder::resolve_probe;
-use crate::network::{assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation};
+use crate::network::{
+    assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation,
+};
 use crate::registry::Registry;
 
 /// `[simulation]`: time step, stop time and recording interval.
@@ -153,45 +155,81 @@ impl Model {
     pub fn parse(source: impl Into<String>, path: impl Into<String>) -> Result<Model, ModelError> {
         let source = Arc::new(source.into());
         let path = path.into();
-        let file: ModelFile = toml::from_str(&source).map_err(|e| {
-            ModelError::at(&path, &source, e.span(), e.message().to_string(), None)
-        })?;
+        let file: ModelFile = toml::from_str(&source)
+            .map_err(|e| ModelError::at(&path, &source, e.span(), e.message().to_string(), None))?;
         Ok(Model { path, source, file })
     }
 
     /// Reads and parses a file.
     pub fn load(path: &std::path::Path) -> Result<Model, ModelError> {
-        let source = std::fs::read_to_string(path).map_err(|e| ModelError::plain(path.display().to_string(), format!("cannot read model file: {e}")))?;
+        let source = std::fs::read_to_string(path).map_err(|e| {
+            ModelError::plain(
+                path.display().to_string(),
+                format!("cannot read model file: {e}"),
+            )
+        })?;
         Model::parse(source, path.display().to_string())
     }
 
-    fn err(&self, span: Option<Range<usize>>, message: impl Into<String>, help: Option<String>) -> ModelError {
+    fn err(
+        &self,
+        span: Option<Range<usize>>,
+        message: impl Into<String>,
+        help: Option<String>,
+    ) -> ModelError {
         ModelError::at(&self.path, &self.source, span, message.into(), help)
     }
 
     /// Sets `component.parameter` to `value` (a number or `[a, b, ...]`), as `--set` does.
     pub fn set_parameter(&mut self, assignment: &str) -> Result<(), ModelError> {
-        let bad = |m: String, h: Option<String>| ModelError::plain(format!("--set {assignment}"), m).with_help(h);
+        let bad = |m: String, h: Option<String>| {
+            ModelError::plain(format!("--set {assignment}"), m).with_help(h)
+        };
         let Some((target, value)) = assignment.split_once('=') else {
             return Err(bad("expected `component.parameter=value`".into(), None));
         };
         let Some((comp, param)) = target.trim().split_once('.') else {
-            return Err(bad(format!("`{target}` is not `component.parameter`"), None));
+            return Err(bad(
+                format!("`{target}` is not `component.parameter`"),
+                None,
+            ));
         };
         let value = value.trim();
         let parsed = if value.starts_with('[') {
-            toml::from_str::<BTreeMap<String, Vec<f64>>>(&format!("v = {value}")).ok().map(|m| ParamToml::Array(m["v"].clone()))
+            toml::from_str::<BTreeMap<String, Vec<f64>>>(&format!("v = {value}"))
+                .ok()
+                .map(|m| ParamToml::Array(m["v"].clone()))
         } else {
             value.parse::<f64>().ok().map(ParamToml::Real)
         };
         let Some(parsed) = parsed else {
-            return Err(bad(format!("`{value}` is not a number or a list of numbers"), None));
+            return Err(bad(
+                format!("`{value}` is not a number or a list of numbers"),
+                None,
+            ));
         };
-        let names: Vec<String> = self.file.component.iter().map(|c| c.name.get_ref().clone()).collect();
-        let Some(entry) = self.file.component.iter_mut().find(|c| c.name.get_ref() == comp) else {
-            return Err(bad(format!("no component named `{comp}`"), Some(format!("components: {}", names.join(", ")))));
+        let names: Vec<String> = self
+            .file
+            .component
+            .iter()
+            .map(|c| c.name.get_ref().clone())
+            .collect();
+        let Some(entry) = self
+            .file
+            .component
+            .iter_mut()
+            .find(|c| c.name.get_ref() == comp)
+        else {
+            return Err(bad(
+                format!("no component named `{comp}`"),
+                Some(format!("components: {}", names.join(", "))),
+            ));
         };
-        let key = entry.parameters.keys().find(|k| k.get_ref() == param).cloned();
+        let key = entry
+            .parameters
+            .keys()
+            .find(|k| k.get_ref() == param)
+            .cloned();
         let key = key.unwrap_or_else(|| Spanned::new(0..0, param.to_string()));
         entry.parameters.insert(key, Spanned::new(0..0, parsed));
         Ok(())
@@ -248,18 +286,30 @@ impl Model {
         let sim = &self.file.simulation;
         let dt = *sim.time_step_s.get_ref();
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(self.err(Some(sim.time_step_s.span()), "time_step_s must be a positive number of seconds", None));
+            return Err(self.err(
+                Some(sim.time_step_s.span()),
+                "time_step_s must be a positive number of seconds",
+                None,
+            ));
         }
         let stop = *sim.stop_time_s.get_ref();
         if !(stop.is_finite() && stop >= 0.0) {
-            return Err(self.err(Some(sim.stop_time_s.span()), "stop_time_s must be a non-negative number of seconds", None));
+            return Err(self.err(
+                Some(sim.stop_time_s.span()),
+                "stop_time_s must be a non-negative number of seconds",
+                None,
+            ));
         }
         let every = match &sim.record_interval_s {
             None => 1,
             Some(r) => {
                 let v = *r.get_ref();
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(self.err(Some(r.span()), "record_interval_s must be positive", None));
+                    return Err(self.err(
+                        Some(r.span()),
+                        "record_interval_s must be positive",
+                        None,
+                    ));
                 }
                 ((v / dt).round() as u64).max(1)
             }
@@ -272,13 +322,17 @@ impl Model {
             for m in &network.instances {
                 for v in m.info.variables {
                     let name = format!("{}.{}", m.name, v.name);
-                    probes.push(resolve_probe(&network, &name).map_err(|e| self.err(None, e.message, Some(e.help)))?);
+                    probes.push(
+                        resolve_probe(&network, &name)
+                            .map_err(|e| self.err(None, e.message, Some(e.help)))?,
+                    );
                     names.push(name);
                 }
             }
         } else {
             for v in &self.file.record.variables {
-                let p = resolve_probe(&network, v.get_ref()).map_err(|e| self.err(Some(v.span()), e.message, Some(e.help)))?;
+                let p = resolve_probe(&network, v.get_ref())
+                    .map_err(|e| self.err(Some(v.span()), e.message, Some(e.help)))?;
                 probes.push(p);
                 names.push(v.get_ref().clone());
             }
@@ -287,7 +341,8 @@ impl Model {
         if let Some(a) = &self.file.analysis {
             if let Some(stress) = &a.get_ref().tool_stress {
                 if !names.contains(stress) {
-                    let p = resolve_probe(&network, stress).map_err(|e| self.err(Some(a.span()), e.message, Some(e.help)))?;
+                    let p = resolve_probe(&network, stress)
+                        .map_err(|e| self.err(Some(a.span()), e.message, Some(e.help)))?;
                     probes.push(p);
                     names.push(stress.clone());
                 }
@@ -299,7 +354,15 @@ impl Model {
         let mut observers: Vec<Box<dyn crate::network::Observer>> = Vec::new();
         if let Some(a) = &self.file.analysis {
             let spec = a.get_ref().clone();
-            let probe = |name: &str| resolve_probe(&network, name).map_err(|e| self.err(Some(a.span()), format!("[analysis]: {}", e.message), Some(e.help)));
+            let probe = |name: &str| {
+                resolve_probe(&network, name).map_err(|e| {
+                    self.err(
+                        Some(a.span()),
+                        format!("[analysis]: {}", e.message),
+                        Some(e.help),
+                    )
+                })
+            };
             let probes = HammerProbes {
                 x: probe(&spec.piston_position)?,
                 v: probe(&spec.piston_velocity)?,
@@ -308,16 +371,30 @@ impl Model {
                 hp_pressure: spec.hp_pressure.as_deref().map(probe).transpose()?,
             };
             let component_of = |name: &str| name.split('.').next().unwrap_or_default().to_string();
-            let supply = spec.supply_component.clone().unwrap_or_else(|| component_of(&spec.supply_flow));
-            let impact = spec.impact_component.clone().unwrap_or_else(|| component_of(&spec.piston_position));
-            observers.push(Box::new(EnergyAuditObserver::new(&network, &supply, &impact)));
+            let supply = spec
+                .supply_component
+                .clone()
+                .unwrap_or_else(|| component_of(&spec.supply_flow));
+            let impact = spec
+                .impact_component
+                .clone()
+                .unwrap_or_else(|| component_of(&spec.piston_position));
+            observers.push(Box::new(EnergyAuditObserver::new(
+                &network, &supply, &impact,
+            )));
             observers.push(Box::new(HammerObserver::new(spec, probes)));
         }
         let mut simulation = Simulation::new(network, recorder);
-        simulation.initialize().map_err(|e| self.err(None, e.to_string(), None))?;
+        simulation
+            .initialize()
+            .map_err(|e| self.err(None, e.to_string(), None))?;
         for o in observers {
             simulation.add_observer(o);
         }
-        Ok(BuiltModel { simulation, stop_time_s: stop, notes })
+        Ok(BuiltModel {
+            simulation,
+            stop_time_s: stop,
+            notes,
+        })
     }
 }

@@ -69,7 +69,11 @@ pub struct AssemblyError {
 
 impl AssemblyError {
     fn new(message: impl Into<String>, span: &Span) -> Self {
-        AssemblyError { message: message.into(), help: None, span: span.clone() }
+        AssemblyError {
+            message: message.into(),
+            help: None,
+            span: span.clone(),
+        }
     }
     fn help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());
@@ -126,7 +130,12 @@ impl Network {
     pub fn notes(&self) -> Vec<String> {
         self.instances
             .iter()
-            .flat_map(|m| self.component(m).notes().into_iter().map(move |n| format!("{}: {n}", m.name)))
+            .flat_map(|m| {
+                self.component(m)
+                    .notes()
+                    .into_iter()
+                    .map(move |n| format!("{}: {n}", m.name))
+            })
             .collect()
     }
     /// Names of the instances attached to a node, for error messages.
@@ -135,8 +144,12 @@ impl Network {
         for m in &self.instances {
             for (spec, nodes) in m.info.ports.iter().zip(&m.ports) {
                 let hit = match (domain, nodes) {
-                    (Domain::Hydraulic, PortNodes::Hydraulic(v)) => v.iter().any(|p| p.0 as usize == node),
-                    (Domain::Mechanical, PortNodes::Mechanical(v)) => v.iter().any(|p| p.0 as usize == node),
+                    (Domain::Hydraulic, PortNodes::Hydraulic(v)) => {
+                        v.iter().any(|p| p.0 as usize == node)
+                    }
+                    (Domain::Mechanical, PortNodes::Mechanical(v)) => {
+                        v.iter().any(|p| p.0 as usize == node)
+                    }
                     (Domain::Signal, PortNodes::Signal(Some(s))) => s.0 as usize == node,
                     _ => false,
                 };
@@ -150,10 +163,16 @@ impl Network {
 }
 
 fn valid_name(name: &str) -> bool {
-    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
-fn check_params(spec: &InstanceSpec, info: &ComponentInfo) -> Result<Vec<ParamValue>, AssemblyError> {
+fn check_params(
+    spec: &InstanceSpec,
+    info: &ComponentInfo,
+) -> Result<Vec<ParamValue>, AssemblyError> {
     let mut values: Vec<Option<ParamValue>> = info
         .params
         .iter()
@@ -165,11 +184,20 @@ fn check_params(spec: &InstanceSpec, info: &ComponentInfo) -> Result<Vec<ParamVa
     let mut given = vec![false; info.params.len()];
     for (name, value, span) in &spec.params {
         let Some((i, p)) = info.param(name) else {
-            return Err(AssemblyError::new(format!("`{}` ({}) has no parameter `{name}`", spec.name, info.type_name), span)
-                .help(format!("its parameters are: {}", info.param_names())));
+            return Err(AssemblyError::new(
+                format!(
+                    "`{}` ({}) has no parameter `{name}`",
+                    spec.name, info.type_name
+                ),
+                span,
+            )
+            .help(format!("its parameters are: {}", info.param_names())));
         };
         if given[i] {
-            return Err(AssemblyError::new(format!("parameter `{name}` of `{}` is given twice", spec.name), span));
+            return Err(AssemblyError::new(
+                format!("parameter `{name}` of `{}` is given twice", spec.name),
+                span,
+            ));
         }
         given[i] = true;
         let in_range = |v: f64| v >= p.min && v <= p.max;
@@ -178,23 +206,44 @@ fn check_params(spec: &InstanceSpec, info: &ComponentInfo) -> Result<Vec<ParamVa
             (ParamDefault::RequiredArray, ParamValue::Array(a)) => {
                 if let Some(bad) = a.iter().find(|v| !in_range(**v)) {
                     return Err(AssemblyError::new(
-                        format!("parameter `{name}` of `{}` holds {bad}, outside its range", spec.name),
+                        format!(
+                            "parameter `{name}` of `{}` holds {bad}, outside its range",
+                            spec.name
+                        ),
                         span,
                     )
                     .help(format!("every element must lie in {range}")));
                 }
             }
             (ParamDefault::RequiredArray, ParamValue::Real(_)) => {
-                return Err(AssemblyError::new(format!("parameter `{name}` of `{}` must be a list of numbers", spec.name), span)
-                    .help(format!("e.g. {name} = [0.0, 1.0]")));
+                return Err(AssemblyError::new(
+                    format!(
+                        "parameter `{name}` of `{}` must be a list of numbers",
+                        spec.name
+                    ),
+                    span,
+                )
+                .help(format!("e.g. {name} = [0.0, 1.0]")));
             }
             (_, ParamValue::Array(_)) => {
-                return Err(AssemblyError::new(format!("parameter `{name}` of `{}` must be a number, not a list", spec.name), span));
+                return Err(AssemblyError::new(
+                    format!(
+                        "parameter `{name}` of `{}` must be a number, not a list",
+                        spec.name
+                    ),
+                    span,
+                ));
             }
             (_, ParamValue::Real(v)) => {
                 if !in_range(*v) {
-                    return Err(AssemblyError::new(format!("parameter `{name}` of `{}` is {v}, outside its range", spec.name), span)
-                        .help(format!("allowed: {range} ({})", p.description)));
+                    return Err(AssemblyError::new(
+                        format!(
+                            "parameter `{name}` of `{}` is {v}, outside its range",
+                            spec.name
+                        ),
+                        span,
+                    )
+                    .help(format!("allowed: {range} ({})", p.description)));
                 }
             }
         }
@@ -205,8 +254,14 @@ fn check_params(spec: &InstanceSpec, info: &ComponentInfo) -> Result<Vec<ParamVa
         .zip(info.params)
         .map(|(v, p)| {
             v.ok_or_else(|| {
-                AssemblyError::new(format!("`{}` ({}) needs parameter `{}`", spec.name, info.type_name, p.name), &spec.name_span)
-                    .help(format!("{} [{}]: {}", p.name, p.unit, p.description))
+                AssemblyError::new(
+                    format!(
+                        "`{}` ({}) needs parameter `{}`",
+                        spec.name, info.type_name, p.name
+                    ),
+                    &spec.name_span,
+                )
+                .help(format!("{} [{}]: {}", p.name, p.unit, p.description))
             })
         })
         .collect()
@@ -246,7 +301,10 @@ struct GroupCount {
 /// Builds a network from a spec with the types of `registry`.
 pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, AssemblyError> {
     if !(spec.dt.is_finite() && spec.dt > 0.0) {
-        return Err(AssemblyError::new(format!("time step must be positive, got {}", spec.dt), &None));
+        return Err(AssemblyError::new(
+            format!("time step must be positive, got {}", spec.dt),
+            &None,
+        ));
     }
     // 1. Instances: names, types, parameters.
     let mut by_name: HashMap<&str, usize> = HashMap::new();
@@ -255,15 +313,24 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     let mut params = Vec::new();
     for (i, inst) in spec.instances.iter().enumerate() {
         if !valid_name(&inst.name) {
-            return Err(AssemblyError::new(format!("component name `{}` is not valid", inst.name), &inst.name_span)
-                .help("use letters, digits, `_` and `-` only"));
+            return Err(AssemblyError::new(
+                format!("component name `{}` is not valid", inst.name),
+                &inst.name_span,
+            )
+            .help("use letters, digits, `_` and `-` only"));
         }
         if by_name.insert(&inst.name, i).is_some() {
-            return Err(AssemblyError::new(format!("component name `{}` is used twice", inst.name), &inst.name_span));
+            return Err(AssemblyError::new(
+                format!("component name `{}` is used twice", inst.name),
+                &inst.name_span,
+            ));
         }
         let Some(reg) = registry.get(&inst.type_name) else {
-            return Err(AssemblyError::new(format!("unknown component type `{}`", inst.type_name), &inst.type_span)
-                .help(format!("known types: {}", registry.type_names())));
+            return Err(AssemblyError::new(
+                format!("unknown component type `{}`", inst.type_name),
+                &inst.type_span,
+            )
+            .help(format!("known types: {}", registry.type_names())));
         };
         params.push(check_params(inst, reg.info)?);
         infos.push(reg.info);
@@ -272,62 +339,113 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
 
     // 2. Slots: one per single port, one per connection end on a multiport.
     let mut slots: Vec<Slot> = Vec::new();
-    let mut single_slot: Vec<Vec<Option<usize>>> = infos.iter().map(|info| vec![None; info.ports.len()]).collect();
-    let mut multi_slots: Vec<Vec<Vec<usize>>> = infos.iter().map(|info| vec![Vec::new(); info.ports.len()]).collect();
+    let mut single_slot: Vec<Vec<Option<usize>>> = infos
+        .iter()
+        .map(|info| vec![None; info.ports.len()])
+        .collect();
+    let mut multi_slots: Vec<Vec<Vec<usize>>> = infos
+        .iter()
+        .map(|info| vec![Vec::new(); info.ports.len()])
+        .collect();
     let resolve = |end: &str, span: &Span| -> Result<(usize, usize), AssemblyError> {
         let Some((comp, port)) = end.split_once('.') else {
-            return Err(AssemblyError::new(format!("`{end}` is not a port reference"), span).help("write `component.port`, e.g. `orifice.P1`"));
+            return Err(
+                AssemblyError::new(format!("`{end}` is not a port reference"), span)
+                    .help("write `component.port`, e.g. `orifice.P1`"),
+            );
         };
         let Some(&inst) = by_name.get(comp) else {
-            return Err(AssemblyError::new(format!("no component named `{comp}`"), span)
-                .help(format!("components: {}", spec.instances.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", "))));
+            return Err(
+                AssemblyError::new(format!("no component named `{comp}`"), span).help(format!(
+                    "components: {}",
+                    spec.instances
+                        .iter()
+                        .map(|i| i.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )),
+            );
         };
         let info = infos[inst];
         let Some((p, _)) = info.port(port) else {
-            return Err(AssemblyError::new(format!("`{comp}` ({}) has no port `{port}`", info.type_name), span)
-                .help(format!("its ports are: {}", info.port_names())));
+            return Err(AssemblyError::new(
+                format!("`{comp}` ({}) has no port `{port}`", info.type_name),
+                span,
+            )
+            .help(format!("its ports are: {}", info.port_names())));
         };
         Ok((inst, p))
     };
     let mut pairs = Vec::new();
     for conn in &spec.connections {
-        let ends = [resolve(&conn.a, &conn.a_span)?, resolve(&conn.b, &conn.b_span)?];
+        let ends = [
+            resolve(&conn.a, &conn.a_span)?,
+            resolve(&conn.b, &conn.b_span)?,
+        ];
         let mut ids = [0usize; 2];
         for (k, (inst, port)) in ends.into_iter().enumerate() {
             let pspec = &infos[inst].ports[port];
             ids[k] = if pspec.multi {
-                slots.push(Slot { instance: inst, port });
+                slots.push(Slot {
+                    instance: inst,
+                    port,
+                });
                 multi_slots[inst][port].push(slots.len() - 1);
                 slots.len() - 1
             } else {
                 *single_slot[inst][port].get_or_insert_with(|| {
-                    slots.push(Slot { instance: inst, port });
+                    slots.push(Slot {
+                        instance: inst,
+                        port,
+                    });
                     slots.len() - 1
                 })
             };
         }
-        let (da, db) = (infos[ends[0].0].ports[ends[0].1].domain, infos[ends[1].0].ports[ends[1].1].domain);
+        let (da, db) = (
+            infos[ends[0].0].ports[ends[0].1].domain,
+            infos[ends[1].0].ports[ends[1].1].domain,
+        );
         if da != db {
             return Err(AssemblyError::new(
-                format!("cannot connect {} port `{}` to {} port `{}`", da.name(), conn.a, db.name(), conn.b),
+                format!(
+                    "cannot connect {} port `{}` to {} port `{}`",
+                    da.name(),
+                    conn.a,
+                    db.name(),
+                    conn.b
+                ),
                 &conn.b_span,
             ));
         }
         if ids[0] == ids[1] {
-            return Err(AssemblyError::new(format!("`{}` is connected to itself", conn.a), &conn.a_span));
+            return Err(AssemblyError::new(
+                format!("`{}` is connected to itself", conn.a),
+                &conn.a_span,
+            ));
         }
         pairs.push((ids, conn));
     }
 
     // 3. Join slots into nodes, checking the rules as each connection joins two groups.
-    let mut uf = UnionFind { parent: (0..slots.len()).collect() };
-    let slot_name = |s: &Slot| format!("{}.{}", spec.instances[s.instance].name, infos[s.instance].ports[s.port].name);
+    let mut uf = UnionFind {
+        parent: (0..slots.len()).collect(),
+    };
+    let slot_name = |s: &Slot| {
+        format!(
+            "{}.{}",
+            spec.instances[s.instance].name, infos[s.instance].ports[s.port].name
+        )
+    };
     let mut counts: Vec<GroupCount> = slots
         .iter()
         .enumerate()
         .map(|(i, s)| {
             let p = &infos[s.instance].ports[s.port];
-            let mut g = GroupCount { first: i, ..Default::default() };
+            let mut g = GroupCount {
+                first: i,
+                ..Default::default()
+            };
             match (p.role, infos[s.instance].kind) {
                 (PortRole::Power, ComponentKind::C) => g.c_power = 1,
                 (PortRole::Power, ComponentKind::Q) => g.q_power = 1,
@@ -360,12 +478,17 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
                 .iter()
                 .filter(|&&s| {
                     let sl = &slots[s];
-                    infos[sl.instance].ports[sl.port].role == PortRole::Power && infos[sl.instance].kind == want
+                    infos[sl.instance].ports[sl.port].role == PortRole::Power
+                        && infos[sl.instance].kind == want
                 })
                 .map(|&s| slot_name(&slots[s]))
                 .collect()
         };
-        let span = conn.a_span.clone().zip(conn.b_span.clone()).map(|(x, y)| x.start.min(y.start)..x.end.max(y.end));
+        let span = conn
+            .a_span
+            .clone()
+            .zip(conn.b_span.clone())
+            .map(|(x, y)| x.start.min(y.start)..x.end.max(y.end));
         if merged.c_power > 1 {
             let mut n = names_of(ra, ComponentKind::C, &members);
             n.extend(names_of(rb, ComponentKind::C, &members));
@@ -375,12 +498,23 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         if merged.q_power > 1 {
             let mut n = names_of(ra, ComponentKind::Q, &members);
             n.extend(names_of(rb, ComponentKind::Q, &members));
-            return Err(AssemblyError::new(format!("Q–Q connection: {} are both Q-type ports on one node", n.join(" and ")), &span)
-                .help("put a C-type component (a volume, a line, a spring) between two Q-type components"));
+            return Err(AssemblyError::new(
+                format!(
+                    "Q–Q connection: {} are both Q-type ports on one node",
+                    n.join(" and ")
+                ),
+                &span,
+            )
+            .help(
+                "put a C-type component (a volume, a line, a spring) between two Q-type components",
+            ));
         }
         if merged.sig_out > 1 {
-            return Err(AssemblyError::new(format!("`{}` ↔ `{}` joins two signal outputs", conn.a, conn.b), &span)
-                .help("a signal node has exactly one output; use signal.sum to combine signals"));
+            return Err(AssemblyError::new(
+                format!("`{}` ↔ `{}` joins two signal outputs", conn.a, conn.b),
+                &span,
+            )
+            .help("a signal node has exactly one output; use signal.sum to combine signals"));
         }
         uf.parent[rb] = ra;
         counts[ra] = merged;
@@ -405,7 +539,10 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         if domain == Domain::Signal && g.sig_out == 0 {
             let sl = &slots[g.first];
             return Err(AssemblyError::new(
-                format!("signal input `{}` is connected, but no signal output drives its node", slot_name(sl)),
+                format!(
+                    "signal input `{}` is connected, but no signal output drives its node",
+                    slot_name(sl)
+                ),
                 &spec.instances[sl.instance].name_span,
             )
             .help("connect it to a signal output (`comp.out`)"));
@@ -413,7 +550,10 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         if domain != Domain::Signal && g.c_power + g.q_power + g.power_other == 0 {
             let sl = &slots[g.first];
             return Err(AssemblyError::new(
-                format!("read-only port `{}` is connected only to other read-only ports", slot_name(sl)),
+                format!(
+                    "read-only port `{}` is connected only to other read-only ports",
+                    slot_name(sl)
+                ),
                 &spec.instances[sl.instance].name_span,
             )
             .help("connect the sensor to a power port of a component"));
@@ -427,12 +567,21 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             let ids: Vec<u32> = if p.multi {
                 multi_slots[i][j].iter().map(|&s| slot_node[s]).collect()
             } else {
-                single_slot[i][j].map(|s| slot_node[s]).into_iter().collect()
+                single_slot[i][j]
+                    .map(|s| slot_node[s])
+                    .into_iter()
+                    .collect()
             };
             let unconnected = ids.is_empty();
             if unconnected && p.required && p.role != PortRole::SignalOut {
                 return Err(AssemblyError::new(
-                    format!("port `{}.{}` ({} {}) must be connected", spec.instances[i].name, p.name, info.type_name, p.domain.name()),
+                    format!(
+                        "port `{}.{}` ({} {}) must be connected",
+                        spec.instances[i].name,
+                        p.name,
+                        info.type_name,
+                        p.domain.name()
+                    ),
                     &spec.instances[i].name_span,
                 )
                 .help(p.description));
@@ -441,12 +590,16 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
                 Domain::Hydraulic => PortNodes::Hydraulic(if unconnected {
                     vec![nodes.add_hydraulic()]
                 } else {
-                    ids.iter().map(|&n| super::nodes::HydraulicPort(n)).collect()
+                    ids.iter()
+                        .map(|&n| super::nodes::HydraulicPort(n))
+                        .collect()
                 }),
                 Domain::Mechanical => PortNodes::Mechanical(if unconnected {
                     vec![nodes.add_mechanical()]
                 } else {
-                    ids.iter().map(|&n| super::nodes::MechanicalPort(n)).collect()
+                    ids.iter()
+                        .map(|&n| super::nodes::MechanicalPort(n))
+                        .collect()
                 }),
                 Domain::Signal => PortNodes::Signal(match (unconnected, p.role) {
                     (false, _) => Some(super::nodes::SignalPort(ids[0])),
@@ -459,12 +612,32 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     }
 
     // 5. Create the components.
-    let mut net = Network { nodes, s: Vec::new(), c: Vec::new(), q: Vec::new(), instances: Vec::new(), dt: spec.dt };
+    let mut net = Network {
+        nodes,
+        s: Vec::new(),
+        c: Vec::new(),
+        q: Vec::new(),
+        instances: Vec::new(),
+        dt: spec.dt,
+    };
     let mut s_of_instance = Vec::new();
     for (i, inst) in spec.instances.iter().enumerate() {
-        let setup = ComponentSetup { name: &inst.name, info: infos[i], params: &params[i], ports: &port_nodes[i], dt: spec.dt };
-        let comp = (factories[i])(&setup)
-            .map_err(|e| AssemblyError::new(format!("cannot create `{}` ({}): {e}", inst.name, infos[i].type_name), &inst.name_span))?;
+        let setup = ComponentSetup {
+            name: &inst.name,
+            info: infos[i],
+            params: &params[i],
+            ports: &port_nodes[i],
+            dt: spec.dt,
+        };
+        let comp = (factories[i])(&setup).map_err(|e| {
+            AssemblyError::new(
+                format!(
+                    "cannot create `{}` ({}): {e}",
+                    inst.name, infos[i].type_name
+                ),
+                &inst.name_span,
+            )
+        })?;
         let list = match infos[i].kind {
             ComponentKind::S => &mut net.s,
             ComponentKind::C => &mut net.c,
@@ -525,13 +698,19 @@ fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), As
         }
     }
     if order.len() < n {
-        let names: Vec<&str> =
-            (0..n).filter(|&k| indegree[k] > 0).map(|k| net.instances[s_instances[k]].name.as_str()).collect();
-        return Err(AssemblyError::new(format!("algebraic loop among signal blocks: {}", names.join(", ")), &None)
-            .help("break the loop with a dynamic block such as signal.low_pass"));
+        let names: Vec<&str> = (0..n)
+            .filter(|&k| indegree[k] > 0)
+            .map(|k| net.instances[s_instances[k]].name.as_str())
+            .collect();
+        return Err(AssemblyError::new(
+            format!("algebraic loop among signal blocks: {}", names.join(", ")),
+            &None,
+        )
+        .help("break the loop with a dynamic block such as signal.low_pass"));
     }
     // Reorder net.s and fix the slots.
-    let mut old: Vec<Option<Box<dyn Component>>> = std::mem::take(&mut net.s).into_iter().map(Some).collect();
+    let mut old: Vec<Option<Box<dyn Component>>> =
+        std::mem::take(&mut net.s).into_iter().map(Some).collect();
     for (new_pos, &k) in order.iter().enumerate() {
         net.s.push(old[k].take().expect("each block once"));
         net.instances[s_instances[k]].slot = (ComponentKind::S, new_pos);

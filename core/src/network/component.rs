@@ -23,7 +23,13 @@ pub struct StepContext<'a> {
 impl<'a> StepContext<'a> {
     /// A context at `time` over `nodes`.
     pub fn new(time: f64, dt: f64, nodes: &'a mut Nodes) -> Self {
-        StepContext { time, dt, nodes, current: (ComponentKind::S, 0), failure: None }
+        StepContext {
+            time,
+            dt,
+            nodes,
+            current: (ComponentKind::S, 0),
+            failure: None,
+        }
     }
     /// Reports a failure; the scheduler stops after the current step with this message.
     pub fn fail(&mut self, message: impl Into<String>) {
@@ -100,36 +106,49 @@ pub struct ComponentSetup<'a> {
 
 impl ComponentSetup<'_> {
     fn param_index(&self, name: &str) -> Result<usize, String> {
-        self.info
-            .param(name)
-            .map(|(i, _)| i)
-            .ok_or_else(|| format!("component type `{}` has no parameter `{name}`", self.info.type_name))
+        self.info.param(name).map(|(i, _)| i).ok_or_else(|| {
+            format!(
+                "component type `{}` has no parameter `{name}`",
+                self.info.type_name
+            )
+        })
     }
     fn port_index(&self, name: &str) -> Result<usize, String> {
-        self.info
-            .port(name)
-            .map(|(i, _)| i)
-            .ok_or_else(|| format!("component type `{}` has no port `{name}`", self.info.type_name))
+        self.info.port(name).map(|(i, _)| i).ok_or_else(|| {
+            format!(
+                "component type `{}` has no port `{name}`",
+                self.info.type_name
+            )
+        })
     }
     /// A real parameter.
     pub fn real(&self, name: &str) -> Result<f64, String> {
         match &self.params[self.param_index(name)?] {
             ParamValue::Real(v) => Ok(*v),
-            ParamValue::Array(_) => Err(format!("parameter `{name}` of `{}` must be a number", self.name)),
+            ParamValue::Array(_) => Err(format!(
+                "parameter `{name}` of `{}` must be a number",
+                self.name
+            )),
         }
     }
     /// An array parameter.
     pub fn array(&self, name: &str) -> Result<&[f64], String> {
         match &self.params[self.param_index(name)?] {
             ParamValue::Array(v) => Ok(v),
-            ParamValue::Real(_) => Err(format!("parameter `{name}` of `{}` must be a list of numbers", self.name)),
+            ParamValue::Real(_) => Err(format!(
+                "parameter `{name}` of `{}` must be a list of numbers",
+                self.name
+            )),
         }
     }
     /// The node of a single hydraulic port.
     pub fn hydraulic(&self, name: &str) -> Result<HydraulicPort, String> {
         match &self.ports[self.port_index(name)?] {
             PortNodes::Hydraulic(v) if v.len() == 1 => Ok(v[0]),
-            _ => Err(format!("port `{name}` of `{}` is not a single hydraulic port", self.name)),
+            _ => Err(format!(
+                "port `{name}` of `{}` is not a single hydraulic port",
+                self.name
+            )),
         }
     }
     /// The nodes of a hydraulic multiport.
@@ -143,19 +162,26 @@ impl ComponentSetup<'_> {
     pub fn mechanical(&self, name: &str) -> Result<MechanicalPort, String> {
         match &self.ports[self.port_index(name)?] {
             PortNodes::Mechanical(v) if v.len() == 1 => Ok(v[0]),
-            _ => Err(format!("port `{name}` of `{}` is not a single mechanical port", self.name)),
+            _ => Err(format!(
+                "port `{name}` of `{}` is not a single mechanical port",
+                self.name
+            )),
         }
     }
     /// The node of a signal port (`None` when an optional input is unconnected).
     pub fn signal(&self, name: &str) -> Result<Option<SignalPort>, String> {
         match &self.ports[self.port_index(name)?] {
             PortNodes::Signal(s) => Ok(*s),
-            _ => Err(format!("port `{name}` of `{}` is not a signal port", self.name)),
+            _ => Err(format!(
+                "port `{name}` of `{}` is not a signal port",
+                self.name
+            )),
         }
     }
     /// The node of a signal output or required input.
     pub fn signal_required(&self, name: &str) -> Result<SignalPort, String> {
-        self.signal(name)?.ok_or_else(|| format!("signal port `{name}` of `{}` is not connected", self.name))
+        self.signal(name)?
+            .ok_or_else(|| format!("signal port `{name}` of `{}` is not connected", self.name))
     }
 }
 

@@ -83,31 +83,88 @@ pub struct PortSpec {
 impl PortSpec {
     /// A required single power port.
     pub const fn power(name: &'static str, domain: Domain, description: &'static str) -> Self {
-        PortSpec { name, domain, role: PortRole::Power, required: true, multi: false, description }
+        PortSpec {
+            name,
+            domain,
+            role: PortRole::Power,
+            required: true,
+            multi: false,
+            description,
+        }
     }
     /// An optional single power port.
-    pub const fn optional_power(name: &'static str, domain: Domain, description: &'static str) -> Self {
-        PortSpec { name, domain, role: PortRole::Power, required: false, multi: false, description }
+    pub const fn optional_power(
+        name: &'static str,
+        domain: Domain,
+        description: &'static str,
+    ) -> Self {
+        PortSpec {
+            name,
+            domain,
+            role: PortRole::Power,
+            required: false,
+            multi: false,
+            description,
+        }
     }
     /// A power multiport (at least one connection).
-    pub const fn multi_power(name: &'static str, domain: Domain, description: &'static str) -> Self {
-        PortSpec { name, domain, role: PortRole::Power, required: true, multi: true, description }
+    pub const fn multi_power(
+        name: &'static str,
+        domain: Domain,
+        description: &'static str,
+    ) -> Self {
+        PortSpec {
+            name,
+            domain,
+            role: PortRole::Power,
+            required: true,
+            multi: true,
+            description,
+        }
     }
     /// A required read-only port.
     pub const fn read(name: &'static str, domain: Domain, description: &'static str) -> Self {
-        PortSpec { name, domain, role: PortRole::Read, required: true, multi: false, description }
+        PortSpec {
+            name,
+            domain,
+            role: PortRole::Read,
+            required: true,
+            multi: false,
+            description,
+        }
     }
     /// A required signal input.
     pub const fn signal_in(name: &'static str, description: &'static str) -> Self {
-        PortSpec { name, domain: Domain::Signal, role: PortRole::SignalIn, required: true, multi: false, description }
+        PortSpec {
+            name,
+            domain: Domain::Signal,
+            role: PortRole::SignalIn,
+            required: true,
+            multi: false,
+            description,
+        }
     }
     /// An optional signal input (the component falls back on a parameter).
     pub const fn optional_signal_in(name: &'static str, description: &'static str) -> Self {
-        PortSpec { name, domain: Domain::Signal, role: PortRole::SignalIn, required: false, multi: false, description }
+        PortSpec {
+            name,
+            domain: Domain::Signal,
+            role: PortRole::SignalIn,
+            required: false,
+            multi: false,
+            description,
+        }
     }
     /// A signal output (never required to be connected).
     pub const fn signal_out(name: &'static str, description: &'static str) -> Self {
-        PortSpec { name, domain: Domain::Signal, role: PortRole::SignalOut, required: false, multi: false, description }
+        PortSpec {
+            name,
+            domain: Domain::Signal,
+            role: PortRole::SignalOut,
+            required: false,
+            multi: false,
+            description,
+        }
     }
 }
 
@@ -149,15 +206,48 @@ impl ParamSpec {
         max: f64,
         description: &'static str,
     ) -> Self {
-        ParamSpec { name, unit, default: ParamDefault::Real(default), min, max, description }
+        ParamSpec {
+            name,
+            unit,
+            default: ParamDefault::Real(default),
+            min,
+            max,
+            description,
+        }
     }
     /// A real parameter without default.
-    pub const fn required(name: &'static str, unit: &'static str, min: f64, max: f64, description: &'static str) -> Self {
-        ParamSpec { name, unit, default: ParamDefault::RequiredReal, min, max, description }
+    pub const fn required(
+        name: &'static str,
+        unit: &'static str,
+        min: f64,
+        max: f64,
+        description: &'static str,
+    ) -> Self {
+        ParamSpec {
+            name,
+            unit,
+            default: ParamDefault::RequiredReal,
+            min,
+            max,
+            description,
+        }
     }
     /// A list of reals without default; every element must lie in the range.
-    pub const fn array(name: &'static str, unit: &'static str, min: f64, max: f64, description: &'static str) -> Self {
-        ParamSpec { name, unit, default: ParamDefault::RequiredArray, min, max, description }
+    pub const fn array(
+        name: &'static str,
+        unit: &'static str,
+        min: f64,
+        max: f64,
+        description: &'static str,
+    ) -> Self {
+        ParamSpec {
+            name,
+            unit,
+            default: ParamDefault::RequiredArray,
+            min,
+            max,
+            description,
+        }
     }
 }
 
@@ -175,7 +265,11 @@ pub struct VariableSpec {
 impl VariableSpec {
     /// Shorthand constructor.
     pub const fn new(name: &'static str, unit: &'static str, description: &'static str) -> Self {
-        VariableSpec { name, unit, description }
+        VariableSpec {
+            name,
+            unit,
+            description,
+        }
     }
 }
 
@@ -207,11 +301,19 @@ impl ComponentInfo {
     }
     /// Comma-separated port names.
     pub fn port_names(&self) -> String {
-        self.ports.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+        self.ports
+            .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>()
+            .join(", ")
     }
     /// Comma-separated parameter names.
     pub fn param_names(&self) -> String {
-        self.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+        self.params
+            .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 

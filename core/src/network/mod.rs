@@ -7,9 +7,15 @@ pub mod nodes;
 pub mod recorder;
 pub mod scheduler;
 
-pub use assembly::{assemble, AssemblyError, ConnectionSpec, InstanceSpec, Network, NetworkSpec, Span};
-pub use component::{Component, ComponentFactory, ComponentSetup, ParamValue, PortNodes, StepContext};
-pub use metadata::{ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec, VariableSpec};
+pub use assembly::{
+    assemble, AssemblyError, ConnectionSpec, InstanceSpec, Network, NetworkSpec, Span,
+};
+pub use component::{
+    Component, ComponentFactory, ComponentSetup, ParamValue, PortNodes, StepContext,
+};
+pub use metadata::{
+    ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec, VariableSpec,
+};
 pub use nodes::{HydraulicNode, HydraulicPort, MechanicalNode, MechanicalPort, Nodes, SignalPort};
 pub use recorder::{Probe, Recorder, Recording};
 pub use scheduler::{Observer, RunStats, Simulation, SimulationError};

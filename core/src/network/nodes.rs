@@ -86,21 +86,24 @@ impl Nodes {
     }
     /// Index of the first node holding a non-finite value, with its domain name.
     pub fn first_non_finite(&self) -> Option<(&'static str, usize)> {
-        if let Some(i) = self
-            .hydraulic
-            .iter()
-            .position(|n| !(n.p.is_finite() && n.q.is_finite() && n.c.is_finite() && n.zc.is_finite()))
-        {
+        if let Some(i) = self.hydraulic.iter().position(|n| {
+            !(n.p.is_finite() && n.q.is_finite() && n.c.is_finite() && n.zc.is_finite())
+        }) {
             return Some(("hydraulic", i));
         }
-        if let Some(i) = self
-            .mechanical
-            .iter()
-            .position(|n| !(n.f.is_finite() && n.v.is_finite() && n.x.is_finite() && n.c.is_finite() && n.zc.is_finite()))
-        {
+        if let Some(i) = self.mechanical.iter().position(|n| {
+            !(n.f.is_finite()
+                && n.v.is_finite()
+                && n.x.is_finite()
+                && n.c.is_finite()
+                && n.zc.is_finite())
+        }) {
             return Some(("mechanical", i));
         }
-        self.signal.iter().position(|s| !s.is_finite()).map(|i| ("signal", i))
+        self.signal
+            .iter()
+            .position(|s| !s.is_finite())
+            .map(|i| ("signal", i))
     }
 }
 

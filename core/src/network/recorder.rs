@@ -14,7 +14,11 @@ pub enum Probe {
     /// A signal node.
     Signal { node: u32 },
     /// A component variable.
-    Variable { kind: ComponentKind, index: usize, variable: usize },
+    Variable {
+        kind: ComponentKind,
+        index: usize,
+        variable: usize,
+    },
 }
 
 /// Error resolving a record name.
@@ -33,12 +37,24 @@ pub fn resolve_probe(network: &Network, name: &str) -> Result<Probe, ProbeError>
     let Some(meta) = network.instance(parts[0]) else {
         return Err(ProbeError {
             message: format!("cannot record `{name}`: no component named `{}`", parts[0]),
-            help: format!("components: {}", network.instances.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", ")),
+            help: format!(
+                "components: {}",
+                network
+                    .instances
+                    .iter()
+                    .map(|m| m.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
         });
     };
     let info = meta.info;
     let available = || {
-        let mut names: Vec<String> = info.variables.iter().map(|v| format!("{}.{}", meta.name, v.name)).collect();
+        let mut names: Vec<String> = info
+            .variables
+            .iter()
+            .map(|v| format!("{}.{}", meta.name, v.name))
+            .collect();
         for p in info.ports {
             for v in port_variables(p.domain) {
                 if p.domain == Domain::Signal {
@@ -58,8 +74,14 @@ pub fn resolve_probe(network: &Network, name: &str) -> Result<Probe, ProbeError>
             Some(v) => port_variables(p.domain).iter().position(|s| s.name == v)? as u8,
         };
         match &meta.ports[j] {
-            PortNodes::Hydraulic(n) if n.len() == 1 => Some(Probe::Hydraulic { node: n[0].0, field }),
-            PortNodes::Mechanical(n) if n.len() == 1 => Some(Probe::Mechanical { node: n[0].0, field }),
+            PortNodes::Hydraulic(n) if n.len() == 1 => Some(Probe::Hydraulic {
+                node: n[0].0,
+                field,
+            }),
+            PortNodes::Mechanical(n) if n.len() == 1 => Some(Probe::Mechanical {
+                node: n[0].0,
+                field,
+            }),
             PortNodes::Signal(Some(s)) => Some(Probe::Signal { node: s.0 }),
             _ => None,
         }
@@ -69,12 +91,19 @@ pub fn resolve_probe(network: &Network, name: &str) -> Result<Probe, ProbeError>
             .variables
             .iter()
             .position(|v| v.name == parts[1])
-            .map(|variable| Probe::Variable { kind: meta.slot.0, index: meta.slot.1, variable })
+            .map(|variable| Probe::Variable {
+                kind: meta.slot.0,
+                index: meta.slot.1,
+                variable,
+            })
             .or_else(|| port_probe(parts[1], None)),
         3 => port_probe(parts[1], Some(parts[2])),
         _ => None,
     };
-    probe.ok_or_else(|| ProbeError { message: format!("cannot record `{name}`"), help: available() })
+    probe.ok_or_else(|| ProbeError {
+        message: format!("cannot record `{name}`"),
+        help: available(),
+    })
 }
 
 /// Reads a probe's current value.
@@ -91,7 +120,11 @@ pub fn read_probe(network: &Network, probe: &Probe) -> f64 {
             [n.f, n.v, n.x, n.c, n.zc][field as usize]
         }
         Probe::Signal { node } => nodes.signal[node as usize],
-        Probe::Variable { kind, index, variable } => {
+        Probe::Variable {
+            kind,
+            index,
+            variable,
+        } => {
             let comp = match kind {
                 ComponentKind::S => &network.s[index],
                 ComponentKind::C => &network.c[index],
@@ -127,7 +160,10 @@ impl Recording {
     }
     /// One column by name.
     pub fn column_by_name(&self, name: &str) -> Option<Vec<f64>> {
-        self.names.iter().position(|n| n == name).map(|j| self.column(j))
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|j| self.column(j))
     }
     /// The last row.
     pub fn last_row(&self) -> Option<&[f64]> {
@@ -160,7 +196,10 @@ impl Recorder {
         Recorder {
             probes,
             every: every.max(1),
-            recording: Recording { names: all, data: Vec::with_capacity(width * expected_rows) },
+            recording: Recording {
+                names: all,
+                data: Vec::with_capacity(width * expected_rows),
+            },
         }
     }
     /// Appends one row at `time`.

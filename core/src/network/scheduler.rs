@@ -79,7 +79,14 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation of `network` recording with `recorder`.
     pub fn new(network: Network, recorder: Recorder) -> Self {
-        Simulation { network, time: 0.0, steps: 0, recorder, check_every: 64, observers: Vec::new() }
+        Simulation {
+            network,
+            time: 0.0,
+            steps: 0,
+            recorder,
+            check_every: 64,
+            observers: Vec::new(),
+        }
     }
 
     fn component_name(&self, kind: super::metadata::ComponentKind, index: usize) -> String {
@@ -106,7 +113,10 @@ impl Simulation {
             }
         }
         if let Some((kind, i, message)) = fail {
-            return Err(SimulationError::Initialization { component: self.component_name(kind, i), message });
+            return Err(SimulationError::Initialization {
+                component: self.component_name(kind, i),
+                message,
+            });
         }
         self.recorder.record(self.time, &self.network);
         for o in &mut self.observers {
@@ -123,7 +133,9 @@ impl Simulation {
 
     /// The first observer of type `T`.
     pub fn observer<T: 'static>(&self) -> Option<&T> {
-        self.observers.iter().find_map(|o| o.as_any().downcast_ref::<T>())
+        self.observers
+            .iter()
+            .find_map(|o| o.as_any().downcast_ref::<T>())
     }
 
     /// Takes one step.
@@ -148,15 +160,19 @@ impl Simulation {
             comp.step(&mut ctx);
         }
         if let Some((kind, i, message)) = ctx.take_failure() {
-            return Err(SimulationError::ComponentFailed { time: self.time, component: self.component_name(kind, i), message });
+            return Err(SimulationError::ComponentFailed {
+                time: self.time,
+                component: self.component_name(kind, i),
+                message,
+            });
         }
         for o in &mut self.observers {
             o.observe(self.time, &self.network);
         }
-        if self.steps % self.check_every == 0 {
+        if self.steps.is_multiple_of(self.check_every) {
             self.check_finite()?;
         }
-        if self.steps % self.recorder.every == 0 {
+        if self.steps.is_multiple_of(self.recorder.every) {
             self.recorder.record(self.time, &self.network);
         }
         Ok(())
@@ -172,7 +188,10 @@ impl Simulation {
         let mut domains: Vec<&'static str> = Vec::new();
         let mut add = |domain: Domain, i: usize| {
             if bad.len() < 8 {
-                bad.push(format!("[{}]", self.network.instances_at(domain, i).join(", ")));
+                bad.push(format!(
+                    "[{}]",
+                    self.network.instances_at(domain, i).join(", ")
+                ));
                 if !domains.contains(&domain.name()) {
                     domains.push(domain.name());
                 }
@@ -184,7 +203,12 @@ impl Simulation {
             }
         }
         for (i, n) in nodes.mechanical.iter().enumerate() {
-            if !(n.f.is_finite() && n.v.is_finite() && n.x.is_finite() && n.c.is_finite() && n.zc.is_finite()) {
+            if !(n.f.is_finite()
+                && n.v.is_finite()
+                && n.x.is_finite()
+                && n.c.is_finite()
+                && n.zc.is_finite())
+            {
                 add(Domain::Mechanical, i);
             }
         }
@@ -193,13 +217,21 @@ impl Simulation {
                 add(Domain::Signal, i);
             }
         }
-        Err(SimulationError::Unstable { time: self.time, domain: domains.join("/"), components: bad.join(" ") })
+        Err(SimulationError::Unstable {
+            time: self.time,
+            domain: domains.join("/"),
+            components: bad.join(" "),
+        })
     }
 
     /// Runs until `stop_time`, calling `progress(time)` about every 1 % of the run.
     ///
     /// On error the recording holds every row up to the failing step.
-    pub fn run_until(&mut self, stop_time: f64, progress: &mut dyn FnMut(f64)) -> Result<RunStats, SimulationError> {
+    pub fn run_until(
+        &mut self,
+        stop_time: f64,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<RunStats, SimulationError> {
         let start = std::time::Instant::now();
         let first = self.steps;
         let total = ((stop_time / self.network.dt) - 1e-9).ceil().max(0.0) as u64;
@@ -210,14 +242,17 @@ impl Simulation {
                 result = Err(e);
                 break;
             }
-            if (self.steps - first) % chunk == 0 {
+            if (self.steps - first).is_multiple_of(chunk) {
                 progress(self.time);
             }
         }
         if result.is_ok() {
             result = self.check_finite();
         }
-        let stats = RunStats { steps: self.steps - first, wall_time_s: start.elapsed().as_secs_f64() };
+        let stats = RunStats {
+            steps: self.steps - first,
+            wall_time_s: start.elapsed().as_secs_f64(),
+        };
         result.map(|_| stats)
     }
 }

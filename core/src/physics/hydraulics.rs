@@ -187,7 +187,15 @@ pub fn solve_pressure_drop_law(dc: f64, zs: f64, law: impl Fn(f64) -> (f64, f64)
 /// ([`solve_pressure_drop_law`]). `ks = 0` gives the closed-form laminar solution
 /// [`laminar_flow`], `kl = 0` the orifice alone ([`turbulent_flow`]).
 #[inline]
-pub fn orifice_with_leakage_flow(ks: f64, p_cr: f64, kl: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
+pub fn orifice_with_leakage_flow(
+    ks: f64,
+    p_cr: f64,
+    kl: f64,
+    c1: f64,
+    zc1: f64,
+    c2: f64,
+    zc2: f64,
+) -> f64 {
     let (ks, kl) = (ks.max(0.0), kl.max(0.0));
     if ks == 0.0 {
         return laminar_flow(kl, c1, zc1, c2, zc2);
@@ -196,7 +204,10 @@ pub fn orifice_with_leakage_flow(ks: f64, p_cr: f64, kl: f64, c1: f64, zc1: f64,
         return turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, 0.0);
     }
     solve_pressure_drop_law(c1 - c2, zc1 + zc2, |dp| {
-        (ks * smooth_sqrt(dp, p_cr) + kl * dp, ks * smooth_sqrt_derivative(dp, p_cr) + kl)
+        (
+            ks * smooth_sqrt(dp, p_cr) + kl * dp,
+            ks * smooth_sqrt_derivative(dp, p_cr) + kl,
+        )
     })
 }
 
@@ -213,11 +224,19 @@ mod tests {
     #[test]
     fn turbulent_flow_satisfies_the_orifice_law_and_port_equations() {
         let (ks, pcr) = (turbulent_coefficient(0.65, 1e-5, 870.0), 1e4);
-        for &(c1, zc1, c2, zc2) in &[(150e5, 1e10, 3e5, 5e9), (1e5, 1e12, 2e5, 1e12), (2e6, 1e8, 1.99e6, 0.0), (5e5, 1e11, 5e5, 1e11)] {
+        for &(c1, zc1, c2, zc2) in &[
+            (150e5, 1e10, 3e5, 5e9),
+            (1e5, 1e12, 2e5, 1e12),
+            (2e6, 1e8, 1.99e6, 0.0),
+            (5e5, 1e11, 5e5, 1e11),
+        ] {
             let q = turbulent_flow(ks, pcr, c1, zc1, c2, zc2, 0.0);
             let dp = (c1 - zc1 * q) - (c2 + zc2 * q);
             let law = ks * smooth_sqrt(dp, pcr);
-            assert!((q - law).abs() <= 1e-9 * law.abs().max(1e-12), "q = {q}, law = {law}");
+            assert!(
+                (q - law).abs() <= 1e-9 * law.abs().max(1e-12),
+                "q = {q}, law = {law}"
+            );
         }
     }
 
@@ -243,7 +262,10 @@ mod tests {
             let q = orifice_with_leakage_flow(ks, pcr, kl, c1, zc1, c2, zc2);
             let (p1, p2) = (c1 - zc1 * q, c2 + zc2 * q);
             let law = ks * smooth_sqrt(p1 - p2, pcr) + kl * (p1 - p2);
-            assert!((q - law).abs() <= 1e-9 * law.abs().max(1e-15), "q = {q}, law = {law}");
+            assert!(
+                (q - law).abs() <= 1e-9 * law.abs().max(1e-15),
+                "q = {q}, law = {law}"
+            );
         }
         // The limits are the single laws.
         let q = orifice_with_leakage_flow(0.0, pcr, kl, 1e7, 1e10, 1e5, 1e10);
