@@ -2,4 +2,5 @@
 //!
 //! One test binary; each module is one subsystem.
 
+mod hammer;
 mod network;

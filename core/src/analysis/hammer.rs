@@ -30,6 +30,18 @@ pub struct HammerAnalysisSpec {
     /// High-pressure node pressure [Pa], for its mean, min and max.
     #[serde(default)]
     pub hp_pressure: Option<String>,
+    /// Spool (control valve) position [m], for plots only (`spool_mass.x`).
+    #[serde(default)]
+    pub spool_position: Option<String>,
+    /// Pressure of the piston's rear chamber A [Pa], for plots only (`piston.p1`).
+    #[serde(default)]
+    pub pressure_a: Option<String>,
+    /// Pressure of the piston's front chamber B [Pa], for plots only (`piston.p2`).
+    #[serde(default)]
+    pub pressure_b: Option<String>,
+    /// Pressure of the valve's control chamber C [Pa], for plots only (`spool_pilot.p2`).
+    #[serde(default)]
+    pub pressure_c: Option<String>,
     /// Averages and impacts count from this time on [s] (start-up skipped).
     #[serde(default = "default_startup")]
     pub startup_time_s: f64,
@@ -343,10 +355,10 @@ impl Observer for HammerObserver {
 /// Eq. 19–20 (seed): impact energy from the stress wave at a tool gauge section,
 /// `W = (A·c0/E)·∫σ² dt`, `c0 = sqrt(E/ρ)`, integrated over the primary pulse of each impact.
 ///
-/// For each impact time, the primary pulse is the first one after it whose peak |σ| exceeds 10 %
-/// of the largest |σ| of the record; it is integrated between the last sample before the peak and
-/// the first after it where |σ| falls below 2 % of that pulse's peak (the limits t1, t2 of the
-/// seed's Fig. 18d). Samples `t` must be increasing.
+/// For each impact, the primary pulse is the first one after the impact time whose |σ| exceeds
+/// 10 % of the largest |σ| of the record; its limits t1, t2 (the seed's Fig. 18d) are where σ
+/// last and next has the pulse's sign, so the reflected wave of opposite sign is not counted.
+/// The integral is trapezoidal over the samples; `t` must be increasing.
 pub fn impact_energy_from_stress(
     t: &[f64],
     sigma: &[f64],
@@ -358,33 +370,141 @@ pub fn impact_energy_from_stress(
     let c0 = (youngs_modulus_pa / density_kg_m3).sqrt();
     let factor = area_m2 * c0 / youngs_modulus_pa;
     let global_peak = sigma.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let n = t.len().min(sigma.len());
     let mut out = Vec::with_capacity(impact_times.len());
     for (k, &ti) in impact_times.iter().enumerate() {
         let next = impact_times.get(k + 1).copied().unwrap_or(f64::INFINITY);
-        let start = t.partition_point(|&x| x < ti);
-        let end = t.partition_point(|&x| x < next);
-        // First sample of the pulse: |σ| above 10 % of the global peak.
+        let start = t[..n].partition_point(|&x| x < ti);
+        let end = t[..n].partition_point(|&x| x < next);
         let Some(first) = (start..end).find(|&i| sigma[i].abs() > 0.1 * global_peak) else {
             out.push(0.0);
             continue;
         };
-        // Peak of this pulse: follow while |σ| stays above 2 % of the running peak.
-        let mut peak = sigma[first].abs();
+        let sign = sigma[first].signum();
         let mut i2 = first;
-        while i2 + 1 < end && sigma[i2 + 1].abs() >= 0.02 * peak {
+        while i2 + 1 < n && sigma[i2 + 1] * sign > 0.0 {
             i2 += 1;
-            peak = peak.max(sigma[i2].abs());
         }
         let mut i1 = first;
-        while i1 > start && sigma[i1 - 1].abs() >= 0.02 * peak {
+        while i1 > 0 && sigma[i1 - 1] * sign > 0.0 {
             i1 -= 1;
         }
-        let (lo, hi) = (i1.saturating_sub(1), (i2 + 1).min(t.len() - 1));
-        // Trapezoidal ∫σ² dt.
+        // Include the samples where σ left zero and returned to it.
+        let (lo, hi) = (i1.saturating_sub(1), (i2 + 1).min(n - 1));
         let integral: f64 = (lo..hi)
             .map(|i| 0.5 * (sigma[i] * sigma[i] + sigma[i + 1] * sigma[i + 1]) * (t[i + 1] - t[i]))
             .sum();
         out.push(factor * integral);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn spec() -> HammerAnalysisSpec {
+        toml::from_str(
+            r#"
+            piston_position = "p.x"
+            piston_velocity = "p.v"
+            piston_mass_kg = 10.0
+            supply_flow = "s.q"
+            supply_pressure = "s.p"
+            tank_pressure_pa = 3e5
+            startup_time_s = 0.1
+        "#,
+        )
+        .unwrap()
+    }
+
+    fn probes() -> HammerProbes {
+        let p = Probe::Signal { node: 0 };
+        HammerProbes {
+            x: p,
+            v: p,
+            supply_flow: p,
+            supply_pressure: p,
+            hp_pressure: Some(p),
+        }
+    }
+
+    /// A piston trajectory x = H·sin(πτ/T) per cycle (impact at τ = 0, T), sampled every dt.
+    #[test]
+    fn synthetic_trajectory_gives_exact_frequency_energy_and_stroke() {
+        let (h, period, dt): (f64, f64, f64) = (0.09, 0.05, 1e-5);
+        let steps_per_cycle = (period / dt).round() as usize;
+        let mut obs = HammerObserver::new(spec(), probes());
+        let n = 8 * steps_per_cycle;
+        for i in 0..=n {
+            let t = i as f64 * dt;
+            let tau = (i % steps_per_cycle) as f64 * dt;
+            let x = h * (PI * tau / period).sin();
+            let v = h * PI / period * (PI * tau / period).cos();
+            let q = 1e-3 * (1.0 + (2.0 * PI * t / period).sin());
+            let p_hp = 140e5 + 5e5 * (2.0 * PI * t / period).cos();
+            obs.sample(t, x, v, q, 150e5, Some(p_hp));
+        }
+        let s = obs.summary(None);
+        // Impacts at t = kT, k = 1..8; after start-up (0.1 s) those at 0.15 … 0.40 s.
+        assert_eq!(obs.all_impacts().len(), 8);
+        assert_eq!(s.n_impacts, 6);
+        assert!(
+            (s.impact_frequency_Hz * period - 1.0).abs() < 1e-9,
+            "{}",
+            s.impact_frequency_Hz
+        );
+        // The impact speed is the last sampled speed before contact: v(T − dt).
+        let v_before = h * PI / period * (PI * (period - dt) / period).cos().abs();
+        assert!((s.impact_velocity_m_s / v_before - 1.0).abs() < 1e-12);
+        assert!((s.impact_energy_J / (0.5 * 10.0 * v_before * v_before) - 1.0).abs() < 1e-12);
+        // The sampled maximum is exactly H (T/2 is a sample time).
+        assert!((s.stroke_m - h).abs() < 1e-15, "{}", s.stroke_m);
+        // Means over whole cycles: q̄ = 1e-3 (the sine averages out), p̄_HP = 140e5.
+        assert!(
+            (s.supply_flow_lpm / 60.0 - 1.0).abs() < 1e-6,
+            "{}",
+            s.supply_flow_lpm
+        );
+        assert!((s.hp_pressure_mean_Pa / 140e5 - 1.0).abs() < 1e-6);
+        assert!(
+            (s.hp_pressure_max_Pa - 145e5).abs() < 1e-3
+                && (s.hp_pressure_min_Pa - 135e5).abs() < 1e-3
+        );
+        let p_in = (150e5 - 3e5) * s.supply_flow_lpm / 60_000.0;
+        assert!((s.power_in_W / p_in - 1.0).abs() < 1e-12);
+        assert!((s.power_out_W / (s.impact_energy_J / period) - 1.0).abs() < 1e-9);
+        assert!((s.efficiency - s.power_out_W / s.power_in_W).abs() < 1e-15);
+        assert!(s.impact_interval_spread < 1e-9);
+    }
+
+    #[test]
+    fn stress_pulse_energy_matches_eq19() {
+        // σ = σ0·sin²(π(t − t1)/τ) on [t1, t1 + τ], followed by a reflected tensile pulse.
+        let (e, rho, area) = (210e9, 7800.0, 3.3e-3);
+        let (s0, tau, dt) = (-150e6, 80e-6, 1e-7);
+        let n = 4000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let pulse = |t: f64, t1: f64, amp: f64| {
+            if t >= t1 && t <= t1 + tau {
+                amp * (PI * (t - t1) / tau).sin().powi(2)
+            } else {
+                0.0
+            }
+        };
+        let sigma: Vec<f64> = t
+            .iter()
+            .map(|&ti| pulse(ti, 50e-6, s0) + pulse(ti, 130e-6, 0.3 * -s0))
+            .collect();
+        let w = impact_energy_from_stress(&t, &sigma, &[10e-6], area, e, rho);
+        let c0 = (e / rho).sqrt();
+        // ∫ sin⁴ over one half period = 3τ/8
+        let expected = area * c0 / e * s0 * s0 * 3.0 * tau / 8.0;
+        assert!(
+            (w[0] / expected - 1.0).abs() < 1e-9,
+            "{} vs {expected}",
+            w[0]
+        );
+    }
 }
