@@ -956,3 +956,51 @@ fn spool_valve_mid_stroke_cavity_pressure() {
     );
     eprintln!("spool valve mid-stroke: cavity pressure error {err:.2e}, path flow vs law at node pressure {law_dev:.2e}");
 }
+
+/// Spool valve with both paths open (mid-stroke): after one step on three TLM volumes, both
+/// path flows satisfy the orifice law at the node pressures (the coupled solve is exact; solving
+/// each path against its own ports alone is 1.5 % off here).
+#[test]
+fn spool_valve_mid_stroke_flows_satisfy_both_laws_at_the_node_pressures() {
+    let src = r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 1e-6
+        [[component]]
+        name = "vp"
+        type = "hydraulic.volume"
+        parameters = { V = 1e-5, p0 = 150e5 }
+        [[component]]
+        name = "va"
+        type = "hydraulic.volume"
+        parameters = { V = 2e-6, p0 = 50e5 }
+        [[component]]
+        name = "vt"
+        type = "hydraulic.volume"
+        parameters = { V = 1e-5, p0 = 3e5 }
+        [[component]]
+        name = "y"
+        type = "signal.constant"
+        parameters = { value = 2.5e-3 }
+        [[component]]
+        name = "spool"
+        type = "hydraulic.spool_valve"
+        [network]
+        connections = [["vp.P1", "spool.P"], ["va.P1", "spool.A"], ["vt.P1", "spool.T"], ["y.out", "spool.y"]]
+        [record]
+        variables = ["spool.P.p", "spool.A.p", "spool.T.p", "spool.q_PA", "spool.q_AT"]
+    "#;
+    let rec = run(src);
+    let row = rec.last_row().unwrap();
+    let (pp, pa, pt, q_pa, q_at) = (row[1], row[2], row[3], row[4], row[5]);
+    let ks = 0.65 * std::f64::consts::PI * 25e-3 * 1.7e-3 * (2.0_f64 / 870.0).sqrt();
+    let law = |dp: f64| ks * dp / (dp * dp + 1e8).sqrt().sqrt();
+    assert!(pa > pt && pa < pp, "{pp} {pa} {pt}");
+    let e1 = rel(q_pa, law(pp - pa));
+    let e2 = rel(q_at, law(pa - pt));
+    eprintln!("spool mid-stroke: law errors {e1:.2e}, {e2:.2e}");
+    assert!(
+        e1 < 1e-9 && e2 < 1e-9,
+        "q_PA error {e1:.3e}, q_AT error {e2:.3e}"
+    );
+}

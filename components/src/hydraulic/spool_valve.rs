@@ -9,17 +9,27 @@
 //!
 //! Each path is a sharp-edged orifice, `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)`. While a path
 //! is covered its land leaks laminarly instead: concentric narrow annulus (Eq. 15),
-//! `q = π·d·h³·Δp/(12·μ·l)`, `l = max(remaining overlap, l_min)`. Each path is solved against
-//! its own two ports' `(c, Zc)` as Hopsan's valves do (HydraulicValve33/43: `qpa`, `qat` from
-//! the TLM closed forms, then `qA = qPA − qAT`), by the one monotone solve of
-//! `orifice_with_leakage_flow`; the port pressures follow from `p = c + Zc·q` with the summed
-//! flows. Pressure floor: a port whose pressure would be negative gets `c = Zc = 0` and both
-//! paths are solved again (Hopsan's cavitation handling).
+//! `q = π·d·h³·Δp/(12·μ·l)`, `l = max(remaining overlap, l_min)`.
+//!
+//! Both paths share port A, and REF-200's geometry has both open for `ov_PA < y < y_max − ov_AT`,
+//! so they are solved together, exactly, rather than each against its own ports as Hopsan's
+//! valves do (that is 1.5 % off the orifice law at mid-stroke). With `q1 = F1(Δp1)` (P → A),
+//! `q2 = F2(Δp2)` (A → T) and the TLM port equations `pP = cP − ZP·q1`, `pA = cA + ZA·(q1 − q2)`,
+//! `pT = cT + ZT·q2`, the unknowns `Δp1 = pP − pA`, `Δp2 = pA − pT` solve
+//!
+//! ```text
+//! G1 = Δp1 − (cP − cA) + (ZP + ZA)·F1(Δp1) − ZA·F2(Δp2) = 0
+//! G2 = Δp2 − (cA − cT) − ZA·F1(Δp1) + (ZA + ZT)·F2(Δp2) = 0
+//! ```
+//!
+//! by damped Newton (the Jacobian's determinant is positive since F′ > 0), warm-started from the
+//! previous step. Pressure floor: a port whose pressure would be negative gets `c = Zc = 0` and
+//! the system is solved again (Hopsan's cavitation handling).
 
 use std::f64::consts::PI;
 
 use percussim_core::network::*;
-use percussim_core::physics::hydraulics::{orifice_with_leakage_flow, turbulent_coefficient};
+use percussim_core::physics::hydraulics::{smooth_sqrt, smooth_sqrt_slope, turbulent_coefficient};
 use percussim_core::physics::sealing_gap::narrow_annulus_conductance;
 use percussim_core::registry::ComponentRegistration;
 
@@ -82,6 +92,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         y: 0.0,
         q_pa: 0.0,
         q_at: 0.0,
+        dp: [0.0, 0.0],
     }))
 }
 
@@ -105,6 +116,72 @@ struct SpoolValve {
     y: f64,
     q_pa: f64,
     q_at: f64,
+    /// Pressure drops (P → A, A → T) of the previous step: the Newton warm start.
+    dp: [f64; 2],
+}
+
+/// One path's flow law `F(Δp) = Ks·g(Δp) + Kl·Δp` and its slope.
+#[derive(Clone, Copy)]
+struct PathLaw {
+    ks: f64,
+    kl: f64,
+    p_cr: f64,
+}
+
+impl PathLaw {
+    #[inline]
+    fn flow(&self, dp: f64) -> (f64, f64) {
+        (
+            self.ks * smooth_sqrt(dp, self.p_cr) + self.kl * dp,
+            self.ks * smooth_sqrt_slope(dp, self.p_cr) + self.kl,
+        )
+    }
+}
+
+/// Solves the two coupled paths for `(Δp1, Δp2)` (module docs), from `start`.
+#[inline]
+fn solve_paths(f1: PathLaw, f2: PathLaw, c: &[f64; 3], zc: &[f64; 3], start: [f64; 2]) -> [f64; 2] {
+    let (zp, za, zt) = (zc[0], zc[1], zc[2]);
+    let (r1, r2) = (c[0] - c[1], c[1] - c[2]);
+    let residual = |d: [f64; 2]| {
+        let ((q1, s1), (q2, s2)) = (f1.flow(d[0]), f2.flow(d[1]));
+        let g = [
+            d[0] - r1 + (zp + za) * q1 - za * q2,
+            d[1] - r2 - za * q1 + (za + zt) * q2,
+        ];
+        (g, s1, s2)
+    };
+    let scale = r1.abs() + r2.abs() + f1.p_cr;
+    let mut d = start;
+    let (mut g, mut s1, mut s2) = residual(d);
+    for _ in 0..60 {
+        let norm = g[0].abs().max(g[1].abs());
+        if norm <= 1e-12 * scale {
+            break;
+        }
+        let j11 = 1.0 + (zp + za) * s1;
+        let j12 = -za * s2;
+        let j21 = -za * s1;
+        let j22 = 1.0 + (za + zt) * s2;
+        let det = j11 * j22 - j12 * j21;
+        let step = [
+            (g[0] * j22 - g[1] * j12) / det,
+            (j11 * g[1] - j21 * g[0]) / det,
+        ];
+        // Damped: halve the step until the residual decreases.
+        let mut lambda = 1.0;
+        loop {
+            let trial = [d[0] - lambda * step[0], d[1] - lambda * step[1]];
+            let (gt, t1, t2) = residual(trial);
+            if gt[0].abs().max(gt[1].abs()) < norm || lambda < 1e-6 {
+                d = trial;
+                (g, s1, s2) = (gt, t1, t2);
+                break;
+            }
+            lambda *= 0.5;
+        }
+    }
+    d
 }
 
 impl SpoolValve {
@@ -134,25 +211,37 @@ impl Component for SpoolValve {
         self.y = if y.is_finite() { y } else { 0.0 };
         let (a_pa, kl_pa) = self.path(self.y - self.ov_pa);
         let (a_at, kl_at) = self.path(self.y_max - self.y - self.ov_at);
-        let (ks_pa, ks_at, p_cr) = (self.k * a_pa, self.k * a_at, self.p_cr);
+        let f1 = PathLaw {
+            ks: self.k * a_pa,
+            kl: kl_pa,
+            p_cr: self.p_cr,
+        };
+        let f2 = PathLaw {
+            ks: self.k * a_at,
+            kl: kl_at,
+            p_cr: self.p_cr,
+        };
         let mut c = [nodes[self.p].c, nodes[self.a].c, nodes[self.t].c];
         let mut zc = [nodes[self.p].zc, nodes[self.a].zc, nodes[self.t].zc];
-        let solve = |c: &[f64; 3], zc: &[f64; 3]| {
-            let q_pa = orifice_with_leakage_flow(ks_pa, p_cr, kl_pa, c[0], zc[0], c[1], zc[1]);
-            let q_at = orifice_with_leakage_flow(ks_at, p_cr, kl_at, c[1], zc[1], c[2], zc[2]);
+        if !(c.iter().chain(&zc).all(|v| v.is_finite())) {
+            // Let a non-finite state reach the nodes, where the scheduler's check reports it.
+            for port in [self.p, self.a, self.t] {
+                nodes[port].p = f64::NAN;
+            }
+            return;
+        }
+        let solve = |c: &[f64; 3], zc: &[f64; 3], start: [f64; 2]| {
+            let dp = solve_paths(f1, f2, c, zc, start);
+            let (q_pa, q_at) = (f1.flow(dp[0]).0, f2.flow(dp[1]).0);
             let q = [-q_pa, q_pa - q_at, q_at];
-            (
-                q_pa,
-                q_at,
-                q,
-                [
-                    c[0] + zc[0] * q[0],
-                    c[1] + zc[1] * q[1],
-                    c[2] + zc[2] * q[2],
-                ],
-            )
+            let p = [
+                c[0] + zc[0] * q[0],
+                c[1] + zc[1] * q[1],
+                c[2] + zc[2] * q[2],
+            ];
+            (dp, q_pa, q_at, q, p)
         };
-        let (mut q_pa, mut q_at, mut q, mut p) = solve(&c, &zc);
+        let (mut dp, mut q_pa, mut q_at, mut q, mut p) = solve(&c, &zc, self.dp);
         if p.iter().any(|&x| x < 0.0) {
             // Pressure floor: cavitating ports get c = Zc = 0, then both paths again.
             for k in 0..3 {
@@ -161,8 +250,9 @@ impl Component for SpoolValve {
                     zc[k] = 0.0;
                 }
             }
-            (q_pa, q_at, q, p) = solve(&c, &zc);
+            (dp, q_pa, q_at, q, p) = solve(&c, &zc, dp);
         }
+        self.dp = dp;
         for (k, port) in [self.p, self.a, self.t].into_iter().enumerate() {
             let n = &mut nodes[port];
             n.q = q[k];
