@@ -164,7 +164,7 @@ fn step_order_is_s_then_c_then_q() {
     let net = &built.simulation.network;
     let q = net
         .component(net.instance("orifice").unwrap())
-        .variable(0, &net.nodes);
+        .variable(0, &net.nodes.view_ref());
     let ks = 0.65 * 1e-5 * (2.0_f64 / 870.0).sqrt();
     let expected = ks * 2e5 / (4e10_f64 + 1e8).sqrt().sqrt();
     assert!((q / expected - 1.0).abs() < 1e-12, "{q} vs {expected}");

@@ -265,7 +265,7 @@ impl Component for Accumulator {
         }
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
             0 => self.p,
             1 => self.gas.vg(self.p),

@@ -146,7 +146,7 @@ impl Component for ControlEdge {
         });
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
         let dp = n1.p - n2.p;
         match index {

@@ -74,7 +74,7 @@ impl Component for FlowSource {
         n.q = q;
         n.p = p;
     }
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let n = nodes[self.port];
         match index {
             0 => n.q,

@@ -69,7 +69,7 @@ impl Component for LaminarOrifice {
             laminar_flow(kc, c1, zc1, c2, zc2)
         });
     }
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
         match index {
             0 => n2.q,

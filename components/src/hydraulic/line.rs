@@ -133,7 +133,7 @@ impl Component for Line {
         n2.zc = self.zc;
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
             0 => self.zc,
             1 => self.steps as f64 * self.dt,

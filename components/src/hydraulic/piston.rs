@@ -219,7 +219,7 @@ impl Piston {
             self.ch[1].v_dead + self.ch[1].area * x,
         ]
     }
-    fn equivalent_mass(&self, nodes: &Nodes) -> f64 {
+    fn equivalent_mass(&self, nodes: &NodesRef) -> f64 {
         let me = nodes[self.mech].me;
         if me > 0.0 {
             me
@@ -233,7 +233,7 @@ impl Component for Piston {
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         let nodes = &mut *ctx.nodes;
         self.x = nodes[self.mech].x;
-        let me = self.equivalent_mass(nodes);
+        let me = self.equivalent_mass(&nodes.as_ref());
         let raw = self.raw_volumes(self.x);
         let (beta, dt, alpha) = (self.beta, self.dt, self.alpha);
         for (k, ch) in self.ch.iter_mut().enumerate() {
@@ -259,7 +259,7 @@ impl Component for Piston {
         let nodes = &mut *ctx.nodes;
         let (x, v) = (nodes[self.mech].x, nodes[self.mech].v);
         self.x = x;
-        let me = self.equivalent_mass(nodes);
+        let me = self.equivalent_mass(&nodes.as_ref());
         let raw = self.raw_volumes(x);
         let (beta, dt, alpha) = (self.beta, self.dt, self.alpha);
         // Displacement flows into the chambers: positive v compresses chamber 1.
@@ -275,7 +275,7 @@ impl Component for Piston {
         m.zc = a1 * a1 * waves[0].1 + a2 * a2 * waves[1].1;
     }
 
-    fn variable(&self, index: usize, _nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, _nodes: &NodesRef) -> f64 {
         let [c1, c2] = &self.ch;
         match index {
             0 => c1.p,

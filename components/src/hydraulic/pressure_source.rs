@@ -75,7 +75,7 @@ impl Component for PressureSource {
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         self.write(ctx.nodes);
     }
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         // q is positive from the Q-side into this C-side component: the source delivers −q.
         let n = &nodes[self.port];
         match index {

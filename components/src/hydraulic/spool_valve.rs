@@ -262,7 +262,7 @@ impl Component for SpoolValve {
         self.q_at = q_at;
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let (pp, pa, pt) = (nodes[self.p].p, nodes[self.a].p, nodes[self.t].p);
         match index {
             0 => self.q_pa,

@@ -61,7 +61,7 @@ impl Component for Tank {
             n.zc = 0.0;
         }
     }
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let q_in: f64 = self.ports.iter().map(|&p| nodes[p].q).sum();
         match index {
             0 => self.p,

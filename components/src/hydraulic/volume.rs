@@ -93,7 +93,7 @@ impl Component for Volume {
         }
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
             0 => self.p_mean,
             _ => self.ports.iter().map(|&p| nodes[p].q).sum(),

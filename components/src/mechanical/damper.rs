@@ -99,7 +99,7 @@ impl Component for Damper {
         }
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
             0 => self.f,
             _ => {

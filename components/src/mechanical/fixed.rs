@@ -60,7 +60,7 @@ impl Component for Fixed {
         n.me = self.me;
     }
 
-    fn variable(&self, _index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, _index: usize, nodes: &NodesRef) -> f64 {
         nodes[self.port].f
     }
 }

@@ -60,7 +60,7 @@ impl Component for ForceSource {
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         self.write(ctx.nodes);
     }
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
             0 => self.f,
             // v is positive from the Q side into this component: the source delivers −F·v.

@@ -387,7 +387,7 @@ impl Component for Mass {
         self.write(ctx.nodes);
     }
 
-    fn variable(&self, index: usize, _nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, _nodes: &NodesRef) -> f64 {
         match index {
             0 => self.x,
             1 => self.v,

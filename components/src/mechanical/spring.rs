@@ -103,7 +103,7 @@ impl Component for Spring {
         m2.zc = zc;
     }
 
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
         match index {
             0 => 0.5 * (n1.f + n2.f),

@@ -66,7 +66,7 @@ impl Component for LowPass {
         self.u = u;
         ctx.nodes[self.out] = self.y;
     }
-    fn variable(&self, _index: usize, _nodes: &Nodes) -> f64 {
+    fn variable(&self, _index: usize, _nodes: &NodesRef) -> f64 {
         self.tau
     }
 }

@@ -10,7 +10,7 @@ use std::ops::Range;
 
 use super::component::{Component, ComponentSetup, ParamValue, PortNodes};
 use super::metadata::{ComponentInfo, ComponentKind, Domain, ParamDefault, PortRole};
-use super::nodes::Nodes;
+use super::nodes::NodeStore;
 use crate::registry::Registry;
 
 /// A byte range in the model source, for error messages.
@@ -99,7 +99,7 @@ pub struct InstanceMeta {
 /// An assembled network: node storage and the instances in step order.
 pub struct Network {
     /// Node data.
-    pub nodes: Nodes,
+    pub nodes: NodeStore,
     /// Signal components in topological order.
     pub s: Vec<Box<dyn Component>>,
     /// C-type components.
@@ -523,7 +523,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     }
 
     // 4. One node per group; free nodes for unconnected optional ports.
-    let mut nodes = Nodes::default();
+    let mut nodes = NodeStore::default();
     let mut group_node: HashMap<usize, u32> = HashMap::new();
     let mut slot_node = vec![0u32; slots.len()];
     for s in 0..slots.len() {

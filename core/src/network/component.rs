@@ -5,7 +5,7 @@
 //! implemented by built-ins and by dynamically loaded plugins.
 
 use super::metadata::{ComponentInfo, ComponentKind};
-use super::nodes::{HydraulicPort, MechanicalPort, Nodes, SignalPort};
+use super::nodes::{HydraulicPort, MechanicalPort, Nodes, NodesRef, SignalPort};
 
 /// What a component sees during `initialize` and `step`.
 pub struct StepContext<'a> {
@@ -13,8 +13,8 @@ pub struct StepContext<'a> {
     pub time: f64,
     /// Fixed time step [s].
     pub dt: f64,
-    /// All node data.
-    pub nodes: &'a mut Nodes,
+    /// All node data (slices over the network's node storage).
+    pub nodes: &'a mut Nodes<'a>,
     /// The component being stepped (set by the scheduler), for error messages.
     pub current: (ComponentKind, usize),
     failure: Option<(ComponentKind, usize, String)>,
@@ -22,7 +22,7 @@ pub struct StepContext<'a> {
 
 impl<'a> StepContext<'a> {
     /// A context at `time` over `nodes`.
-    pub fn new(time: f64, dt: f64, nodes: &'a mut Nodes) -> Self {
+    pub fn new(time: f64, dt: f64, nodes: &'a mut Nodes<'a>) -> Self {
         StepContext {
             time,
             dt,
@@ -60,7 +60,7 @@ pub trait Component: Send {
     /// Advances the component by one time step.
     fn step(&mut self, ctx: &mut StepContext<'_>);
     /// Value of the recordable variable number `index` of [`ComponentInfo::variables`].
-    fn variable(&self, index: usize, nodes: &Nodes) -> f64 {
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         let _ = (index, nodes);
         f64::NAN
     }

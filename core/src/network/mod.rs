@@ -16,6 +16,9 @@ pub use component::{
 pub use metadata::{
     ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec, VariableSpec,
 };
-pub use nodes::{HydraulicNode, HydraulicPort, MechanicalNode, MechanicalPort, Nodes, SignalPort};
+pub use nodes::{
+    HydraulicNode, HydraulicPort, MechanicalNode, MechanicalPort, NodeStore, Nodes, NodesRef,
+    SignalPort,
+};
 pub use recorder::{Probe, Recorder, Recording};
 pub use scheduler::{Observer, RunStats, Simulation, SimulationError};

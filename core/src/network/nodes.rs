@@ -57,9 +57,10 @@ pub struct MechanicalPort(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct SignalPort(pub u32);
 
-/// All node data of one network.
+/// All node data of one network (the owner; components see it through [`Nodes`] and
+/// [`NodesRef`], plain slices that can also cross a plugin boundary).
 #[derive(Clone, Debug, Default)]
-pub struct Nodes {
+pub struct NodeStore {
     /// Hydraulic nodes.
     pub hydraulic: Vec<HydraulicNode>,
     /// Mechanical nodes.
@@ -68,7 +69,56 @@ pub struct Nodes {
     pub signal: Vec<f64>,
 }
 
-impl Nodes {
+/// The node data as components see it during a step: mutable slices over the [`NodeStore`].
+#[derive(Debug)]
+pub struct Nodes<'a> {
+    /// Hydraulic nodes.
+    pub hydraulic: &'a mut [HydraulicNode],
+    /// Mechanical nodes.
+    pub mechanical: &'a mut [MechanicalNode],
+    /// Signal values.
+    pub signal: &'a mut [f64],
+}
+
+/// Read-only node data (what [`crate::network::Component::variable`] sees).
+#[derive(Clone, Copy, Debug)]
+pub struct NodesRef<'a> {
+    /// Hydraulic nodes.
+    pub hydraulic: &'a [HydraulicNode],
+    /// Mechanical nodes.
+    pub mechanical: &'a [MechanicalNode],
+    /// Signal values.
+    pub signal: &'a [f64],
+}
+
+impl Nodes<'_> {
+    /// A read-only view.
+    pub fn as_ref(&self) -> NodesRef<'_> {
+        NodesRef {
+            hydraulic: self.hydraulic,
+            mechanical: self.mechanical,
+            signal: self.signal,
+        }
+    }
+}
+
+impl NodeStore {
+    /// A mutable view for a step.
+    pub fn view(&mut self) -> Nodes<'_> {
+        Nodes {
+            hydraulic: &mut self.hydraulic,
+            mechanical: &mut self.mechanical,
+            signal: &mut self.signal,
+        }
+    }
+    /// A read-only view.
+    pub fn view_ref(&self) -> NodesRef<'_> {
+        NodesRef {
+            hydraulic: &self.hydraulic,
+            mechanical: &self.mechanical,
+            signal: &self.signal,
+        }
+    }
     /// Adds a hydraulic node and returns its handle.
     pub fn add_hydraulic(&mut self) -> HydraulicPort {
         self.hydraulic.push(HydraulicNode::default());
@@ -107,42 +157,104 @@ impl Nodes {
     }
 }
 
-impl Index<HydraulicPort> for Nodes {
+impl Index<HydraulicPort> for NodeStore {
     type Output = HydraulicNode;
     #[inline(always)]
     fn index(&self, port: HydraulicPort) -> &HydraulicNode {
         &self.hydraulic[port.0 as usize]
     }
 }
-impl IndexMut<HydraulicPort> for Nodes {
+impl IndexMut<HydraulicPort> for NodeStore {
     #[inline(always)]
     fn index_mut(&mut self, port: HydraulicPort) -> &mut HydraulicNode {
         &mut self.hydraulic[port.0 as usize]
     }
 }
-impl Index<MechanicalPort> for Nodes {
+impl Index<MechanicalPort> for NodeStore {
     type Output = MechanicalNode;
     #[inline(always)]
     fn index(&self, port: MechanicalPort) -> &MechanicalNode {
         &self.mechanical[port.0 as usize]
     }
 }
-impl IndexMut<MechanicalPort> for Nodes {
+impl IndexMut<MechanicalPort> for NodeStore {
     #[inline(always)]
     fn index_mut(&mut self, port: MechanicalPort) -> &mut MechanicalNode {
         &mut self.mechanical[port.0 as usize]
     }
 }
-impl Index<SignalPort> for Nodes {
+impl Index<SignalPort> for NodeStore {
     type Output = f64;
     #[inline(always)]
     fn index(&self, port: SignalPort) -> &f64 {
         &self.signal[port.0 as usize]
     }
 }
-impl IndexMut<SignalPort> for Nodes {
+impl IndexMut<SignalPort> for NodeStore {
     #[inline(always)]
     fn index_mut(&mut self, port: SignalPort) -> &mut f64 {
         &mut self.signal[port.0 as usize]
+    }
+}
+
+impl Index<HydraulicPort> for Nodes<'_> {
+    type Output = HydraulicNode;
+    #[inline(always)]
+    fn index(&self, port: HydraulicPort) -> &HydraulicNode {
+        &self.hydraulic[port.0 as usize]
+    }
+}
+impl IndexMut<HydraulicPort> for Nodes<'_> {
+    #[inline(always)]
+    fn index_mut(&mut self, port: HydraulicPort) -> &mut HydraulicNode {
+        &mut self.hydraulic[port.0 as usize]
+    }
+}
+impl Index<MechanicalPort> for Nodes<'_> {
+    type Output = MechanicalNode;
+    #[inline(always)]
+    fn index(&self, port: MechanicalPort) -> &MechanicalNode {
+        &self.mechanical[port.0 as usize]
+    }
+}
+impl IndexMut<MechanicalPort> for Nodes<'_> {
+    #[inline(always)]
+    fn index_mut(&mut self, port: MechanicalPort) -> &mut MechanicalNode {
+        &mut self.mechanical[port.0 as usize]
+    }
+}
+impl Index<SignalPort> for Nodes<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn index(&self, port: SignalPort) -> &f64 {
+        &self.signal[port.0 as usize]
+    }
+}
+impl IndexMut<SignalPort> for Nodes<'_> {
+    #[inline(always)]
+    fn index_mut(&mut self, port: SignalPort) -> &mut f64 {
+        &mut self.signal[port.0 as usize]
+    }
+}
+
+impl Index<HydraulicPort> for NodesRef<'_> {
+    type Output = HydraulicNode;
+    #[inline(always)]
+    fn index(&self, port: HydraulicPort) -> &HydraulicNode {
+        &self.hydraulic[port.0 as usize]
+    }
+}
+impl Index<MechanicalPort> for NodesRef<'_> {
+    type Output = MechanicalNode;
+    #[inline(always)]
+    fn index(&self, port: MechanicalPort) -> &MechanicalNode {
+        &self.mechanical[port.0 as usize]
+    }
+}
+impl Index<SignalPort> for NodesRef<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn index(&self, port: SignalPort) -> &f64 {
+        &self.signal[port.0 as usize]
     }
 }

@@ -130,7 +130,7 @@ pub fn read_probe(network: &Network, probe: &Probe) -> f64 {
                 ComponentKind::C => &network.c[index],
                 ComponentKind::Q => &network.q[index],
             };
-            comp.variable(variable, nodes)
+            comp.variable(variable, &nodes.view_ref())
         }
     }
 }

@@ -102,7 +102,8 @@ impl Simulation {
     pub fn initialize(&mut self) -> Result<(), SimulationError> {
         use super::metadata::ComponentKind::*;
         let net = &mut self.network;
-        let mut ctx = StepContext::new(self.time, net.dt, &mut net.nodes);
+        let mut view = net.nodes.view();
+        let mut ctx = StepContext::new(self.time, net.dt, &mut view);
         let mut fail = None;
         'outer: for (kind, list) in [(S, &mut net.s), (C, &mut net.c), (Q, &mut net.q)] {
             for (i, comp) in list.iter_mut().enumerate() {
@@ -145,7 +146,8 @@ impl Simulation {
         let net = &mut self.network;
         self.steps += 1;
         self.time = self.steps as f64 * net.dt;
-        let mut ctx = StepContext::new(self.time, net.dt, &mut net.nodes);
+        let mut view = net.nodes.view();
+        let mut ctx = StepContext::new(self.time, net.dt, &mut view);
         // `ctx.current` names the running component so a reported failure can be traced to it.
         for (i, comp) in net.s.iter_mut().enumerate() {
             ctx.current = (S, i);
