@@ -33,3 +33,7 @@ pub fn build_error(source: &str) -> percussim_core::model::ModelError {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a / b - 1.0).abs()
 }
+
+/// The SDK book's concept chapter: its Rust samples compile as doc-tests of this crate.
+#[doc = include_str!("../sdk-docs/src/concepts.md")]
+pub mod book_concepts {}

@@ -2,5 +2,6 @@
 //!
 //! One test binary; each module is one subsystem.
 
+mod docs;
 mod hammer;
 mod network;

@@ -11,6 +11,8 @@ pub mod analysis;
 pub mod model;
 pub mod network;
 pub mod physics;
+pub mod plugin;
+pub mod reference;
 pub mod registry;
 pub mod results;
 
