@@ -12,9 +12,13 @@ pub fn write_timeseries_csv(path: &Path, recording: &Recording) -> std::io::Resu
     w.write_record(&recording.names)?;
     let width = recording.names.len();
     if width > 0 {
+        // ryu: the shortest representation that reads back to the same f64, without allocation.
+        let mut buf = ryu::Buffer::new();
         for row in recording.data.chunks_exact(width) {
-            // `{:e}` is the shortest representation that reads back to the same f64.
-            w.write_record(row.iter().map(|v| format!("{v:e}")))?;
+            for v in row {
+                w.write_field(if v.is_finite() { buf.format_finite(*v) } else if v.is_nan() { "NaN" } else if *v > 0.0 { "inf" } else { "-inf" })?;
+            }
+            w.write_record(None::<&[u8]>)?;
         }
     }
     w.flush()?;
