@@ -7,9 +7,12 @@
 //! Start with [`network`] (nodes, the [`network::Component`] trait, assembly and the scheduler),
 //! [`registry`] (the table of component types) and [`model`] (TOML model files).
 
+pub mod analysis;
 pub mod model;
 pub mod network;
 pub mod physics;
+pub mod plugin;
+pub mod reference;
 pub mod registry;
 pub mod results;
 pub mod structure;

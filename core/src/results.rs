@@ -12,9 +12,13 @@ pub fn write_timeseries_csv(path: &Path, recording: &Recording) -> std::io::Resu
     w.write_record(&recording.names)?;
     let width = recording.names.len();
     if width > 0 {
+        // ryu: the shortest representation that reads back to the same f64, without allocation.
+        let mut buf = ryu::Buffer::new();
         for row in recording.data.chunks_exact(width) {
-            // `{:e}` is the shortest representation that reads back to the same f64.
-            w.write_record(row.iter().map(|v| format!("{v:e}")))?;
+            for v in row {
+                w.write_field(if v.is_finite() { buf.format_finite(*v) } else if v.is_nan() { "NaN" } else if *v > 0.0 { "inf" } else { "-inf" })?;
+            }
+            w.write_record(None::<&[u8]>)?;
         }
     }
     w.flush()?;
@@ -24,12 +28,22 @@ pub fn write_timeseries_csv(path: &Path, recording: &Recording) -> std::io::Resu
 /// Reads a CSV written by [`write_timeseries_csv`].
 pub fn read_timeseries_csv(path: &Path) -> Result<Recording, String> {
     let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let names: Vec<String> = r.headers().map_err(|e| format!("{}: {e}", path.display()))?.iter().map(String::from).collect();
+    let names: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .iter()
+        .map(String::from)
+        .collect();
     let mut data = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
         for field in rec.iter() {
-            data.push(field.trim().parse::<f64>().map_err(|e| format!("{} row {}: {e}", path.display(), i + 2))?);
+            data.push(
+                field
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|e| format!("{} row {}: {e}", path.display(), i + 2))?,
+            );
         }
     }
     Ok(Recording { names, data })

@@ -1,0 +1,61 @@
+//! `percussim components`: every type with ports and parameters, from the metadata.
+
+use percussim_core::reference::{component_reference_markdown, default_text, role_name as role};
+
+use crate::Format;
+
+/// Prints the component list.
+pub fn components(format: Format) -> miette::Result<()> {
+    let registry = percussim_components::builtin_registry();
+    match format {
+        Format::Markdown => print!("{}", component_reference_markdown(&registry)),
+        Format::Json => {
+            let list: Vec<serde_json::Value> = registry
+                .iter()
+                .map(|r| {
+                    let mut v = serde_json::to_value(r.info).unwrap_or_default();
+                    v["origin"] = serde_json::Value::String(r.origin.to_string());
+                    v
+                })
+                .collect();
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&list).unwrap_or_default()
+            );
+        }
+        Format::Text => {
+            for reg in registry.iter() {
+                let info = reg.info;
+                println!(
+                    "{} ({}-type, {})",
+                    info.type_name,
+                    info.kind.letter(),
+                    reg.origin
+                );
+                println!("    {}", info.description);
+                for p in info.ports {
+                    println!(
+                        "    port  {:<10} {:<10} {:<10} {}",
+                        p.name,
+                        p.domain.name(),
+                        role(p.role),
+                        p.description
+                    );
+                }
+                for p in info.params {
+                    println!(
+                        "    param {:<10} {:<8} default {:<12} range [{}, {}]  {}",
+                        p.name,
+                        p.unit,
+                        default_text(p.default),
+                        p.min,
+                        p.max,
+                        p.description
+                    );
+                }
+                println!();
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,7 @@
+//! TLM network: components against analytical solutions, model-file errors.
+
+mod hydraulic;
+mod mechanical;
+mod model_errors;
+mod scheduler;
+mod signal;
