@@ -9,6 +9,15 @@ pub fn check(path: &Path) -> miette::Result<()> {
     let model = super::load_model(Some(path))?;
     let registry = percussim_components::builtin_registry();
     let built = model.build(&registry).map_err(model_report)?;
+    if let Some(structure) = &built.structure {
+        println!(
+            "{}: ok — structure, Δt = {:e} s, end time {} s",
+            path.display(),
+            structure.time_step_s(),
+            model.file.structure.as_ref().map(|s| s.get_ref().end_time_s).unwrap_or(0.0)
+        );
+        return Ok(());
+    }
     let net = &built.simulation.network;
     println!(
         "{}: ok — {} components ({} S, {} C, {} Q), {} hydraulic / {} mechanical / {} signal nodes, \

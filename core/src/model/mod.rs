@@ -37,6 +37,7 @@ use crate::network::{
     assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation,
 };
 use crate::registry::Registry;
+use crate::structure::{Structure, StructureSection};
 
 /// `[simulation]`: time step, stop time and recording interval.
 #[derive(Clone, Debug, Deserialize)]
@@ -113,8 +114,9 @@ pub struct ModelFile {
     /// `[model]`.
     #[serde(default)]
     pub model: ModelSection,
-    /// `[simulation]`.
-    pub simulation: SimulationSection,
+    /// `[simulation]` (needed by every model with a network).
+    #[serde(default)]
+    pub simulation: Option<SimulationSection>,
     /// `[[component]]`.
     #[serde(default)]
     pub component: Vec<ComponentEntry>,
@@ -127,6 +129,9 @@ pub struct ModelFile {
     /// `[analysis]`: hammer analysis and energy audit.
     #[serde(default)]
     pub analysis: Option<Spanned<HammerAnalysisSpec>>,
+    /// `[structure]`: an explicit finite-element structure (structure-only models for now).
+    #[serde(default)]
+    pub structure: Option<Spanned<StructureSection>>,
 }
 
 /// A parsed model with its source, ready to build.
@@ -148,6 +153,8 @@ pub struct BuiltModel {
     pub stop_time_s: f64,
     /// Notes from assembly (rounded delays and the like).
     pub notes: Vec<String>,
+    /// The finite-element structure of a `[structure]` model (its network is then empty).
+    pub structure: Option<Structure>,
 }
 
 impl Model {
@@ -239,7 +246,7 @@ impl Model {
     pub fn network_spec(&self) -> NetworkSpec {
         let span = |r: Range<usize>| if r.is_empty() { None } else { Some(r) };
         NetworkSpec {
-            dt: *self.file.simulation.time_step_s.get_ref(),
+            dt: self.file.simulation.as_ref().map(|s| *s.time_step_s.get_ref()).unwrap_or(1.0),
             instances: self
                 .file
                 .component
@@ -283,7 +290,38 @@ impl Model {
 
     /// Validates and assembles the model, resolves what to record and initialises the simulation.
     pub fn build(&self, registry: &Registry) -> Result<BuiltModel, ModelError> {
-        let sim = &self.file.simulation;
+        let structure = match &self.file.structure {
+            None => None,
+            Some(section) => {
+                if !self.file.component.is_empty() {
+                    return Err(self.err(
+                        Some(section.span()),
+                        "a model with [structure] cannot have [[component]]s yet",
+                        Some("coupling a network to a structure is not available yet; run the network and the structure as separate models".into()),
+                    ));
+                }
+                let base = std::path::Path::new(&self.path).parent().unwrap_or(std::path::Path::new("."));
+                Some(section.get_ref().build(base).map_err(|e| self.err(Some(section.span()), format!("[structure]: {e}"), None))?)
+            }
+        };
+        let Some(sim) = &self.file.simulation else {
+            if let Some(structure) = structure {
+                let network = assemble(&NetworkSpec { dt: structure.time_step_s(), ..Default::default() }, registry)
+                    .map_err(|e| self.err(None, e.message, e.help))?;
+                let recorder = Recorder::new(Vec::new(), Vec::new(), 1, 0);
+                return Ok(BuiltModel {
+                    simulation: Simulation::new(network, recorder),
+                    stop_time_s: 0.0,
+                    notes: Vec::new(),
+                    structure: Some(structure),
+                });
+            }
+            return Err(self.err(
+                Some(0..0),
+                "missing table [simulation]",
+                Some("add [simulation] with time_step_s and stop_time_s".into()),
+            ));
+        };
         let dt = *sim.time_step_s.get_ref();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(self.err(
@@ -395,6 +433,28 @@ impl Model {
             simulation,
             stop_time_s: stop,
             notes,
+            structure,
         })
+    }
+
+    /// Sets the stop time [s] of the network (`[simulation] stop_time_s`) or, for a structure-only
+    /// model, the structure's end time, as `--stop-time` does.
+    pub fn set_stop_time(&mut self, stop_time_s: f64) -> Result<(), ModelError> {
+        if !(stop_time_s.is_finite() && stop_time_s >= 0.0) {
+            return Err(ModelError::plain(
+                "--stop-time".into(),
+                format!("the stop time must be a non-negative number of seconds, got {stop_time_s}"),
+            ));
+        }
+        if let Some(sim) = &mut self.file.simulation {
+            sim.stop_time_s = Spanned::new(0..0, stop_time_s);
+        }
+        if let Some(structure) = &mut self.file.structure {
+            let span = structure.span();
+            let mut section = structure.get_ref().clone();
+            section.end_time_s = stop_time_s;
+            *structure = Spanned::new(span, section);
+        }
+        Ok(())
     }
 }

@@ -1,0 +1,69 @@
+//! `percussim run` of a structure-only model: the explicit FE solver on its own.
+
+use std::io::IsTerminal;
+use std::path::Path;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use miette::{miette, IntoDiagnostic};
+use percussim_core::model::Model;
+use percussim_core::results::write_json;
+use serde_json::json;
+
+use crate::diagnostics::model_report;
+
+/// Builds and runs the `[structure]` of `model`, writing `out/structure/…` and `out/summary.json`.
+pub fn run_structure(model: &Model, model_name: &str, out: &Path, quiet: bool) -> miette::Result<()> {
+    let registry = percussim_components::builtin_registry();
+    let built = model.build(&registry).map_err(model_report)?;
+    let Some(mut structure) = built.structure else {
+        return Err(miette!("{model_name} has no [structure] table"));
+    };
+    std::fs::create_dir_all(out).into_diagnostic()?;
+    let end = model.file.structure.as_ref().map(|s| s.get_ref().end_time_s).unwrap_or(0.0);
+    let bar = if !quiet && std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let start = std::time::Instant::now();
+    let result = structure.run(out, &mut |t| {
+        bar.set_position(((t / end.max(1e-300)) * 1000.0) as u64);
+        bar.set_message(format!("t = {t:.3e} s"));
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let (status, error, structure_summary) = match &result {
+        Ok(s) => ("completed", None, serde_json::to_value(s).unwrap_or_default()),
+        Err(e) => ("failed", Some(e.to_string()), serde_json::Value::Null),
+    };
+    let summary = json!({
+        "model": model_name,
+        "status": status,
+        "error": error,
+        "wall_time_s": wall,
+        "structure": structure_summary,
+    });
+    // Written whether or not the run finished: nothing is lost.
+    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+    match result {
+        Ok(s) => {
+            if !quiet {
+                println!(
+                    "{model_name}: structure, {} nodes, {} elements, {} steps of {:.3e} s (stable {:.3e} s) to t = {:.3e} s in {wall:.3} s wall",
+                    s.nodes, s.elements, s.steps, s.time_step_s, s.stable_time_step_s, s.end_time_s
+                );
+                for w in &s.warnings {
+                    eprintln!("warning: {w}");
+                }
+                println!("results: {}", out.display());
+            }
+            Ok(())
+        }
+        Err(e) => Err(miette!(help = format!("results written so far are in {}", out.display()), "{e}")),
+    }
+}
