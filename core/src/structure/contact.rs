@@ -6,12 +6,31 @@
 //! nearby bilinear segments, and the [`ContactLaw`] turns gap and gap rate into a pressure, applied
 //! over the slave node's tributary area. Coulomb friction acts on the relative tangential velocity.
 //!
-//! Hooks for wear (a later `WearLaw`): per slave node, [`ContactSideState::pressure_pa`] and
-//! [`ContactSideState::sliding_speed_m_s`] hold the last step's contact pressure and sliding speed.
+//! Two integration schemes ([`ContactIntegration`]):
+//!
+//! - `Node` (default): one law entry per slave node, force `p·A_node` along the master normal at the
+//!   node's projection, spread to the master segment's nodes with the bilinear shape functions
+//!   `N_b(s, t)` of the projection point.
+//! - `Segment`: one law entry per Gauss point, 2×2 points on each slave face. A point at `(ξ, η)`
+//!   of slave face `k` sits at `x = Σ N_a(ξ, η) x_a` and moves with `v = Σ N_a v_a`; it is
+//!   projected onto the master surface like a node; its force `f = p·J(ξ, η)·n` (J: the face's area
+//!   Jacobian, Gauss weight 1) goes to the slave face's nodes with `N_a(ξ, η)` and, reversed, to
+//!   the master segment's nodes with `N_b(s, t)`. The pressure is thus integrated over the faces,
+//!   not lumped at the nodes, so a smooth surface gets a smooth pressure. The nodal
+//!   [`ContactSideState::pressure_pa`] is the area average `Σ N_a p J / A_a`.
+//!
+//! A law with [`ContactLaw::prescribed_pressure`] (a physical film pressure, not a penalty) in a
+//! two-way contact applies half its pressure on each side, so the film is counted once.
+//!
+//! Wear ([`super::wear`]): per slave node, [`ContactSideState::pressure_pa`] and
+//! [`ContactSideState::sliding_speed_m_s`] hold the last step's contact pressure and sliding speed;
+//! a contact with a [`WearLaw`] accumulates [`ContactSideState::wear`] after each force evaluation.
 
 use super::mesh::{cross, dot, norm, quad_area_vector, scale, sub};
+use super::wear::{WearBatch, WearLaw, WearState};
 
-/// Inputs of one batched law evaluation: one entry per slave node of a contact side.
+/// Inputs of one batched law evaluation: one entry per slave node (node integration) or per Gauss
+/// point (segment integration) of a contact side.
 ///
 /// `gap_m` is the signed normal distance to the master surface (negative: penetration;
 /// `f64::INFINITY` where no master segment is near); `gap_rate_m_s` its rate (negative: closing).
@@ -25,6 +44,23 @@ pub struct ContactBatch<'a> {
     pub penalty_pa_per_m: &'a [f64],
     /// Simulation time [s].
     pub time_s: f64,
+    /// Area the entry's pressure acts on [m²] (tributary node area or Gauss-point area).
+    pub area_m2: &'a [f64],
+    /// Reduced mass of the entry and the master surface at its projection [kg] (`INFINITY` where
+    /// both sides are kinematically driven): stability caps such as `0.5·m*/Δt` use it.
+    pub mass_kg: &'a [f64],
+    /// Time step [s].
+    pub time_step_s: f64,
+}
+
+/// Where a contact evaluates its law (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ContactIntegration {
+    /// One entry per slave node.
+    #[default]
+    Node,
+    /// 2×2 Gauss points on each slave face.
+    Segment,
 }
 
 /// The normal law of a contact: pressure from gap and gap rate.
@@ -39,6 +75,11 @@ pub trait ContactLaw: Send + Sync {
     /// Largest positive gap [m] at which the law can give a non-zero pressure (0 for penalty).
     fn search_distance_m(&self) -> f64 {
         0.0
+    }
+    /// `true` for a physical (film) pressure rather than a penalty: a two-way contact then applies
+    /// half of it on each side so the pressure is counted once (default `false`).
+    fn prescribed_pressure(&self) -> bool {
+        false
     }
     /// Writes the contact pressure [Pa] (positive: pushes the surfaces apart) for each entry.
     fn pressure(&self, batch: &ContactBatch<'_>, pressure_pa: &mut [f64]);
@@ -81,8 +122,20 @@ pub struct ContactSideState {
     pub pressure_pa: Vec<f64>,
     /// Sliding speed (tangential relative speed) [m/s].
     pub sliding_speed_m_s: Vec<f64>,
+    /// Slave faces (global node indices).
+    pub slave_segments: Vec<[u32; 4]>,
+    /// Resultant contact force on the slave surface over the last step [N].
+    pub resultant_force_n: [f64; 3],
+    /// Accumulated wear (contacts with a wear law).
+    pub wear: Option<WearState>,
     pub(crate) penalty_pa_per_m: Vec<f64>,
     pub(crate) slave_mass: Vec<f64>,
+    pub(crate) slave_eff_mass: Vec<f64>,
+    pub(crate) entry_mass: Vec<f64>,
+    pub(crate) slave_seg_local: Vec<[u32; 4]>,
+    pub(crate) master_eff_mass: Vec<f64>,
+    pub(crate) master_area: Vec<f64>,
+    pub(crate) gauss: Option<GaussPoints>,
     pub(crate) seg_of_slave: Vec<u32>,
     pub(crate) st_of_slave: Vec<[f64; 2]>,
     pub(crate) force: Vec<[f64; 3]>,
@@ -99,20 +152,90 @@ pub struct ContactSideState {
     sorted: Vec<u32>,
 }
 
+/// Per-Gauss-point arrays of a segment-integrated side (4 per slave face).
+pub(crate) struct GaussPoints {
+    pub gap_m: Vec<f64>,
+    pub gap_rate_m_s: Vec<f64>,
+    pub penalty_pa_per_m: Vec<f64>,
+    pub area_m2: Vec<f64>,
+    pub mass_kg: Vec<f64>,
+    pub pressure_pa: Vec<f64>,
+    pub seg: Vec<u32>,
+    pub st: Vec<[f64; 2]>,
+    pub force: Vec<[f64; 3]>,
+}
+
+impl GaussPoints {
+    fn new(n: usize) -> Self {
+        GaussPoints {
+            gap_m: vec![f64::INFINITY; n],
+            gap_rate_m_s: vec![0.0; n],
+            penalty_pa_per_m: vec![0.0; n],
+            area_m2: vec![0.0; n],
+            mass_kg: vec![0.0; n],
+            pressure_pa: vec![0.0; n],
+            seg: vec![NONE; n],
+            st: vec![[0.0; 2]; n],
+            force: vec![[0.0; 3]; n],
+        }
+    }
+}
+
+/// 2×2 Gauss points on [−1, 1]² (weights 1).
+const GP: f64 = 0.577_350_269_189_625_8;
+const GAUSS_2X2: [[f64; 2]; 4] = [[-GP, -GP], [GP, -GP], [GP, GP], [-GP, GP]];
+
 const NONE: u32 = u32::MAX;
 
+/// Reduced mass `m_a m_b/(m_a + m_b)`; an infinite (kinematic) side leaves the other.
+#[inline]
+fn reduced(a: f64, b: f64) -> f64 {
+    if a.is_infinite() {
+        b
+    } else if b.is_infinite() {
+        a
+    } else {
+        a * b / (a + b)
+    }
+}
+
+/// Static data of one contact side, assembled at build.
+pub(crate) struct SideData {
+    pub slaves: Vec<u32>,
+    pub slave_area: Vec<f64>,
+    pub slave_mass: Vec<f64>,
+    pub slave_eff_mass: Vec<f64>,
+    pub slave_segments: Vec<[u32; 4]>,
+    pub master: Vec<[u32; 4]>,
+    pub master_k: Vec<f64>,
+    pub master_mass: Vec<f64>,
+    pub master_eff_mass: Vec<f64>,
+    pub master_area: Vec<f64>,
+}
+
 impl ContactSideState {
-    pub(crate) fn new(
-        slaves: Vec<u32>,
-        slave_area: Vec<f64>,
-        slave_mass: Vec<f64>,
-        master: Vec<[u32; 4]>,
-        master_k: Vec<f64>,
-        master_mass: Vec<f64>,
-    ) -> Self {
+    pub(crate) fn new(d: SideData, integration: ContactIntegration) -> Self {
+        let SideData {
+            slaves,
+            slave_area,
+            slave_mass,
+            slave_eff_mass,
+            slave_segments,
+            master,
+            master_k,
+            master_mass,
+            master_eff_mass,
+            master_area,
+        } = d;
         let ns = slaves.len();
         let nm = master.len();
         let cells = (8 * nm).max(64);
+        let slave_seg_local = slave_segments
+            .iter()
+            .map(|s| s.map(|n| slaves.binary_search(&n).map_or(0, |i| i as u32)))
+            .collect();
+        let gauss = (integration == ContactIntegration::Segment)
+            .then(|| GaussPoints::new(4 * slave_segments.len()));
         ContactSideState {
             slave_nodes: slaves,
             slave_area_m2: slave_area,
@@ -120,8 +243,17 @@ impl ContactSideState {
             gap_rate_m_s: vec![0.0; ns],
             pressure_pa: vec![0.0; ns],
             sliding_speed_m_s: vec![0.0; ns],
+            slave_segments,
+            resultant_force_n: [0.0; 3],
+            wear: None,
             penalty_pa_per_m: vec![0.0; ns],
             slave_mass,
+            slave_eff_mass,
+            entry_mass: vec![f64::INFINITY; ns],
+            slave_seg_local,
+            master_eff_mass,
+            master_area,
+            gauss,
             seg_of_slave: vec![NONE; ns],
             st_of_slave: vec![[0.0; 2]; ns],
             force: vec![[0.0; 3]; ns],
@@ -154,6 +286,10 @@ pub struct Contact {
     pub sides: Vec<ContactSideState>,
     /// Accumulated contact energy (work absorbed by the interface) [J].
     pub energy_j: f64,
+    /// Node or segment (Gauss-point) integration.
+    pub integration: ContactIntegration,
+    /// Wear law (post-processing; geometry unchanged).
+    pub wear: Option<Box<dyn WearLaw>>,
 }
 
 /// Shape functions of the bilinear quad at (s, t) and their derivatives.
@@ -251,26 +387,76 @@ pub(crate) struct ContactNodes<'a> {
 }
 
 impl Contact {
-    /// Evaluates all sides: search, law, forces (added to `nodes.force`).
+    /// Evaluates all sides: search, law, forces (added to `nodes.force`), then wear.
     pub(crate) fn calc_forces(&mut self, nodes: &mut ContactNodes<'_>, dt: f64, time_s: f64) {
         let search = self.law.search_distance_m().max(0.0);
+        let weight = if self.sides.len() == 2 && self.law.prescribed_pressure() {
+            0.5
+        } else {
+            1.0
+        };
         for side in &mut self.sides {
-            side.search(
-                nodes.pos,
-                nodes.vel,
-                search,
-                self.penalty_scale,
-                self.soft,
-                dt,
-            );
-            let batch = ContactBatch {
-                gap_m: &side.gap_m,
-                gap_rate_m_s: &side.gap_rate_m_s,
-                penalty_pa_per_m: &side.penalty_pa_per_m,
-                time_s,
-            };
-            self.law.pressure(&batch, &mut side.pressure_pa);
-            side.apply_forces(nodes, self.friction, dt);
+            side.resultant_force_n = [0.0; 3];
+            if side.master.is_empty() {
+                continue;
+            }
+            let grid = side.rebuild_buckets(nodes.pos, search);
+            match self.integration {
+                ContactIntegration::Node => {
+                    side.search(
+                        nodes.pos,
+                        nodes.vel,
+                        &grid,
+                        search,
+                        self.penalty_scale,
+                        self.soft,
+                        dt,
+                    );
+                    let batch = ContactBatch {
+                        gap_m: &side.gap_m,
+                        gap_rate_m_s: &side.gap_rate_m_s,
+                        penalty_pa_per_m: &side.penalty_pa_per_m,
+                        time_s,
+                        area_m2: &side.slave_area_m2,
+                        mass_kg: &side.entry_mass,
+                        time_step_s: dt,
+                    };
+                    self.law.pressure(&batch, &mut side.pressure_pa);
+                    side.apply_forces(nodes, self.friction, dt, weight);
+                }
+                ContactIntegration::Segment => {
+                    side.search_gauss(nodes.pos, nodes.vel, &grid, search);
+                    if let Some(gp) = &mut side.gauss {
+                        let batch = ContactBatch {
+                            gap_m: &gp.gap_m,
+                            gap_rate_m_s: &gp.gap_rate_m_s,
+                            penalty_pa_per_m: &gp.penalty_pa_per_m,
+                            time_s,
+                            area_m2: &gp.area_m2,
+                            mass_kg: &gp.mass_kg,
+                            time_step_s: dt,
+                        };
+                        self.law.pressure(&batch, &mut gp.pressure_pa);
+                    }
+                    side.apply_gauss_forces(nodes, self.friction, dt, weight);
+                }
+            }
+            if let (Some(law), Some(w)) = (&self.wear, &mut side.wear) {
+                let batch = WearBatch {
+                    pressure_pa: &side.pressure_pa,
+                    sliding_speed_m_s: &side.sliding_speed_m_s,
+                    hardness_pa: &w.hardness_pa,
+                    time_step_s: dt,
+                    time_s,
+                };
+                law.wear_rate(&batch, &mut w.rate);
+                for i in 0..w.rate.len() {
+                    if side.pressure_pa[i] > 0.0 {
+                        w.depth_m[i] += w.rate[i] * dt;
+                        w.sliding_distance_m[i] += side.sliding_speed_m_s[i] * dt;
+                    }
+                }
+            }
         }
     }
 
@@ -286,6 +472,29 @@ impl Contact {
             ]
         };
         for side in &self.sides {
+            if let Some(gp) = &side.gauss {
+                for (g, f) in gp.force.iter().enumerate() {
+                    let j = gp.seg[g];
+                    if j == NONE || *f == [0.0; 3] {
+                        continue;
+                    }
+                    let seg = side.slave_segments[g / 4];
+                    let [xi, eta] = GAUSS_2X2[g % 4];
+                    let (ns, _, _) = shape(xi, eta);
+                    let [s, t] = gp.st[g];
+                    let (nm, _, _) = shape(s, t);
+                    let m = side.master[j as usize];
+                    let mut vr = [0.0; 3];
+                    for a in 0..4 {
+                        let (vs, vm) = (avg(seg[a]), avg(m[a]));
+                        for k in 0..3 {
+                            vr[k] += ns[a] * vs[k] - nm[a] * vm[k];
+                        }
+                    }
+                    self.energy_j -= dot(*f, vr) * dt;
+                }
+                continue;
+            }
             for (i, &sn) in side.slave_nodes.iter().enumerate() {
                 let seg = side.seg_of_slave[i];
                 if seg == NONE {
@@ -311,8 +520,15 @@ impl Contact {
     }
 }
 
+/// The bucket grid of one side for the current step.
+pub(crate) struct Grid {
+    lo: [f64; 3],
+    h: f64,
+    dims: [usize; 3],
+}
+
 impl ContactSideState {
-    fn rebuild_buckets(&mut self, pos: &[[f64; 3]], reach: f64) -> ([f64; 3], f64, [usize; 3]) {
+    fn rebuild_buckets(&mut self, pos: &[[f64; 3]], reach: f64) -> Grid {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         let mut rmax: f64 = 0.0;
@@ -366,113 +582,188 @@ impl ContactSideState {
             self.sorted[self.cell_fill[c] as usize] = j as u32;
             self.cell_fill[c] += 1;
         }
-        (lo, h, dims)
+        Grid { lo, h, dims }
     }
 
+    /// The nearest master segment to point `q` within the search band, skipping segments that
+    /// share a node with `exclude`: `(segment, [s, t], signed gap)`.
+    #[allow(clippy::too_many_arguments)]
+    fn closest(
+        &self,
+        pos: &[[f64; 3]],
+        grid: &Grid,
+        q: [f64; 3],
+        exclude: &[u32; 4],
+        search: f64,
+    ) -> Option<(u32, [f64; 2], f64)> {
+        let Grid { lo, h, dims } = *grid;
+        let mut ci = [0i64; 3];
+        for k in 0..3 {
+            let f = ((q[k] - lo[k]) / h).floor() as i64;
+            if f < -1 || f > dims[k] as i64 {
+                return None;
+            }
+            ci[k] = f;
+        }
+        let mut best: Option<(u32, [f64; 2], f64)> = None;
+        let mut best_abs = f64::INFINITY;
+        for dz in -1..=1i64 {
+            let cz = ci[2] + dz;
+            if cz < 0 || cz >= dims[2] as i64 {
+                continue;
+            }
+            for dy in -1..=1i64 {
+                let cy = ci[1] + dy;
+                if cy < 0 || cy >= dims[1] as i64 {
+                    continue;
+                }
+                for dx in -1..=1i64 {
+                    let cx = ci[0] + dx;
+                    if cx < 0 || cx >= dims[0] as i64 {
+                        continue;
+                    }
+                    let cell = ((cz as usize * dims[1]) + cy as usize) * dims[0] + cx as usize;
+                    for &j in &self.sorted
+                        [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
+                    {
+                        let seg = self.master[j as usize];
+                        if seg.iter().any(|n| exclude.contains(n)) {
+                            continue;
+                        }
+                        let r = self.radius[j as usize];
+                        let dc = norm(sub(q, self.centroid[j as usize]));
+                        if dc > 2.0 * r + search {
+                            continue;
+                        }
+                        let p = seg.map(|n| pos[n as usize]);
+                        let (s, t, g, _) = project(&p, q);
+                        if s.abs() > 1.02 || t.abs() > 1.02 || g > search || g < -r {
+                            continue;
+                        }
+                        if g.abs() < best_abs {
+                            best_abs = g.abs();
+                            best = Some((j, [s, t], g));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// Unit normal of master segment `j` at `(s, t)` and the master velocity there.
+    #[inline]
+    fn master_state(
+        &self,
+        pos: &[[f64; 3]],
+        vel: &[[f64; 3]],
+        j: u32,
+        st: [f64; 2],
+    ) -> ([f64; 3], [f64; 3]) {
+        let seg = self.master[j as usize];
+        let p = seg.map(|n| pos[n as usize]);
+        let (_, _, _, nrm) = project_normal_at(&p, st[0], st[1]);
+        let (n, _, _) = shape(st[0], st[1]);
+        let mut vm = [0.0; 3];
+        for a in 0..4 {
+            let va = vel[seg[a] as usize];
+            for k in 0..3 {
+                vm[k] += n[a] * va[k];
+            }
+        }
+        (nrm, vm)
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn search(
         &mut self,
         pos: &[[f64; 3]],
         vel: &[[f64; 3]],
+        grid: &Grid,
         search: f64,
         f_scale: f64,
         soft: bool,
         dt: f64,
     ) {
-        if self.master.is_empty() {
-            return;
-        }
-        let (lo, h, dims) = self.rebuild_buckets(pos, search);
         for i in 0..self.slave_nodes.len() {
             let sn = self.slave_nodes[i];
-            let q = pos[sn as usize];
             self.gap_m[i] = f64::INFINITY;
             self.gap_rate_m_s[i] = 0.0;
             self.seg_of_slave[i] = NONE;
-            let mut ci = [0i64; 3];
-            let mut outside = false;
-            for k in 0..3 {
-                let f = ((q[k] - lo[k]) / h).floor() as i64;
-                if f < -1 || f > dims[k] as i64 {
-                    outside = true;
-                }
-                ci[k] = f;
-            }
-            if outside {
+            let Some((j, st, g)) = self.closest(pos, grid, pos[sn as usize], &[sn; 4], search)
+            else {
                 continue;
+            };
+            self.gap_m[i] = g;
+            self.seg_of_slave[i] = j;
+            self.st_of_slave[i] = st;
+            let (nrm, vm) = self.master_state(pos, vel, j, st);
+            self.gap_rate_m_s[i] = dot(sub(vel[sn as usize], vm), nrm);
+            // Penalty stiffness (LS-DYNA Theory Manual §23.8): k = f·K·A²/V; soft option
+            // k = 0.5·f·m*/Δt² with m* the reduced mass of slave node and master segment.
+            let mut k = self.master_k[j as usize];
+            if soft && dt > 0.0 {
+                let (ms, mm) = (self.slave_mass[i], self.master_mass[j as usize]);
+                let mstar = ms * mm / (ms + mm);
+                k = k.max(0.5 * f_scale * mstar / (dt * dt));
             }
-            let mut best_abs = f64::INFINITY;
-            for dz in -1..=1i64 {
-                let cz = ci[2] + dz;
-                if cz < 0 || cz >= dims[2] as i64 {
-                    continue;
-                }
-                for dy in -1..=1i64 {
-                    let cy = ci[1] + dy;
-                    if cy < 0 || cy >= dims[1] as i64 {
-                        continue;
-                    }
-                    for dx in -1..=1i64 {
-                        let cx = ci[0] + dx;
-                        if cx < 0 || cx >= dims[0] as i64 {
-                            continue;
-                        }
-                        let cell = ((cz as usize * dims[1]) + cy as usize) * dims[0] + cx as usize;
-                        for &j in &self.sorted
-                            [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
-                        {
-                            let seg = self.master[j as usize];
-                            if seg.contains(&sn) {
-                                continue;
-                            }
-                            let r = self.radius[j as usize];
-                            let dc = norm(sub(q, self.centroid[j as usize]));
-                            if dc > 2.0 * r + search {
-                                continue;
-                            }
-                            let p = seg.map(|n| pos[n as usize]);
-                            let (s, t, g, _) = project(&p, q);
-                            if s.abs() > 1.02 || t.abs() > 1.02 || g > search || g < -r {
-                                continue;
-                            }
-                            if g.abs() < best_abs {
-                                best_abs = g.abs();
-                                self.gap_m[i] = g;
-                                self.seg_of_slave[i] = j;
-                                self.st_of_slave[i] = [s, t];
-                            }
-                        }
-                    }
-                }
-            }
-            let j = self.seg_of_slave[i];
-            if j != NONE {
-                let seg = self.master[j as usize];
-                let p = seg.map(|n| pos[n as usize]);
-                let [s, t] = self.st_of_slave[i];
-                let (_, _, _, nrm) = project_normal_at(&p, s, t);
-                let (n, _, _) = shape(s, t);
-                let mut vr = vel[sn as usize];
-                for a in 0..4 {
-                    let va = vel[seg[a] as usize];
-                    for k in 0..3 {
-                        vr[k] -= n[a] * va[k];
-                    }
-                }
-                self.gap_rate_m_s[i] = dot(vr, nrm);
-                // Penalty stiffness (LS-DYNA Theory Manual §23.8): k = f·K·A²/V; soft option
-                // k = 0.5·f·m*/Δt² with m* the reduced mass of slave node and master segment.
-                let mut k = self.master_k[j as usize];
-                if soft && dt > 0.0 {
-                    let (ms, mm) = (self.slave_mass[i], self.master_mass[j as usize]);
-                    let mstar = ms * mm / (ms + mm);
-                    k = k.max(0.5 * f_scale * mstar / (dt * dt));
-                }
-                self.penalty_pa_per_m[i] = k / self.slave_area_m2[i];
-            }
+            self.penalty_pa_per_m[i] = k / self.slave_area_m2[i];
+            self.entry_mass[i] = reduced(self.slave_eff_mass[i], self.master_eff_mass[j as usize]);
         }
     }
 
-    fn apply_forces(&mut self, nodes: &mut ContactNodes<'_>, mu: f64, dt: f64) {
+    /// Segment integration: gap, rate, penalty, area and reduced mass of every Gauss point.
+    fn search_gauss(&mut self, pos: &[[f64; 3]], vel: &[[f64; 3]], grid: &Grid, search: f64) {
+        let Some(mut gp) = self.gauss.take() else {
+            return;
+        };
+        for (k, seg) in self.slave_segments.iter().enumerate() {
+            let loc = self.slave_seg_local[k];
+            let p = seg.map(|n| pos[n as usize]);
+            for (q, &[xi, eta]) in GAUSS_2X2.iter().enumerate() {
+                let g = 4 * k + q;
+                let (n, ns, nt) = shape(xi, eta);
+                let (mut x, mut v, mut xs, mut xt) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+                for a in 0..4 {
+                    let va = vel[seg[a] as usize];
+                    for c in 0..3 {
+                        x[c] += n[a] * p[a][c];
+                        v[c] += n[a] * va[c];
+                        xs[c] += ns[a] * p[a][c];
+                        xt[c] += nt[a] * p[a][c];
+                    }
+                }
+                // Gauss weight 1 on [−1, 1]²: the point's area is the Jacobian |x_ξ × x_η|.
+                let area = norm(cross(xs, xt));
+                gp.area_m2[g] = area;
+                gp.gap_m[g] = f64::INFINITY;
+                gp.gap_rate_m_s[g] = 0.0;
+                gp.seg[g] = NONE;
+                let Some((j, st, gap)) = self.closest(pos, grid, x, seg, search) else {
+                    continue;
+                };
+                let (nrm, vm) = self.master_state(pos, vel, j, st);
+                gp.gap_m[g] = gap;
+                gp.seg[g] = j;
+                gp.st[g] = st;
+                gp.gap_rate_m_s[g] = dot(sub(v, vm), nrm);
+                let ma = self.master_area[j as usize];
+                gp.penalty_pa_per_m[g] = self.master_k[j as usize] / ma;
+                // The Gauss point's share of the slave nodes' and the master segment's mass.
+                let mut ms = 0.0;
+                for a in 0..4 {
+                    let l = loc[a] as usize;
+                    ms += n[a] * self.slave_eff_mass[l] * area / self.slave_area_m2[l];
+                }
+                let mm = self.master_eff_mass[j as usize] * area / ma;
+                gp.mass_kg[g] = reduced(ms, mm);
+            }
+        }
+        self.gauss = Some(gp);
+    }
+
+    fn apply_forces(&mut self, nodes: &mut ContactNodes<'_>, mu: f64, dt: f64, weight: f64) {
+        let mut resultant = [0.0; 3];
         for i in 0..self.slave_nodes.len() {
             self.force[i] = [0.0; 3];
             self.sliding_speed_m_s[i] = 0.0;
@@ -486,21 +777,14 @@ impl ContactSideState {
             }
             let sn = self.slave_nodes[i] as usize;
             let seg = self.master[j as usize];
-            let p = seg.map(|n| nodes.pos[n as usize]);
             let [s, t] = self.st_of_slave[i];
-            let (_, _, _, nrm) = project_normal_at(&p, s, t);
+            let (nrm, vm) = self.master_state(nodes.pos, nodes.vel, j, [s, t]);
             let (n, _, _) = shape(s, t);
-            let fnorm = p_c * self.slave_area_m2[i];
+            let fnorm = weight * p_c * self.slave_area_m2[i];
             let mut f = scale(nrm, fnorm);
             // Coulomb friction on the relative tangential velocity, capped by the force that
             // stops the relative slip of the pair within half a step.
-            let mut vr = nodes.vel[sn];
-            for a in 0..4 {
-                let va = nodes.vel[seg[a] as usize];
-                for k in 0..3 {
-                    vr[k] -= n[a] * va[k];
-                }
-            }
+            let vr = sub(nodes.vel[sn], vm);
             let vn = dot(vr, nrm);
             let vt = sub(vr, scale(nrm, vn));
             let vts = norm(vt);
@@ -514,6 +798,7 @@ impl ContactSideState {
             self.force[i] = f;
             for k in 0..3 {
                 nodes.force[sn][k] += f[k];
+                resultant[k] += f[k];
             }
             for a in 0..4 {
                 let fa = &mut nodes.force[seg[a] as usize];
@@ -522,6 +807,89 @@ impl ContactSideState {
                 }
             }
         }
+        self.resultant_force_n = resultant;
+    }
+
+    /// Segment integration: Gauss-point forces to the slave face's nodes (`N_a(ξ, η)`) and to the
+    /// master segment's nodes (`−N_b(s, t)`); nodal pressure, gap and sliding speed for outputs.
+    fn apply_gauss_forces(&mut self, nodes: &mut ContactNodes<'_>, mu: f64, dt: f64, weight: f64) {
+        let Some(mut gp) = self.gauss.take() else {
+            return;
+        };
+        for i in 0..self.slave_nodes.len() {
+            self.pressure_pa[i] = 0.0;
+            self.sliding_speed_m_s[i] = 0.0;
+            self.gap_m[i] = f64::INFINITY;
+            self.gap_rate_m_s[i] = 0.0;
+        }
+        let mut resultant = [0.0; 3];
+        for (k, seg) in self.slave_segments.iter().enumerate() {
+            let loc = self.slave_seg_local[k];
+            for (q, &[xi, eta]) in GAUSS_2X2.iter().enumerate() {
+                let g = 4 * k + q;
+                gp.force[g] = [0.0; 3];
+                let j = gp.seg[g];
+                if j == NONE {
+                    gp.pressure_pa[g] = 0.0;
+                    continue;
+                }
+                let (n, _, _) = shape(xi, eta);
+                for a in 0..4 {
+                    let l = loc[a] as usize;
+                    if gp.gap_m[g] < self.gap_m[l] {
+                        self.gap_m[l] = gp.gap_m[g];
+                        self.gap_rate_m_s[l] = gp.gap_rate_m_s[g];
+                    }
+                }
+                let p_c = gp.pressure_pa[g];
+                if p_c == 0.0 {
+                    continue;
+                }
+                let area = gp.area_m2[g];
+                let st = gp.st[g];
+                let (nrm, vm) = self.master_state(nodes.pos, nodes.vel, j, st);
+                let mut v = [0.0; 3];
+                for a in 0..4 {
+                    let va = nodes.vel[seg[a] as usize];
+                    for c in 0..3 {
+                        v[c] += n[a] * va[c];
+                    }
+                }
+                let vr = sub(v, vm);
+                let vt = sub(vr, scale(nrm, dot(vr, nrm)));
+                let vts = norm(vt);
+                let fnorm = weight * p_c * area;
+                let mut f = scale(nrm, fnorm);
+                if mu > 0.0 && vts > 0.0 && fnorm > 0.0 && dt > 0.0 {
+                    let ft = (mu * fnorm).min(0.5 * gp.mass_kg[g] * vts / dt);
+                    f = sub(f, scale(vt, ft / vts));
+                }
+                gp.force[g] = f;
+                for a in 0..4 {
+                    let l = loc[a] as usize;
+                    let wa = n[a] * area / self.slave_area_m2[l];
+                    self.pressure_pa[l] += wa * p_c;
+                    self.sliding_speed_m_s[l] += wa * vts;
+                    let fa = &mut nodes.force[seg[a] as usize];
+                    for c in 0..3 {
+                        fa[c] += n[a] * f[c];
+                    }
+                }
+                let (nm, _, _) = shape(st[0], st[1]);
+                let m = self.master[j as usize];
+                for a in 0..4 {
+                    let fa = &mut nodes.force[m[a] as usize];
+                    for c in 0..3 {
+                        fa[c] -= nm[a] * f[c];
+                    }
+                }
+                for c in 0..3 {
+                    resultant[c] += f[c];
+                }
+            }
+        }
+        self.resultant_force_n = resultant;
+        self.gauss = Some(gp);
     }
 }
 

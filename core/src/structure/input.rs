@@ -584,6 +584,8 @@ impl StructureSection {
                 penalty_scale: c.penalty_scale.unwrap_or(0.1),
                 soft: c.soft,
                 two_way: !c.one_way,
+                integration: super::contact::ContactIntegration::Node,
+                wear: None,
             });
         }
         for l in &self.load {

@@ -8,14 +8,21 @@
 //!   [`IntegrationParameters`], and the [`StructureBuilder`] that assembles a [`Structure`].
 //! - [`element`]: the one-point hexahedron with Flanagan–Belytschko hourglass control.
 //! - [`solver`]: the [`Structure`] and its explicit step (central difference, seed Eqs. 8–10).
-//! - [`contact`]: node-to-surface contact through the object-safe [`ContactLaw`] trait.
+//! - [`contact`]: node-to-surface contact (node or 2×2 Gauss-point segment integration) through the
+//!   object-safe [`ContactLaw`] trait.
+//! - [`oil_film`]: the oil film as a tabulated prescribed pressure `p(g, ġ)` ([`OilFilmLaw`]) and
+//!   the squeeze-film table generator ([`SqueezeFilm`], seed Eqs. 16–17).
+//! - [`wear`]: Archard wear (seed Eq. 18) through the object-safe [`WearLaw`] trait.
+//! - [`gap`]: sealing-gap parametrisation (cylinder fits, seed Section 3.3.1) through the
+//!   object-safe [`GapParametriser`] trait.
+//! - [`table`]: bilinear clamped tables.
 //! - [`rigid`]: rigid parts (Newton–Euler).
 //! - [`output`]: VTU/PVD, history and energy files, the run driver.
 //! - [`input`]: [`StructureSection`], the `[structure]` table of model files.
 //!
 //! Coupling hooks: [`Structure::set_cavity_pressure`], [`Structure::cavity_volume_rate_m3_s`],
-//! [`Structure::add_prescribed_velocity`], and per-contact-node pressure and sliding speed in
-//! [`contact::ContactSideState`] for a future wear law.
+//! [`Structure::add_prescribed_velocity`], per-contact-node pressure, sliding speed and wear in
+//! [`contact::ContactSideState`], and the gap signals [`Structure::gap_signals`].
 
 // Kernels index several fixed-size arrays with one index (clearer than zips), and `!(x > 0.0)`
 // deliberately rejects NaN as well as non-positive values; `%` instead of `is_multiple_of` keeps
@@ -30,19 +37,29 @@
 pub mod contact;
 pub mod element;
 pub mod error;
+pub mod gap;
 pub mod gmsh;
 pub mod input;
 pub mod mesh;
 pub mod mesher;
 pub mod model;
+pub mod oil_film;
 pub mod output;
 pub mod rigid;
 pub mod solver;
+pub mod table;
+pub mod wear;
 
-pub use contact::{ContactBatch, ContactLaw, ContactSideState, PenaltyLaw};
+pub use contact::{ContactBatch, ContactIntegration, ContactLaw, ContactSideState, PenaltyLaw};
 pub use error::StructureError;
+pub use gap::{
+    fit_cylinder, Cylinder, CylinderFitGap, Gap, GapBatch, GapParametriser, GapSpec, GAP_SIGNALS,
+};
 pub use input::StructureSection;
 pub use mesh::Mesh;
 pub use model::*;
+pub use oil_film::{OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
 pub use output::{HistorySpec, RunSettings, StructureSummary};
 pub use solver::{EnergyReport, PartEnergy, PartInfo, SectionSelection, Structure};
+pub use table::Table2;
+pub use wear::{ArchardWear, WearBatch, WearLaw, WearState, WearSummary};

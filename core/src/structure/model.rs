@@ -1,9 +1,11 @@
 //! Model-building types: materials, part options, loads, constraints, discrete elements and the
 //! [`StructureBuilder`] that assembles part meshes into one [`super::Structure`].
 
-use super::contact::{ContactLaw, PenaltyLaw};
+use super::contact::{ContactIntegration, ContactLaw, PenaltyLaw};
 use super::error::StructureError;
+use super::gap::GapSpec;
 use super::mesh::Mesh;
+use super::wear::WearLaw;
 
 /// Linear elastic isotropic material.
 #[derive(Clone, Debug, PartialEq)]
@@ -16,6 +18,8 @@ pub struct Material {
     pub poisson_ratio: f64,
     /// Density ρ [kg/m³].
     pub density_kg_m3: f64,
+    /// Hardness H [Pa] for wear laws (seed Eq. 18); `None`: no wear on this material.
+    pub hardness_pa: Option<f64>,
 }
 
 impl Material {
@@ -26,7 +30,14 @@ impl Material {
             youngs_modulus_pa,
             poisson_ratio,
             density_kg_m3,
+            hardness_pa: None,
         }
+    }
+
+    /// The material with hardness H [Pa] (for wear).
+    pub fn with_hardness(mut self, hardness_pa: f64) -> Self {
+        self.hardness_pa = Some(hardness_pa);
+        self
     }
 
     /// Lamé constants (λ, μ) [Pa].
@@ -60,15 +71,16 @@ impl Material {
             && self.density_kg_m3.is_finite()
             && self.density_kg_m3 > 0.0
             && self.poisson_ratio > -1.0
-            && self.poisson_ratio < 0.5;
+            && self.poisson_ratio < 0.5
+            && self.hardness_pa.map_or(true, |h| h > 0.0 && h.is_finite());
         if ok {
             Ok(())
         } else {
             Err(StructureError::invalid(
                 format!("material '{}'", self.name),
                 format!(
-                    "need E > 0, ρ > 0 and −1 < ν < 0.5; got E = {}, ν = {}, ρ = {}",
-                    self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3
+                    "need E > 0, ρ > 0, −1 < ν < 0.5 and hardness > 0; got E = {}, ν = {}, ρ = {}, H = {:?}",
+                    self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3, self.hardness_pa
                 ),
             ))
         }
@@ -304,6 +316,10 @@ pub struct ContactSpec {
     pub soft: bool,
     /// Node-to-surface both ways (`true`, default) or a slaves → b segments only.
     pub two_way: bool,
+    /// Node (default) or segment (2×2 Gauss points per slave face) integration.
+    pub integration: ContactIntegration,
+    /// Wear law, accumulated on the slave nodes (hardness from their materials).
+    pub wear: Option<Box<dyn WearLaw>>,
 }
 
 impl ContactSpec {
@@ -318,6 +334,21 @@ impl ContactSpec {
             penalty_scale: 0.1,
             soft: false,
             two_way: true,
+            integration: ContactIntegration::Node,
+            wear: None,
+        }
+    }
+
+    /// A contact with the given law (two-way, f = 0.1, no friction, node integration).
+    pub fn with_law(
+        name: &str,
+        surface_a: &str,
+        surface_b: &str,
+        law: Box<dyn ContactLaw>,
+    ) -> Self {
+        ContactSpec {
+            law,
+            ..ContactSpec::penalty(name, surface_a, surface_b)
         }
     }
 }
@@ -380,6 +411,7 @@ pub struct StructureBuilder {
     pub(crate) cavities: Vec<CavitySpec>,
     pub(crate) discretes: Vec<DiscreteSpec>,
     pub(crate) masses: Vec<(String, f64)>,
+    pub(crate) gaps: Vec<GapSpec>,
 }
 
 impl StructureBuilder {
@@ -494,6 +526,12 @@ impl StructureBuilder {
     /// Adds a discrete spring–damper.
     pub fn add_discrete(&mut self, d: DiscreteSpec) -> &mut Self {
         self.discretes.push(d);
+        self
+    }
+
+    /// Adds a sealing gap (evaluated by [`super::Structure::update_gaps`]).
+    pub fn add_gap(&mut self, g: GapSpec) -> &mut Self {
+        self.gaps.push(g);
         self
     }
 

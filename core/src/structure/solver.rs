@@ -15,18 +15,20 @@ use std::ops::Range;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rayon::prelude::*;
 
-use super::contact::{Contact, ContactNodes, ContactSideState};
+use super::contact::{Contact, ContactNodes, ContactSideState, SideData};
 use super::element::{
     element_critical_step, element_step, hex_volume, von_mises, ElementNodes, ElementParams,
     ElementState,
 };
 use super::error::StructureError;
+use super::gap::{region_nodes, Gap};
 use super::mesh::{add, dot, face_key, norm, quad_area_vector, scale, HEX_FACES};
 use super::model::{
     ConstraintSpec, HourglassForm, IntegrationParameters, LoadSpec, Material, RigidConstraint,
     StructureBuilder, TimeFunction,
 };
 use super::rigid::{point_inertia, RigidBody};
+use super::wear::WearState;
 
 /// Read-only facts about one part after assembly.
 #[derive(Clone, Debug)]
@@ -183,6 +185,7 @@ pub struct Structure {
     // bodies, loads, constraints, contacts
     pub(crate) rigid: Vec<RigidBody>,
     pub(crate) contacts: Vec<Contact>,
+    pub(crate) gaps: Vec<Gap>,
     pressure_loads: Vec<PressureLoad>,
     pub(crate) cavities: Vec<Cavity>,
     node_forces: Vec<NodeForce>,
@@ -705,6 +708,36 @@ impl StructureBuilder {
                 }
             }
         }
+        // Effective nodal masses for contact stability caps: kinematically driven nodes (fixed,
+        // fully prescribed, fixed rigid parts) are infinitely heavy; nodes of free rigid parts
+        // carry their share of the body mass.
+        let mut eff_mass = mass.clone();
+        for b in &rigid {
+            let m_el: f64 = mass[b.nodes.clone()].iter().sum();
+            for i in b.nodes.clone() {
+                eff_mass[i] = if b.fixed {
+                    f64::INFINITY
+                } else {
+                    mass[i] * b.mass_kg / m_el
+                };
+            }
+        }
+        for (i, &m) in fixed_mask.iter().enumerate() {
+            if m & 0b111 == 0b111 {
+                eff_mass[i] = f64::INFINITY;
+            }
+        }
+        {
+            let mut pm = vec![0u8; nn];
+            for p in &prescribed {
+                pm[p.node as usize] |= p.dofs;
+            }
+            for (i, m) in pm.iter().enumerate() {
+                if (m | fixed_mask[i]) & 0b111 == 0b111 {
+                    eff_mass[i] = f64::INFINITY;
+                }
+            }
+        }
         let mut contacts = Vec::new();
         for cs in self.contacts {
             let sa = lookup(&segment_sets, &cs.surface_a, "segment set")?.clone();
@@ -715,7 +748,7 @@ impl StructureBuilder {
                     "penalty scale must be > 0 and friction ≥ 0",
                 ));
             }
-            let mk_side = |slave_segs: &[[u32; 4]], master: &[[u32; 4]]| -> ContactSideState {
+            let mk_side = |slave_segs: &[[u32; 4]], master: &[[u32; 4]]| -> SideData {
                 let mut area: BTreeMap<u32, f64> = BTreeMap::new();
                 for s in slave_segs {
                     let a = norm(quad_area_vector(s.map(|n| pos0[n as usize])));
@@ -729,8 +762,11 @@ impl StructureBuilder {
                 let slaves: Vec<u32> = area.keys().copied().collect();
                 let areas: Vec<f64> = area.values().copied().collect();
                 let smass: Vec<f64> = slaves.iter().map(|&n| mass[n as usize]).collect();
+                let seff: Vec<f64> = slaves.iter().map(|&n| eff_mass[n as usize]).collect();
                 let mut mk = Vec::new();
                 let mut mm = Vec::new();
+                let mut me = Vec::new();
+                let mut ma = Vec::new();
                 for s in master {
                     let a = norm(quad_area_vector(s.map(|n| pos0[n as usize])));
                     let (v, kb) = match face_key(s).and_then(|k| face_owner.get(&k)) {
@@ -748,12 +784,46 @@ impl StructureBuilder {
                     };
                     mk.push(cs.penalty_scale * kb * a * a / v);
                     mm.push(s.iter().map(|&n| mass[n as usize]).sum::<f64>() / 4.0);
+                    me.push(s.iter().map(|&n| eff_mass[n as usize]).sum::<f64>() / 4.0);
+                    ma.push(a.max(f64::MIN_POSITIVE));
                 }
-                ContactSideState::new(slaves, areas, smass, master.to_vec(), mk, mm)
+                SideData {
+                    slaves,
+                    slave_area: areas,
+                    slave_mass: smass,
+                    slave_eff_mass: seff,
+                    slave_segments: slave_segs.to_vec(),
+                    master: master.to_vec(),
+                    master_k: mk,
+                    master_mass: mm,
+                    master_eff_mass: me,
+                    master_area: ma,
+                }
             };
-            let mut sides = vec![mk_side(&sa, &sb)];
+            let mut datas = vec![mk_side(&sa, &sb)];
             if cs.two_way {
-                sides.push(mk_side(&sb, &sa));
+                datas.push(mk_side(&sb, &sa));
+            }
+            let mut sides = Vec::new();
+            for d in datas {
+                let hardness = if cs.wear.is_some() {
+                    let mut h = Vec::with_capacity(d.slaves.len());
+                    for &n in &d.slaves {
+                        let m = &self.materials[parts[node_part[n as usize] as usize].material];
+                        h.push(m.hardness_pa.ok_or_else(|| {
+                            StructureError::invalid(
+                                format!("contact '{}' wear", cs.name),
+                                format!("material '{}' has no hardness_pa", m.name),
+                            )
+                        })?);
+                    }
+                    Some(h)
+                } else {
+                    None
+                };
+                let mut side = ContactSideState::new(d, cs.integration);
+                side.wear = hardness.map(WearState::new);
+                sides.push(side);
             }
             contacts.push(Contact {
                 name: cs.name,
@@ -763,7 +833,23 @@ impl StructureBuilder {
                 soft: cs.soft,
                 sides,
                 energy_j: 0.0,
+                integration: cs.integration,
+                wear: cs.wear,
             });
+        }
+
+        // Sealing gaps: regions resolved to node lists, point buffers preallocated.
+        let mut gaps = Vec::new();
+        for g in self.gaps {
+            if gaps.iter().any(|x: &Gap| x.name == g.name) {
+                return Err(StructureError::invalid(
+                    format!("gap '{}'", g.name),
+                    "defined twice",
+                ));
+            }
+            let liner = region_nodes(&node_sets, &segment_sets, &g.liner)?;
+            let piston = region_nodes(&node_sets, &segment_sets, &g.piston)?;
+            gaps.push(Gap::new(g, liner, piston));
         }
 
         // Node → (element, local node) slots for the parallel force gather.
@@ -836,6 +922,7 @@ impl StructureBuilder {
             deformable_ranges,
             rigid,
             contacts,
+            gaps,
             pressure_loads,
             cavities,
             node_forces,
