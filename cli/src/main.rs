@@ -2,6 +2,7 @@
 
 mod commands;
 mod diagnostics;
+mod plots;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +32,44 @@ enum Command {
         /// Stop time [s], overriding the model's.
         #[arg(long, value_name = "S")]
         stop_time: Option<f64>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+        /// Do not draw `plots/*.png` (a hammer run draws them by default).
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Draw the plots of a results folder into DIR/plots/ (from timeseries.csv and summary.json).
+    Plot {
+        /// Results folder of `percussim run` (or one case of a sweep).
+        dir: PathBuf,
+    },
+    /// Parameter study: run every combination of the --grid values in parallel and tabulate them.
+    ///
+    /// Example, the seed's four running conditions (150/100 bar × 6.0/5.4 mm restrictor):
+    /// percussim sweep --grid supply.p=150e5,100e5 --grid restrictor.A=2.827433e-5,2.290221e-5
+    Sweep {
+        /// Model file (TOML). Without it, the embedded reference model.
+        model: Option<PathBuf>,
+        /// A swept parameter and its values: `component.parameter=v1,v2,...` (repeatable; the
+        /// cases are the cartesian product, the first axis varying slowest).
+        #[arg(long = "grid", value_name = "COMP.PARAM=V1,V2,...")]
+        grid: Vec<String>,
+        /// Override a parameter in every case: `component.parameter=value` (repeatable).
+        #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
+        set: Vec<String>,
+        /// Sweep folder: one sub-folder per case, sweep.csv, sweep.md, sweep_power.png.
+        #[arg(long, value_name = "DIR", default_value = "results/sweep")]
+        out: PathBuf,
+        /// Cases run at once (default: one per core).
+        #[arg(long, short, value_name = "N")]
+        jobs: Option<usize>,
+        /// Stop time [s], overriding the model's.
+        #[arg(long, value_name = "S")]
+        stop_time: Option<f64>,
+        /// Do not draw each case's plots (sweep_power.png is drawn all the same).
+        #[arg(long)]
+        no_plots: bool,
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
@@ -72,11 +111,33 @@ fn main() -> ExitCode {
             out,
             stop_time,
             quiet,
+            no_plots,
         } => commands::run::run(commands::run::RunArgs {
             model,
             set,
             out,
             stop_time,
+            quiet,
+            no_plots,
+        }),
+        Command::Plot { dir } => commands::plot::plot(&dir),
+        Command::Sweep {
+            model,
+            grid,
+            set,
+            out,
+            jobs,
+            stop_time,
+            no_plots,
+            quiet,
+        } => commands::sweep::sweep(commands::sweep::SweepArgs {
+            model,
+            grid,
+            set,
+            out,
+            jobs,
+            stop_time,
+            no_plots,
             quiet,
         }),
         Command::Check { model } => commands::check::check(&model),

@@ -183,3 +183,337 @@ fn missing_model_file_is_a_clear_error() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read model file"));
 }
+
+/// True when the file starts with the PNG signature and is more than a blank image.
+fn assert_png(path: &std::path::Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 10_000,
+        "{} is only {} bytes",
+        path.display(),
+        bytes.len()
+    );
+}
+
+const HAMMER_PLOTS: [&str; 4] = [
+    "piston.png",
+    "spool.png",
+    "pressures.png",
+    "supply_flow.png",
+];
+
+#[test]
+fn hammer_run_writes_plots_and_plot_redraws_them() {
+    let dir = temp_dir("plots");
+    let out = dir.join("ref");
+    let o = percussim()
+        .args(["run", "--quiet", "--stop-time", "0.15", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["analysis"]["spool_position"], "spool_mass.x");
+    assert_eq!(summary["analysis"]["pressure_c"], "spool_pilot.p2");
+    assert_eq!(summary["analysis"]["filter_cutoff_hz"], 500.0);
+    for f in HAMMER_PLOTS {
+        assert_png(&out.join("plots").join(f));
+    }
+
+    // `percussim plot DIR` draws them again from the files alone.
+    std::fs::remove_dir_all(out.join("plots")).unwrap();
+    let o = percussim().arg("plot").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in HAMMER_PLOTS {
+        assert_png(&out.join("plots").join(f));
+    }
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 4);
+}
+
+#[test]
+fn no_plots_skips_them_and_a_missing_column_is_a_note() {
+    let dir = temp_dir("noplots");
+    let out = dir.join("ref");
+    let o = percussim()
+        .args([
+            "run",
+            "--quiet",
+            "--no-plots",
+            "--stop-time",
+            "0.02",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("plots").exists());
+
+    // A results folder whose analysis names a column that was not recorded.
+    let path = out.join("summary.json");
+    let mut summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    summary["analysis"]["pressure_c"] = "nosuch.p".into();
+    std::fs::write(&path, summary.to_string()).unwrap();
+    let o = percussim().arg("plot").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`nosuch.p` is not in timeseries.csv"), "{err}");
+    assert_png(&out.join("plots").join("pressures.png"));
+}
+
+#[test]
+fn plot_of_a_non_hammer_run_and_of_a_missing_folder() {
+    let dir = temp_dir("plotgeneric");
+    let model = dir.join("m.toml");
+    std::fs::write(&model, GOOD).unwrap();
+    let out = dir.join("out");
+    let o = percussim()
+        .args(["run", "--quiet"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_png(&out.join("plots").join("timeseries.png"));
+
+    let o = percussim()
+        .args(["plot", "/nonexistent/results"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("cannot read /nonexistent/results/summary.json"),
+        "{err}"
+    );
+}
+
+fn read_csv(path: &std::path::Path) -> Vec<Vec<String>> {
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_path(path)
+        .unwrap();
+    r.records()
+        .map(|rec| rec.unwrap().iter().map(String::from).collect())
+        .collect()
+}
+
+fn column(rows: &[Vec<String>], name: &str) -> usize {
+    rows[0]
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {:?}", rows[0]))
+}
+
+#[test]
+fn sweep_of_two_by_two_writes_four_cases_and_normalises_to_the_first() {
+    let dir = temp_dir("sweep");
+    let out = dir.join("sweep");
+    let o = percussim()
+        .args([
+            "sweep",
+            "--quiet",
+            "--stop-time",
+            "0.2",
+            "--grid",
+            "supply.p=150e5,100e5",
+            "--grid",
+            "restrictor.A=2.827433e-5,2.290221e-5",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut cases: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("case_"))
+        .collect();
+    cases.sort();
+    assert_eq!(
+        cases,
+        [
+            "case_000_p=150e5_A=2.827433e-5",
+            "case_001_p=150e5_A=2.290221e-5",
+            "case_002_p=100e5_A=2.827433e-5",
+            "case_003_p=100e5_A=2.290221e-5"
+        ]
+    );
+    for c in &cases {
+        let case = out.join(c);
+        assert!(case.join("timeseries.csv").is_file() && case.join("summary.json").is_file());
+        assert_png(&case.join("plots").join("pressures.png"));
+    }
+    let rows = read_csv(&out.join("sweep.csv"));
+    assert_eq!(rows.len(), 1 + 4, "header + 4 cases");
+    let (status, p, a) = (
+        column(&rows, "status"),
+        column(&rows, "supply.p"),
+        column(&rows, "restrictor.A"),
+    );
+    assert!(
+        rows[1..].iter().all(|r| r[status] == "completed"),
+        "{rows:?}"
+    );
+    assert_eq!(
+        (rows[3][p].as_str(), rows[3][a].as_str()),
+        ("10000000", "0.00002827433")
+    );
+    for name in [
+        "norm_power_in",
+        "norm_power_out",
+        "norm_frequency",
+        "norm_impact_energy",
+    ] {
+        assert_eq!(rows[1][column(&rows, name)], "1", "{name} of case 0");
+    }
+    // Lower supply pressure: less input and output power (the seed's Fig. 24 trend).
+    let n_in = column(&rows, "norm_power_in");
+    let v: f64 = rows[3][n_in].parse().unwrap();
+    assert!(v > 0.3 && v < 0.8, "norm P_in at 100 bar: {v}");
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(md.contains("| Norm P_in | Norm P_out |"), "{md}");
+    assert_eq!(md.matches("| completed |").count(), 4, "{md}");
+    let table: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+    assert_eq!(table.len(), 2 + 4);
+    let cells = |l: &str| l.matches('|').count();
+    assert!(
+        table.iter().all(|l| cells(l) == cells(table[0])),
+        "every table row has the header's columns:\n{md}"
+    );
+    assert_png(&out.join("sweep_power.png"));
+}
+
+#[test]
+fn sweep_reports_a_failed_case_and_completes_the_others() {
+    let dir = temp_dir("sweepfail");
+    let out = dir.join("sweep");
+    let o = percussim()
+        .args([
+            "sweep",
+            "--quiet",
+            "--no-plots",
+            "--jobs",
+            "2",
+            "--stop-time",
+            "0.05",
+            "--grid",
+            "restrictor.Cq=0.65,2.0",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = read_csv(&out.join("sweep.csv"));
+    assert_eq!(rows.len(), 3);
+    let (status, message) = (column(&rows, "status"), column(&rows, "message"));
+    assert_eq!(rows[1][status], "completed");
+    assert_eq!(rows[2][status], "failed");
+    assert!(rows[2][message].contains("outside its range"), "{rows:?}");
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(
+        md.contains("failed: ") && md.contains("outside its range"),
+        "{md}"
+    );
+    assert!(out
+        .join("case_000_Cq=0.65")
+        .join("timeseries.csv")
+        .is_file());
+    let failed: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("case_001_Cq=2.0").join("summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(failed["status"], "failed");
+
+    // Every case failing is an error.
+    let o = percussim()
+        .args(["sweep", "--quiet", "--grid", "restrictor.Cq=2,3", "--out"])
+        .arg(dir.join("allfail"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("all 2 cases of the sweep failed"));
+}
+
+#[test]
+fn sweep_rejects_a_malformed_grid_with_a_clear_message() {
+    let dir = temp_dir("sweepbad");
+    for (grid, needle) in [
+        ("supply.p", "--grid supply.p: no `=`"),
+        ("supply.p=1,x", "`x` is not a finite number"),
+        ("supply=1", "is not `component.parameter`"),
+        ("nosuch.p=1", "no component named `nosuch`"),
+        ("supply.q2=1", "has no parameter `q2`"),
+    ] {
+        let o = percussim()
+            .args(["sweep", "--grid", grid, "--out"])
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{grid} must fail");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{grid}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    assert!(
+        !dir.join("out").exists(),
+        "nothing is run for a malformed grid"
+    );
+    let o = percussim().args(["sweep"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at least one `--grid"));
+}
+
+#[test]
+fn structure_only_model_runs_and_writes_paraview_files() {
+    let dir = temp_dir("structure");
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/bar_impact.toml");
+    let out = dir.join("out");
+    let o = percussim()
+        .args(["run", "--quiet", "--stop-time", "2e-5"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    let end = summary["structure"]["end_time_s"].as_f64().unwrap();
+    assert!((2e-5..2e-5 + 2e-7).contains(&end), "end time {end}");
+    assert!(out.join("structure/structure.pvd").exists());
+    let check = percussim().arg("check").arg(&model).output().unwrap();
+    assert!(check.status.success());
+    assert!(String::from_utf8_lossy(&check.stdout).contains("ok — structure"));
+}
+
+#[test]
+fn bad_structure_model_names_the_table_and_line() {
+    let dir = temp_dir("badstructure");
+    let model = dir.join("bad.toml");
+    std::fs::write(
+        &model,
+        "[structure]\nend_time_s = 1e-5\n\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
+         mesh = { kind = \"block\", size_m = [0.01, 0.01, 0.1], divisions = [1, 1, 10] }\n",
+    )
+    .unwrap();
+    let o = percussim().arg("check").arg(&model).output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml:1:1: [structure]: unknown material 'steel'"),
+        "{err}"
+    );
+}

@@ -2,8 +2,11 @@
 
 pub mod check;
 pub mod components;
+pub mod plot;
 pub mod report;
 pub mod run;
+pub mod structure_run;
+pub mod sweep;
 
 use std::path::Path;
 

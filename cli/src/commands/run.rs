@@ -4,7 +4,11 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use miette::{miette, IntoDiagnostic};
+use miette::{miette, Context, IntoDiagnostic};
+use percussim_core::analysis::HammerResults;
+use percussim_core::model::{BuiltModel, Model};
+use percussim_core::network::{RunStats, SimulationError};
+use percussim_core::registry::Registry;
 use percussim_core::results::{write_json, write_timeseries_csv};
 use serde_json::json;
 
@@ -17,6 +21,8 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
     pub stop_time: Option<f64>,
     pub quiet: bool,
+    /// Skip `plots/`.
+    pub no_plots: bool,
 }
 
 fn default_out(model: Option<&Path>) -> PathBuf {
@@ -39,23 +45,121 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
                 "--stop-time must be a non-negative number of seconds, got {t}"
             ));
         }
-        model.file.simulation.stop_time_s = serde_spanned::Spanned::new(0..0, t);
+        model.set_stop_time(t).map_err(model_report)?;
     }
-    let registry = percussim_components::builtin_registry();
-    let mut built = model.build(&registry).map_err(model_report)?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| default_out(args.model.as_deref()));
-    std::fs::create_dir_all(&out).into_diagnostic()?;
-    if !args.quiet {
-        for note in &built.notes {
-            eprintln!("note: {note}");
+    let model_name = args
+        .model
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
+    if model.file.structure.is_some() {
+        return super::structure_run::run_structure(&model, &model_name, &out, args.quiet);
+    }
+    let registry = percussim_components::builtin_registry();
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
+    let done = execute(
+        &model,
+        &model_name,
+        &registry,
+        &out,
+        show_progress,
+        |notes| {
+            if !args.quiet {
+                for note in notes {
+                    eprintln!("note: {note}");
+                }
+            }
+        },
+    )?;
+    let (built, result, hammer) = (&done.built, &done.result, &done.hammer);
+    let sim = &built.simulation;
+    let rec = &sim.recorder.recording;
+    if !args.no_plots {
+        // A plot that cannot be drawn does not make the run fail: its results are written.
+        match super::plot::write_plots(&out) {
+            Ok(report) => {
+                if !args.quiet {
+                    for note in &report.notes {
+                        eprintln!("note: plots: {note}");
+                    }
+                }
+            }
+            Err(e) => eprintln!("warning: plots not written: {e}"),
         }
     }
 
+    match result {
+        Ok(stats) => {
+            if !args.quiet {
+                println!(
+                    "{model_name}: {} steps of {:e} s to t = {} s in {:.3} s wall ({:.2}× real time)",
+                    stats.steps,
+                    sim.network.dt,
+                    sim.time,
+                    stats.wall_time_s,
+                    sim.time / stats.wall_time_s.max(1e-12)
+                );
+                match hammer {
+                    Some(h) => print!(
+                        "{}",
+                        super::report::hammer_table(&h.summary, &h.energy_audit)
+                    ),
+                    None => {
+                        for (n, v) in rec.names.iter().zip(rec.last_row().unwrap_or(&[])).skip(1) {
+                            println!("  {n:<32} {v:>14.6e}");
+                        }
+                    }
+                }
+                println!("results: {}", out.display());
+            }
+            Ok(())
+        }
+        Err(e) => Err(miette!(
+            help = format!(
+                "results up to t = {:.6e} s are in {}",
+                sim.time,
+                out.display()
+            ),
+            "{e}"
+        )),
+    }
+}
+
+/// A finished (or stopped) run whose `timeseries.csv` and `summary.json` are written.
+pub struct Executed {
+    /// The simulation as it ended.
+    pub built: BuiltModel,
+    /// How the run ended.
+    pub result: Result<RunStats, SimulationError>,
+    /// Hammer results, for a model with an `[analysis]` table.
+    pub hammer: Option<HammerResults>,
+    /// What was written to `summary.json`.
+    pub summary: serde_json::Value,
+}
+
+/// Builds and runs a prepared model and writes `out/timeseries.csv` and `out/summary.json`
+/// (also when the simulation fails part way). `notes` sees the assembly notes before the run.
+/// An error is a model that does not build or a folder that cannot be written.
+pub fn execute(
+    model: &Model,
+    model_name: &str,
+    registry: &Registry,
+    out: &Path,
+    show_progress: bool,
+    notes: impl FnOnce(&[String]),
+) -> miette::Result<Executed> {
+    let mut built = model.build(registry).map_err(model_report)?;
+    std::fs::create_dir_all(out)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    notes(&built.notes);
+
     let stop = built.stop_time_s;
-    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+    let bar = if show_progress {
         let bar = ProgressBar::new(1000);
         bar.set_style(
             ProgressStyle::with_template(
@@ -76,18 +180,15 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     // Results are written whether or not the run finished: nothing is lost.
     let sim = &built.simulation;
     let rec = &sim.recorder.recording;
-    write_timeseries_csv(&out.join("timeseries.csv"), rec).into_diagnostic()?;
+    write_timeseries_csv(&out.join("timeseries.csv"), rec)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot write {}", out.join("timeseries.csv").display()))?;
     let final_values: serde_json::Map<String, serde_json::Value> = rec
         .names
         .iter()
         .zip(rec.last_row().unwrap_or(&[]))
         .map(|(n, v)| (n.clone(), json!(v)))
         .collect();
-    let model_name = args
-        .model
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
     let (status, error, wall) = match &result {
         Ok(stats) => ("completed", None, stats.wall_time_s),
         Err(e) => ("failed", Some(e.to_string()), f64::NAN),
@@ -117,41 +218,18 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
             );
         }
     }
-    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
-
-    match result {
-        Ok(stats) => {
-            if !args.quiet {
-                println!(
-                    "{model_name}: {} steps of {:e} s to t = {} s in {:.3} s wall ({:.2}× real time)",
-                    stats.steps,
-                    sim.network.dt,
-                    sim.time,
-                    stats.wall_time_s,
-                    sim.time / stats.wall_time_s.max(1e-12)
-                );
-                match &hammer {
-                    Some(h) => print!(
-                        "{}",
-                        super::report::hammer_table(&h.summary, &h.energy_audit)
-                    ),
-                    None => {
-                        for (n, v) in rec.names.iter().zip(rec.last_row().unwrap_or(&[])).skip(1) {
-                            println!("  {n:<32} {v:>14.6e}");
-                        }
-                    }
-                }
-                println!("results: {}", out.display());
-            }
-            Ok(())
-        }
-        Err(e) => Err(miette!(
-            help = format!(
-                "results up to t = {:.6e} s are in {}",
-                sim.time,
-                out.display()
-            ),
-            "{e}"
-        )),
+    if let (Some(obj), Some(spec)) = (summary.as_object_mut(), &model.file.analysis) {
+        // The analysis spec names the plotted variables (`percussim plot` reads it back).
+        obj.insert(
+            "analysis".into(),
+            serde_json::to_value(spec.get_ref()).unwrap_or_default(),
+        );
     }
+    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+    Ok(Executed {
+        built,
+        result,
+        hammer,
+        summary,
+    })
 }

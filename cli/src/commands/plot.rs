@@ -1,0 +1,377 @@
+//! `percussim plot DIR`: draws `DIR/plots/*.png` from `DIR/timeseries.csv` and `DIR/summary.json`.
+//!
+//! A hammer run (its `summary.json` holds the `analysis` table) gets the seed's set of figures
+//! over the last impact cycles: piston position and velocity, spool position, the pressures p_A,
+//! p_B, p_HP, p_C and the supply flow — pressures and flow raw (thin, light) and zero-phase
+//! low-pass filtered (bold) at `analysis.filter_cutoff_hz` (500 Hz by default, as the seed).
+//! Any other run gets one figure, `timeseries.png`, with a panel per recorded column over the
+//! whole run, in SI units.
+
+use std::path::{Path, PathBuf};
+
+use percussim_core::analysis::filter::zero_phase_low_pass;
+use percussim_core::network::Recording;
+use percussim_core::results::read_timeseries_csv;
+
+use crate::plots::{draw_figure, Figure, Panel, Series, Stroke};
+
+/// What a plot pass wrote and what it skipped.
+#[derive(Debug, Default)]
+pub struct PlotReport {
+    /// PNG files written.
+    pub files: Vec<PathBuf>,
+    /// Plots skipped, and why.
+    pub notes: Vec<String>,
+}
+
+/// Without impacts, the plots show this much of the end of the run [s].
+const TAIL_S: f64 = 0.15;
+/// Impact intervals shown.
+const CYCLES: usize = 3;
+/// Panels of a generic (non-hammer) figure.
+const MAX_GENERIC_PANELS: usize = 12;
+
+/// `percussim plot DIR`.
+pub fn plot(dir: &Path) -> miette::Result<()> {
+    let report = write_plots(dir).map_err(|e| miette::miette!("{e}"))?;
+    for note in &report.notes {
+        eprintln!("note: {note}");
+    }
+    for f in &report.files {
+        println!("{}", f.display());
+    }
+    Ok(())
+}
+
+/// Reads a results folder and writes its plots into `dir/plots/`.
+pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
+    let summary_path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&summary_path).map_err(|e| {
+        format!(
+            "cannot read {}: {e} (is {} a results folder of `percussim run`?)",
+            summary_path.display(),
+            dir.display()
+        )
+    })?;
+    let summary: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| format!("{} is not valid JSON: {e}", summary_path.display()))?;
+    let rec = read_timeseries_csv(&dir.join("timeseries.csv"))?;
+    if rec.rows() < 2 {
+        return Err(format!(
+            "{} holds fewer than two rows: nothing to plot",
+            dir.join("timeseries.csv").display()
+        ));
+    }
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots)
+        .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
+    let model = summary["model"].as_str().unwrap_or("model").to_string();
+    match summary.get("analysis").filter(|a| a.is_object()) {
+        Some(analysis) => hammer_plots(&plots, &model, &summary, analysis, &rec),
+        None => generic_plots(&plots, &model, &rec),
+    }
+}
+
+/// The time window shown: the last [`CYCLES`] impact intervals (with a small margin), or the last
+/// [`TAIL_S`] seconds without enough impacts. Returns (start, end, description).
+pub fn window(t_first: f64, t_last: f64, impacts: &[f64]) -> (f64, f64, String) {
+    let n = impacts.len();
+    if n >= 2 {
+        let k = CYCLES.min(n - 1);
+        let start = impacts[n - 1 - k];
+        let end = impacts[n - 1];
+        let margin = 0.08 * (end - start) / k as f64;
+        let cycles = if k == 1 { "cycle" } else { "cycles" };
+        return (
+            (start - margin).max(t_first),
+            (end + margin).min(t_last),
+            format!("last {k} impact {cycles}"),
+        );
+    }
+    let start = (t_last - TAIL_S).max(t_first);
+    (
+        start,
+        t_last,
+        format!("last {:.0} ms", (t_last - start) * 1e3),
+    )
+}
+
+/// Columns of a recording, filtered on demand, cut to a window.
+struct Columns<'a> {
+    rec: &'a Recording,
+    time: Vec<f64>,
+    range: std::ops::Range<usize>,
+    sample_rate_hz: f64,
+}
+
+impl<'a> Columns<'a> {
+    fn new(rec: &'a Recording, start: f64, end: f64) -> Self {
+        let time = rec.column(0);
+        let i0 = time.partition_point(|&t| t < start);
+        let i1 = time.partition_point(|&t| t <= end).max(i0);
+        let n = time.len();
+        let sample_rate_hz = (n - 1) as f64 / (time[n - 1] - time[0]).max(1e-300);
+        Columns {
+            rec,
+            time,
+            range: i0..i1,
+            sample_rate_hz,
+        }
+    }
+
+    fn t_ms(&self) -> Vec<f64> {
+        self.time[self.range.clone()]
+            .iter()
+            .map(|t| t * 1e3)
+            .collect()
+    }
+
+    /// Raw and (optionally) filtered values of a column, scaled, in the window.
+    fn get(&self, name: &str, scale: f64, cutoff_hz: Option<f64>) -> Option<(Vec<f64>, Vec<f64>)> {
+        let col = self.rec.column_by_name(name)?;
+        let filtered = match cutoff_hz {
+            Some(fc) => zero_phase_low_pass(&col, self.sample_rate_hz, fc),
+            None => Vec::new(),
+        };
+        let cut = |v: &[f64]| -> Vec<f64> {
+            v.get(self.range.clone())
+                .unwrap_or(&[])
+                .iter()
+                .map(|x| x * scale)
+                .collect()
+        };
+        Some((cut(&col), cut(&filtered)))
+    }
+}
+
+/// One signal of the hammer plots.
+struct Signal {
+    /// Key in `summary.json`'s `analysis`.
+    key: &'static str,
+    /// Symbol on the axis.
+    symbol: &'static str,
+    unit: &'static str,
+    scale: f64,
+    /// Raw + filtered (true) or raw only.
+    filtered: bool,
+    color: usize,
+}
+
+const fn sig(
+    key: &'static str,
+    symbol: &'static str,
+    unit: &'static str,
+    scale: f64,
+    filtered: bool,
+    color: usize,
+) -> Signal {
+    Signal {
+        key,
+        symbol,
+        unit,
+        scale,
+        filtered,
+        color,
+    }
+}
+
+/// The hammer figures: file, title, signals (one panel each).
+fn hammer_figures() -> Vec<(&'static str, &'static str, Vec<Signal>)> {
+    vec![
+        (
+            "piston.png",
+            "piston",
+            vec![
+                sig("piston_position", "piston position x", "mm", 1e3, false, 0),
+                sig("piston_velocity", "piston velocity v", "m/s", 1.0, false, 1),
+            ],
+        ),
+        (
+            "spool.png",
+            "control valve",
+            vec![sig(
+                "spool_position",
+                "spool position y",
+                "mm",
+                1e3,
+                false,
+                3,
+            )],
+        ),
+        (
+            "pressures.png",
+            "pressures",
+            vec![
+                sig("pressure_a", "p_A", "bar", 1e-5, true, 0),
+                sig("pressure_b", "p_B", "bar", 1e-5, true, 1),
+                sig("hp_pressure", "p_HP", "bar", 1e-5, true, 2),
+                sig("pressure_c", "p_C", "bar", 1e-5, true, 3),
+            ],
+        ),
+        (
+            "supply_flow.png",
+            "supply flow",
+            vec![sig("supply_flow", "supply flow Q", "l/min", 6e4, true, 4)],
+        ),
+    ]
+}
+
+fn hammer_plots(
+    plots: &Path,
+    model: &str,
+    summary: &serde_json::Value,
+    analysis: &serde_json::Value,
+    rec: &Recording,
+) -> Result<PlotReport, String> {
+    let mut report = PlotReport::default();
+    let cutoff = analysis["filter_cutoff_hz"]
+        .as_f64()
+        .filter(|f| f.is_finite() && *f > 0.0)
+        .unwrap_or(500.0);
+    let impacts: Vec<f64> = summary["impacts"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|i| i["time_s"].as_f64()).collect())
+        .unwrap_or_default();
+    let time = rec.column(0);
+    let (start, end, what) = window(time[0], time[time.len() - 1], &impacts);
+    let cols = Columns::new(rec, start, end);
+    let t = cols.t_ms();
+    for (file, title, signals) in hammer_figures() {
+        let mut panels = Vec::new();
+        for s in signals {
+            let Some(name) = analysis[s.key].as_str() else {
+                report.notes.push(format!(
+                    "{file}: no `{}` in summary.json's analysis, {} not plotted",
+                    s.key, s.symbol
+                ));
+                continue;
+            };
+            let Some((raw, filtered)) = cols.get(name, s.scale, s.filtered.then_some(cutoff))
+            else {
+                report.notes.push(format!(
+                    "{file}: `{name}` is not in timeseries.csv (add it to [record]), {} not plotted",
+                    s.symbol
+                ));
+                continue;
+            };
+            let series = if s.filtered {
+                vec![
+                    Series {
+                        label: format!("{} raw ({name})", s.symbol),
+                        x: t.clone(),
+                        y: raw,
+                        color: s.color,
+                        stroke: Stroke::Raw,
+                    },
+                    Series {
+                        label: format!("{} {cutoff:.0} Hz low-pass, zero-phase", s.symbol),
+                        x: t.clone(),
+                        y: filtered,
+                        color: s.color,
+                        stroke: Stroke::Filtered,
+                    },
+                ]
+            } else {
+                vec![Series {
+                    label: String::new(),
+                    x: t.clone(),
+                    y: raw,
+                    color: s.color,
+                    stroke: Stroke::Plain,
+                }]
+            };
+            panels.push(Panel {
+                y_label: format!("{} [{}]", s.symbol, s.unit),
+                series,
+            });
+        }
+        if panels.is_empty() {
+            continue;
+        }
+        let path = plots.join(file);
+        draw_figure(
+            &path,
+            &Figure {
+                title: format!(
+                    "{model}: {title}, {what} (t = {:.1} – {:.1} ms)",
+                    start * 1e3,
+                    end * 1e3
+                ),
+                x_label: "time t [ms]".into(),
+                panels,
+            },
+        )?;
+        report.files.push(path);
+    }
+    Ok(report)
+}
+
+fn generic_plots(plots: &Path, model: &str, rec: &Recording) -> Result<PlotReport, String> {
+    let mut report = PlotReport::default();
+    let time = rec.column(0);
+    let cols = Columns::new(rec, time[0], time[time.len() - 1]);
+    let t = cols.t_ms();
+    let names: Vec<&String> = rec.names.iter().skip(1).collect();
+    if names.is_empty() {
+        report
+            .notes
+            .push("timeseries.csv records no variable: no plot".into());
+        return Ok(report);
+    }
+    if names.len() > MAX_GENERIC_PANELS {
+        report.notes.push(format!(
+            "timeseries.png shows the first {MAX_GENERIC_PANELS} of {} recorded variables",
+            names.len()
+        ));
+    }
+    let panels = names
+        .iter()
+        .take(MAX_GENERIC_PANELS)
+        .enumerate()
+        .filter_map(|(i, name)| {
+            let (y, _) = cols.get(name, 1.0, None)?;
+            Some(Panel {
+                y_label: format!("{name} [SI]"),
+                series: vec![Series {
+                    label: String::new(),
+                    x: t.clone(),
+                    y,
+                    color: i,
+                    stroke: Stroke::Plain,
+                }],
+            })
+        })
+        .collect();
+    let path = plots.join("timeseries.png");
+    draw_figure(
+        &path,
+        &Figure {
+            title: format!("{model}: recorded variables"),
+            x_label: "time t [ms]".into(),
+            panels,
+        },
+    )?;
+    report.files.push(path);
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_takes_the_last_three_intervals_or_the_tail() {
+        let impacts = [0.10, 0.15, 0.20, 0.25, 0.30];
+        let (a, b, what) = window(0.0, 0.4, &impacts);
+        assert!((a - (0.15 - 0.004)).abs() < 1e-12 && (b - 0.304).abs() < 1e-12);
+        assert_eq!(what, "last 3 impact cycles");
+        let (a, b, what) = window(0.0, 0.4, &[0.2, 0.25]);
+        assert!(a < 0.2 && b > 0.25);
+        assert_eq!(what, "last 1 impact cycle");
+        let (a, b, _) = window(0.0, 0.4, &[0.3]);
+        assert!((a - 0.25).abs() < 1e-12 && b == 0.4);
+        let (a, b, what) = window(0.0, 0.05, &[]);
+        assert_eq!((a, b), (0.0, 0.05));
+        assert_eq!(what, "last 50 ms");
+    }
+}

@@ -1,0 +1,787 @@
+//! `percussim sweep`: a parameter study over the cartesian product of `--grid` axes, in parallel.
+//!
+//! Every case is one `percussim run` into `DIR/case_NNN_<params>/` (timeseries.csv, summary.json,
+//! plots/). `DIR/sweep.csv` and `DIR/sweep.md` tabulate the case parameters and the hammer
+//! summary per case, with input and output power normalised to the first case as the seed's
+//! Eq. 23–24 (and frequency and impact energy likewise); `DIR/sweep_power.png` shows the
+//! normalised powers as grouped bars (the seed's Fig. 24). A case that fails (its model does not
+//! build, or its simulation stops) is reported in both tables and the others go on.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use miette::{miette, Context, IntoDiagnostic};
+use percussim_core::model::Model;
+use percussim_core::registry::Registry;
+use percussim_core::results::write_json;
+use rayon::prelude::*;
+
+use crate::diagnostics::model_report;
+use crate::plots::{draw_bars, BarChart};
+
+/// Arguments of `percussim sweep`.
+pub struct SweepArgs {
+    pub model: Option<PathBuf>,
+    pub grid: Vec<String>,
+    pub set: Vec<String>,
+    pub out: PathBuf,
+    pub jobs: Option<usize>,
+    pub stop_time: Option<f64>,
+    pub no_plots: bool,
+    pub quiet: bool,
+}
+
+/// One `--grid component.parameter=v1,v2,...` axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// `component.parameter`.
+    pub target: String,
+    /// The values, as written (for names and tables) and as numbers.
+    pub values: Vec<(String, f64)>,
+}
+
+impl Axis {
+    /// The component name.
+    pub fn component(&self) -> &str {
+        self.target.split('.').next().unwrap_or_default()
+    }
+    /// The parameter name.
+    pub fn parameter(&self) -> &str {
+        self.target
+            .split_once('.')
+            .map(|(_, p)| p)
+            .unwrap_or_default()
+    }
+}
+
+/// Parses one `--grid` argument.
+pub fn parse_axis(arg: &str) -> Result<Axis, String> {
+    let bad = |what: String| {
+        format!("--grid {arg}: {what}; expected `component.parameter=v1,v2,...`, e.g. `--grid supply.p=150e5,100e5`")
+    };
+    let Some((target, values)) = arg.split_once('=') else {
+        return Err(bad("no `=`".into()));
+    };
+    let target = target.trim();
+    match target.split_once('.') {
+        Some((c, p)) if !c.is_empty() && !p.is_empty() && !p.contains('.') => {}
+        _ => return Err(bad(format!("`{target}` is not `component.parameter`"))),
+    }
+    let mut parsed = Vec::new();
+    for (i, v) in values.split(',').enumerate() {
+        let v = v.trim();
+        if v.is_empty() {
+            return Err(bad(format!("value {} is empty", i + 1)));
+        }
+        match v.parse::<f64>() {
+            Ok(x) if x.is_finite() => parsed.push((v.to_string(), x)),
+            _ => return Err(bad(format!("`{v}` is not a finite number"))),
+        }
+    }
+    Ok(Axis {
+        target: target.to_string(),
+        values: parsed,
+    })
+}
+
+/// Parses every `--grid` argument: at least one, each `component.parameter` at most once.
+pub fn parse_grid(args: &[String]) -> Result<Vec<Axis>, String> {
+    if args.is_empty() {
+        return Err(
+            "a sweep needs at least one `--grid component.parameter=v1,v2,...`".to_string(),
+        );
+    }
+    let axes = args
+        .iter()
+        .map(|a| parse_axis(a))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, a) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|b| b.target == a.target) {
+            return Err(format!(
+                "--grid {}: `{}` has two --grid axes; give all its values in one",
+                args[i], a.target
+            ));
+        }
+    }
+    Ok(axes)
+}
+
+/// The cartesian product of the axes as value indices, the first axis varying slowest (the seed's
+/// Case 11, 12, 21, 22 order for two axes of two values).
+pub fn cartesian(axes: &[Axis]) -> Vec<Vec<usize>> {
+    let mut cases: Vec<Vec<usize>> = vec![Vec::new()];
+    for axis in axes {
+        cases = cases
+            .into_iter()
+            .flat_map(|prefix| {
+                (0..axis.values.len()).map(move |j| {
+                    let mut c = prefix.clone();
+                    c.push(j);
+                    c
+                })
+            })
+            .collect();
+    }
+    cases
+}
+
+/// The folder name of a case: `case_NNN_<param>=<value>_...` (the component is named too when
+/// two axes share a parameter name).
+pub fn case_dir_name(index: usize, axes: &[Axis], combo: &[usize]) -> String {
+    let mut name = format!("case_{index:03}");
+    for (a, &j) in axes.iter().zip(combo) {
+        let shared = axes
+            .iter()
+            .filter(|b| b.parameter() == a.parameter())
+            .count()
+            > 1;
+        let key = if shared {
+            a.target.as_str()
+        } else {
+            a.parameter()
+        };
+        let text: String = format!("{key}={}", a.values[j].0)
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "+-.=".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        name.push('_');
+        name.push_str(&text);
+    }
+    name
+}
+
+/// The summary values a sweep tabulates.
+#[derive(Clone, Debug, Default)]
+pub struct CaseValues {
+    pub n_impacts: f64,
+    pub frequency_hz: f64,
+    pub impact_energy_j: f64,
+    pub impact_velocity_m_s: f64,
+    pub stroke_m: f64,
+    pub supply_flow_lpm: f64,
+    pub hp_min_pa: f64,
+    pub hp_max_pa: f64,
+    pub power_in_w: f64,
+    pub power_out_w: f64,
+    pub efficiency: f64,
+    pub audit_residual_relative: f64,
+    pub wall_time_s: f64,
+}
+
+impl CaseValues {
+    fn from_summary(s: &serde_json::Value) -> CaseValues {
+        let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+        CaseValues {
+            n_impacts: f("n_impacts"),
+            frequency_hz: f("impact_frequency_Hz"),
+            impact_energy_j: f("impact_energy_J"),
+            impact_velocity_m_s: f("impact_velocity_m_s"),
+            stroke_m: f("stroke_m"),
+            supply_flow_lpm: f("supply_flow_lpm"),
+            hp_min_pa: f("hp_pressure_min_Pa"),
+            hp_max_pa: f("hp_pressure_max_Pa"),
+            power_in_w: f("power_in_W"),
+            power_out_w: f("power_out_W"),
+            efficiency: f("efficiency"),
+            audit_residual_relative: s["energy_audit"]["residual_relative"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            wall_time_s: f("wall_time_s"),
+        }
+    }
+}
+
+/// How one case ended.
+#[derive(Clone, Debug)]
+pub struct CaseResult {
+    /// Folder name under the sweep folder.
+    pub dir: String,
+    /// Value index per axis.
+    pub combo: Vec<usize>,
+    /// `None` when completed; the failure otherwise.
+    pub error: Option<String>,
+    /// Summary values (NaN where absent).
+    pub values: CaseValues,
+    /// True when the run had a hammer analysis.
+    pub hammer: bool,
+}
+
+/// Normalised values of a case relative to the reference case (Eq. 23–24).
+#[derive(Clone, Copy, Debug)]
+pub struct Normalised {
+    pub power_in: f64,
+    pub power_out: f64,
+    pub frequency: f64,
+    pub impact_energy: f64,
+}
+
+/// Eq. 23–24: each case's powers (and frequency, impact energy) over the reference case's.
+pub fn normalise(cases: &[CaseResult], reference: Option<usize>) -> Vec<Option<Normalised>> {
+    let Some(r) = reference.and_then(|r| cases.get(r)) else {
+        return vec![None; cases.len()];
+    };
+    let rv = &r.values;
+    cases
+        .iter()
+        .map(|c| {
+            (c.error.is_none() && c.hammer).then(|| Normalised {
+                power_in: c.values.power_in_w / rv.power_in_w,
+                power_out: c.values.power_out_w / rv.power_out_w,
+                frequency: c.values.frequency_hz / rv.frequency_hz,
+                impact_energy: c.values.impact_energy_j / rv.impact_energy_j,
+            })
+        })
+        .collect()
+}
+
+/// A report as one line: the message, then its help.
+fn one_line(report: &miette::Report) -> String {
+    let mut s = report.to_string();
+    if let Some(h) = report.help() {
+        s.push_str(&format!(" ({h})"));
+    }
+    s.replace('\n', " ")
+}
+
+/// Checks up front what would make every case fail the same way: an unknown component or
+/// parameter in a `--grid` axis.
+fn check_axes(model: &Model, axes: &[Axis], registry: &Registry) -> miette::Result<()> {
+    for axis in axes {
+        let mut probe = model.clone();
+        if let Err(e) = probe.set_parameter(&format!("{}={}", axis.target, axis.values[0].0)) {
+            let help = e.help.clone().unwrap_or_default();
+            return Err(miette!(
+                help = help,
+                "--grid {}: {}",
+                axis.target,
+                e.message
+            ));
+        }
+        let entry = model
+            .file
+            .component
+            .iter()
+            .find(|c| c.name.get_ref() == axis.component());
+        let info = entry.and_then(|e| registry.get(e.type_name.get_ref()));
+        if let (Some(entry), Some(reg)) = (entry, info) {
+            if reg.info.param(axis.parameter()).is_none() {
+                return Err(miette!(
+                    help = format!("its parameters are: {}", reg.info.param_names()),
+                    "--grid {}: `{}` ({}) has no parameter `{}`",
+                    axis.target,
+                    axis.component(),
+                    entry.type_name.get_ref(),
+                    axis.parameter()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs one case into `dir`.
+#[allow(clippy::too_many_arguments)]
+fn run_case(
+    base: &Model,
+    model_name: &str,
+    registry: &Registry,
+    axes: &[Axis],
+    combo: &[usize],
+    index: usize,
+    sweep_dir: &Path,
+    plots: bool,
+) -> CaseResult {
+    let dir = case_dir_name(index, axes, combo);
+    let out = sweep_dir.join(&dir);
+    let parameters: serde_json::Map<String, serde_json::Value> = axes
+        .iter()
+        .zip(combo)
+        .map(|(a, &j)| (a.target.clone(), serde_json::json!(a.values[j].1)))
+        .collect();
+    let sweep_info = serde_json::json!({ "case": index, "parameters": parameters });
+    let mut model = base.clone();
+    let fail = |error: String| {
+        // A case that does not run still leaves a summary saying why.
+        let _ = std::fs::create_dir_all(&out);
+        let summary = serde_json::json!({
+            "model": model_name, "status": "failed", "error": error, "sweep": sweep_info,
+        });
+        let _ = write_json(&out.join("summary.json"), &summary);
+        CaseResult {
+            dir: dir.clone(),
+            combo: combo.to_vec(),
+            error: Some(error),
+            values: CaseValues::from_summary(&serde_json::Value::Null),
+            hammer: false,
+        }
+    };
+    for (a, &j) in axes.iter().zip(combo) {
+        if let Err(e) = model.set_parameter(&format!("{}={}", a.target, a.values[j].0)) {
+            return fail(one_line(&model_report(e)));
+        }
+    }
+    let executed = match super::run::execute(&model, model_name, registry, &out, false, |_notes| {})
+    {
+        Ok(x) => x,
+        Err(e) => return fail(one_line(&e)),
+    };
+    let mut summary = executed.summary;
+    if let Some(obj) = summary.as_object_mut() {
+        obj.insert("sweep".into(), sweep_info);
+    }
+    let _ = write_json(&out.join("summary.json"), &summary);
+    if plots {
+        // Plots are a convenience: a case whose plots fail is still a completed case.
+        let _ = super::plot::write_plots(&out);
+    }
+    CaseResult {
+        dir,
+        combo: combo.to_vec(),
+        error: executed.result.err().map(|e| e.to_string()),
+        values: CaseValues::from_summary(&summary),
+        hammer: executed.hammer.is_some(),
+    }
+}
+
+/// `percussim sweep`.
+pub fn sweep(args: SweepArgs) -> miette::Result<()> {
+    let axes = parse_grid(&args.grid).map_err(|e| miette!("{e}"))?;
+    let mut model = super::load_model(args.model.as_deref())?;
+    for s in &args.set {
+        model.set_parameter(s).map_err(model_report)?;
+    }
+    if let Some(t) = args.stop_time {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(miette!(
+                "--stop-time must be a non-negative number of seconds, got {t}"
+            ));
+        }
+        model.set_stop_time(t).map_err(model_report)?;
+    }
+    if model.file.structure.is_some() {
+        return Err(miette!(
+            "{}: sweeps run network models; a model with a [structure] table cannot be swept yet",
+            model.path
+        ));
+    }
+    let registry = percussim_components::builtin_registry();
+    check_axes(&model, &axes, &registry)?;
+    let jobs = match args.jobs {
+        Some(0) => return Err(miette!("--jobs must be at least 1")),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let model_name = args
+        .model
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
+    std::fs::create_dir_all(&args.out)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot create {}", args.out.display()))?;
+
+    let combos = cartesian(&axes);
+    let total = combos.len();
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(total as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cases (eta {eta}) {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .into_diagnostic()
+        .wrap_err("cannot start the worker threads")?;
+    let start = Instant::now();
+    let results: Vec<CaseResult> = pool.install(|| {
+        combos
+            .par_iter()
+            .enumerate()
+            .map(|(i, combo)| {
+                let r = run_case(
+                    &model,
+                    &model_name,
+                    &registry,
+                    &axes,
+                    combo,
+                    i,
+                    &args.out,
+                    !args.no_plots,
+                );
+                if let Some(e) = &r.error {
+                    bar.println(format!("{}: failed: {e}", r.dir));
+                }
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+
+    let reference = results.iter().position(|c| c.error.is_none() && c.hammer);
+    let norm = normalise(&results, reference);
+    let csv_path = args.out.join("sweep.csv");
+    write_csv(&csv_path, &axes, &results, &norm)
+        .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;
+    let md = markdown(&model_name, &axes, &results, &norm, reference, jobs, wall);
+    let md_path = args.out.join("sweep.md");
+    std::fs::write(&md_path, &md)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot write {}", md_path.display()))?;
+    let png = args.out.join("sweep_power.png");
+    if let Some(r) = reference {
+        if let Err(e) = draw_power_bars(&png, &axes, &results, &norm, r) {
+            eprintln!("warning: {e}");
+        }
+    }
+
+    let failed = results.iter().filter(|c| c.error.is_some()).count();
+    if !args.quiet {
+        print!("{md}");
+        println!("\nresults: {}", args.out.display());
+    }
+    if failed > 0 && !args.quiet && bar.is_hidden() {
+        for c in results.iter().filter(|c| c.error.is_some()) {
+            eprintln!("{}: failed: {}", c.dir, c.error.as_deref().unwrap_or(""));
+        }
+    }
+    if failed == total {
+        return Err(miette!(
+            help = format!("see {} for each case's error", md_path.display()),
+            "all {total} cases of the sweep failed"
+        ));
+    }
+    Ok(())
+}
+
+/// A CSV number: shortest round-trip form, empty for NaN.
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        format!("{v}")
+    }
+}
+
+fn write_csv(
+    path: &Path,
+    axes: &[Axis],
+    cases: &[CaseResult],
+    norm: &[Option<Normalised>],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut w = csv::Writer::from_path(path)?;
+    let mut header: Vec<String> = vec!["case".into(), "dir".into(), "status".into()];
+    header.extend(axes.iter().map(|a| a.target.clone()));
+    header.extend(
+        [
+            "n_impacts",
+            "impact_frequency_Hz",
+            "impact_energy_J",
+            "impact_velocity_m_s",
+            "stroke_m",
+            "supply_flow_lpm",
+            "hp_pressure_min_Pa",
+            "hp_pressure_max_Pa",
+            "power_in_W",
+            "power_out_W",
+            "efficiency",
+            "audit_residual_relative",
+            "norm_power_in",
+            "norm_power_out",
+            "norm_frequency",
+            "norm_impact_energy",
+            "wall_time_s",
+            "message",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header)?;
+    for (i, (c, n)) in cases.iter().zip(norm).enumerate() {
+        let v = &c.values;
+        let mut row: Vec<String> = vec![
+            i.to_string(),
+            c.dir.clone(),
+            if c.error.is_some() {
+                "failed"
+            } else {
+                "completed"
+            }
+            .into(),
+        ];
+        row.extend(axes.iter().zip(&c.combo).map(|(a, &j)| num(a.values[j].1)));
+        let nz = |f: fn(&Normalised) -> f64| n.as_ref().map_or(String::new(), |n| num(f(n)));
+        row.extend([
+            num(v.n_impacts),
+            num(v.frequency_hz),
+            num(v.impact_energy_j),
+            num(v.impact_velocity_m_s),
+            num(v.stroke_m),
+            num(v.supply_flow_lpm),
+            num(v.hp_min_pa),
+            num(v.hp_max_pa),
+            num(v.power_in_w),
+            num(v.power_out_w),
+            num(v.efficiency),
+            num(v.audit_residual_relative),
+            nz(|n| n.power_in),
+            nz(|n| n.power_out),
+            nz(|n| n.frequency),
+            nz(|n| n.impact_energy),
+            num(v.wall_time_s),
+            c.error.clone().unwrap_or_default(),
+        ]);
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// A table cell: fixed decimals, `–` for NaN.
+fn cell(v: f64, decimals: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.decimals$}")
+    } else {
+        "–".into()
+    }
+}
+
+fn markdown(
+    model_name: &str,
+    axes: &[Axis],
+    cases: &[CaseResult],
+    norm: &[Option<Normalised>],
+    reference: Option<usize>,
+    jobs: usize,
+    wall_s: f64,
+) -> String {
+    let failed = cases.iter().filter(|c| c.error.is_some()).count();
+    let mut s = format!("# Parameter study: {model_name}\n\n");
+    s += &format!(
+        "{} cases ({}), {} failed; {jobs} parallel jobs, {wall_s:.1} s wall.\n",
+        cases.len(),
+        axes.iter()
+            .map(|a| format!("{} × {}", a.values.len(), a.target))
+            .collect::<Vec<_>>()
+            .join(", "),
+        failed
+    );
+    match reference {
+        Some(0) => {
+            s += "Norm columns: the value over case 0's (Eq. 23–24 of the seed: Norm P = P_n / P_ref).\n"
+        }
+        Some(r) => {
+            s += &format!(
+                "Norm columns: the value over case {r}'s, the first completed case (case 0 failed; Eq. 23–24).\n"
+            )
+        }
+        None => s += "No case completed with a hammer analysis: no normalisation.\n",
+    }
+    s += "\n| case |";
+    for a in axes {
+        s += &format!(" {} |", a.target);
+    }
+    s += " f [Hz] | W [J] | v [m/s] | stroke [mm] | Q [l/min] | p_HP min [bar] | p_HP max [bar] \
+          | P_in [kW] | P_out [kW] | η [%] | audit residual [%] | Norm P_in | Norm P_out | Norm f \
+          | Norm W | status |\n|---:|";
+    s += &"---:|".repeat(axes.len());
+    s += &"---:|".repeat(15);
+    s += "---|\n";
+    for (i, (c, n)) in cases.iter().zip(norm).enumerate() {
+        let v = &c.values;
+        s += &format!("| {i} |");
+        for (a, &j) in axes.iter().zip(&c.combo) {
+            s += &format!(" {} |", a.values[j].0);
+        }
+        let nz =
+            |f: fn(&Normalised) -> f64| n.as_ref().map_or("–".to_string(), |n| cell(f(n), 3));
+        let status = match &c.error {
+            None => "completed".to_string(),
+            Some(e) => format!("failed: {}", e.replace('|', "\\|")),
+        };
+        s += &format!(
+            " {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {status} |\n",
+            cell(v.frequency_hz, 2),
+            cell(v.impact_energy_j, 1),
+            cell(v.impact_velocity_m_s, 3),
+            cell(v.stroke_m * 1e3, 1),
+            cell(v.supply_flow_lpm, 2),
+            cell(v.hp_min_pa / 1e5, 1),
+            cell(v.hp_max_pa / 1e5, 1),
+            cell(v.power_in_w / 1e3, 2),
+            cell(v.power_out_w / 1e3, 2),
+            cell(v.efficiency * 100.0, 1),
+            cell(v.audit_residual_relative * 100.0, 3),
+            nz(|n| n.power_in),
+            nz(|n| n.power_out),
+            nz(|n| n.frequency),
+            nz(|n| n.impact_energy),
+        );
+    }
+    s += "\nEach case's results (timeseries.csv, summary.json, plots/) are in its folder:\n\n";
+    for (i, c) in cases.iter().enumerate() {
+        s += &format!("- case {i}: `{}/`\n", c.dir);
+    }
+    s
+}
+
+fn draw_power_bars(
+    path: &Path,
+    axes: &[Axis],
+    cases: &[CaseResult],
+    norm: &[Option<Normalised>],
+    reference: usize,
+) -> Result<(), String> {
+    let categories = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut label = format!("case {i}");
+            if c.error.is_some() {
+                label.push_str(" (failed)");
+            }
+            for (a, &j) in axes.iter().zip(&c.combo) {
+                label.push_str(&format!("\n{} = {}", a.target, a.values[j].0));
+            }
+            label
+        })
+        .collect();
+    draw_bars(
+        path,
+        &BarChart {
+            title: format!("Normalised power (Eq. 23–24), reference: case {reference}"),
+            y_label: "power / power of the reference case [-]".into(),
+            categories,
+            series: vec![
+                (
+                    "Norm P_input".into(),
+                    norm.iter().map(|n| n.map(|n| n.power_in)).collect(),
+                ),
+                (
+                    "Norm P_output".into(),
+                    norm.iter().map(|n| n.map(|n| n.power_out)).collect(),
+                ),
+            ],
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_an_axis_keeping_the_written_values() {
+        let a = parse_axis("supply.p=150e5, 100e5").unwrap();
+        assert_eq!(a.target, "supply.p");
+        assert_eq!(
+            a.values,
+            vec![("150e5".to_string(), 150e5), ("100e5".to_string(), 100e5)]
+        );
+        assert_eq!((a.component(), a.parameter()), ("supply", "p"));
+        assert_eq!(
+            parse_axis("x.y=-1").unwrap().values,
+            vec![("-1".into(), -1.0)]
+        );
+    }
+
+    #[test]
+    fn rejects_malformed_axes_with_a_clear_message() {
+        for (arg, needle) in [
+            ("supply.p", "no `=`"),
+            ("supply=1,2", "is not `component.parameter`"),
+            (".p=1", "is not `component.parameter`"),
+            ("a.b.c=1", "is not `component.parameter`"),
+            ("supply.p=", "value 1 is empty"),
+            ("supply.p=1,,2", "value 2 is empty"),
+            ("supply.p=1,abc", "`abc` is not a finite number"),
+            ("supply.p=inf", "`inf` is not a finite number"),
+        ] {
+            let e = parse_axis(arg).unwrap_err();
+            assert!(e.contains(needle), "{arg}: {e}");
+            assert!(e.contains("component.parameter=v1,v2,..."), "{e}");
+        }
+        assert!(parse_grid(&[]).unwrap_err().contains("at least one"));
+        let dup = parse_grid(&["a.p=1".into(), "a.p=2".into()]).unwrap_err();
+        assert!(dup.contains("two --grid axes"), "{dup}");
+    }
+
+    #[test]
+    fn cartesian_product_first_axis_slowest() {
+        let axes = parse_grid(&["s.p=1,2".into(), "r.A=10,20,30".into()]).unwrap();
+        let c = cartesian(&axes);
+        assert_eq!(
+            c,
+            vec![
+                vec![0, 0],
+                vec![0, 1],
+                vec![0, 2],
+                vec![1, 0],
+                vec![1, 1],
+                vec![1, 2]
+            ]
+        );
+        let one = parse_grid(&["s.p=1".into()]).unwrap();
+        assert_eq!(cartesian(&one), vec![vec![0]]);
+    }
+
+    #[test]
+    fn case_folders_are_short_and_unique() {
+        let axes =
+            parse_grid(&["supply.p=150e5,100e5".into(), "restrictor.A=2.8e-5".into()]).unwrap();
+        assert_eq!(
+            case_dir_name(1, &axes, &[1, 0]),
+            "case_001_p=100e5_A=2.8e-5"
+        );
+        let shared = parse_grid(&["a.p=1".into(), "b.p=2/3".into()]);
+        assert!(shared.is_err(), "2/3 is not a number");
+        let shared = parse_grid(&["a.p=1".into(), "b.p=2".into()]).unwrap();
+        assert_eq!(case_dir_name(7, &shared, &[0, 0]), "case_007_a.p=1_b.p=2");
+    }
+
+    #[test]
+    fn normalisation_of_the_reference_is_exactly_one() {
+        let case = |p_in: f64, p_out: f64, error: Option<&str>| CaseResult {
+            dir: String::new(),
+            combo: vec![],
+            error: error.map(String::from),
+            values: CaseValues {
+                power_in_w: p_in,
+                power_out_w: p_out,
+                frequency_hz: 21.3,
+                impact_energy_j: 380.1,
+                ..CaseValues::default()
+            },
+            hammer: true,
+        };
+        let cases = [
+            case(14680.3, 8123.7, None),
+            case(9000.0, 4000.0, None),
+            case(f64::NAN, f64::NAN, Some("x")),
+        ];
+        let n = normalise(&cases, Some(0));
+        let n0 = n[0].unwrap();
+        assert_eq!(
+            (n0.power_in, n0.power_out, n0.frequency, n0.impact_energy),
+            (1.0, 1.0, 1.0, 1.0)
+        );
+        assert_eq!(n[1].unwrap().power_in, 9000.0 / 14680.3);
+        assert!(n[2].is_none());
+        assert!(normalise(&cases, None).iter().all(Option::is_none));
+    }
+}
