@@ -8,6 +8,7 @@ mod bar_impact;
 mod cantilever;
 mod common;
 mod energy;
+mod gap_fit;
 mod gmsh_import;
 mod lame;
 mod model_file;
