@@ -14,3 +14,4 @@ mod lame;
 mod model_file;
 mod patch;
 mod rigid_body;
+mod wear;

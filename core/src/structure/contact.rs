@@ -27,7 +27,7 @@
 //! a contact with a [`WearLaw`] accumulates [`ContactSideState::wear`] after each force evaluation.
 
 use super::mesh::{cross, dot, norm, quad_area_vector, scale, sub};
-use super::wear::{WearBatch, WearLaw, WearState};
+use super::wear::{WearBatch, WearLaw, WearState, WearSummary};
 
 /// Inputs of one batched law evaluation: one entry per slave node (node integration) or per Gauss
 /// point (segment integration) of a contact side.
@@ -387,6 +387,24 @@ pub(crate) struct ContactNodes<'a> {
 }
 
 impl Contact {
+    /// Wear of all sides: max depth, worn area (nodal area where depth > 0) and worn volume
+    /// (Σ depth·nodal area); `None` without a wear law.
+    pub fn wear_summary(&self) -> Option<WearSummary> {
+        self.wear.as_ref()?;
+        let mut w = WearSummary::default();
+        for side in &self.sides {
+            let Some(ws) = &side.wear else { continue };
+            for (d, a) in ws.depth_m.iter().zip(&side.slave_area_m2) {
+                w.max_depth_m = w.max_depth_m.max(*d);
+                if *d > 0.0 {
+                    w.worn_area_m2 += a;
+                    w.worn_volume_m3 += d * a;
+                }
+            }
+        }
+        Some(w)
+    }
+
     /// Evaluates all sides: search, law, forces (added to `nodes.force`), then wear.
     pub(crate) fn calc_forces(&mut self, nodes: &mut ContactNodes<'_>, dt: f64, time_s: f64) {
         let search = self.law.search_distance_m().max(0.0);
@@ -451,7 +469,8 @@ impl Contact {
                 };
                 law.wear_rate(&batch, &mut w.rate);
                 for i in 0..w.rate.len() {
-                    if side.pressure_pa[i] > 0.0 {
+                    // In contact: pressure, or touching/penetrating.
+                    if side.pressure_pa[i] > 0.0 || side.gap_m[i] <= 0.0 {
                         w.depth_m[i] += w.rate[i] * dt;
                         w.sliding_distance_m[i] += side.sliding_speed_m_s[i] * dt;
                     }
@@ -637,6 +656,8 @@ impl ContactSideState {
                         }
                         let p = seg.map(|n| pos[n as usize]);
                         let (s, t, g, _) = project(&p, q);
+                        // Touching to round-off counts as touching (gap 0).
+                        let g = if g.abs() <= 1e-12 * r { 0.0 } else { g };
                         if s.abs() > 1.02 || t.abs() > 1.02 || g > search || g < -r {
                             continue;
                         }
@@ -768,27 +789,28 @@ impl ContactSideState {
             self.force[i] = [0.0; 3];
             self.sliding_speed_m_s[i] = 0.0;
             let j = self.seg_of_slave[i];
-            let p_c = self.pressure_pa[i];
-            if j == NONE || p_c == 0.0 {
-                if j == NONE {
-                    self.pressure_pa[i] = 0.0;
-                }
+            if j == NONE {
+                self.pressure_pa[i] = 0.0;
                 continue;
             }
             let sn = self.slave_nodes[i] as usize;
             let seg = self.master[j as usize];
             let [s, t] = self.st_of_slave[i];
             let (nrm, vm) = self.master_state(nodes.pos, nodes.vel, j, [s, t]);
-            let (n, _, _) = shape(s, t);
-            let fnorm = weight * p_c * self.slave_area_m2[i];
-            let mut f = scale(nrm, fnorm);
-            // Coulomb friction on the relative tangential velocity, capped by the force that
-            // stops the relative slip of the pair within half a step.
             let vr = sub(nodes.vel[sn], vm);
             let vn = dot(vr, nrm);
             let vt = sub(vr, scale(nrm, vn));
             let vts = norm(vt);
             self.sliding_speed_m_s[i] = vts;
+            let p_c = self.pressure_pa[i];
+            if p_c == 0.0 {
+                continue;
+            }
+            let (n, _, _) = shape(s, t);
+            let fnorm = weight * p_c * self.slave_area_m2[i];
+            let mut f = scale(nrm, fnorm);
+            // Coulomb friction on the relative tangential velocity, capped by the force that
+            // stops the relative slip of the pair within half a step.
             if mu > 0.0 && vts > 0.0 && fnorm > 0.0 && dt > 0.0 {
                 let (ms, mm) = (self.slave_mass[i], self.master_mass[j as usize]);
                 let mstar = ms * mm / (ms + mm);
@@ -841,10 +863,6 @@ impl ContactSideState {
                         self.gap_rate_m_s[l] = gp.gap_rate_m_s[g];
                     }
                 }
-                let p_c = gp.pressure_pa[g];
-                if p_c == 0.0 {
-                    continue;
-                }
                 let area = gp.area_m2[g];
                 let st = gp.st[g];
                 let (nrm, vm) = self.master_state(nodes.pos, nodes.vel, j, st);
@@ -858,6 +876,16 @@ impl ContactSideState {
                 let vr = sub(v, vm);
                 let vt = sub(vr, scale(nrm, dot(vr, nrm)));
                 let vts = norm(vt);
+                let p_c = gp.pressure_pa[g];
+                for a in 0..4 {
+                    let l = loc[a] as usize;
+                    let wa = n[a] * area / self.slave_area_m2[l];
+                    self.pressure_pa[l] += wa * p_c;
+                    self.sliding_speed_m_s[l] += wa * vts;
+                }
+                if p_c == 0.0 {
+                    continue;
+                }
                 let fnorm = weight * p_c * area;
                 let mut f = scale(nrm, fnorm);
                 if mu > 0.0 && vts > 0.0 && fnorm > 0.0 && dt > 0.0 {
@@ -866,10 +894,6 @@ impl ContactSideState {
                 }
                 gp.force[g] = f;
                 for a in 0..4 {
-                    let l = loc[a] as usize;
-                    let wa = n[a] * area / self.slave_area_m2[l];
-                    self.pressure_pa[l] += wa * p_c;
-                    self.sliding_speed_m_s[l] += wa * vts;
                     let fa = &mut nodes.force[seg[a] as usize];
                     for c in 0..3 {
                         fa[c] += n[a] * f[c];

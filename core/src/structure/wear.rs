@@ -6,7 +6,8 @@
 //! The built-in law is Archard's (seed Eq. 18): `ẇ = k·p·ḋ / H` with the wear constant `k` of the
 //! contact (or a `k(p, ḋ)` table) and the hardness `H` of the slave node's material.
 //!
-//! Per step and slave node: `d += ḋ·Δt` while the node is in contact (`p > 0`), `w += ẇ·Δt`. The
+//! Per step and slave node, while the node is in contact (`p > 0` or gap ≤ 0): `d += ḋ·Δt`,
+//! `w += ẇ·Δt`. The
 //! pressure is the one the contact side applied ([`super::ContactSideState::pressure_pa`]); in a
 //! two-way penalty contact each side carries part of the load, so wear is best evaluated on a
 //! one-way contact (slaves on the wearing surface).
