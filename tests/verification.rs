@@ -5,4 +5,5 @@
 mod docs;
 mod hammer;
 mod network;
+mod plugins;
 mod structure;

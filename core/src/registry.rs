@@ -1,15 +1,19 @@
 //! The registry: one table of component types keyed by type name.
 //!
 //! Built-in types register themselves with [`inventory::submit!`] of a [`ComponentRegistration`];
-//! [`Registry::with_builtins`] collects them. Types from plugins are added with [`Registry::add`],
-//! which refuses a name that is already taken and names both origins.
+//! [`Registry::with_builtins`] collects them. Types from plugins are added by
+//! [`Registry::load_plugin`] (through [`Registry::add`], which refuses a name that is already
+//! taken and names both origins).
 
 use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
 
-use crate::network::component::ComponentFactory;
+use crate::network::component::{Component, ComponentFactory, ComponentSetup};
 use crate::network::metadata::ComponentInfo;
+use crate::plugin::{LoadedPlugin, PluginError, PluginType};
 
-/// A built-in component type, submitted with `inventory::submit!`.
+/// A component type, submitted with `inventory::submit!` (by built-ins and plugins alike).
 pub struct ComponentRegistration {
     /// Metadata.
     pub info: &'static ComponentInfo,
@@ -37,13 +41,38 @@ impl std::fmt::Display for Origin {
     }
 }
 
+/// How a registered type makes instances.
+#[derive(Clone, Debug)]
+pub enum Factory {
+    /// A constructor linked into the program.
+    Builtin(ComponentFactory),
+    /// A type of a loaded plugin.
+    Plugin(Arc<PluginType>),
+}
+
+impl Factory {
+    /// Creates an instance.
+    pub fn create(&self, setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+        match self {
+            Factory::Builtin(f) => f(setup),
+            Factory::Plugin(t) => t.create(setup),
+        }
+    }
+}
+
+impl From<ComponentFactory> for Factory {
+    fn from(f: ComponentFactory) -> Self {
+        Factory::Builtin(f)
+    }
+}
+
 /// One entry of the registry.
 #[derive(Clone)]
 pub struct RegisteredComponent {
     /// Metadata.
     pub info: &'static ComponentInfo,
     /// Constructor.
-    pub factory: ComponentFactory,
+    pub factory: Factory,
     /// Origin.
     pub origin: Origin,
 }
@@ -84,11 +113,22 @@ impl Registry {
         registry
     }
 
-    /// Adds a type; a taken name is an error naming both origins.
+    /// Adds a type with a plain constructor; a taken name is an error naming both origins.
     pub fn add(
         &mut self,
         info: &'static ComponentInfo,
         factory: ComponentFactory,
+        origin: Origin,
+    ) -> Result<(), NameClash> {
+        self.add_factory(info, Factory::Builtin(factory), origin)
+    }
+
+    /// Adds a type with any [`Factory`] (plugin types come this way); a taken name is an error
+    /// naming both origins.
+    pub fn add_factory(
+        &mut self,
+        info: &'static ComponentInfo,
+        factory: Factory,
         origin: Origin,
     ) -> Result<(), NameClash> {
         if let Some(existing) = self.components.get(info.type_name) {
@@ -107,6 +147,15 @@ impl Registry {
             },
         );
         Ok(())
+    }
+
+    /// Loads the plugin library at `path` and adds its component types.
+    ///
+    /// Nothing is added when it fails: not a loadable library, not a percussim plugin, another
+    /// interface version, a failed layout check, or a type name already taken (built-in or
+    /// another plugin, or the same plugin loaded twice).
+    pub fn load_plugin(&mut self, path: &Path) -> Result<LoadedPlugin, PluginError> {
+        crate::plugin::load_plugin(self, path)
     }
 
     /// Looks up a type.

@@ -132,6 +132,23 @@ pub struct ModelFile {
     /// `[structure]`: an explicit finite-element structure (structure-only models for now).
     #[serde(default)]
     pub structure: Option<Spanned<StructureSection>>,
+    /// `[plugins]`: plugin libraries whose component types the model uses.
+    #[serde(default)]
+    pub plugins: PluginsSection,
+}
+
+/// `[plugins]`: plugin libraries to load before the model is built.
+///
+/// ```toml
+/// [plugins]
+/// paths = ["plugins/libmy_orifice.so"]   # relative to the model file's directory
+/// ```
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PluginsSection {
+    /// Library files, absolute or relative to the model file's directory.
+    #[serde(default)]
+    pub paths: Vec<Spanned<String>>,
 }
 
 /// A parsed model with its source, ready to build.
@@ -158,6 +175,53 @@ pub struct BuiltModel {
 }
 
 impl Model {
+    /// The plugin libraries of `[plugins] paths`, absolute (relative entries are taken from the
+    /// model file's directory). Load them into the registry before [`Model::build`]; see
+    /// [`Model::load_plugins`].
+    pub fn plugin_paths(&self) -> Vec<std::path::PathBuf> {
+        let base = std::path::Path::new(&self.path)
+            .parent()
+            .map(|d| d.to_path_buf())
+            .unwrap_or_default();
+        let base = if base.is_absolute() {
+            base
+        } else {
+            std::env::current_dir().unwrap_or_default().join(base)
+        };
+        self.file
+            .plugins
+            .paths
+            .iter()
+            .map(|p| base.join(p.get_ref()))
+            .collect()
+    }
+
+    /// The error of loading entry `index` of [`Model::plugin_paths`], pointing at the entry.
+    pub fn plugin_error(&self, index: usize, error: &crate::plugin::PluginError) -> ModelError {
+        let span = self.file.plugins.paths.get(index).map(|p| p.span());
+        self.err(
+            span,
+            error.to_string(),
+            Some("named in [plugins] paths (relative to the model file's directory)".into()),
+        )
+    }
+
+    /// Loads every library of `[plugins] paths` into `registry`; an error points at the entry.
+    pub fn load_plugins(
+        &self,
+        registry: &mut Registry,
+    ) -> Result<Vec<crate::plugin::LoadedPlugin>, ModelError> {
+        self.plugin_paths()
+            .iter()
+            .enumerate()
+            .map(|(i, path)| {
+                registry
+                    .load_plugin(path)
+                    .map_err(|e| self.plugin_error(i, &e))
+            })
+            .collect()
+    }
+
     /// Parses `source`; `path` names it in messages.
     pub fn parse(source: impl Into<String>, path: impl Into<String>) -> Result<Model, ModelError> {
         let source = Arc::new(source.into());

@@ -334,7 +334,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         };
         params.push(check_params(inst, reg.info)?);
         infos.push(reg.info);
-        factories.push(reg.factory);
+        factories.push(&reg.factory);
     }
 
     // 2. Slots: one per single port, one per connection end on a multiport.
@@ -629,7 +629,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             ports: &port_nodes[i],
             dt: spec.dt,
         };
-        let comp = (factories[i])(&setup).map_err(|e| {
+        let comp = factories[i].create(&setup).map_err(|e| {
             AssemblyError::new(
                 format!(
                     "cannot create `{}` ({}): {e}",

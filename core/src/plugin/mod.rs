@@ -1,0 +1,128 @@
+//! The plugin SDK: component types in dynamically loaded libraries.
+//!
+//! A plugin is a `cdylib` crate that depends on `percussim-core` only. Its components are written
+//! exactly like built-ins — the same [`crate::network::Component`] trait, the same
+//! [`crate::network::ComponentInfo`] metadata, the same `inventory::submit!` of a
+//! [`crate::registry::ComponentRegistration`] — plus one line that exports them:
+//!
+//! ```ignore
+//! use percussim_core::network::*;
+//! use percussim_core::registry::ComponentRegistration;
+//!
+//! static INFO: ComponentInfo = ComponentInfo { type_name: "plugin.my_orifice", /* ... */ };
+//! percussim_core::inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+//! fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> { /* ... */ }
+//!
+//! percussim_core::export_plugin!(name = "my-plugin");
+//! ```
+//!
+//! The host loads it with [`crate::registry::Registry::load_plugin`] (the CLI: `--plugin PATH`,
+//! `[plugins] paths` in a model file, or every `*.so` in the directories of
+//! `PERCUSSIM_PLUGIN_PATH`), and its types join the registry beside the built-ins.
+//!
+//! # How it is checked
+//!
+//! 1. The library must export the plain symbol `PERCUSSIM_PLUGIN_INTERFACE: u32`; it is read
+//!    first, with `libloading`, and must equal [`PLUGIN_INTERFACE_VERSION`] — a mismatch gives a
+//!    short message naming both versions.
+//! 2. Then `abi_stable` checks the layout of every type crossing the boundary ([`abi`]), as a
+//!    second line of defence; its long report is only in [`PluginError::details`].
+//!
+//! # What crosses
+//!
+//! Metadata crosses once, as `#[repr(C)]` descriptors, and is converted into leaked
+//! `&'static ComponentInfo` (plugins are never unloaded). Each instance is a `#[sabi_trait]`
+//! object: one call per component per step, with node data as raw parts (pointers and lengths
+//! of the three node slices) that the plugin side turns back into [`crate::network::Nodes`].
+//! Every plugin-side call runs the user code under `catch_unwind`: a panic becomes an error
+//! value (in `step`, a failure of the step naming the plugin and the component type).
+//!
+//! The root module is an `abi_stable` prefix type: later interface versions may append fields
+//! (contact laws, wear laws and gap parametrisers are planned) that the host reads as optional,
+//! so plugins built before them keep loading.
+
+pub mod abi;
+#[doc(hidden)]
+pub mod export;
+mod load;
+
+pub use abi::{PluginRoot, PluginRootRef};
+pub use load::{
+    load_plugin, plugins_from_env, plugins_in_search_path, LoadedPlugin, PluginError, PluginType,
+};
+
+#[doc(hidden)]
+pub use abi_stable;
+
+/// Version of the plugin interface: bumped on any change to the types in [`abi`] or to what the
+/// plugin side of [`crate::export_plugin!`] does with them.
+pub const PLUGIN_INTERFACE_VERSION: u32 = 1;
+
+/// The interface version [`crate::export_plugin!`] writes into a plugin. Equal to
+/// [`PLUGIN_INTERFACE_VERSION`] except with the `test-interface-mismatch` feature, which the
+/// test suite uses to build a plugin "from another version".
+pub const EXPORTED_INTERFACE_VERSION: u32 = if cfg!(feature = "test-interface-mismatch") {
+    PLUGIN_INTERFACE_VERSION + 1
+} else {
+    PLUGIN_INTERFACE_VERSION
+};
+
+/// Name of the plain interface-version symbol, nul-terminated.
+pub const INTERFACE_SYMBOL: &[u8] = b"PERCUSSIM_PLUGIN_INTERFACE\0";
+
+/// Environment variable listing plugin directories (`:`-separated).
+pub const PLUGIN_PATH_VAR: &str = "PERCUSSIM_PLUGIN_PATH";
+
+/// Exports every component type registered (with `inventory::submit!`) in this crate as a
+/// percussim plugin. Put it once in the root of a `cdylib` crate:
+///
+/// ```ignore
+/// percussim_core::export_plugin!(name = "tabulated-orifice");
+/// ```
+///
+/// It emits the `PERCUSSIM_PLUGIN_INTERFACE` symbol and the `abi_stable` root module.
+#[macro_export]
+macro_rules! export_plugin {
+    (name = $name:expr $(,)?) => {
+        /// The percussim plugin interface version this library was built against.
+        #[no_mangle]
+        pub static PERCUSSIM_PLUGIN_INTERFACE: u32 = $crate::plugin::EXPORTED_INTERFACE_VERSION;
+
+        fn __percussim_plugin_root() -> $crate::plugin::PluginRootRef {
+            $crate::plugin::export::plugin_root($name, env!("CARGO_PKG_VERSION"))
+        }
+
+        /// The `abi_stable` library header (what `#[export_root_module]` emits; the name is
+        /// `abi_stable::library::ROOT_MODULE_LOADER_NAME`, checked by percussim-core's tests).
+        #[no_mangle]
+        pub static _1as_0lib_1header_0root_bmodule_bloader:
+            $crate::plugin::abi_stable::library::LibHeader = {
+            extern "C" fn __percussim_erased_root_module(
+            ) -> $crate::plugin::abi_stable::library::RootModuleResult {
+                $crate::plugin::abi_stable::library::__call_root_module_loader(
+                    __percussim_plugin_root,
+                )
+            }
+            // SAFETY: the constructor returns the root module of type `PluginRootRef`.
+            unsafe {
+                $crate::plugin::abi_stable::library::LibHeader::from_constructor::<
+                    $crate::plugin::PluginRootRef,
+                >(
+                    __percussim_erased_root_module,
+                    $crate::plugin::abi_stable::library::CheckTypeLayout::Yes,
+                )
+            }
+        };
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn header_symbol_name_is_abi_stables() {
+        assert_eq!(
+            abi_stable::library::ROOT_MODULE_LOADER_NAME,
+            "_1as_0lib_1header_0root_bmodule_bloader"
+        );
+    }
+}

@@ -1,0 +1,75 @@
+//! `plugin.turbulent_orifice` (Q): the built-in sharp-edged orifice, as a plugin.
+//!
+//! Same law and solver as `hydraulic.turbulent_orifice`:
+//! `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)` (reference-hammer.md), solved against the TLM port
+//! equations (DOMAIN.md §2) with the pressure floor. It exists so that a benchmark can compare a
+//! plugin and a built-in doing exactly the same arithmetic: the difference is the ABI's cost.
+
+use percussim_core::network::*;
+use percussim_core::physics::hydraulics::{solve_two_port, turbulent_coefficient, turbulent_flow};
+use percussim_core::registry::ComponentRegistration;
+
+static INFO: ComponentInfo = ComponentInfo {
+    type_name: "plugin.turbulent_orifice",
+    kind: ComponentKind::Q,
+    description:
+        "Plugin copy of hydraulic.turbulent_orifice: q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4), \
+                  TLM solution refined by Newton (DOMAIN.md §2), pressure floor at 0 Pa.",
+    ports: &[
+        PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
+        PortSpec::power("P2", Domain::Hydraulic, "outlet"),
+    ],
+    params: &[
+        ParamSpec::real("A", "m^2", 1e-5, 0.0, 1.0, "opening area"),
+        ParamSpec::real("Cq", "-", 0.65, 0.0, 1.0, "discharge coefficient"),
+        ParamSpec::real("rho", "kg/m^3", 870.0, 1.0, 2e4, "oil density"),
+        ParamSpec::real("p_cr", "Pa", 1e4, 1e-3, 1e7, "laminar-transition pressure"),
+    ],
+    variables: &[
+        VariableSpec::new("q", "m^3/s", "flow from P1 to P2"),
+        VariableSpec::new("dp", "Pa", "pressure drop p1 − p2"),
+        VariableSpec::new("power_loss", "W", "dissipated hydraulic power (p1 − p2)·q"),
+    ],
+};
+
+percussim_core::inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    Ok(Box::new(TurbulentOrifice {
+        p1: setup.hydraulic("P1")?,
+        p2: setup.hydraulic("P2")?,
+        ks: turbulent_coefficient(setup.real("Cq")?, setup.real("A")?, setup.real("rho")?),
+        p_cr: setup.real("p_cr")?,
+        q: 0.0,
+    }))
+}
+
+struct TurbulentOrifice {
+    p1: HydraulicPort,
+    p2: HydraulicPort,
+    ks: f64,
+    p_cr: f64,
+    /// Flow of the previous step [m³/s], the Newton warm start.
+    q: f64,
+}
+
+impl Component for TurbulentOrifice {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.step(ctx);
+        Ok(())
+    }
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        let (ks, p_cr, guess) = (self.ks, self.p_cr, self.q);
+        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
+            turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess)
+        });
+    }
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+        let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
+        match index {
+            0 => n2.q,
+            1 => n1.p - n2.p,
+            _ => (n1.p - n2.p) * n2.q,
+        }
+    }
+}
