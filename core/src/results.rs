@@ -16,7 +16,15 @@ pub fn write_timeseries_csv(path: &Path, recording: &Recording) -> std::io::Resu
         let mut buf = ryu::Buffer::new();
         for row in recording.data.chunks_exact(width) {
             for v in row {
-                w.write_field(if v.is_finite() { buf.format_finite(*v) } else if v.is_nan() { "NaN" } else if *v > 0.0 { "inf" } else { "-inf" })?;
+                w.write_field(if v.is_finite() {
+                    buf.format_finite(*v)
+                } else if v.is_nan() {
+                    "NaN"
+                } else if *v > 0.0 {
+                    "inf"
+                } else {
+                    "-inf"
+                })?;
             }
             w.write_record(None::<&[u8]>)?;
         }

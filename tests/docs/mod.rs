@@ -4,7 +4,10 @@
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
 }
 
 fn book_pages() -> Vec<PathBuf> {
@@ -40,7 +43,9 @@ fn toml_blocks(text: &str) -> Vec<String> {
 
 #[test]
 fn component_reference_is_the_generated_one() {
-    let generated = percussim_core::reference::component_reference_markdown(&percussim_components::builtin_registry());
+    let generated = percussim_core::reference::component_reference_markdown(
+        &percussim_components::builtin_registry(),
+    );
     let path = root().join("sdk-docs/src/components.md");
     let written = std::fs::read_to_string(&path).expect("components.md");
     assert!(
@@ -56,12 +61,19 @@ fn every_model_in_the_book_and_readme_builds_and_runs() {
     let mut count = 0;
     for page in sources {
         let text = std::fs::read_to_string(&page).unwrap();
-        for block in toml_blocks(&text).into_iter().filter(|b| b.contains("[simulation]")) {
+        for block in toml_blocks(&text)
+            .into_iter()
+            .filter(|b| b.contains("[simulation]"))
+        {
             let name = page.file_name().unwrap().to_string_lossy().into_owned();
             let registry = percussim_components::builtin_registry();
-            let model = percussim_core::model::Model::parse(block, name.clone()).unwrap_or_else(|e| panic!("{e}"));
+            let model = percussim_core::model::Model::parse(block, name.clone())
+                .unwrap_or_else(|e| panic!("{e}"));
             let mut built = model.build(&registry).unwrap_or_else(|e| panic!("{e}"));
-            built.simulation.run_until(built.stop_time_s, &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            built
+                .simulation
+                .run_until(built.stop_time_s, &mut |_| {})
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
             count += 1;
         }
     }
@@ -74,7 +86,10 @@ fn every_summary_entry_exists() {
     let mut n = 0;
     for part in summary.split("](").skip(1) {
         let target = part.split(')').next().unwrap();
-        assert!(root().join("sdk-docs/src").join(target).exists(), "SUMMARY.md links a missing page: {target}");
+        assert!(
+            root().join("sdk-docs/src").join(target).exists(),
+            "SUMMARY.md links a missing page: {target}"
+        );
         n += 1;
     }
     assert!(n >= 5);
