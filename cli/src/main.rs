@@ -3,6 +3,7 @@
 mod commands;
 mod diagnostics;
 mod plots;
+mod plugins;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -15,6 +16,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    plugins: plugins::PluginArgs,
 }
 
 #[derive(Subcommand)]
@@ -104,6 +107,7 @@ fn main() -> ExitCode {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
     }));
     let cli = Cli::parse();
+    plugins::set_args(cli.plugins.clone());
     let result = match cli.command {
         Command::Run {
             model,

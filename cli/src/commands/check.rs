@@ -7,7 +7,7 @@ use crate::diagnostics::model_report;
 /// Parses, validates and assembles a model; prints what it holds.
 pub fn check(path: &Path) -> miette::Result<()> {
     let model = super::load_model(Some(path))?;
-    let registry = percussim_components::builtin_registry();
+    let registry = crate::plugins::registry(Some(&model))?;
     let built = model.build(&registry).map_err(model_report)?;
     if let Some(structure) = &built.structure {
         println!(

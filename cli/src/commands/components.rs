@@ -6,7 +6,7 @@ use crate::Format;
 
 /// Prints the component list.
 pub fn components(format: Format) -> miette::Result<()> {
-    let registry = percussim_components::builtin_registry();
+    let registry = crate::plugins::registry(None)?;
     match format {
         Format::Markdown => print!("{}", component_reference_markdown(&registry)),
         Format::Json => {

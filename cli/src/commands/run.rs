@@ -59,7 +59,7 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     if model.file.structure.is_some() {
         return super::structure_run::run_structure(&model, &model_name, &out, args.quiet);
     }
-    let registry = percussim_components::builtin_registry();
+    let registry = crate::plugins::registry(Some(&model))?;
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let done = execute(
         &model,

@@ -372,7 +372,7 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
             model.path
         ));
     }
-    let registry = percussim_components::builtin_registry();
+    let registry = crate::plugins::registry(Some(&model))?;
     check_axes(&model, &axes, &registry)?;
     let jobs = match args.jobs {
         Some(0) => return Err(miette!("--jobs must be at least 1")),

@@ -1,0 +1,259 @@
+//! Plugins through the command line: `--plugin`, `[plugins] paths`, `PERCUSSIM_PLUGIN_PATH`,
+//! short errors with a non-zero exit code, and a panicking plugin whose results are kept.
+//!
+//! The plugin crates are built on first use into `target/plugin-build` (see the helper).
+
+#[path = "../../tests/plugins/build.rs"]
+mod build;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use build::{plugin, wrong_interface_plugin};
+
+fn percussim() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_percussim"));
+    cmd.env_remove("PERCUSSIM_PLUGIN_PATH");
+    cmd
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("percussim-plugins-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(out: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A model with one tabulated plugin orifice filling a volume.
+const TABULATED: &str = r#"
+[simulation]
+time_step_s = 1e-6
+stop_time_s = 1e-3
+
+[[component]]
+name = "supply"
+type = "hydraulic.pressure_source"
+parameters = { p = 100e5 }
+
+[[component]]
+name = "orifice"
+type = "plugin.tabulated_orifice"
+parameters = { dp = [0, 1e5, 1e7], q = [0, 1e-6, 1e-5] }
+
+[[component]]
+name = "chamber"
+type = "hydraulic.volume"
+parameters = { V = 1e-4, p0 = 1e5 }
+
+[network]
+connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
+"#;
+
+fn check_with_plugin(lib: &Path, verbose: bool) -> Output {
+    let dir = temp_dir("check");
+    let model = dir.join("model.toml");
+    std::fs::write(&model, TABULATED).unwrap();
+    let mut cmd = percussim();
+    cmd.arg("check").arg("--plugin").arg(lib).arg(&model);
+    if verbose {
+        cmd.arg("--verbose");
+    }
+    cmd.output().unwrap()
+}
+
+#[test]
+fn plugin_option_makes_types_available() {
+    let out = check_with_plugin(&plugin("tabulated-orifice"), false);
+    let (stdout, stderr) = text(&out);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stdout.contains("ok"), "{stdout}");
+}
+
+#[test]
+fn wrong_interface_is_a_short_error() {
+    let lib = wrong_interface_plugin();
+    for verbose in [false, true] {
+        let out = check_with_plugin(&lib, verbose);
+        let (_, stderr) = text(&out);
+        eprintln!("{stderr}");
+        assert!(!out.status.success());
+        assert!(
+            stderr.contains("libpercussim_plugin_test_wrong_interface.so"),
+            "{stderr}"
+        );
+        assert!(
+            stderr.contains("was built against percussim plugin interface v2"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("this program expects v1"), "{stderr}");
+        assert!(stderr.len() < 800, "short, no layout dump: {stderr}");
+    }
+}
+
+#[test]
+fn non_plugin_and_garbage_files_are_short_errors() {
+    let dir = temp_dir("garbage");
+    let garbage = dir.join("x.so");
+    std::fs::write(&garbage, b"not a library").unwrap();
+    let mut cases = vec![(garbage, "cannot load")];
+    if let Some(libm) = [
+        "/lib/x86_64-linux-gnu/libm.so.6",
+        "/usr/lib/x86_64-linux-gnu/libm.so.6",
+    ]
+    .into_iter()
+    .map(PathBuf::from)
+    .find(|p| p.is_file())
+    {
+        cases.push((libm, "is not a percussim plugin"));
+    }
+    for (lib, expected) in cases {
+        let out = check_with_plugin(&lib, false);
+        let (_, stderr) = text(&out);
+        eprintln!("{stderr}");
+        assert!(!out.status.success());
+        assert!(stderr.contains(expected), "{stderr}");
+        assert!(stderr.len() < 600, "{stderr}");
+    }
+}
+
+#[test]
+fn panicking_plugin_stops_run_and_keeps_results() {
+    let dir = temp_dir("panic");
+    let model = dir.join("model.toml");
+    std::fs::write(
+        &model,
+        r#"
+[simulation]
+time_step_s = 1e-5
+stop_time_s = 5e-3
+
+[[component]]
+name = "bomb"
+type = "plugin.panic_at"
+parameters = { t_panic = 1e-3 }
+
+[[component]]
+name = "gain"
+type = "signal.gain"
+
+[network]
+connections = [["bomb.out", "gain.in"]]
+"#,
+    )
+    .unwrap();
+    let out_dir = dir.join("results");
+    let out = percussim()
+        .arg("run")
+        .arg("--quiet")
+        .arg("--no-plots")
+        .arg("--plugin")
+        .arg(plugin("test-panicking"))
+        .arg(&model)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let (_, stderr) = text(&out);
+    eprintln!("{stderr}");
+    assert!(!out.status.success());
+    assert!(stderr.contains("`bomb`"), "{stderr}");
+    assert!(stderr.contains("1.000000e-3 s"), "{stderr}");
+    assert!(stderr.contains("panic in plugin"), "{stderr}");
+    assert!(
+        stderr.contains("libpercussim_plugin_test_panicking.so"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("RUST_BACKTRACE"),
+        "no Rust panic report: {stderr}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "failed", "{summary}");
+    let csv = std::fs::read_to_string(out_dir.join("timeseries.csv")).unwrap();
+    let last: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let rows = csv.lines().count() - 1;
+    eprintln!("{rows} rows, last at t = {last}");
+    assert!((1e-3 - 1.5e-5..1e-3).contains(&last), "last row at {last}");
+}
+
+#[test]
+fn model_plugins_section_and_env_path() {
+    let dir = temp_dir("section");
+    std::fs::create_dir_all(dir.join("libs")).unwrap();
+    std::fs::copy(
+        plugin("tabulated-orifice"),
+        dir.join("libs/libtabulated.so"),
+    )
+    .unwrap();
+    let model = dir.join("model.toml");
+    std::fs::write(
+        &model,
+        format!("[plugins]\npaths = [\"libs/libtabulated.so\"]\n{TABULATED}"),
+    )
+    .unwrap();
+    let out = percussim().arg("check").arg(&model).output().unwrap();
+    let (_, stderr) = text(&out);
+    assert!(out.status.success(), "{stderr}");
+
+    // A bad entry is reported at its line and column.
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        format!("[plugins]\npaths = [\"libs/missing.so\"]\n{TABULATED}"),
+    )
+    .unwrap();
+    let out = percussim().arg("check").arg(&bad).output().unwrap();
+    let (_, stderr) = text(&out);
+    eprintln!("{stderr}");
+    assert!(!out.status.success());
+    assert!(stderr.contains("bad.toml:2:10"), "{stderr}");
+    assert!(stderr.contains("missing.so"), "{stderr}");
+
+    // PERCUSSIM_PLUGIN_PATH: every *.so of the directories; `components` shows the origin.
+    let out = percussim()
+        .arg("components")
+        .env(
+            "PERCUSSIM_PLUGIN_PATH",
+            format!("/nonexistent-is-not-skipped:{}", dir.join("libs").display()),
+        )
+        .output()
+        .unwrap();
+    let (_, stderr) = text(&out);
+    assert!(
+        !out.status.success(),
+        "a directory that cannot be read is an error"
+    );
+    assert!(stderr.contains("PERCUSSIM_PLUGIN_PATH"), "{stderr}");
+    let out = percussim()
+        .arg("components")
+        .env("PERCUSSIM_PLUGIN_PATH", dir.join("libs"))
+        .output()
+        .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert!(out.status.success(), "{stderr}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("plugin.tabulated_orifice"))
+        .unwrap_or_else(|| panic!("not listed:\n{stdout}"));
+    assert!(
+        line.contains("plugin ") && line.contains("libtabulated.so"),
+        "{line}"
+    );
+}

@@ -1,0 +1,159 @@
+//! The cost of the plugin boundary: a chain source – 1000 × (orifice + volume) – tank with the
+//! orifices built in (`hydraulic.turbulent_orifice`) or from a plugin (`plugin.turbulent_orifice`
+//! of `plugins/tabulated-orifice`, the same law and solver), volumes built in in both. The
+//! arithmetic is identical, so the time ratio is the ABI's cost: one `#[sabi_trait]` call per
+//! plugin component per step, the node slices rebuilt from raw parts, a `catch_unwind`.
+//!
+//! The plugin is built first with `cargo build --release` into `target/plugin-build` (a minute
+//! the first time). Target: plugin ≤ 1.3 × built-in. After criterion's report, the ratio is
+//! measured once more with the two networks stepped alternately and printed.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Instant;
+
+use criterion::{BenchmarkId, Criterion, Throughput};
+use percussim_core::network::{
+    assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation,
+};
+use percussim_core::registry::Registry;
+
+const N: usize = 1000;
+const STEPS: u64 = 200;
+
+fn instance(name: String, type_name: &str, params: &[(&str, f64)]) -> InstanceSpec {
+    InstanceSpec {
+        name,
+        name_span: None,
+        type_name: type_name.into(),
+        type_span: None,
+        params: params
+            .iter()
+            .map(|(k, v)| (k.to_string(), ParamValue::Real(*v), None))
+            .collect(),
+    }
+}
+
+fn connect(a: String, b: String) -> ConnectionSpec {
+    ConnectionSpec {
+        a,
+        a_span: None,
+        b,
+        b_span: None,
+    }
+}
+
+/// The chain with `n` orifice–volume pairs, orifices of type `orifice`.
+fn chain(n: usize, orifice: &str, registry: &Registry) -> Simulation {
+    let mut spec = NetworkSpec {
+        dt: 1e-6,
+        ..Default::default()
+    };
+    spec.instances.push(instance(
+        "source".into(),
+        "hydraulic.pressure_source",
+        &[("p", 150e5)],
+    ));
+    spec.instances.push(instance(
+        "tank".into(),
+        "hydraulic.pressure_source",
+        &[("p", 3e5)],
+    ));
+    let mut upstream = "source.P1".to_string();
+    for i in 0..n {
+        spec.instances
+            .push(instance(format!("o{i}"), orifice, &[("A", 1e-5)]));
+        spec.instances.push(instance(
+            format!("v{i}"),
+            "hydraulic.volume",
+            &[("V", 1e-5), ("p0", 3e5)],
+        ));
+        spec.connections.push(connect(upstream, format!("o{i}.P1")));
+        spec.connections
+            .push(connect(format!("o{i}.P2"), format!("v{i}.P1")));
+        upstream = format!("v{i}.P1");
+    }
+    spec.instances
+        .push(instance("last".into(), orifice, &[("A", 1e-5)]));
+    spec.connections.push(connect(upstream, "last.P1".into()));
+    spec.connections
+        .push(connect("last.P2".into(), "tank.P1".into()));
+    let network = assemble(&spec, registry).expect("chain assembles");
+    let mut sim = Simulation::new(network, Recorder::new(vec![], vec![], u64::MAX, 0));
+    sim.initialize().expect("initialises");
+    sim
+}
+
+/// Builds `plugins/tabulated-orifice` in release mode and returns its library.
+fn build_plugin() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let target = root.join("target").join("plugin-build");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(&root)
+        .args(["build", "--quiet", "--release", "-p"])
+        .arg("percussim-plugin-tabulated-orifice")
+        .arg("--target-dir")
+        .arg(&target)
+        .status()
+        .expect("cannot run cargo");
+    assert!(status.success(), "building the plugin failed");
+    target
+        .join("release")
+        .join("libpercussim_plugin_tabulated_orifice.so")
+}
+
+fn step(sim: &mut Simulation, steps: u64) {
+    for _ in 0..steps {
+        sim.step().expect("stable");
+    }
+}
+
+fn main() {
+    let mut registry = percussim_components::builtin_registry();
+    registry
+        .load_plugin(&build_plugin())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let cases = [
+        ("builtin", "hydraulic.turbulent_orifice"),
+        ("plugin", "plugin.turbulent_orifice"),
+    ];
+
+    let mut c = Criterion::default()
+        .sample_size(20)
+        .measurement_time(std::time::Duration::from_secs(4))
+        .configure_from_args();
+    let mut group = c.benchmark_group("plugin_chain_1000");
+    for (label, orifice) in cases {
+        let mut sim = chain(N, orifice, &registry);
+        let components = (sim.network.c.len() + sim.network.q.len()) as u64;
+        group.throughput(Throughput::Elements(components * STEPS));
+        group.bench_with_input(BenchmarkId::new(label, N), &N, |b, _| {
+            b.iter(|| step(&mut sim, STEPS))
+        });
+    }
+    group.finish();
+    c.final_summary();
+
+    // The ratio in one run: both networks stepped alternately, best of 15 rounds each.
+    let mut sims: Vec<Simulation> = cases
+        .iter()
+        .map(|(_, orifice)| chain(N, orifice, &registry))
+        .collect();
+    let mut best = [f64::INFINITY; 2];
+    for _ in 0..15 {
+        for (k, sim) in sims.iter_mut().enumerate() {
+            let t = Instant::now();
+            step(sim, STEPS);
+            best[k] = best[k].min(t.elapsed().as_secs_f64());
+        }
+    }
+    let per = |k: usize| best[k] / (STEPS as f64 * (2 * N + 3) as f64) * 1e9;
+    println!(
+        "plugin_chain_1000: built-in {:.2} ns, plugin {:.2} ns per component-step; \
+         plugin/built-in = {:.3} (target ≤ 1.3)",
+        per(0),
+        per(1),
+        best[1] / best[0]
+    );
+}
