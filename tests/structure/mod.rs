@@ -12,6 +12,7 @@ mod gap_fit;
 mod gmsh_import;
 mod lame;
 mod model_file;
+mod oil_film;
 mod patch;
 mod rigid_body;
 mod wear;
