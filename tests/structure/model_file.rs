@@ -129,3 +129,57 @@ node_set = "p.bottom"
     let msg = e.to_string();
     assert!(msg.contains("p.bottom") && msg.contains("p.zmin"), "{msg}");
 }
+
+/// The oil-film example: film, stacked penalty contact with wear, and a fitted sealing gap whose
+/// eccentricity follows the piston's lateral drift.
+#[test]
+fn oil_film_model_file_records_gaps_and_wear() {
+    let text = std::fs::read_to_string(models_dir().join("piston_oil_film.toml")).unwrap();
+    let w: Wrapper = toml::from_str(&text).unwrap();
+    let mut s = w.structure.build(&models_dir()).unwrap();
+    let out = std::env::temp_dir().join(format!("percussim_oil_film_{}", std::process::id()));
+    s.run(&out, &mut |_| {}).unwrap();
+    let dir = out.join("structure");
+    let read = |f: &str| -> (Vec<String>, Vec<Vec<f64>>) {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        let mut l = text.lines();
+        let h = l.next().unwrap().split(',').map(String::from).collect();
+        let rows = l
+            .map(|r| r.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        (h, rows)
+    };
+    let (gh, gaps) = read("gaps.csv");
+    assert_eq!(
+        gh,
+        [
+            "time_s",
+            "seal.h_m",
+            "seal.e_m",
+            "seal.tilt_rad",
+            "seal.overlap_m"
+        ]
+    );
+    let (hh, hist) = read("history.csv");
+    let cx = hh.iter().position(|h| h == "piston.x_m").unwrap();
+    assert_eq!(gaps.len(), hist.len());
+    let (g, h) = (gaps.last().unwrap(), hist.last().unwrap());
+    let drift = h[cx] - hist[0][cx];
+    eprintln!(
+        "oil-film model: h = {:.6e} m, e = {:.6e} m vs piston drift {:.6e} m",
+        g[1], g[2], drift
+    );
+    // Rigid bodies: the fitted radii are the meshed ones, the eccentricity is the drift.
+    assert!((g[1] - 2e-4).abs() < 1e-10);
+    assert!(drift > 1e-5 && (g[2] - drift).abs() < 1e-3 * drift);
+    assert!((g[4] - 0.02).abs() < 1e-9);
+    let (wh, wear) = read("wear_metal.csv");
+    assert_eq!(wh[1], "max_depth_m");
+    assert!(
+        wear.iter().all(|r| r[1] == 0.0),
+        "the film keeps the metal apart: no wear"
+    );
+    let vtu = std::fs::read_to_string(dir.join("frame_00001.vtu")).unwrap();
+    assert!(vtu.contains("Name=\"wear_depth\"") && vtu.contains("Name=\"sliding_distance\""));
+    std::fs::remove_dir_all(&out).ok();
+}

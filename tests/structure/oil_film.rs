@@ -3,8 +3,8 @@
 
 use percussim_core::structure::{
     mesher, ConstraintSpec, ContactIntegration, ContactSpec, IntegrationParameters, LoadSpec,
-    OilFilmLaw, PartOptions, RigidConstraint, Separation, SqueezeFilm, Structure,
-    StructureBuilder, TimeFunction,
+    OilFilmLaw, PartOptions, RigidConstraint, Separation, SqueezeFilm, Structure, StructureBuilder,
+    TimeFunction,
 };
 
 use super::common::{rel, steel};
@@ -100,8 +100,7 @@ fn squeeze_film_force_matches_short_bearing_formula() {
         s.step().unwrap();
         s.step().unwrap();
         let fh = -s.contacts()[0].sides[0].resultant_force_n[0];
-        let half =
-            MU * R * L.powi(3) * edot / C.powi(3) * film_integral(eps, -0.5 * pi, 0.5 * pi);
+        let half = MU * R * L.powi(3) * edot / C.powi(3) * film_integral(eps, -0.5 * pi, 0.5 * pi);
         eprintln!(
             "squeeze film ε = {eps}: full {f:.6e} N vs {exact:.6e} ({:.3} %), half {fh:.6e} vs {half:.6e} ({:.3} %)",
             100.0 * rel(f, exact),

@@ -40,8 +40,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::contact::PenaltyLaw;
+use super::contact::{ContactIntegration, ContactLaw, PenaltyLaw};
 use super::error::StructureError;
+use super::gap::{CylinderFitGap, GapSpec};
 use super::gmsh;
 use super::mesh::Mesh;
 use super::mesher;
@@ -50,8 +51,11 @@ use super::model::{
     IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, StructureBuilder,
     TimeFunction,
 };
+use super::oil_film::{OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
 use super::output::{HistorySpec, RunSettings};
 use super::solver::Structure;
+use super::table::Table2;
+use super::wear::{ArchardWear, WearLaw};
 
 /// `[structure]`: a structure-only model.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -107,6 +111,102 @@ pub struct StructureSection {
     /// History channels.
     #[serde(default)]
     pub history: Vec<HistoryToml>,
+    /// Sealing gaps (cylinder fits, recorded to `structure/gaps.csv`).
+    #[serde(default)]
+    pub gap: Vec<GapToml>,
+}
+
+/// `[[structure.gap]]`: a sealing gap between two regions.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GapToml {
+    /// Name.
+    pub name: String,
+    /// Liner region: node or segment set `"part.set"`.
+    pub liner: String,
+    /// Piston region: node or segment set `"part.set"`.
+    pub piston: String,
+    /// Axis hint for the fit's start (default `[0, 0, 1]`).
+    #[serde(default)]
+    pub axis: Option<[f64; 3]>,
+}
+
+/// A 2D table in a model file: `x`, `y` axes and `values[i][j] = f(x[i], y[j])`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TableToml {
+    /// First axis.
+    pub x: Vec<f64>,
+    /// Second axis.
+    pub y: Vec<f64>,
+    /// One row per first-axis point.
+    pub values: Vec<Vec<f64>>,
+}
+
+impl TableToml {
+    fn build(&self, what: &str) -> Result<Table2, StructureError> {
+        Table2::from_rows(self.x.clone(), self.y.clone(), &self.values).map_err(|e| match e {
+            StructureError::Invalid { reason, .. } => StructureError::invalid(what, reason),
+            o => o,
+        })
+    }
+}
+
+/// `oil_film = { ... }` of a contact with `law = "oil_film"`: either a squeeze-film generator
+/// (`viscosity_pa_s`, `film_length_m`, `clearance_m`) or a `table` over gap × gap rate.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OilFilmToml {
+    /// Dynamic viscosity μ [Pa·s] (generator).
+    #[serde(default)]
+    pub viscosity_pa_s: Option<f64>,
+    /// Film length l [m] (generator).
+    #[serde(default)]
+    pub film_length_m: Option<f64>,
+    /// Radial clearance h [m] (generator).
+    #[serde(default)]
+    pub clearance_m: Option<f64>,
+    /// `"short_bearing"` (default) or `"eq16"` (generator).
+    #[serde(default)]
+    pub formula: Option<String>,
+    /// Largest tabulated gap rate magnitude [m/s] (generator, default 10).
+    #[serde(default)]
+    pub max_rate_m_s: Option<f64>,
+    /// Largest tabulated gap [m] (generator, default 3·h): the search distance.
+    #[serde(default)]
+    pub max_gap_m: Option<f64>,
+    /// Gap points (generator, default 256).
+    #[serde(default)]
+    pub gap_points: Option<usize>,
+    /// Explicit table: `x` = gap [m], `y` = gap rate [m/s], `values` = pressure [Pa].
+    #[serde(default)]
+    pub table: Option<TableToml>,
+    /// Pressure cap [Pa] (default: none).
+    #[serde(default)]
+    pub max_pressure_pa: Option<f64>,
+    /// Gap below which penalty contact takes over [m] (default: the table's smallest gap).
+    #[serde(default)]
+    pub min_gap_m: Option<f64>,
+    /// `"zero"` (default, half film) or `"table"` (full film) while separating.
+    #[serde(default)]
+    pub separation: Option<String>,
+    /// Damping cap factor on `m*/Δt` (default 0.5).
+    #[serde(default)]
+    pub damping_cap: Option<f64>,
+}
+
+/// `wear = { law = "archard", k = ..., table = ... }` of a contact.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WearToml {
+    /// Wear law (only `"archard"` built in).
+    pub law: String,
+    /// Wear constant k (dimensionless).
+    #[serde(default)]
+    pub k: Option<f64>,
+    /// Optional `k(p, v)` table: `x` = pressure [Pa], `y` = sliding speed [m/s], `values` = k.
+    #[serde(default)]
+    pub table: Option<TableToml>,
 }
 
 /// `bulk_viscosity = { q1 = 1.5, q2 = 0.06 }`.
@@ -131,6 +231,9 @@ pub struct MaterialToml {
     pub poisson_ratio: f64,
     /// Density [kg/m³].
     pub density_kg_m3: f64,
+    /// Hardness H [Pa] for wear laws.
+    #[serde(default)]
+    pub hardness_pa: Option<f64>,
 }
 
 /// `mesh = { kind = ..., ... }`.
@@ -234,9 +337,19 @@ pub struct ContactToml {
     pub surface_a: String,
     /// Segment set of the second surface.
     pub surface_b: String,
-    /// Normal law (only `"penalty"` built in).
+    /// Normal law: `"penalty"` (default) or `"oil_film"` (needs `oil_film`).
     #[serde(default)]
     pub law: Option<String>,
+    /// Oil-film parameters (`law = "oil_film"`).
+    #[serde(default)]
+    pub oil_film: Option<OilFilmToml>,
+    /// `"node"` or `"segment"` (2×2 Gauss points per face); default node for penalty, segment
+    /// for the oil film.
+    #[serde(default)]
+    pub integration: Option<String>,
+    /// Wear law, accumulated on the slave nodes.
+    #[serde(default)]
+    pub wear: Option<WearToml>,
     /// Coulomb friction coefficient.
     #[serde(default)]
     pub friction: f64,
@@ -442,6 +555,78 @@ fn axis_index(s: &str) -> Result<usize, StructureError> {
     }
 }
 
+impl OilFilmToml {
+    /// The oil-film law: from the table, or generated from μ, l, h (seed Eqs. 16–17).
+    pub fn build(&self, what: &str) -> Result<OilFilmLaw, StructureError> {
+        let generator = [self.viscosity_pa_s, self.film_length_m, self.clearance_m];
+        let separation = match self.separation.as_deref() {
+            None | Some("zero") => Separation::Zero,
+            Some("table") => Separation::Table,
+            Some(o) => {
+                return Err(StructureError::invalid(
+                    format!("{what} separation"),
+                    format!("'{o}': use \"zero\" or \"table\""),
+                ))
+            }
+        };
+        let table = match (&self.table, generator) {
+            (Some(t), [None, None, None]) => t.build(&format!("{what} table"))?,
+            (None, [Some(mu), Some(l), Some(h)]) => {
+                let mut g = SqueezeFilm::new(mu, l, h);
+                g.formula = match self.formula.as_deref() {
+                    None | Some("short_bearing") => SqueezeFormula::ShortBearing,
+                    Some("eq16") => SqueezeFormula::SeedEq16,
+                    Some(o) => {
+                        return Err(StructureError::invalid(
+                            format!("{what} formula"),
+                            format!("'{o}': use \"short_bearing\" or \"eq16\""),
+                        ))
+                    }
+                };
+                if let Some(v) = self.max_rate_m_s {
+                    g.max_rate_m_s = v;
+                }
+                if let Some(v) = self.max_gap_m {
+                    g.max_gap_m = v;
+                }
+                if let Some(v) = self.gap_points {
+                    g.gap_points = v;
+                }
+                if let Some(v) = self.min_gap_m {
+                    g.min_gap_m = g.min_gap_m.min(v);
+                }
+                g.full_film = separation == Separation::Table;
+                g.table().map_err(|e| match e {
+                    StructureError::Invalid { reason, .. } => StructureError::invalid(what, reason),
+                    o => o,
+                })?
+            }
+            _ => {
+                return Err(StructureError::invalid(
+                    what,
+                    "give either table = { x, y, values } or all of viscosity_pa_s, film_length_m, clearance_m",
+                ))
+            }
+        };
+        let mut law = OilFilmLaw::new(table);
+        law.separation = separation;
+        if let Some(v) = self.max_pressure_pa {
+            law.max_pressure_pa = v;
+        }
+        if let Some(v) = self.min_gap_m {
+            law.min_gap_m = v;
+        }
+        if let Some(v) = self.damping_cap {
+            law.damping_cap = v;
+        }
+        law.validate().map_err(|e| match e {
+            StructureError::Invalid { reason, .. } => StructureError::invalid(what, reason),
+            o => o,
+        })?;
+        Ok(law)
+    }
+}
+
 impl MeshToml {
     /// Builds the mesh (Gmsh files relative to `base_dir`); appends import warnings.
     pub fn build(
@@ -514,12 +699,14 @@ impl StructureSection {
     pub fn build(&self, base_dir: &Path) -> Result<Structure, StructureError> {
         let mut b = StructureBuilder::new(self.integration_parameters());
         for m in &self.material {
-            b.add_material(Material::new(
+            let mut mat = Material::new(
                 &m.name,
                 m.youngs_modulus_pa,
                 m.poisson_ratio,
                 m.density_kg_m3,
-            ))?;
+            );
+            mat.hardness_pa = m.hardness_pa;
+            b.add_material(mat)?;
         }
         let mut warnings = Vec::new();
         for p in &self.part {
@@ -566,26 +753,89 @@ impl StructureSection {
             b.add_part(&p.name, &p.material, mesh, opts)?;
         }
         for c in &self.contact {
-            match c.law.as_deref() {
-                None | Some("penalty") => {}
+            let what = |k: &str| format!("contact '{}' {k}", c.name);
+            let law: Box<dyn ContactLaw> = match c.law.as_deref() {
+                None | Some("penalty") => {
+                    if c.oil_film.is_some() {
+                        return Err(StructureError::invalid(
+                            what("oil_film"),
+                            "given, but law is not \"oil_film\"",
+                        ));
+                    }
+                    Box::new(PenaltyLaw)
+                }
+                Some("oil_film") => {
+                    let o = c.oil_film.as_ref().ok_or_else(|| {
+                        StructureError::invalid(
+                            what("law"),
+                            "\"oil_film\" needs oil_film = { ... }",
+                        )
+                    })?;
+                    Box::new(o.build(&what("oil_film"))?)
+                }
                 Some(o) => {
                     return Err(StructureError::invalid(
-                        format!("contact '{}' law", c.name),
-                        format!("'{o}': built-in laws: penalty"),
+                        what("law"),
+                        format!("'{o}': built-in laws: penalty, oil_film"),
                     ))
                 }
-            }
+            };
+            let integration = match c.integration.as_deref() {
+                None if c.law.as_deref() == Some("oil_film") => ContactIntegration::Segment,
+                None | Some("node") => ContactIntegration::Node,
+                Some("segment") => ContactIntegration::Segment,
+                Some(o) => {
+                    return Err(StructureError::invalid(
+                        what("integration"),
+                        format!("'{o}': use \"node\" or \"segment\""),
+                    ))
+                }
+            };
+            let wear: Option<Box<dyn WearLaw>> = match &c.wear {
+                None => None,
+                Some(w) if w.law == "archard" => {
+                    let table = match &w.table {
+                        Some(t) => Some(t.build(&what("wear table"))?),
+                        None => None,
+                    };
+                    let k = match (w.k, &table) {
+                        (Some(k), _) if k >= 0.0 && k.is_finite() => k,
+                        (None, Some(_)) => 0.0,
+                        _ => {
+                            return Err(StructureError::invalid(
+                                what("wear"),
+                                "archard needs k ≥ 0 or a table",
+                            ))
+                        }
+                    };
+                    Some(Box::new(ArchardWear { k, table }))
+                }
+                Some(w) => {
+                    return Err(StructureError::invalid(
+                        what("wear law"),
+                        format!("'{}': built-in wear laws: archard", w.law),
+                    ))
+                }
+            };
             b.add_contact(ContactSpec {
                 name: c.name.clone(),
                 surface_a: c.surface_a.clone(),
                 surface_b: c.surface_b.clone(),
-                law: Box::new(PenaltyLaw),
+                law,
                 friction: c.friction,
                 penalty_scale: c.penalty_scale.unwrap_or(0.1),
                 soft: c.soft,
                 two_way: !c.one_way,
-                integration: super::contact::ContactIntegration::Node,
-                wear: None,
+                integration,
+                wear,
+            });
+        }
+        for g in &self.gap {
+            b.add_gap(GapSpec {
+                name: g.name.clone(),
+                liner: g.liner.clone(),
+                piston: g.piston.clone(),
+                parametriser: Box::new(CylinderFitGap::new(g.axis.unwrap_or([0.0, 0.0, 1.0]))),
             });
         }
         for l in &self.load {

@@ -110,8 +110,27 @@ fn io<T>(path: &Path, r: std::io::Result<T>) -> Result<T, StructureError> {
 }
 
 impl Structure {
+    /// Nodal wear depth (summed over contact sides) and sliding distance (largest over contact
+    /// sides) [m]; `None` when no contact has a wear law.
+    pub fn nodal_wear(&self) -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut any = false;
+        let n = self.pos.len();
+        let (mut depth, mut dist) = (vec![0.0; n], vec![0.0f64; n]);
+        for c in &self.contacts {
+            for side in &c.sides {
+                let Some(w) = &side.wear else { continue };
+                any = true;
+                for (i, &sn) in side.slave_nodes.iter().enumerate() {
+                    depth[sn as usize] += w.depth_m[i];
+                    dist[sn as usize] = dist[sn as usize].max(w.sliding_distance_m[i]);
+                }
+            }
+        }
+        any.then_some((depth, dist))
+    }
+
     /// Writes the current state as a VTU file (ASCII): point data displacement, velocity,
-    /// contact_pressure; cell data stress (9-component tensor), von_mises, part_id.
+    /// contact_pressure (and wear_depth, sliding_distance with wear); cell data stress (9-component tensor), von_mises, part_id.
     pub fn write_vtu(&self, path: &Path) -> Result<(), StructureError> {
         let mut s = String::with_capacity(256 * self.conn.len() + 1024);
         let (nn, ne) = (self.pos.len(), self.conn.len());
@@ -156,6 +175,18 @@ impl Structure {
         s.push_str("</DataArray>\n<DataArray type=\"Float64\" Name=\"contact_pressure\" format=\"ascii\">\n");
         for p in self.nodal_contact_pressure() {
             let _ = writeln!(s, "{p:e}");
+        }
+        if let Some((depth, dist)) = self.nodal_wear() {
+            s.push_str(
+                "</DataArray>\n<DataArray type=\"Float64\" Name=\"wear_depth\" format=\"ascii\">\n",
+            );
+            for d in depth {
+                let _ = writeln!(s, "{d:e}");
+            }
+            s.push_str("</DataArray>\n<DataArray type=\"Float64\" Name=\"sliding_distance\" format=\"ascii\">\n");
+            for d in dist {
+                let _ = writeln!(s, "{d:e}");
+            }
         }
         s.push_str("</DataArray>\n</PointData>\n<CellData Tensors=\"stress\">\n");
         s.push_str("<DataArray type=\"Float64\" Name=\"stress\" NumberOfComponents=\"9\" format=\"ascii\">\n");
@@ -293,7 +324,9 @@ impl Structure {
     }
 
     /// Runs to `settings.end_time_s`, writing into `out_dir/structure/`: `frame_NNNNN.vtu` and
-    /// `structure.pvd`, `history.csv`, `energy.csv`, `energy_report.txt`. On a failure (negative
+    /// `structure.pvd`, `history.csv`, `energy.csv`, `energy_report.txt`; with wear laws
+    /// `wear_<contact>.csv` (time, max depth, worn area, worn volume) and with sealing gaps
+    /// `gaps.csv` (time, then `h_m, e_m, tilt_rad, overlap_m` per gap), both at the history rows. On a failure (negative
     /// volume, energy blow-up) the files written so far are completed (PVD closed, CSV flushed, a
     /// final frame written) and the error is returned. `progress` receives the fraction done.
     pub fn run_with(
@@ -324,6 +357,64 @@ impl Structure {
             PathBuf::from("structure/history.csv"),
             PathBuf::from("structure/energy.csv"),
         ];
+        // Wear per contact with a wear law, and the sealing gaps, at the history rows.
+        let mut wear_files = Vec::new();
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if c.wear.is_some() {
+                let name = format!("wear_{}.csv", c.name);
+                let path = dir.join(&name);
+                let mut f = BufWriter::new(io(&path, File::create(&path))?);
+                io(
+                    &path,
+                    f.write_all(b"time_s,max_depth_m,worn_area_m2,worn_volume_m3\n"),
+                )?;
+                files.push(PathBuf::from("structure").join(name));
+                wear_files.push((ci, path, f));
+            }
+        }
+        let mut gap_file = None;
+        if !self.gaps.is_empty() {
+            let path = dir.join("gaps.csv");
+            let mut f = BufWriter::new(io(&path, File::create(&path))?);
+            let mut h = String::from("time_s");
+            for g in &self.gaps {
+                let _ = write!(h, ",{0}.h_m,{0}.e_m,{0}.tilt_rad,{0}.overlap_m", g.name);
+            }
+            h.push('\n');
+            io(&path, f.write_all(h.as_bytes()))?;
+            files.push(PathBuf::from("structure/gaps.csv"));
+            gap_file = Some((path, f));
+        }
+        let mut aux_row = String::new();
+        let mut write_aux = |s: &mut Structure,
+                             wear_files: &mut Vec<(usize, PathBuf, BufWriter<File>)>,
+                             gap_file: &mut Option<(PathBuf, BufWriter<File>)>|
+         -> Result<(), StructureError> {
+            for (ci, path, f) in wear_files.iter_mut() {
+                if let Some(w) = s.contacts[*ci].wear_summary() {
+                    aux_row.clear();
+                    let _ = writeln!(
+                        aux_row,
+                        "{:e},{:e},{:e},{:e}",
+                        s.time, w.max_depth_m, w.worn_area_m2, w.worn_volume_m3
+                    );
+                    io(path, f.write_all(aux_row.as_bytes()))?;
+                }
+            }
+            if let Some((path, f)) = gap_file {
+                s.update_gaps();
+                aux_row.clear();
+                let _ = write!(aux_row, "{:e}", s.time);
+                for g in &s.gaps {
+                    for v in g.signals {
+                        let _ = write!(aux_row, ",{v:e}");
+                    }
+                }
+                aux_row.push('\n');
+                io(path, f.write_all(aux_row.as_bytes()))?;
+            }
+            Ok(())
+        };
         let mut frames: Vec<(f64, String)> = Vec::new();
         let dt = self.dt;
         let hist_every = settings
@@ -352,6 +443,7 @@ impl Structure {
         write_frame(self, &mut frames, &mut files)?;
         self.history_row(&channels, &mut row);
         io(&hist_path, hist.write_all(row.as_bytes()))?;
+        write_aux(self, &mut wear_files, &mut gap_file)?;
         let mut hg_warned = false;
         let mut result: Result<(), StructureError> = Ok(());
         let mut k = 0u64;
@@ -364,6 +456,7 @@ impl Structure {
             if k % hist_every == 0 {
                 self.history_row(&channels, &mut row);
                 io(&hist_path, hist.write_all(row.as_bytes()))?;
+                write_aux(self, &mut wear_files, &mut gap_file)?;
             }
             if k % energy_every == 0 || k == total_steps {
                 let r = self.energy_report();
@@ -386,6 +479,12 @@ impl Structure {
         write_frame(self, &mut frames, &mut files)?;
         io(&hist_path, hist.flush())?;
         io(&en_path, en.flush())?;
+        for (_, path, f) in &mut wear_files {
+            io(path, f.flush())?;
+        }
+        if let Some((path, f)) = &mut gap_file {
+            io(path, f.flush())?;
+        }
         let pvd_path = dir.join("structure.pvd");
         let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, f) in &frames {
