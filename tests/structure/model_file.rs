@@ -183,3 +183,38 @@ fn oil_film_model_file_records_gaps_and_wear() {
     assert!(vtu.contains("Name=\"wear_depth\"") && vtu.contains("Name=\"sliding_distance\""));
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// Every TOML block of the book's structure page parses as a `[structure]` section (fragments get
+/// a minimal `[structure]` header), so the reference stays true.
+#[test]
+fn structure_book_page_blocks_parse() {
+    let page = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../sdk-docs/src/structure.md");
+    let text = std::fs::read_to_string(page).unwrap();
+    let mut blocks = Vec::new();
+    let mut cur: Option<String> = None;
+    for l in text.lines() {
+        match (&mut cur, l.trim_start()) {
+            (None, t) if t.starts_with("```toml") => cur = Some(String::new()),
+            (Some(b), t) if t.starts_with("```") => {
+                blocks.push(std::mem::take(b));
+                cur = None;
+            }
+            (Some(b), _) => {
+                b.push_str(l);
+                b.push('\n');
+            }
+            _ => {}
+        }
+    }
+    assert!(blocks.len() >= 4);
+    for b in blocks {
+        let full = if b.contains("[structure]\n") {
+            b.clone()
+        } else {
+            format!("[structure]\nend_time_s = 1.0\n{b}")
+        };
+        if let Err(e) = toml::from_str::<Wrapper>(&full) {
+            panic!("book block does not parse: {e}\n{b}");
+        }
+    }
+}
