@@ -72,7 +72,7 @@ impl Material {
             && self.density_kg_m3 > 0.0
             && self.poisson_ratio > -1.0
             && self.poisson_ratio < 0.5
-            && self.hardness_pa.map_or(true, |h| h > 0.0 && h.is_finite());
+            && !matches!(self.hardness_pa, Some(h) if !(h > 0.0 && h.is_finite()));
         if ok {
             Ok(())
         } else {
