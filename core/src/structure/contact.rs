@@ -573,13 +573,17 @@ impl ContactSideState {
         loop {
             let mut total = 1usize;
             for k in 0..3 {
-                dims[k] = (((hi[k] - lo[k]) / h).floor() as usize + 1).max(1);
+                dims[k] = (((hi[k] - lo[k]) / h).floor() as usize).saturating_add(1);
                 total = total.saturating_mul(dims[k]);
             }
-            if total <= cap {
+            // Non-finite coordinates (a blown-up state) must not loop forever.
+            if total <= cap || !h.is_finite() || !(hi[0] - lo[0]).is_finite() {
                 break;
             }
             h *= 1.5;
+        }
+        if dims.iter().fold(1usize, |a, &d| a.saturating_mul(d)) > cap {
+            dims = [1; 3];
         }
         let ncell = dims[0] * dims[1] * dims[2];
         for c in &mut self.cell_start[..=ncell] {

@@ -417,6 +417,12 @@ impl StructureBuilder {
                 }
                 req
             }
+            (None, _) if !stable.is_finite() => {
+                return Err(StructureError::invalid(
+                    "time_step_s",
+                    "the model has no deformable part, so no stable step: give time_step_s",
+                ))
+            }
             (None, _) => stable,
         };
 
