@@ -17,7 +17,10 @@ fn bench_ref200(c: &mut Criterion) {
         b.iter_batched(
             || model.build(&registry).expect("REF-200 builds"),
             |mut built| {
-                built.simulation.run_until(built.stop_time_s, &mut |_| {}).expect("REF-200 runs");
+                built
+                    .simulation
+                    .run_until(built.stop_time_s, &mut |_| {})
+                    .expect("REF-200 runs");
                 built
             },
             criterion::BatchSize::LargeInput,
