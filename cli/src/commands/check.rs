@@ -14,7 +14,12 @@ pub fn check(path: &Path) -> miette::Result<()> {
             "{}: ok — structure, Δt = {:e} s, end time {} s",
             path.display(),
             structure.time_step_s(),
-            model.file.structure.as_ref().map(|s| s.get_ref().end_time_s).unwrap_or(0.0)
+            model
+                .file
+                .structure
+                .as_ref()
+                .map(|s| s.get_ref().end_time_s)
+                .unwrap_or(0.0)
         );
         return Ok(());
     }

@@ -12,19 +12,31 @@ use serde_json::json;
 use crate::diagnostics::model_report;
 
 /// Builds and runs the `[structure]` of `model`, writing `out/structure/…` and `out/summary.json`.
-pub fn run_structure(model: &Model, model_name: &str, out: &Path, quiet: bool) -> miette::Result<()> {
+pub fn run_structure(
+    model: &Model,
+    model_name: &str,
+    out: &Path,
+    quiet: bool,
+) -> miette::Result<()> {
     let registry = percussim_components::builtin_registry();
     let built = model.build(&registry).map_err(model_report)?;
     let Some(mut structure) = built.structure else {
         return Err(miette!("{model_name} has no [structure] table"));
     };
     std::fs::create_dir_all(out).into_diagnostic()?;
-    let end = model.file.structure.as_ref().map(|s| s.get_ref().end_time_s).unwrap_or(0.0);
+    let end = model
+        .file
+        .structure
+        .as_ref()
+        .map(|s| s.get_ref().end_time_s)
+        .unwrap_or(0.0);
     let bar = if !quiet && std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(1000);
         bar.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         bar
     } else {
@@ -38,7 +50,11 @@ pub fn run_structure(model: &Model, model_name: &str, out: &Path, quiet: bool) -
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let (status, error, structure_summary) = match &result {
-        Ok(s) => ("completed", None, serde_json::to_value(s).unwrap_or_default()),
+        Ok(s) => (
+            "completed",
+            None,
+            serde_json::to_value(s).unwrap_or_default(),
+        ),
         Err(e) => ("failed", Some(e.to_string()), serde_json::Value::Null),
     };
     let summary = json!({
@@ -64,6 +80,9 @@ pub fn run_structure(model: &Model, model_name: &str, out: &Path, quiet: bool) -
             }
             Ok(())
         }
-        Err(e) => Err(miette!(help = format!("results written so far are in {}", out.display()), "{e}")),
+        Err(e) => Err(miette!(
+            help = format!("results written so far are in {}", out.display()),
+            "{e}"
+        )),
     }
 }

@@ -310,7 +310,12 @@ impl Model {
     pub fn network_spec(&self) -> NetworkSpec {
         let span = |r: Range<usize>| if r.is_empty() { None } else { Some(r) };
         NetworkSpec {
-            dt: self.file.simulation.as_ref().map(|s| *s.time_step_s.get_ref()).unwrap_or(1.0),
+            dt: self
+                .file
+                .simulation
+                .as_ref()
+                .map(|s| *s.time_step_s.get_ref())
+                .unwrap_or(1.0),
             instances: self
                 .file
                 .component
@@ -364,14 +369,24 @@ impl Model {
                         Some("coupling a network to a structure is not available yet; run the network and the structure as separate models".into()),
                     ));
                 }
-                let base = std::path::Path::new(&self.path).parent().unwrap_or(std::path::Path::new("."));
-                Some(section.get_ref().build(base).map_err(|e| self.err(Some(section.span()), format!("[structure]: {e}"), None))?)
+                let base = std::path::Path::new(&self.path)
+                    .parent()
+                    .unwrap_or(std::path::Path::new("."));
+                Some(section.get_ref().build(base).map_err(|e| {
+                    self.err(Some(section.span()), format!("[structure]: {e}"), None)
+                })?)
             }
         };
         let Some(sim) = &self.file.simulation else {
             if let Some(structure) = structure {
-                let network = assemble(&NetworkSpec { dt: structure.time_step_s(), ..Default::default() }, registry)
-                    .map_err(|e| self.err(None, e.message, e.help))?;
+                let network = assemble(
+                    &NetworkSpec {
+                        dt: structure.time_step_s(),
+                        ..Default::default()
+                    },
+                    registry,
+                )
+                .map_err(|e| self.err(None, e.message, e.help))?;
                 let recorder = Recorder::new(Vec::new(), Vec::new(), 1, 0);
                 return Ok(BuiltModel {
                     simulation: Simulation::new(network, recorder),
@@ -507,7 +522,9 @@ impl Model {
         if !(stop_time_s.is_finite() && stop_time_s >= 0.0) {
             return Err(ModelError::plain(
                 "--stop-time".into(),
-                format!("the stop time must be a non-negative number of seconds, got {stop_time_s}"),
+                format!(
+                    "the stop time must be a non-negative number of seconds, got {stop_time_s}"
+                ),
             ));
         }
         if let Some(sim) = &mut self.file.simulation {
