@@ -94,3 +94,25 @@ fn every_summary_entry_exists() {
     }
     assert!(n >= 5);
 }
+
+#[test]
+fn every_book_include_exists() {
+    let mut n = 0;
+    for page in book_pages() {
+        let text = std::fs::read_to_string(&page).unwrap();
+        for part in text.split("{{#include ").skip(1) {
+            let target = part.split("}}").next().unwrap().trim();
+            let path = page.parent().unwrap().join(target);
+            assert!(
+                path.exists(),
+                "{} includes a missing file: {target}",
+                page.display()
+            );
+            n += 1;
+        }
+    }
+    assert!(
+        n >= 3,
+        "the plugin tutorial includes the example plugin's sources"
+    );
+}
