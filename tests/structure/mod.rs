@@ -6,6 +6,7 @@
 
 mod bar_impact;
 mod cantilever;
+mod cavity;
 mod common;
 mod energy;
 mod gap_fit;
