@@ -4,7 +4,7 @@
 //!
 //! `cargo bench -p percussim-core --bench structure`
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, Criterion, Throughput};
 use nalgebra::{Matrix3, Vector3};
 use percussim_core::structure::{
     mesher, IntegrationParameters, Material, PartOptions, Structure, StructureBuilder,
@@ -144,4 +144,71 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+/// `STRUCTURE_BENCH_STEPS=n` runs n rounds without criterion, each round one step of every
+/// variant in turn (serial, two threads, naive), so that the ratios see the same machine load;
+/// prints per variant the best and median step throughput and the median of the per-round
+/// ratios. `STRUCTURE_BENCH_VARIANT=serial|threads2|naive` runs only that variant (for
+/// `valgrind --tool=callgrind` instruction counts). Otherwise the criterion benchmarks run.
+fn main() {
+    if let Ok(n) = std::env::var("STRUCTURE_BENCH_STEPS") {
+        let n: usize = n.parse().expect("STRUCTURE_BENCH_STEPS: a step count");
+        let only = std::env::var("STRUCTURE_BENCH_VARIANT").ok();
+        let want = |v: &str| only.is_none() || only.as_deref() == Some(v);
+        let mut s1 = want("serial").then(|| block(1));
+        let mut s2 = want("threads2").then(|| block(2));
+        let mut naive = want("naive").then(|| Naive::new(&block(1)));
+        let mut t = [vec![], vec![], vec![]];
+        let time = |f: &mut dyn FnMut()| {
+            let t = std::time::Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        };
+        for _ in 0..n {
+            if let Some(s) = &mut s1 {
+                t[0].push(time(&mut || s.step().unwrap()));
+            }
+            if let Some(s) = &mut s2 {
+                t[1].push(time(&mut || s.step().unwrap()));
+            }
+            if let Some(s) = &mut naive {
+                t[2].push(time(&mut || s.step()));
+            }
+        }
+        let ne = (N * N * N) as f64;
+        let median = |v: &[f64]| {
+            let mut v = v.to_vec();
+            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            v[v.len() / 2]
+        };
+        for (name, v) in ["serial", "threads2", "naive"].iter().zip(&t) {
+            if !v.is_empty() {
+                let best = v.iter().cloned().fold(f64::INFINITY, f64::min);
+                eprintln!(
+                    "{name:>8}: {n} steps, M element-cycles/s: best {:.3} median {:.3}",
+                    ne / best / 1e6,
+                    ne / median(v) / 1e6
+                );
+            }
+        }
+        let ratio = |a: &[f64], b: &[f64]| {
+            let r: Vec<f64> = a.iter().zip(b).map(|(a, b)| b / a).collect();
+            median(&r)
+        };
+        if !t[0].is_empty() && !t[2].is_empty() {
+            eprintln!(
+                "serial / naive   (median per round): {:.3}",
+                ratio(&t[0], &t[2])
+            );
+        }
+        if !t[0].is_empty() && !t[1].is_empty() {
+            eprintln!(
+                "threads2 / serial (median per round): {:.3}",
+                ratio(&t[1], &t[0])
+            );
+        }
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

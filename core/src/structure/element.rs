@@ -350,6 +350,501 @@ pub fn element_step(
     Ok(vol)
 }
 
+// ------------------------------------------------------------------ fused block kernel
+
+/// `W` elements side by side, one per lane: every operation is element-wise, so the same source
+/// is the scalar kernel (`W = 1`) and, auto-vectorised, the SIMD one (`W = 2, 4`), with results
+/// that do not depend on `W` or the instruction set (no fused multiply-add, same order).
+#[derive(Clone, Copy)]
+#[repr(transparent)]
+pub(crate) struct Lanes<const W: usize>(pub [f64; W]);
+
+impl<const W: usize> Lanes<W> {
+    #[inline(always)]
+    pub fn splat(v: f64) -> Self {
+        Lanes([v; W])
+    }
+    /// Lane l is `f(l)`.
+    #[inline(always)]
+    pub fn from_lanes(f: impl Fn(usize) -> f64) -> Self {
+        let mut r = [0.0; W];
+        for (l, r) in r.iter_mut().enumerate() {
+            *r = f(l);
+        }
+        Lanes(r)
+    }
+    // Plain loops over the lanes, not `array::from_fn`/`map`: in the large kernel function their
+    // helpers were left out of line (calls, and `vzeroupper` around them in the AVX build).
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        let mut r = self.0;
+        for l in 0..W {
+            r[l] = f(self.0[l], o.0[l]);
+        }
+        Lanes(r)
+    }
+    /// `self` where `t < 0`, else 0.
+    #[inline(always)]
+    fn where_negative(self, t: Self) -> Self {
+        let mut r = self.0;
+        for l in 0..W {
+            if !(t.0[l] < 0.0) {
+                r[l] = 0.0;
+            }
+        }
+        Lanes(r)
+    }
+}
+
+/// `[f(0), …, f(7)]`, written out (no `array::from_fn` helper calls).
+#[inline(always)]
+fn arr8<T>(mut f: impl FnMut(usize) -> T) -> [T; 8] {
+    [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)]
+}
+
+/// `[f(0), f(1), f(2)]`.
+#[inline(always)]
+fn arr3<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
+macro_rules! lanes_op {
+    ($tr:ident, $f:ident, $atr:ident, $af:ident, $op:tt) => {
+        impl<const W: usize> std::ops::$tr for Lanes<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl<const W: usize> std::ops::$atr for Lanes<W> {
+            #[inline(always)]
+            fn $af(&mut self, o: Self) {
+                *self = self.zip(o, |a, b| a $op b);
+            }
+        }
+    };
+}
+lanes_op!(Add, add, AddAssign, add_assign, +);
+lanes_op!(Sub, sub, SubAssign, sub_assign, -);
+lanes_op!(Mul, mul, MulAssign, mul_assign, *);
+lanes_op!(Div, div, DivAssign, div_assign, /);
+
+impl<const W: usize> std::ops::Neg for Lanes<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = -*v;
+        }
+        Lanes(r)
+    }
+}
+
+type L8<const W: usize> = [Lanes<W>; 8];
+
+/// The four sums `Γ_α·u` of one nodal component (FB 1981 Table 1), as a butterfly: 18 additions
+/// instead of 28. Multiplying by ±1 is exact, so the sums equal the plain ones up to association.
+#[inline(always)]
+fn gamma_dot<const W: usize>(u: &L8<W>) -> [Lanes<W>; 4] {
+    let (s01, s23, s45, s67) = (u[0] + u[1], u[2] + u[3], u[4] + u[5], u[6] + u[7]);
+    let (d01, d23, d45, d67) = (u[0] - u[1], u[2] - u[3], u[4] - u[5], u[6] - u[7]);
+    let (p, q) = (d01 + d67, d23 + d45);
+    [
+        (s01 + s67) - (s23 + s45),
+        p - q,
+        p + q,
+        (d67 - d01) + (d45 - d23),
+    ]
+}
+
+/// `Σ_α Γ_αa F_α` for the eight nodes (the transpose of [`gamma_dot`]).
+#[inline(always)]
+fn gamma_spread<const W: usize>(f: &[Lanes<W>; 4]) -> L8<W> {
+    let (a, b) = (f[0] + f[1], f[0] - f[1]);
+    let (c, d) = (f[2] - f[3], f[2] + f[3]);
+    [a + c, b - c, c - a, -(b + c), d - a, -(b + d), a + d, b - d]
+}
+
+#[inline(always)]
+fn vd_lanes<const W: usize>(a: &L8<W>, b: &L8<W>, n: &[usize; 6]) -> Lanes<W> {
+    let (a0, a1, a2, a3, a4, a5) = (a[n[0]], a[n[1]], a[n[2]], a[n[3]], a[n[4]], a[n[5]]);
+    let (b0, b1, b2, b3, b4, b5) = (b[n[0]], b[n[1]], b[n[2]], b[n[3]], b[n[4]], b[n[5]]);
+    (a1 + a2) * (b0 + b1) - (a0 + a1) * (b1 + b2) + (a0 + a4) * (b3 + b4)
+        - (a3 + a4) * (b0 + b4)
+        - (a2 + a5) * (b3 + b5)
+        + (a3 + a5) * (b2 + b5)
+}
+
+/// Gathered nodes and state of `W` elements.
+pub(crate) struct Block<const W: usize> {
+    /// Nodal coordinates and velocities (velocities at n−½).
+    pub x: [L8<W>; 3],
+    pub v: [L8<W>; 3],
+    /// Cauchy stress, Voigt order.
+    pub stress: [Lanes<W>; 6],
+    pub internal_energy_j: Lanes<W>,
+    pub hourglass_energy_j: Lanes<W>,
+    /// Stiffness-form hourglass state (only with `STIFF`).
+    pub hg: [Lanes<W>; 12],
+    /// `[L_e, V0^(2/3)]`.
+    pub len: [Lanes<W>; 2],
+}
+
+/// [`element_step`] for `W` elements at once, fused and with the hourglass algebra regrouped:
+/// the same equations, equal to round-off. `STIFF` selects the FB stiffness form at compile time.
+/// Updates the state in `b` and returns the volumes (the caller rejects non-positive ones) and
+/// the nodal forces `f[i][a]` (component i, node a).
+#[inline(always)]
+pub(crate) fn element_block<const W: usize, const STIFF: bool>(
+    b: &mut Block<W>,
+    p: &ElementParams,
+    dt_prev: f64,
+) -> (Lanes<W>, [L8<W>; 3]) {
+    type V<const W: usize> = Lanes<W>;
+    let zero = V::<W>::splat(0.0);
+    // Coordinates relative to the centroid: translation-invariant round-off.
+    let rel: [L8<W>; 3] = arr3(|i| {
+        let u = &b.x[i];
+        let mut c = zero;
+        for a in 0..8 {
+            c += u[a];
+        }
+        c *= V::splat(0.125);
+        arr8(|a| u[a] - c)
+    });
+    let [x, y, z] = &rel;
+    let [vx, vy, vz] = &b.v;
+
+    // FB 1981 Eq. 79: B_a = ∂V/∂x_a; V = ⅓ Σ x_a·B_a.
+    const TWELFTH: f64 = 1.0 / 12.0;
+    let tw = V::splat(TWELFTH);
+    let bx: L8<W> = arr8(|a| vd_lanes(y, z, &NEIGH[a]) * tw);
+    let by: L8<W> = arr8(|a| vd_lanes(z, x, &NEIGH[a]) * tw);
+    let bz: L8<W> = arr8(|a| vd_lanes(x, y, &NEIGH[a]) * tw);
+    let mut vol = zero;
+    for a in 0..8 {
+        vol += x[a] * bx[a] + y[a] * by[a] + z[a] * bz[a];
+    }
+    vol *= V::splat(1.0 / 3.0);
+    let inv_v = V::splat(1.0) / vol;
+
+    // Velocity gradient L_ij = (1/V) Σ_a v_ai B_aj (FB 1981 Eq. 15, uniform strain).
+    let mut l = [zero; 9];
+    for a in 0..8 {
+        l[0] += vx[a] * bx[a];
+        l[1] += vx[a] * by[a];
+        l[2] += vx[a] * bz[a];
+        l[3] += vy[a] * bx[a];
+        l[4] += vy[a] * by[a];
+        l[5] += vy[a] * bz[a];
+        l[6] += vz[a] * bx[a];
+        l[7] += vz[a] * by[a];
+        l[8] += vz[a] * bz[a];
+    }
+    for v in &mut l {
+        *v *= inv_v;
+    }
+    // Rate of deformation D (Voigt, tensor shear components) and spin W.
+    let half = V::splat(0.5);
+    let d = [
+        l[0],
+        l[4],
+        l[8],
+        half * (l[1] + l[3]),
+        half * (l[5] + l[7]),
+        half * (l[6] + l[2]),
+    ];
+    let wxy = half * (l[1] - l[3]);
+    let wyz = half * (l[5] - l[7]);
+    let wzx = half * (l[6] - l[2]);
+    let tr = d[0] + d[1] + d[2];
+
+    let dt = V::splat(dt_prev);
+    if dt_prev > 0.0 {
+        let s = b.stress;
+        // Jaumann objective term: σ̇ = C:D + W·σ − σ·W (LS-DYNA Theory Manual §3, Eq. 3.4).
+        // W = [[0, wxy, −wzx], [−wxy, 0, wyz], [wzx, −wyz, 0]]; M = W·σ, rotation = M + Mᵀ.
+        let (sxx, syy, szz, sxy, syz, szx) = (s[0], s[1], s[2], s[3], s[4], s[5]);
+        let m00 = wxy * sxy - wzx * szx;
+        let m11 = -wxy * sxy + wyz * syz;
+        let m22 = wzx * szx - wyz * syz;
+        let m01 = wxy * syy - wzx * syz;
+        let m10 = -wxy * sxx + wyz * szx;
+        let m12 = -wxy * szx + wyz * szz;
+        let m21 = wzx * sxy - wyz * syy;
+        let m20 = wzx * sxx - wyz * sxy;
+        let m02 = wxy * syz - wzx * szz;
+        let two = V::splat(2.0);
+        let rot = [
+            two * m00,
+            two * m11,
+            two * m22,
+            m01 + m10,
+            m12 + m21,
+            m20 + m02,
+        ];
+        // Hooke: σ̇ = λ tr(D) I + 2μ D.
+        let lt = V::splat(p.lambda) * tr;
+        let two_mu = V::splat(2.0 * p.mu);
+        let mut new = [zero; 6];
+        for k in 0..6 {
+            let iso = if k < 3 { lt } else { zero };
+            new[k] = s[k] + dt * (iso + two_mu * d[k] + rot[k]);
+        }
+        // Internal energy, trapezoidal in stress: ΔE = Δt·V·½(σⁿ⁻¹+σⁿ):D.
+        let mut w = zero;
+        for k in 0..6 {
+            let f = V::splat(if k < 3 { 1.0 } else { 2.0 });
+            w += f * half * (s[k] + new[k]) * d[k];
+        }
+        b.internal_energy_j += dt * vol * w;
+        b.stress = new;
+    }
+
+    // Bulk viscosity (LS-DYNA Theory Manual §18): q = ρ l (Q1 l ε̇² − Q2 c ε̇) for ε̇_kk < 0, with
+    // l = L_e = V/A_max, the length of the time-step estimate (see `element_step`).
+    let l_e = b.len[0];
+    let q = (V::splat(p.rho) * l_e * (V::splat(p.q1) * l_e * tr * tr - V::splat(p.q2 * p.c) * tr))
+        .where_negative(tr);
+    b.internal_energy_j += -q * tr * vol * dt;
+
+    // Internal force f_a = −(σ − q I)·B_a (FB 1981 Eq. 20), with the hourglass force folded in:
+    // f_a = −T·B_a − Σ_α Γ_αa F_α, T = σ − q I − (1/V) Σ_α F_α ⊗ h_α (below).
+    let s = b.stress;
+    let mut t = [
+        [s[0] - q, s[3], s[5]],
+        [s[3], s[1] - q, s[4]],
+        [s[5], s[4], s[2] - q],
+    ];
+    let mut g = [[zero; 8]; 3];
+
+    // Flanagan–Belytschko hourglass control (FB 1981 Eqs. 57–60): γ_α = Γ_α − (1/V)(Γ_α·x_i) B_i,
+    // hourglass rates h_α = Σ_a v_a γ_αa, forces −a_h Σ_α h_α γ_α (viscous) and −k_h Σ_α g_α γ_α
+    // (stiffness, g_α = ∫ h_α dt). Viscous coefficient a_h = QH·ρ·c·V^(2/3)/4 (LS-DYNA §3.6).
+    // Regrouped without forming γ: with H_α = Γ_α·x and L the velocity gradient,
+    // Σ_a v_a γ_αa = Γ_α·v − L·H_α, and Σ_α F_α γ_αa = Σ_α Γ_αa F_α − (1/V)(Σ_α F_α ⊗ H_α)·B_a.
+    if p.qh > 0.0 {
+        let a_h = V::splat(p.qh * p.rho * p.c) * b.len[1] * V::splat(0.25);
+        let k_h = if STIFF {
+            let mut bb = zero;
+            for a in 0..8 {
+                bb += bx[a] * bx[a] + by[a] * by[a] + bz[a] * bz[a];
+            }
+            // FB 1981 Eq. 64 form: k = QH·(λ+2μ)·(B·B)/(3V).
+            V::splat(p.qh * (p.lambda + 2.0 * p.mu)) * bb * inv_v / V::splat(3.0)
+        } else {
+            zero
+        };
+        let hx = gamma_dot(x);
+        let hy = gamma_dot(y);
+        let hz = gamma_dot(z);
+        let gv = [gamma_dot(vx), gamma_dot(vy), gamma_dot(vz)];
+        let mut fa = [[zero; 4]; 3];
+        let mut m = [[zero; 3]; 3];
+        let mut power = zero;
+        for al in 0..4 {
+            let h = [hx[al], hy[al], hz[al]];
+            let mut qv = [zero; 3];
+            for i in 0..3 {
+                qv[i] = gv[i][al] - (l[3 * i] * h[0] + l[3 * i + 1] * h[1] + l[3 * i + 2] * h[2]);
+            }
+            let mut fv = [a_h * qv[0], a_h * qv[1], a_h * qv[2]];
+            power += a_h * (qv[0] * qv[0] + qv[1] * qv[1] + qv[2] * qv[2]);
+            if STIFF {
+                let gs = &mut b.hg[3 * al..3 * al + 3];
+                for i in 0..3 {
+                    gs[i] += dt * qv[i];
+                    fv[i] += k_h * gs[i];
+                }
+                power += k_h * (gs[0] * qv[0] + gs[1] * qv[1] + gs[2] * qv[2]);
+            }
+            for i in 0..3 {
+                fa[i][al] = fv[i];
+                for j in 0..3 {
+                    m[i][j] += fv[i] * h[j];
+                }
+            }
+        }
+        b.hourglass_energy_j += power * dt;
+        for i in 0..3 {
+            for j in 0..3 {
+                t[i][j] -= inv_v * m[i][j];
+            }
+            g[i] = gamma_spread(&fa[i]);
+        }
+    }
+    let f = arr3(|i| {
+        let [ti0, ti1, ti2] = t[i];
+        arr8(|a| -(ti0 * bx[a] + ti1 * by[a] + ti2 * bz[a]) - g[i][a])
+    });
+    (vol, f)
+}
+
+/// Node forces of the element phase, shared by the element chunks that run at the same time.
+///
+/// Chunks of one colour touch disjoint node sets (checked when the schedule is built), so their
+/// scatter-adds never alias; within one chunk the adds are sequential.
+pub(crate) struct NodeForces<'a> {
+    ptr: *mut [f64; 3],
+    len: usize,
+    _life: std::marker::PhantomData<&'a mut [[f64; 3]]>,
+}
+
+// SAFETY: only `add` writes through the pointer, and its contract (no concurrent adds to one
+// node) is what the colouring provides.
+unsafe impl Sync for NodeForces<'_> {}
+
+impl<'a> NodeForces<'a> {
+    pub fn new(f: &'a mut [[f64; 3]]) -> Self {
+        NodeForces {
+            ptr: f.as_mut_ptr(),
+            len: f.len(),
+            _life: std::marker::PhantomData,
+        }
+    }
+
+    /// Adds `f` to node `i`.
+    ///
+    /// # Safety
+    /// No other thread may access node `i` during the call.
+    #[inline(always)]
+    unsafe fn add(&self, i: usize, f: [f64; 3]) {
+        assert!(i < self.len);
+        let p = &mut *self.ptr.add(i);
+        p[0] += f[0];
+        p[1] += f[1];
+        p[2] += f[2];
+    }
+}
+
+/// Inputs of the element phase that all elements share.
+pub(crate) struct ElementInputs<'a> {
+    pub conn: &'a [[u32; 8]],
+    pub len: &'a [[f64; 2]],
+    pub pos: &'a [[f64; 3]],
+    pub vel: &'a [[f64; 3]],
+    pub params: &'a ElementParams,
+    pub dt_prev: f64,
+}
+
+/// Gather → kernel → scatter for `W` consecutive elements starting at `e`; `st` and `hg` are the
+/// states of exactly these elements.
+#[inline(always)]
+fn run_block<const W: usize, const STIFF: bool>(
+    inp: &ElementInputs,
+    e: usize,
+    st: &mut [ElementState],
+    hg: &mut [[f64; 12]],
+    force: &NodeForces,
+) -> Result<(), (usize, f64)> {
+    // Built lane by lane without zero-filling first (that showed up as a memset per block).
+    let conn: &[[u32; 8]; W] = inp.conn[e..e + W].try_into().unwrap();
+    let st: &mut [ElementState; W] = st.try_into().unwrap();
+    let hg: &mut [[f64; 12]; W] = hg.try_into().unwrap();
+    let len: &[[f64; 2]; W] = inp.len[e..e + W].try_into().unwrap();
+    let (pos, vel) = (inp.pos, inp.vel);
+    let zero = Lanes::<W>::splat(0.0);
+    let mut b = Block::<W> {
+        x: arr3(|i| arr8(|a| Lanes::<W>::from_lanes(|l| pos[conn[l][a] as usize][i]))),
+        v: arr3(|i| arr8(|a| Lanes::<W>::from_lanes(|l| vel[conn[l][a] as usize][i]))),
+        stress: [zero; 6],
+        internal_energy_j: Lanes::<W>::from_lanes(|l| st[l].internal_energy_j),
+        hourglass_energy_j: Lanes::<W>::from_lanes(|l| st[l].hourglass_energy_j),
+        hg: [zero; 12],
+        len: [
+            Lanes::<W>::from_lanes(|l| len[l][0]),
+            Lanes::<W>::from_lanes(|l| len[l][1]),
+        ],
+    };
+    for k in 0..6 {
+        b.stress[k] = Lanes::<W>::from_lanes(|l| st[l].stress[k]);
+    }
+    if STIFF {
+        for k in 0..12 {
+            b.hg[k] = Lanes::<W>::from_lanes(|l| hg[l][k]);
+        }
+    }
+    let (vol, f) = element_block::<W, STIFF>(&mut b, inp.params, inp.dt_prev);
+    if let Some(l) = (0..W).find(|&l| !(vol.0[l] > 0.0)) {
+        return Err((e + l, vol.0[l]));
+    }
+    for l in 0..W {
+        let s = &mut st[l];
+        for k in 0..6 {
+            s.stress[k] = b.stress[k].0[l];
+        }
+        s.internal_energy_j = b.internal_energy_j.0[l];
+        s.hourglass_energy_j = b.hourglass_energy_j.0[l];
+        if STIFF {
+            for k in 0..12 {
+                hg[l][k] = b.hg[k].0[l];
+            }
+        }
+        for a in 0..8 {
+            // SAFETY: see `NodeForces`; the caller runs this chunk alone on its nodes.
+            unsafe {
+                force.add(
+                    conn[l][a] as usize,
+                    [f[0][a].0[l], f[1][a].0[l], f[2][a].0[l]],
+                )
+            };
+        }
+    }
+    Ok(())
+}
+
+#[inline(always)]
+fn run_range_impl<const W: usize, const STIFF: bool>(
+    inp: &ElementInputs,
+    first: usize,
+    st: &mut [ElementState],
+    hg: &mut [[f64; 12]],
+    force: &NodeForces,
+) -> Result<(), (usize, f64)> {
+    let n = st.len();
+    let full = n - n % W;
+    let mut k = 0;
+    while k < full {
+        run_block::<W, STIFF>(inp, first + k, &mut st[k..k + W], &mut hg[k..k + W], force)?;
+        k += W;
+    }
+    while k < n {
+        run_block::<1, STIFF>(inp, first + k, &mut st[k..k + 1], &mut hg[k..k + 1], force)?;
+        k += 1;
+    }
+    Ok(())
+}
+
+/// Lanes of the block kernel: two f64 lanes are one SSE2 register of the baseline x86-64
+/// target. Measured on the 50 653-hex bench block (element-cycles/s, same run): 2 lanes 8.0 M,
+/// 4 lanes (AVX2, dispatched at run time) 7.1 M, 1 lane (scalar) about 2/3 of 2 lanes.
+const LANES: usize = 2;
+
+/// The element phase for the consecutive elements `first..first + st.len()` of one part:
+/// strain rate, stress, bulk viscosity, internal and hourglass forces, scatter-added into
+/// `force`. `hg` must have the length of `st`. Returns the first element with a non-positive
+/// volume, and its volume.
+///
+/// # Safety
+/// No other thread may access the forces of the nodes of these elements during the call.
+pub(crate) unsafe fn calc_element_range(
+    inp: &ElementInputs,
+    first: usize,
+    st: &mut [ElementState],
+    hg: &mut [[f64; 12]],
+    force: &NodeForces,
+) -> Result<(), (usize, f64)> {
+    assert_eq!(st.len(), hg.len());
+    assert_eq!(inp.pos.len(), inp.vel.len());
+    if inp.params.hourglass_stiffness {
+        run_range_impl::<LANES, true>(inp, first, st, hg, force)
+    } else {
+        run_range_impl::<LANES, false>(inp, first, st, hg, force)
+    }
+}
+
 /// Von Mises equivalent stress of a Voigt stress `[xx, yy, zz, xy, yz, zx]` [Pa].
 pub fn von_mises(s: &[f64; 6]) -> f64 {
     let a = (s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2);
@@ -507,5 +1002,244 @@ mod tests {
         let y = std::array::from_fn(|a| p[a][1]);
         let z = std::array::from_fn(|a| p[a][2]);
         assert!((hex_volume(&x, &y, &z) - 1.0 / 6.0).abs() < 1e-14);
+    }
+
+    /// xorshift64*: deterministic pseudo-random numbers in [-1, 1).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let r = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+            (r >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    fn params(stiff: bool) -> ElementParams {
+        ElementParams {
+            lambda: 1.21e11,
+            mu: 8.08e10,
+            rho: 7850.0,
+            c: 6001.0,
+            qh: 0.1,
+            hourglass_stiffness: stiff,
+            q1: 1.5,
+            q2: 0.06,
+        }
+    }
+
+    fn close(a: &[f64], b: &[f64], scale: f64, what: &str) {
+        for (k, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-12 * scale,
+                "{what}[{k}]: {x} vs {y} (scale {scale})"
+            );
+        }
+    }
+
+    /// The fused block kernel against the reference `element_step`, element by element, on
+    /// randomly distorted elements with random velocities and stresses (compression and
+    /// tension, so the bulk viscosity is on and off), both hourglass forms, first and later
+    /// steps, and an element count that leaves a remainder after the lanes.
+    #[test]
+    fn fused_kernel_matches_reference_on_distorted_elements() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let base = [
+            [0., 0., 0.],
+            [1., 0., 0.],
+            [1., 1., 0.],
+            [0., 1., 0.],
+            [0., 0., 1.],
+            [1., 0., 1.],
+            [1., 1., 1.],
+            [0., 1., 1.],
+        ];
+        let ne = 37;
+        let h = 2e-3;
+        let mut pos = Vec::new();
+        let mut vel = Vec::new();
+        let mut conn = Vec::new();
+        let mut len = Vec::new();
+        for e in 0..ne {
+            let off = [rng.next(), rng.next(), rng.next()];
+            let grad: [f64; 9] = std::array::from_fn(|_| 50.0 * rng.next());
+            let mut p = [[0.0; 3]; 8];
+            for a in 0..8 {
+                for i in 0..3 {
+                    p[a][i] = off[i] + h * (base[a][i] + 0.15 * rng.next());
+                }
+                let v: [f64; 3] = std::array::from_fn(|i| {
+                    let lin: f64 = (0..3).map(|j| grad[3 * i + j] * p[a][j]).sum();
+                    lin + 0.3 * rng.next()
+                });
+                pos.push(p[a]);
+                vel.push(v);
+            }
+            conn.push(std::array::from_fn(|a| (8 * e + a) as u32));
+            let x = p.map(|q| q[0]);
+            let y = p.map(|q| q[1]);
+            let z = p.map(|q| q[2]);
+            let v0 = hex_volume(&x, &y, &z);
+            len.push([element_critical_step(&p, 1.0), v0.powf(2.0 / 3.0)]);
+        }
+        for stiff in [false, true] {
+            let prm = params(stiff);
+            for dt_prev in [0.0, 3e-8] {
+                let mut st: Vec<ElementState> = (0..ne)
+                    .map(|_| ElementState {
+                        stress: std::array::from_fn(|_| 2e8 * rng.next()),
+                        internal_energy_j: rng.next().abs(),
+                        hourglass_energy_j: 0.1 * rng.next().abs(),
+                    })
+                    .collect();
+                let mut hg: Vec<[f64; 12]> = (0..ne)
+                    .map(|_| std::array::from_fn(|_| 1e-6 * rng.next()))
+                    .collect();
+                let (mut st_ref, mut hg_ref) = (st.clone(), hg.clone());
+                let mut f_ref = vec![[0.0; 24]; ne];
+                for e in 0..ne {
+                    let n = ElementNodes {
+                        x: std::array::from_fn(|a| pos[8 * e + a][0]),
+                        y: std::array::from_fn(|a| pos[8 * e + a][1]),
+                        z: std::array::from_fn(|a| pos[8 * e + a][2]),
+                        vx: std::array::from_fn(|a| vel[8 * e + a][0]),
+                        vy: std::array::from_fn(|a| vel[8 * e + a][1]),
+                        vz: std::array::from_fn(|a| vel[8 * e + a][2]),
+                    };
+                    element_step(
+                        &n,
+                        &mut st_ref[e],
+                        &mut hg_ref[e],
+                        &len[e],
+                        &prm,
+                        dt_prev,
+                        &mut f_ref[e],
+                    )
+                    .unwrap();
+                }
+                let mut force = vec![[0.0; 3]; pos.len()];
+                let inp = ElementInputs {
+                    conn: &conn,
+                    len: &len,
+                    pos: &pos,
+                    vel: &vel,
+                    params: &prm,
+                    dt_prev,
+                };
+                // SAFETY: one thread.
+                unsafe {
+                    calc_element_range(&inp, 0, &mut st, &mut hg, &NodeForces::new(&mut force))
+                }
+                .unwrap();
+                for e in 0..ne {
+                    // Each node belongs to one element: the node forces are the element forces.
+                    let f: Vec<f64> = (0..8).flat_map(|a| force[8 * e + a]).collect();
+                    let scale = f_ref[e].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    close(&f, &f_ref[e], scale, "force");
+                    let sscale = st_ref[e].stress.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    close(&st[e].stress, &st_ref[e].stress, sscale, "stress");
+                    let (a, b) = (&st[e], &st_ref[e]);
+                    close(
+                        &[a.internal_energy_j, a.hourglass_energy_j],
+                        &[b.internal_energy_j, b.hourglass_energy_j],
+                        b.internal_energy_j.abs().max(b.hourglass_energy_j.abs()),
+                        "energy",
+                    );
+                    let hscale = hg_ref[e].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    close(&hg[e], &hg_ref[e], hscale, "hourglass state");
+                }
+            }
+        }
+    }
+
+    /// A distorted two-part block (viscous and stiffness hourglass forms, parts meeting inside
+    /// element chunks), random velocities.
+    fn distorted_structure(threads: usize) -> crate::structure::Structure {
+        use crate::structure::{mesher, IntegrationParameters, Material, PartOptions};
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let mut b = crate::structure::StructureBuilder::new(IntegrationParameters {
+            threads,
+            ..Default::default()
+        });
+        b.add_material(Material::new("steel", 2.1e11, 0.3, 7850.0))
+            .unwrap();
+        let mut shift = 0.0;
+        for (name, div, form) in [
+            ("a", [13, 11, 9], crate::structure::HourglassForm::Viscous),
+            ("b", [7, 6, 5], crate::structure::HourglassForm::Stiffness),
+        ] {
+            let h = 1e-3;
+            let mut m = mesher::block(
+                [h * div[0] as f64, h * div[1] as f64, h * div[2] as f64],
+                div,
+            )
+            .unwrap();
+            for p in &mut m.nodes {
+                for q in p.iter_mut() {
+                    *q += 0.2 * h * rng.next();
+                }
+                p[0] += shift;
+            }
+            shift += 0.1;
+            let opts = PartOptions {
+                hourglass: form,
+                ..Default::default()
+            };
+            b.add_part(name, "steel", m, opts).unwrap();
+        }
+        let mut s = b.build().unwrap();
+        for i in 0..s.node_count() {
+            let v = [rng.next(), 0.5 * rng.next(), 0.3 * rng.next()];
+            s.set_node_velocity(i, v);
+        }
+        s
+    }
+
+    fn max_abs(v: &[[f64; 3]]) -> f64 {
+        v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()))
+    }
+
+    /// The fused node forces against the scattered reference element forces, and the serial
+    /// path against two threads (state after several steps).
+    #[test]
+    fn fused_structure_matches_reference_and_threads() {
+        let mut s = distorted_structure(1);
+        for _ in 0..3 {
+            s.step().unwrap();
+        }
+        let fe = s.reference_element_forces();
+        let mut f_ref = vec![[0.0; 3]; s.node_count()];
+        for (e, c) in s.elements().iter().enumerate() {
+            for a in 0..8 {
+                for i in 0..3 {
+                    f_ref[c[a] as usize][i] += fe[e][3 * a + i];
+                }
+            }
+        }
+        let f = s.fused_element_node_forces();
+        let scale = max_abs(&f_ref);
+        close(
+            &f.concat(),
+            &f_ref.concat(),
+            scale,
+            "node force (fused vs reference)",
+        );
+
+        let mut s1 = distorted_structure(1);
+        let mut s2 = distorted_structure(2);
+        for _ in 0..10 {
+            s1.step().unwrap();
+            s2.step().unwrap();
+        }
+        let x = |s: &crate::structure::Structure| s.positions().concat();
+        let v = |s: &crate::structure::Structure| s.velocities().concat();
+        close(&x(&s1), &x(&s2), max_abs(s1.positions()), "position");
+        close(&v(&s1), &v(&s2), max_abs(s1.velocities()), "velocity");
+        let stress = |s: &crate::structure::Structure| -> Vec<f64> {
+            s.element_states().iter().flat_map(|e| e.stress).collect()
+        };
+        let sc = stress(&s1).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        close(&stress(&s1), &stress(&s2), sc, "stress");
     }
 }

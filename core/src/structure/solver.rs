@@ -28,6 +28,8 @@ use super::model::{
 };
 use super::rigid::{point_inertia, RigidBody};
 
+use super::element::{calc_element_range, ElementInputs, NodeForces};
+
 /// Read-only facts about one part after assembly.
 #[derive(Clone, Debug)]
 pub struct PartInfo {
@@ -176,9 +178,7 @@ pub struct Structure {
     pub(crate) elems: Vec<ElementState>,
     pub(crate) hg: Vec<[f64; 12]>,
     pub(crate) elem_len: Vec<[f64; 2]>,
-    pub(crate) elem_force: Vec<[f64; 24]>,
-    node_elem_start: Vec<u32>,
-    node_elem_slot: Vec<u32>,
+    schedule: ElementSchedule,
     deformable_ranges: Vec<(usize, Range<usize>)>,
     // bodies, loads, constraints, contacts
     pub(crate) rigid: Vec<RigidBody>,
@@ -773,33 +773,9 @@ impl StructureBuilder {
                 deformable_ranges.push((pi, p.elements.clone()));
             }
         }
+        let schedule = ElementSchedule::new(&conn, &deformable_ranges, nn);
         let threads = params.threads.max(1);
-        let (mut node_elem_start, mut node_elem_slot, mut elem_force) =
-            (Vec::new(), Vec::new(), Vec::new());
         let pool = if threads > 1 {
-            let mut count = vec![0u32; nn + 1];
-            for (_, r) in &deformable_ranges {
-                for e in r.clone() {
-                    for &n in &conn[e] {
-                        count[n as usize + 1] += 1;
-                    }
-                }
-            }
-            for i in 0..nn {
-                count[i + 1] += count[i];
-            }
-            let mut fill = count.clone();
-            node_elem_slot = vec![0u32; count[nn] as usize];
-            for (_, r) in &deformable_ranges {
-                for e in r.clone() {
-                    for (a, &n) in conn[e].iter().enumerate() {
-                        node_elem_slot[fill[n as usize] as usize] = (e * 8 + a) as u32;
-                        fill[n as usize] += 1;
-                    }
-                }
-            }
-            node_elem_start = count;
-            elem_force = vec![[0.0; 24]; ne];
             Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
@@ -830,9 +806,7 @@ impl StructureBuilder {
             elems: vec![ElementState::default(); ne],
             hg: vec![[0.0; 12]; ne],
             elem_len,
-            elem_force,
-            node_elem_start,
-            node_elem_slot,
+            schedule,
             deformable_ranges,
             rigid,
             contacts,
@@ -1019,6 +993,7 @@ fn integrate_node_chunk(
     s
 }
 
+#[cfg_attr(not(test), allow(dead_code))]
 #[inline(always)]
 fn gather(conn: &[u32; 8], pos: &[[f64; 3]], vel: &[[f64; 3]]) -> ElementNodes {
     let mut n = ElementNodes {
@@ -1044,7 +1019,126 @@ fn gather(conn: &[u32; 8], pos: &[[f64; 3]], vel: &[[f64; 3]]) -> ElementNodes {
 }
 
 const NODE_CHUNK: usize = 2048;
-const ELEM_CHUNK: usize = 512;
+
+/// Consecutive-element chunks coloured so that no two chunks of one colour share a node: the
+/// chunks of a colour run in parallel, scatter-adding straight into the node forces; colours run
+/// one after another. Serial runs use the same order, so results do not depend on the thread
+/// count. The chunk size depends on the mesh only (the largest that leaves every colour enough
+/// chunks for several threads: element-order locality on structured meshes, small chunks on
+/// scrambled ones).
+struct ElementSchedule {
+    /// Elements per chunk; chunk k holds elements `k·chunk..(k+1)·chunk`.
+    chunk: usize,
+    /// Colour of each chunk.
+    colour: Vec<u8>,
+    colours: u8,
+}
+
+impl ElementSchedule {
+    const CHUNKS: [usize; 8] = [512, 256, 128, 64, 32, 16, 8, 4];
+    /// Threads the chunk size is chosen for, and the parallel efficiency asked for.
+    const DESIGN_THREADS: usize = 4;
+    const EFFICIENCY: f64 = 0.85;
+
+    fn new(conn: &[[u32; 8]], ranges: &[(usize, Range<usize>)], nn: usize) -> Self {
+        let deformable: Vec<Range<usize>> = ranges.iter().map(|(_, r)| r.clone()).collect();
+        let n_def: usize = deformable.iter().map(|r| r.len()).sum();
+        let mut best: Option<(f64, ElementSchedule)> = None;
+        for &chunk in &Self::CHUNKS {
+            let Some(s) = Self::colour(conn, &deformable, nn, chunk) else {
+                continue;
+            };
+            // Parallel time in chunk units with DESIGN_THREADS threads: Σ_c ⌈n_c / T⌉.
+            let mut per = vec![0usize; s.colours as usize];
+            for &c in &s.colour {
+                per[c as usize] += 1;
+            }
+            let t = Self::DESIGN_THREADS;
+            let units: usize = per.iter().map(|n| n.div_ceil(t)).sum();
+            let eff = n_def as f64 / (t * units.max(1) * chunk) as f64;
+            let better = match &best {
+                None => true,
+                Some((e, _)) => eff > *e,
+            };
+            if eff >= Self::EFFICIENCY {
+                best = Some((eff, s));
+                break;
+            }
+            if better {
+                best = Some((eff, s));
+            }
+        }
+        let s = best.map(|(_, s)| s).unwrap_or(ElementSchedule {
+            chunk: conn.len().max(1),
+            colour: vec![0; 1],
+            colours: 1,
+        });
+        s.check(conn, &deformable, nn);
+        s
+    }
+
+    /// Greedy colouring of the chunks (lowest colour not yet on any of their nodes); `None` when
+    /// 64 colours do not suffice.
+    fn colour(
+        conn: &[[u32; 8]],
+        deformable: &[Range<usize>],
+        nn: usize,
+        chunk: usize,
+    ) -> Option<ElementSchedule> {
+        let nchunks = conn.len().div_ceil(chunk).max(1);
+        let mut mask = vec![0u64; nn];
+        let mut colour = vec![0u8; nchunks];
+        let mut colours = 1u8;
+        for (k, ck) in colour.iter_mut().enumerate() {
+            let (base, end) = (k * chunk, ((k + 1) * chunk).min(conn.len()));
+            let nodes = || {
+                deformable
+                    .iter()
+                    .flat_map(move |r| r.start.max(base)..r.end.min(end))
+                    .flat_map(|e| conn[e])
+            };
+            let used = nodes().fold(0u64, |m, n| m | mask[n as usize]);
+            let c = used.trailing_ones();
+            if c >= 64 {
+                return None;
+            }
+            for n in nodes() {
+                mask[n as usize] |= 1 << c;
+            }
+            *ck = c as u8;
+            colours = colours.max(c as u8 + 1);
+        }
+        Some(ElementSchedule {
+            chunk,
+            colour,
+            colours,
+        })
+    }
+
+    /// Asserts the property the parallel scatter relies on: within a colour, every node belongs
+    /// to at most one chunk.
+    fn check(&self, conn: &[[u32; 8]], deformable: &[Range<usize>], nn: usize) {
+        let mut owner = vec![u32::MAX; nn];
+        for c in 0..self.colours {
+            for (k, _) in self.colour.iter().enumerate().filter(|(_, &x)| x == c) {
+                let (base, end) = (k * self.chunk, ((k + 1) * self.chunk).min(conn.len()));
+                for r in deformable {
+                    for e in r.start.max(base)..r.end.min(end) {
+                        for &n in &conn[e] {
+                            let o = &mut owner[n as usize];
+                            assert!(
+                                *o == u32::MAX || *o == k as u32,
+                                "element colouring: node {n} in two chunks of colour {c}"
+                            );
+                            *o = k as u32;
+                        }
+                    }
+                }
+            }
+            owner.fill(u32::MAX);
+        }
+    }
+}
 
 impl Structure {
     /// One explicit step, stage by stage.
@@ -1064,100 +1158,72 @@ impl Structure {
         self.check_energy()
     }
 
-    /// Phase 1: per element strain rate, stress, internal and hourglass forces. Serial: scatter-add
-    /// into the node forces. Parallel: write per-element forces, then gather per node (no races).
+    /// Phase 1: per element strain rate, stress, internal and hourglass forces (the fused kernel
+    /// [`calc_element_range`]), scatter-added into the node forces chunk by chunk in the order of
+    /// the [`ElementSchedule`]: the chunks of one colour share no node and run in parallel.
     fn calc_force_for_elements(&mut self) -> Result<(), StructureError> {
         let dt_prev = self.dt_prev;
-        let bad = if let Some(pool) = &self.pool {
-            let conn = &self.conn;
-            let pos = &self.pos;
-            let vel = &self.vel;
-            let parts = &self.parts;
-            let ranges = &self.deformable_ranges;
-            let elems = &mut self.elems;
-            let lens = &self.elem_len;
-            let hg = &mut self.hg;
-            let ef = &mut self.elem_force;
-            let force = &mut self.force;
-            let start = &self.node_elem_start;
-            let slot = &self.node_elem_slot;
-            pool.install(|| {
-                for (pi, r) in ranges {
-                    let prm = parts[*pi].params;
-                    let res = elems[r.clone()]
-                        .par_iter_mut()
-                        .zip(hg[r.clone()].par_iter_mut())
-                        .zip(ef[r.clone()].par_iter_mut())
-                        .zip(conn[r.clone()].par_iter())
-                        .zip(lens[r.clone()].par_iter())
-                        .enumerate()
-                        .with_min_len(ELEM_CHUNK)
-                        .try_for_each(|(k, ((((st, h), f), c), ln))| {
-                            let n = gather(c, pos, vel);
-                            match element_step(&n, st, h, ln, &prm, dt_prev, f) {
-                                Ok(_) => Ok(()),
-                                Err(v) => Err((r.start + k, v)),
-                            }
-                        });
-                    if let Err(b) = res {
-                        return Some(b);
-                    }
+        let (conn, len, pos, vel) = (&self.conn, &self.elem_len, &self.pos, &self.vel);
+        let (parts, ranges) = (&self.parts, &self.deformable_ranges);
+        let sched = &self.schedule;
+        let ch = sched.chunk;
+        let force = NodeForces::new(&mut self.force);
+        let (elems, hg) = (&mut self.elems, &mut self.hg);
+        // One chunk: its elements part by part.
+        let run = |k: usize, st: &mut [ElementState], h: &mut [[f64; 12]]| {
+            let base = k * ch;
+            let end = base + st.len();
+            for (pi, r) in ranges {
+                let (a, b) = (r.start.max(base), r.end.min(end));
+                if a >= b {
+                    continue;
                 }
-                let ef = &*ef;
-                force
-                    .par_chunks_mut(NODE_CHUNK)
-                    .enumerate()
-                    .for_each(|(ci, fc)| {
-                        let base = ci * NODE_CHUNK;
-                        for (j, fi) in fc.iter_mut().enumerate() {
-                            let i = base + j;
-                            let mut acc = [0.0; 3];
-                            for &sl in &slot[start[i] as usize..start[i + 1] as usize] {
-                                let e = (sl >> 3) as usize;
-                                let a = (sl & 7) as usize;
-                                let f = &ef[e];
-                                acc[0] += f[3 * a];
-                                acc[1] += f[3 * a + 1];
-                                acc[2] += f[3 * a + 2];
-                            }
-                            if start[i] != start[i + 1] {
-                                *fi = acc;
-                            }
-                        }
-                    });
-                None
-            })
-        } else {
-            let mut bad = None;
-            let mut f = [0.0; 24];
-            'outer: for (pi, r) in &self.deformable_ranges {
-                let prm = self.parts[*pi].params;
-                for e in r.clone() {
-                    let c = &self.conn[e];
-                    let n = gather(c, &self.pos, &self.vel);
-                    if let Err(v) = element_step(
-                        &n,
-                        &mut self.elems[e],
-                        &mut self.hg[e],
-                        &self.elem_len[e],
-                        &prm,
-                        dt_prev,
-                        &mut f,
-                    ) {
-                        bad = Some((e, v));
-                        break 'outer;
-                    }
-                    for a in 0..8 {
-                        let fi = &mut self.force[c[a] as usize];
-                        fi[0] += f[3 * a];
-                        fi[1] += f[3 * a + 1];
-                        fi[2] += f[3 * a + 2];
-                    }
-                }
+                let inp = ElementInputs {
+                    conn,
+                    len,
+                    pos,
+                    vel,
+                    params: &parts[*pi].params,
+                    dt_prev,
+                };
+                // SAFETY: chunks run concurrently only within one colour, whose chunks share no
+                // node (`ElementSchedule`), so no other thread touches these nodes' forces.
+                unsafe {
+                    calc_element_range(
+                        &inp,
+                        a,
+                        &mut st[a - base..b - base],
+                        &mut h[a - base..b - base],
+                        &force,
+                    )
+                }?;
             }
-            bad
+            Ok(())
         };
-        if let Some((e, v)) = bad {
+        let res = match &self.pool {
+            Some(pool) => pool.install(|| {
+                for c in 0..sched.colours {
+                    elems
+                        .par_chunks_mut(ch)
+                        .zip(hg.par_chunks_mut(ch))
+                        .enumerate()
+                        .filter(|(k, _)| sched.colour[*k] == c)
+                        .try_for_each(|(k, (st, h))| run(k, st, h))?;
+                }
+                Ok(())
+            }),
+            None => (|| {
+                for c in 0..sched.colours {
+                    for (k, (st, h)) in elems.chunks_mut(ch).zip(hg.chunks_mut(ch)).enumerate() {
+                        if sched.colour[k] == c {
+                            run(k, st, h)?;
+                        }
+                    }
+                }
+                Ok(())
+            })(),
+        };
+        if let Err((e, v)) = res {
             return Err(StructureError::NegativeVolume {
                 element: e,
                 part: self.parts[self.elem_part[e] as usize].name.clone(),
@@ -1166,6 +1232,41 @@ impl Structure {
             });
         }
         Ok(())
+    }
+
+    /// Node forces of the element phase alone (fused kernel; advances the element state as a
+    /// step would), for the tests of the fused kernel.
+    #[cfg(test)]
+    pub(crate) fn fused_element_node_forces(&mut self) -> Vec<[f64; 3]> {
+        self.force.fill([0.0; 3]);
+        self.calc_force_for_elements().unwrap();
+        let f = self.force.clone();
+        self.force.fill([0.0; 3]);
+        f
+    }
+
+    /// Element forces of the reference kernel [`element_step`] at the current state, which is
+    /// left unchanged (for the tests of the fused kernel).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) fn reference_element_forces(&self) -> Vec<[f64; 24]> {
+        let mut out = vec![[0.0; 24]; self.conn.len()];
+        for (pi, r) in &self.deformable_ranges {
+            let prm = self.parts[*pi].params;
+            for e in r.clone() {
+                let n = gather(&self.conn[e], &self.pos, &self.vel);
+                let (mut st, mut hg) = (self.elems[e], self.hg[e]);
+                let _ = element_step(
+                    &n,
+                    &mut st,
+                    &mut hg,
+                    &self.elem_len[e],
+                    &prm,
+                    self.dt_prev,
+                    &mut out[e],
+                );
+            }
+        }
+        out
     }
 
     /// Phase 2: pressure loads and cavities (cavity rule of the seed, Section 4.2.1: a segment is
