@@ -145,10 +145,11 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 
-/// `STRUCTURE_BENCH_STEPS=n` runs n rounds without criterion, each round one step of every
+/// `STRUCTURE_BENCH_STEPS=n` runs n rounds without criterion, each round `ROUND` steps of every
 /// variant in turn (serial, two threads, naive), so that the ratios see the same machine load;
-/// prints per variant the best and median step throughput and the median of the per-round
-/// ratios. `STRUCTURE_BENCH_VARIANT=serial|threads2|naive` runs only that variant (for
+/// prints per variant the best and median throughput of a round and the median of the per-round
+/// ratios. (Rounds of several steps: after a single step of the other variants the idle worker
+/// thread, on a VM its virtual CPU, wakes too slowly and two threads measured ~1.0× one.) `STRUCTURE_BENCH_VARIANT=serial|threads2|naive` runs only that variant (for
 /// `valgrind --tool=callgrind` instruction counts). Otherwise the criterion benchmarks run.
 fn main() {
     if let Ok(n) = std::env::var("STRUCTURE_BENCH_STEPS") {
@@ -159,10 +160,13 @@ fn main() {
         let mut s2 = want("threads2").then(|| block(2));
         let mut naive = want("naive").then(|| Naive::new(&block(1)));
         let mut t = [vec![], vec![], vec![]];
+        const ROUND: usize = 10;
         let time = |f: &mut dyn FnMut()| {
             let t = std::time::Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
+            for _ in 0..ROUND {
+                f();
+            }
+            t.elapsed().as_secs_f64() / ROUND as f64
         };
         for _ in 0..n {
             if let Some(s) = &mut s1 {
@@ -185,7 +189,7 @@ fn main() {
             if !v.is_empty() {
                 let best = v.iter().cloned().fold(f64::INFINITY, f64::min);
                 eprintln!(
-                    "{name:>8}: {n} steps, M element-cycles/s: best {:.3} median {:.3}",
+                    "{name:>8}: {n} rounds of {ROUND} steps, M element-cycles/s: best {:.3} median {:.3}",
                     ne / best / 1e6,
                     ne / median(v) / 1e6
                 );

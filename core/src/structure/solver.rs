@@ -1036,9 +1036,11 @@ struct ElementSchedule {
 
 impl ElementSchedule {
     const CHUNKS: [usize; 8] = [512, 256, 128, 64, 32, 16, 8, 4];
-    /// Threads the chunk size is chosen for, and the parallel efficiency asked for.
+    /// Threads the chunk size is chosen for, and the parallel efficiency asked for. On the
+    /// 50 653-hex bench block this picks 256 (4 colours of 54, 54, 54, 36 chunks); measured
+    /// 2-thread / serial: 512 → 1.70, 256 → 1.82, 128 → 1.80 (criterion, same machine state).
     const DESIGN_THREADS: usize = 4;
-    const EFFICIENCY: f64 = 0.85;
+    const EFFICIENCY: f64 = 0.95;
 
     fn new(conn: &[[u32; 8]], ranges: &[(usize, Range<usize>)], nn: usize) -> Self {
         let deformable: Vec<Range<usize>> = ranges.iter().map(|(_, r)| r.clone()).collect();
