@@ -364,15 +364,6 @@ impl<const W: usize> Lanes<W> {
     pub fn splat(v: f64) -> Self {
         Lanes([v; W])
     }
-    /// Lane l is `f(l)`.
-    #[inline(always)]
-    pub fn from_lanes(f: impl Fn(usize) -> f64) -> Self {
-        let mut r = [0.0; W];
-        for (l, r) in r.iter_mut().enumerate() {
-            *r = f(l);
-        }
-        Lanes(r)
-    }
     // Plain loops over the lanes, not `array::from_fn`/`map`: in the large kernel function their
     // helpers were left out of line (calls, and `vzeroupper` around them in the AVX build).
     #[inline(always)]
@@ -396,16 +387,76 @@ impl<const W: usize> Lanes<W> {
     }
 }
 
-/// `[f(0), …, f(7)]`, written out (no `array::from_fn` helper calls).
-#[inline(always)]
-fn arr8<T>(mut f: impl FnMut(usize) -> T) -> [T; 8] {
-    [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)]
+/// `[e(0), …, e(7)]` for an expression `e` of `$a`, written out: macros, not closures, because
+/// in the large kernel function closures passed to small helpers were left out of line.
+macro_rules! arr8 {
+    ($a:ident => $e:expr) => {
+        [
+            {
+                let $a = 0;
+                $e
+            },
+            {
+                let $a = 1;
+                $e
+            },
+            {
+                let $a = 2;
+                $e
+            },
+            {
+                let $a = 3;
+                $e
+            },
+            {
+                let $a = 4;
+                $e
+            },
+            {
+                let $a = 5;
+                $e
+            },
+            {
+                let $a = 6;
+                $e
+            },
+            {
+                let $a = 7;
+                $e
+            },
+        ]
+    };
 }
 
-/// `[f(0), f(1), f(2)]`.
-#[inline(always)]
-fn arr3<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
-    [f(0), f(1), f(2)]
+/// `[e(0), e(1), e(2)]`.
+macro_rules! arr3 {
+    ($a:ident => $e:expr) => {
+        [
+            {
+                let $a = 0;
+                $e
+            },
+            {
+                let $a = 1;
+                $e
+            },
+            {
+                let $a = 2;
+                $e
+            },
+        ]
+    };
+}
+
+/// `Lanes<W>` with lane `$l` equal to `$e`.
+macro_rules! lanes {
+    ($w:ident, $l:ident => $e:expr) => {{
+        let mut r = [0.0; $w];
+        for $l in 0..$w {
+            r[$l] = $e;
+        }
+        Lanes::<$w>(r)
+    }};
 }
 
 macro_rules! lanes_op {
@@ -505,14 +556,14 @@ pub(crate) fn element_block<const W: usize, const STIFF: bool>(
     type V<const W: usize> = Lanes<W>;
     let zero = V::<W>::splat(0.0);
     // Coordinates relative to the centroid: translation-invariant round-off.
-    let rel: [L8<W>; 3] = arr3(|i| {
+    let rel: [L8<W>; 3] = arr3!(i => {
         let u = &b.x[i];
         let mut c = zero;
         for a in 0..8 {
             c += u[a];
         }
         c *= V::splat(0.125);
-        arr8(|a| u[a] - c)
+        arr8!(a => u[a] - c)
     });
     let [x, y, z] = &rel;
     let [vx, vy, vz] = &b.v;
@@ -520,9 +571,9 @@ pub(crate) fn element_block<const W: usize, const STIFF: bool>(
     // FB 1981 Eq. 79: B_a = ∂V/∂x_a; V = ⅓ Σ x_a·B_a.
     const TWELFTH: f64 = 1.0 / 12.0;
     let tw = V::splat(TWELFTH);
-    let bx: L8<W> = arr8(|a| vd_lanes(y, z, &NEIGH[a]) * tw);
-    let by: L8<W> = arr8(|a| vd_lanes(z, x, &NEIGH[a]) * tw);
-    let bz: L8<W> = arr8(|a| vd_lanes(x, y, &NEIGH[a]) * tw);
+    let bx: L8<W> = arr8!(a => vd_lanes(y, z, &NEIGH[a]) * tw);
+    let by: L8<W> = arr8!(a => vd_lanes(z, x, &NEIGH[a]) * tw);
+    let bz: L8<W> = arr8!(a => vd_lanes(x, y, &NEIGH[a]) * tw);
     let mut vol = zero;
     for a in 0..8 {
         vol += x[a] * bx[a] + y[a] * by[a] + z[a] * bz[a];
@@ -675,9 +726,9 @@ pub(crate) fn element_block<const W: usize, const STIFF: bool>(
             g[i] = gamma_spread(&fa[i]);
         }
     }
-    let f = arr3(|i| {
+    let f = arr3!(i => {
         let [ti0, ti1, ti2] = t[i];
-        arr8(|a| -(ti0 * bx[a] + ti1 * by[a] + ti2 * bz[a]) - g[i][a])
+        arr8!(a => -(ti0 * bx[a] + ti1 * by[a] + ti2 * bz[a]) - g[i][a])
     });
     (vol, f)
 }
@@ -747,23 +798,20 @@ fn run_block<const W: usize, const STIFF: bool>(
     let (pos, vel) = (inp.pos, inp.vel);
     let zero = Lanes::<W>::splat(0.0);
     let mut b = Block::<W> {
-        x: arr3(|i| arr8(|a| Lanes::<W>::from_lanes(|l| pos[conn[l][a] as usize][i]))),
-        v: arr3(|i| arr8(|a| Lanes::<W>::from_lanes(|l| vel[conn[l][a] as usize][i]))),
+        x: arr3!(i => arr8!(a => lanes!(W, l => pos[conn[l][a] as usize][i]))),
+        v: arr3!(i => arr8!(a => lanes!(W, l => vel[conn[l][a] as usize][i]))),
         stress: [zero; 6],
-        internal_energy_j: Lanes::<W>::from_lanes(|l| st[l].internal_energy_j),
-        hourglass_energy_j: Lanes::<W>::from_lanes(|l| st[l].hourglass_energy_j),
+        internal_energy_j: lanes!(W, l => st[l].internal_energy_j),
+        hourglass_energy_j: lanes!(W, l => st[l].hourglass_energy_j),
         hg: [zero; 12],
-        len: [
-            Lanes::<W>::from_lanes(|l| len[l][0]),
-            Lanes::<W>::from_lanes(|l| len[l][1]),
-        ],
+        len: [lanes!(W, l => len[l][0]), lanes!(W, l => len[l][1])],
     };
     for k in 0..6 {
-        b.stress[k] = Lanes::<W>::from_lanes(|l| st[l].stress[k]);
+        b.stress[k] = lanes!(W, l => st[l].stress[k]);
     }
     if STIFF {
         for k in 0..12 {
-            b.hg[k] = Lanes::<W>::from_lanes(|l| hg[l][k]);
+            b.hg[k] = lanes!(W, l => hg[l][k]);
         }
     }
     let (vol, f) = element_block::<W, STIFF>(&mut b, inp.params, inp.dt_prev);
