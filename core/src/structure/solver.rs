@@ -1265,36 +1265,37 @@ impl Structure {
         let force = NodeForces::new(&mut self.force);
         let (elems, hg) = (&mut self.elems, &mut self.hg);
         // One chunk: its elements part by part.
-        let run = |k: usize, st: &mut [ElementState], h: &mut [[f64; 12]]| {
-            let base = k * ch;
-            let end = base + st.len();
-            for (pi, r) in ranges {
-                let (a, b) = (r.start.max(base), r.end.min(end));
-                if a >= b {
-                    continue;
+        let run =
+            |k: usize, st: &mut [ElementState], h: &mut [[f64; 12]]| -> Result<(), (usize, f64)> {
+                let base = k * ch;
+                let end = base + st.len();
+                for (pi, r) in ranges {
+                    let (a, b) = (r.start.max(base), r.end.min(end));
+                    if a >= b {
+                        continue;
+                    }
+                    let inp = ElementInputs {
+                        conn,
+                        len,
+                        pos,
+                        vel,
+                        params: &parts[*pi].params,
+                        dt_prev,
+                    };
+                    // SAFETY: chunks run concurrently only within one colour, whose chunks share no
+                    // node (`ElementSchedule`), so no other thread touches these nodes' forces.
+                    unsafe {
+                        calc_element_range(
+                            &inp,
+                            a,
+                            &mut st[a - base..b - base],
+                            &mut h[a - base..b - base],
+                            &force,
+                        )
+                    }?;
                 }
-                let inp = ElementInputs {
-                    conn,
-                    len,
-                    pos,
-                    vel,
-                    params: &parts[*pi].params,
-                    dt_prev,
-                };
-                // SAFETY: chunks run concurrently only within one colour, whose chunks share no
-                // node (`ElementSchedule`), so no other thread touches these nodes' forces.
-                unsafe {
-                    calc_element_range(
-                        &inp,
-                        a,
-                        &mut st[a - base..b - base],
-                        &mut h[a - base..b - base],
-                        &force,
-                    )
-                }?;
-            }
-            Ok(())
-        };
+                Ok(())
+            };
         let res = match &self.pool {
             Some(pool) => pool.install(|| {
                 for c in 0..sched.colours {
