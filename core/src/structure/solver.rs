@@ -858,7 +858,7 @@ impl StructureBuilder {
             gaps.push(Gap::new(g, liner, piston));
         }
 
-        // Node → (element, local node) slots for the parallel force gather.
+        // Element ranges of the deformable parts (the fused kernel runs part by part).
         let mut deformable_ranges = Vec::new();
         for (pi, p) in parts.iter().enumerate() {
             if p.rigid.is_none() {
