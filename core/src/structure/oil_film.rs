@@ -240,3 +240,95 @@ impl SqueezeFilm {
         Table2::new(x, y, values)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn batch<'a>(
+        gap: &'a [f64],
+        rate: &'a [f64],
+        k: &'a [f64],
+        area: &'a [f64],
+        mass: &'a [f64],
+        dt: f64,
+    ) -> ContactBatch<'a> {
+        ContactBatch {
+            gap_m: gap,
+            gap_rate_m_s: rate,
+            penalty_pa_per_m: k,
+            time_s: 0.0,
+            area_m2: area,
+            mass_kg: mass,
+            time_step_s: dt,
+        }
+    }
+
+    /// The film law's limits: damping cap, pressure cap, zero while separating, penalty blend.
+    #[test]
+    fn damping_cap_pressure_cap_separation_and_penalty_blend() {
+        let c = 20e-6;
+        let law = OilFilmLaw::new(SqueezeFilm::new(0.04, 0.05, c).table().unwrap());
+        let (g, rate, a, dt) = (0.5 * c, -0.05, 1e-6, 1e-7);
+        let p0 = law.table.eval(g, 0.0);
+        let dynamic = law.table.eval(g, rate) - p0;
+        assert!(dynamic > 0.0, "a closing gap builds film pressure");
+        // Uncapped (no mass limit): the table value.
+        let mut p = [0.0];
+        law.pressure(
+            &batch(&[g], &[rate], &[0.0], &[a], &[f64::INFINITY], dt),
+            &mut p,
+        );
+        assert!(
+            (p[0] - (p0 + dynamic)).abs() <= 1e-12 * dynamic,
+            "{} vs {}",
+            p[0],
+            p0 + dynamic
+        );
+        // A node light enough that c_eff = Δp·A/|ġ| would exceed 0.5·m/Δt: the dynamic part is
+        // capped at 0.5·m·|ġ|/(Δt·A), here a quarter of the table's.
+        let m = 0.25 * dynamic * dt * a / (0.5 * rate.abs());
+        law.pressure(&batch(&[g], &[rate], &[0.0], &[a], &[m], dt), &mut p);
+        let capped = p0 + 0.25 * dynamic;
+        assert!(
+            (p[0] - capped).abs() <= 1e-9 * capped,
+            "{} vs {capped}",
+            p[0]
+        );
+        let c_eff = (p[0] - p0) * a / rate.abs();
+        assert!(
+            c_eff <= 0.5 * m / dt * (1.0 + 1e-9),
+            "effective damping {c_eff} above the cap"
+        );
+        // Separating: zero pressure.
+        law.pressure(&batch(&[g], &[-rate], &[0.0], &[a], &[m], dt), &mut p);
+        assert_eq!(p[0], 0.0);
+        // Pressure cap.
+        let low = OilFilmLaw {
+            max_pressure_pa: 0.1 * (p0 + dynamic),
+            ..law.clone()
+        };
+        low.pressure(
+            &batch(&[g], &[rate], &[0.0], &[a], &[f64::INFINITY], dt),
+            &mut p,
+        );
+        assert_eq!(p[0], 0.1 * (p0 + dynamic));
+        // Below the minimum gap the film is frozen and penalty contact adds to it.
+        let blend = OilFilmLaw {
+            min_gap_m: 0.2 * c,
+            ..law.clone()
+        };
+        let (g_in, k) = (0.1 * c, 1e15);
+        blend.pressure(
+            &batch(&[g_in], &[rate], &[k], &[a], &[f64::INFINITY], dt),
+            &mut p,
+        );
+        let frozen = blend.table.eval(0.2 * c, rate);
+        let expected = frozen + (0.2 * c - g_in) * k;
+        assert!(
+            (p[0] - expected).abs() <= 1e-12 * expected,
+            "{} vs {expected}",
+            p[0]
+        );
+    }
+}
