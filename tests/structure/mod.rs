@@ -12,6 +12,7 @@ mod energy;
 mod gap_fit;
 mod gmsh_import;
 mod lame;
+mod mass_scaling;
 mod model_file;
 mod oil_film;
 mod patch;
