@@ -9,6 +9,7 @@ mod cantilever;
 mod cavity;
 mod common;
 mod energy;
+mod friction;
 mod gap_fit;
 mod gmsh_import;
 mod lame;
