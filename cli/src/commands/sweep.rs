@@ -359,11 +359,7 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         model.set_parameter(s).map_err(model_report)?;
     }
     if let Some(t) = args.stop_time {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(miette!(
-                "--stop-time must be a non-negative number of seconds, got {t}"
-            ));
-        }
+        // `set_stop_time` refuses a negative or non-finite time with a clear message.
         model.set_stop_time(t).map_err(model_report)?;
     }
     if model.file.structure.is_some() {
