@@ -78,8 +78,13 @@ fn param_table(params: &[ParamSpec]) -> String {
         "\n| parameter | unit | default | range | description |\n|---|---|---|---|---|\n",
     );
     for p in params {
+        let drivable = if p.drivable {
+            " (drivable by a signal: `drive`)"
+        } else {
+            ""
+        };
         s += &format!(
-            "| `{}` | {} | {} | [{}, {}] | {} |\n",
+            "| `{}` | {} | {} | [{}, {}] | {}{drivable} |\n",
             p.name,
             p.unit,
             default_text(p.default),

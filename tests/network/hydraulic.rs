@@ -1004,3 +1004,133 @@ fn spool_valve_mid_stroke_flows_satisfy_both_laws_at_the_node_pressures() {
         "q_PA error {e1:.3e}, q_AT error {e2:.3e}"
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// A volume driven by a signal (`drive = { V = ... }`)
+// ---------------------------------------------------------------------------------------------
+
+/// A closed `hydraulic.volume` whose V a ramp drives down by 1 % in 1 ms: the pressure follows
+/// mass conservation with a constant bulk modulus, `p = p0 + β·ln(V0/V)` (≈ p0 + β·ΔV/V).
+///
+/// Tolerances, from the chamber law: the mean wave takes the exact increment `−β·ΔV/V` of each
+/// step (backward difference; its error against the logarithm, `β·(ΔV/V)²/2` per step, sums to
+/// `β·0.01·1e-5/2 ≈ 70 Pa`), and during the ramp p̄ holds an extra `α/(1−α)` share of the
+/// current step's increment (`1.4e9·1e-5·0.1/0.9 ≈ 1.6 kPa`, gone when V stops). So: within
+/// 2 kPa (1.4e-4 of the 14 MPa rise) during the ramp and 200 Pa after it.
+#[test]
+fn driven_volume_follows_the_logarithmic_law() {
+    let (v0, v1, p0, beta) = (1e-4, 0.99e-4, 1e5, 1.4e9);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 2e-3
+        [[component]]
+        name = "stroke"
+        type = "signal.ramp"
+        parameters = {{ y_start = {v0:e}, y_end = {v1:e}, t_start = 0.0, t_end = 1e-3 }}
+        [[component]]
+        name = "plug"
+        type = "hydraulic.flow_source"
+        parameters = {{ q = 0.0 }}
+        [[component]]
+        name = "vol"
+        type = "hydraulic.volume"
+        parameters = {{ beta = {beta:e}, p0 = {p0:e} }}
+        drive = {{ V = "stroke.out" }}
+        [network]
+        connections = [["plug.P1", "vol.P1"]]
+        [record]
+        variables = ["vol.p", "stroke.out"]
+    "#
+    ));
+    let (t, p, v) = (
+        rec.column(0),
+        rec.column_by_name("vol.p").unwrap(),
+        rec.column_by_name("stroke.out").unwrap(),
+    );
+    let (mut worst_ramp, mut worst_after) = (0.0_f64, 0.0_f64);
+    for i in 0..t.len() {
+        let exact = p0 + beta * (v0 / v[i]).ln();
+        let err = (p[i] - exact).abs();
+        if t[i] <= 1e-3 + 1e-9 {
+            worst_ramp = worst_ramp.max(err);
+        } else {
+            worst_after = worst_after.max(err);
+        }
+    }
+    let rise = beta * (v0 / v1).ln();
+    let linear = beta * (v0 - v1) / v1;
+    eprintln!(
+        "driven volume: rise {rise:.4e} Pa (β·ΔV/V = {linear:.4e}); worst error {worst_ramp:.3e} Pa \
+         during the ramp, {worst_after:.3e} Pa after"
+    );
+    assert!(worst_ramp < 2e3, "error during the ramp {worst_ramp} Pa");
+    assert!(worst_after < 200.0, "error after the ramp {worst_after} Pa");
+    let last = *p.last().unwrap();
+    assert!(
+        rel(last - p0, rise) < 2e-5,
+        "p = {last}, expected {}",
+        p0 + rise
+    );
+    // The small-change form holds to its own accuracy, ΔV/(2V) = 0.5 %.
+    assert!(rel(last - p0, linear) < 0.006);
+}
+
+/// Mass balance of a driven volume draining through a laminar orifice to a tank. The chamber
+/// law is the continuity equation `dp/dt = β·(Σq − dV/dt)/V` (volume flows, constant
+/// `β = ρ·dp/dρ`), so the oil that leaves is the displaced volume less what the pressure history
+/// holds compressed: `∫q_out dt = (V0 − V) − ∫V·dp/β` (1e-6 m³ displaced, the compression term
+/// 7e-11 m³ here). The chamber conserves its mean wave exactly; the recorded pressure differs
+/// from it by a share of one step's increment, so the balance closes to 1e-7 of the displaced
+/// volume (it closes to about 1e-8).
+#[test]
+fn driven_volume_mass_balance_through_an_orifice() {
+    let (v0, v1, p_tank, beta, dt) = (1e-4, 0.99e-4, 1e5, 1.4e9, 1e-6);
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = {dt:e}
+        stop_time_s = 0.05
+        [[component]]
+        name = "stroke"
+        type = "signal.ramp"
+        parameters = {{ y_start = {v0:e}, y_end = {v1:e}, t_start = 1e-3, t_end = 2e-3 }}
+        [[component]]
+        name = "vol"
+        type = "hydraulic.volume"
+        parameters = {{ beta = {beta:e}, p0 = {p_tank:e} }}
+        drive = {{ V = "stroke.out" }}
+        [[component]]
+        name = "orifice"
+        type = "hydraulic.laminar_orifice"
+        parameters = {{ Kc = 1e-8 }}
+        [[component]]
+        name = "tank"
+        type = "hydraulic.pressure_source"
+        parameters = {{ p = {p_tank:e} }}
+        [network]
+        connections = [["vol.P1", "orifice.P1"], ["orifice.P2", "tank.P1"]]
+        [record]
+        variables = ["vol.p", "orifice.q", "stroke.out"]
+    "#
+    ));
+    let q = rec.column_by_name("orifice.q").unwrap();
+    let p = rec.column_by_name("vol.p").unwrap();
+    let v = rec.column_by_name("stroke.out").unwrap();
+    let out: f64 = q.iter().map(|q| q * dt).sum();
+    let compressed: f64 = (1..p.len()).map(|i| v[i] * (p[i] - p[i - 1]) / beta).sum();
+    let v_end = *v.last().unwrap();
+    let expected = (v0 - v_end) - compressed;
+    let p_max = p.iter().cloned().fold(f64::MIN, f64::max);
+    eprintln!(
+        "driven volume mass balance: out {out:.9e} m³, expected {expected:.9e} m³ \
+         (compressed {compressed:.3e} m³, p max {p_max:.3e} Pa, end {:.6e} Pa)",
+        p.last().unwrap()
+    );
+    // The ramp pushes the pressure up by about q/Kc = 1e5 Pa, and it has settled.
+    assert!(p_max > p_tank + 5e4, "p max = {p_max}");
+    assert!((p.last().unwrap() - p_tank).abs() < 100.0);
+    assert_eq!(v_end, v1);
+    assert!(rel(out, expected) < 1e-7, "out {out}, expected {expected}");
+}

@@ -180,3 +180,96 @@ fn unknown_record_variable_lists_the_recordable_ones() {
     assert!(e.message.contains("cannot record `o.flow`"), "{e}");
     assert!(e.help.as_deref().unwrap_or("").contains("o.q"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Signal-driven parameters (`drive = { param = "comp.out" }`)
+// ---------------------------------------------------------------------------------------------
+
+/// A ramp `r`, a flow source `plug` and a volume `v` with the `[[component]]` lines `volume`.
+fn driven_model(volume: &str) -> String {
+    model(&format!(
+        "[[component]]\nname = \"r\"\ntype = \"signal.ramp\"\n\
+         parameters = {{ y_start = 1e-4, y_end = 2e-4 }}\n\
+         [[component]]\nname = \"g\"\ntype = \"signal.gain\"\n\
+         [[component]]\nname = \"plug\"\ntype = \"hydraulic.flow_source\"\n\
+         parameters = {{ q = 0.0 }}\n\
+         [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\n{volume}\n\
+         [network]\nconnections = [[\"plug.P1\", \"v.P1\"], [\"r.out\", \"g.in\"]]\n"
+    ))
+}
+
+#[test]
+fn driving_a_parameter_that_is_not_drivable_is_refused() {
+    let src = driven_model("drive = { beta = \"r.out\" }");
+    let e = build_error(&src);
+    assert!(e.message.contains("`beta` of `v`"), "{e}");
+    assert!(e.message.contains("cannot be driven"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("V"), "{e}");
+    let (l, c) = position_of(&src, "beta = \"r.out\"");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+#[test]
+fn driving_an_unknown_parameter_is_refused() {
+    let src = driven_model("drive = { W = \"r.out\" }");
+    let e = build_error(&src);
+    assert!(e.message.contains("has no parameter `W`"), "{e}");
+    let (l, c) = position_of(&src, "W = \"r.out\"");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+#[test]
+fn driving_by_an_unknown_signal_is_refused() {
+    for (signal, message) in [
+        ("nope.out", "no component named `nope`"),
+        ("r.output", "has no port `output`"),
+        ("g.in", "is not a signal output"),
+        ("plug.P1", "is not a signal output"),
+        ("rout", "is not a signal output reference"),
+    ] {
+        let src = driven_model(&format!("drive = {{ V = \"{signal}\" }}"));
+        let e = build_error(&src);
+        assert!(e.message.contains(message), "{signal}: {e}");
+        let (l, c) = position_of(&src, &format!("\"{signal}\" }}"));
+        assert_eq!((e.line, e.column), (Some(l), Some(c)), "{signal}: {e}");
+    }
+}
+
+#[test]
+fn a_parameter_both_given_and_driven_is_refused() {
+    let src = driven_model("parameters = { V = 1e-4 }\ndrive = { V = \"r.out\" }");
+    let e = build_error(&src);
+    assert!(
+        e.message
+            .contains("both given a value and driven by `r.out`"),
+        "{e}"
+    );
+    let (l, c) = position_of(&src, "1e-4 }\ndrive");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+}
+
+/// A driving signal outside the parameter's range stops the run with the component's name.
+#[test]
+fn a_driving_signal_outside_the_range_stops_the_run() {
+    let src = model(
+        "[[component]]\nname = \"r\"\ntype = \"signal.ramp\"\n\
+         parameters = { y_start = 1e-4, y_end = -1e-4, t_start = 0.0, t_end = 1e-3 }\n\
+         [[component]]\nname = \"plug\"\ntype = \"hydraulic.flow_source\"\n\
+         parameters = { q = 0.0 }\n\
+         [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\ndrive = { V = \"r.out\" }\n\
+         [network]\nconnections = [[\"plug.P1\", \"v.P1\"]]\n",
+    );
+    let mut built = percussim_tests::build(&src);
+    let e = built
+        .simulation
+        .run_until(built.stop_time_s, &mut |_| {})
+        .expect_err("V < 0 must stop the run");
+    let text = e.to_string();
+    assert!(
+        text.contains("`v`") && text.contains("driven parameter `V`") && text.contains("range"),
+        "{text}"
+    );
+    // It stops at the first step the ramp crosses the lower bound 1e-15 m³ (t = 0.5 ms).
+    let t = built.simulation.time;
+    assert!((t - 0.5e-3).abs() < 2e-6, "stopped at t = {t}");
+}

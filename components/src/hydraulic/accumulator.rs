@@ -17,7 +17,8 @@
 //! integrates the net inflow exactly, `W ← W + Δt·Σqᵢ`, and takes its pressure from the state
 //! equation, `p = W⁻¹(W)` (safeguarded Newton), so the pressure never drifts from the gas law and
 //! the stored energy is a function of the state. Towards the Q-type side it behaves as the
-//! multiport volume of DOMAIN.md §2 with the local compliance: `Zc = N·Δt/(2·C(p))`, and each
+//! multiport volume ([`Chamber`], its state-equation formulation; book: theory/tlm.md) with the
+//! local compliance: `Zc = N·Δt/(2·C(p))`, and each
 //! port's wave `cᵢ = p + dᵢ`, where the port deviations `dᵢ` follow the volume's update
 //! `cᵢ ← 2p̄ − cᵢ − 2Zc·qᵢ` minus its mean (α-filtered: α damps only the ringing between ports,
 //! never the pressure). For constant compliance and α = 0 this is exactly `hydraulic.volume`
@@ -26,6 +27,7 @@
 //! pressure stays at 0 (cavitation) until the deficit is refilled.
 
 use percussim_core::network::*;
+use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
@@ -95,7 +97,6 @@ inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let ports = setup.hydraulic_multi("P1")?;
-    let n_ports = ports.len();
     let gas = Gas {
         p0: setup.real("p0")?,
         v0: setup.real("V0")?,
@@ -110,13 +111,10 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         ..gas
     };
     Ok(Box::new(Accumulator {
-        ports,
+        chamber: Chamber::new(ports, setup.real("alpha")?),
         gas,
-        alpha: setup.real("alpha")?,
         dt: setup.dt,
         w: 0.0,
-        p: gas.p_start,
-        dev: vec![0.0; n_ports],
     }))
 }
 
@@ -198,80 +196,49 @@ impl Gas {
 }
 
 struct Accumulator {
-    ports: Vec<HydraulicPort>,
+    /// The chamber law (state-equation formulation): its pressure is the state's.
+    chamber: Chamber,
     gas: Gas,
-    alpha: f64,
     dt: f64,
     /// Oil volume taken in since the start [m³].
     w: f64,
-    /// Pressure of the state [Pa].
-    p: f64,
-    /// Port wave deviations from the mean (multiport ringing).
-    dev: Vec<f64>,
 }
 
 impl Accumulator {
     fn zc(&self, p: f64) -> f64 {
-        self.ports.len() as f64 * self.dt / (2.0 * self.gas.stored(p).1)
+        let n = self.chamber.ports().len() as f64;
+        Chamber::impedance_of_compliance(n, self.dt, self.gas.stored(p).1)
     }
 }
 
 impl Component for Accumulator {
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.w = 0.0;
-        self.p = self.gas.p_start;
-        let zc = self.zc(self.p);
-        for &port in &self.ports {
-            let n = &mut ctx.nodes[port];
-            n.c = self.p;
-            n.zc = zc;
-            n.p = self.p;
-            n.q = 0.0;
-        }
-        self.dev.iter_mut().for_each(|d| *d = 0.0);
+        let p = self.gas.p_start;
+        let zc = self.zc(p);
+        self.chamber.set_impedance(zc);
+        self.chamber.initialize(ctx.nodes, p);
         Ok(())
     }
 
     fn step(&mut self, ctx: &mut StepContext<'_>) {
-        let nodes = &mut *ctx.nodes;
-        let n_ports = self.ports.len() as f64;
         // Multiport volume update with the impedance the Q side used, for the deviations only.
-        let (mut q_sum, mut sum) = (0.0, 0.0);
-        for &port in &self.ports {
-            let n = &nodes[port];
-            q_sum += n.q;
-            sum += n.c + 2.0 * n.zc * n.q;
-        }
-        let p_bar = sum / n_ports;
-        if self.ports.len() > 1 {
-            let mut mean = 0.0;
-            for (k, &port) in self.ports.iter().enumerate() {
-                let n = &nodes[port];
-                let c_lin = 2.0 * p_bar - n.c - 2.0 * n.zc * n.q;
-                self.dev[k] = self.alpha * (n.c - self.p) + (1.0 - self.alpha) * c_lin;
-                mean += self.dev[k];
-            }
-            mean /= n_ports;
-            self.dev.iter_mut().for_each(|d| *d -= mean);
-        }
+        let q_sum = self.chamber.state_deviations(ctx.nodes);
         // Exact volume integration and the state equation.
         self.w += self.dt * q_sum;
-        self.p = self.gas.pressure(self.w, self.p);
-        let zc = self.zc(self.p);
-        for (k, &port) in self.ports.iter().enumerate() {
-            let n = &mut nodes[port];
-            n.c = self.p + self.dev[k];
-            n.zc = zc;
-        }
+        let p = self.gas.pressure(self.w, self.chamber.pressure());
+        let zc = self.zc(p);
+        self.chamber.set_state(ctx.nodes, p, zc);
     }
 
     fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+        let p = self.chamber.pressure();
         match index {
-            0 => self.p,
-            1 => self.gas.vg(self.p),
-            2 => self.ports.iter().map(|&p| nodes[p].q).sum(),
+            0 => p,
+            1 => self.gas.vg(p),
+            2 => self.chamber.ports().iter().map(|&p| nodes[p].q).sum(),
             3 => self.w,
-            _ => self.gas.energy(self.p),
+            _ => self.gas.energy(p),
         }
     }
 }

@@ -8,7 +8,7 @@
 //! V2 = V02 + A2·x                 chamber 2 (P2), expanded by positive v
 //! ```
 //!
-//! Each chamber is a multiport TLM volume (DOMAIN.md §2; as Hopsan HydraulicCylinderC) with
+//! Each chamber is a [`Chamber`] (book: theory/tlm.md; as Hopsan HydraulicCylinderC) with
 //! one internal port for the displacement flow: `qi1 = A1·v`, `qi2 = −A2·v` (flow into the
 //! chamber), `Zc_k = (N_k + 1)·β·Δt/(2·V_k·(1 − α))` for `N_k` external ports, mean
 //! `p̄ = Σ(cᵢ + 2Zc·qᵢ)/(N + 1)` over all its ports, `cᵢ ← α·cᵢ + (1−α)·(2p̄ − cᵢ − 2Zc·qᵢ)`.
@@ -16,17 +16,21 @@
 //! `c3 = A1·ci1 − A2·ci2`, `Zc3 = A1²·Zc1 + A2²·Zc2` (DOMAIN.md §2), so the force on the mass
 //! `F = A1·p1 − A2·p2` is compressive positive (chamber 1 pushes against positive v).
 //!
-//! Volume floor (Hopsan): `V_k ≥ Vmin_k = β·Δt²·A_k²/(0.1·me)`, `me` the equivalent mass the
+//! Volume floor (Hopsan, [`Chamber::mechanical_volume_floor`]):
+//! `V_k ≥ Vmin_k = β·Δt²·A_k²/(0.1·me)`, `me` the equivalent mass the
 //! mass writes into the mechanical node (parameter `m_e` when it writes none), so the oil
 //! stiffness `A²β/V` keeps `Zc3·Δt/me ≤ 0.1`, inside the explicit limit. Cavitation (Hopsan):
 //! when an external port of a chamber is at 0 Pa, that chamber acts on the mechanics with
-//! `max(ci, 0)` and `Zc = 0`. Unconnected P1/P2 leave a closed chamber.
+//! `max(ci, 0)` and `Zc = 0` ([`Chamber::internal_port`]). Unconnected P1/P2 leave a closed
+//! chamber.
+//!
+//! The dead volumes `V01`, `V02` are drivable (`drive = { V01 = "comp.out" }`); a driven dead
+//! volume enters `V_k` every step (its own rate of change is not a displacement flow: the
+//! piston's is `A·v`).
 
 use percussim_core::network::*;
+use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
-
-/// Hopsan's safety factor of the volume floor.
-const W_FAK: f64 = 0.1;
 
 const fn chamber_port(name: &'static str, description: &'static str) -> PortSpec {
     PortSpec {
@@ -73,7 +77,8 @@ pub static INFO: ComponentInfo = ComponentInfo {
             0.0,
             1e3,
             "dead volume of chamber 1 (at x = stroke)",
-        ),
+        )
+        .drivable(),
         ParamSpec::real(
             "V02",
             "m^3",
@@ -81,7 +86,8 @@ pub static INFO: ComponentInfo = ComponentInfo {
             0.0,
             1e3,
             "dead volume of chamber 2 (at x = 0)",
-        ),
+        )
+        .drivable(),
         ParamSpec::real(
             "stroke",
             "m",
@@ -121,17 +127,13 @@ pub static INFO: ComponentInfo = ComponentInfo {
 inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
-    let chamber = |port: &str, a: &str, v0: &str, p0: &str| -> Result<Chamber, String> {
-        let ports = setup.hydraulic_multi(port)?;
-        Ok(Chamber {
-            ports,
+    let alpha = setup.real("alpha")?;
+    let chamber = |port: &str, a: &str, v0: &str, p0: &str| -> Result<Side, String> {
+        Ok(Side {
+            chamber: Chamber::with_internal_port(setup.hydraulic_multi(port)?, alpha),
             area: setup.real(a)?,
-            v_dead: setup.real(v0)?,
+            v_dead: setup.driven(v0)?,
             p_start: setup.real(p0)?,
-            ci: 0.0,
-            zc: 0.0,
-            p: 0.0,
-            v: 0.0,
         })
     };
     Ok(Box::new(Piston {
@@ -142,81 +144,44 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         mech: setup.mechanical("mech")?,
         stroke: setup.real("stroke")?,
         beta: setup.real("beta")?,
-        alpha: setup.real("alpha")?,
         me_default: setup.real("m_e")?,
         dt: setup.dt,
         x: 0.0,
     }))
 }
 
-struct Chamber {
-    ports: Vec<HydraulicPort>,
+/// One chamber of the piston: the chamber law and its geometry.
+struct Side {
+    chamber: Chamber,
     area: f64,
-    v_dead: f64,
+    v_dead: DrivenParam,
     p_start: f64,
-    /// Wave of the internal (displacement) port.
-    ci: f64,
-    zc: f64,
-    /// Mean pressure p̄.
-    p: f64,
-    /// Volume used this step.
-    v: f64,
 }
 
-impl Chamber {
-    /// Volume after the floor, and its impedance.
+impl Side {
+    /// Sets the volume of the step after the floor (and with it the impedance).
     #[inline]
-    fn volume(&mut self, raw: f64, beta: f64, dt: f64, alpha: f64, me: f64) -> f64 {
-        let v_min = beta * dt * dt * self.area * self.area / (W_FAK * me);
-        self.v = raw.max(v_min).max(1e-300);
-        self.zc = (self.ports.len() as f64 + 1.0) * beta * dt / (2.0 * self.v * (1.0 - alpha));
-        self.zc
-    }
-
-    /// One multiport-volume step with internal flow `qi`; returns the wave and impedance the
-    /// mechanics sees (cavitation rule applied).
-    #[inline]
-    fn step(&mut self, nodes: &mut Nodes, qi: f64, alpha: f64) -> (f64, f64) {
-        let zc = self.zc;
-        let mut sum = self.ci + 2.0 * zc * qi;
-        let mut cavitating = false;
-        for &port in &self.ports {
-            let n = &nodes[port];
-            sum += n.c + 2.0 * zc * n.q;
-            cavitating |= n.p <= 0.0;
-        }
-        let p_bar = sum / (self.ports.len() as f64 + 1.0);
-        self.p = p_bar;
-        self.ci = alpha * self.ci + (1.0 - alpha) * (2.0 * p_bar - self.ci - 2.0 * zc * qi);
-        for &port in &self.ports {
-            let n = &mut nodes[port];
-            n.c = alpha * n.c + (1.0 - alpha) * (2.0 * p_bar - n.c - 2.0 * zc * n.q);
-            n.zc = zc;
-        }
-        if cavitating {
-            (self.ci.max(0.0), 0.0)
-        } else {
-            (self.ci, zc)
-        }
+    fn set_volume(&mut self, raw: f64, beta: f64, dt: f64, me: f64) {
+        let v_min = Chamber::mechanical_volume_floor(beta, dt, self.area, me);
+        self.chamber.set_volume(raw.max(v_min), beta, dt);
     }
 }
 
 struct Piston {
-    ch: [Chamber; 2],
+    ch: [Side; 2],
     mech: MechanicalPort,
     stroke: f64,
     beta: f64,
-    alpha: f64,
     me_default: f64,
     dt: f64,
     x: f64,
 }
 
 impl Piston {
-    fn raw_volumes(&self, x: f64) -> [f64; 2] {
+    fn raw_volumes(&self, x: f64, v_dead: [f64; 2]) -> [f64; 2] {
         [
-            self.ch[0].v_dead + self.ch[0].area * (self.stroke - x),
-            self.ch[1].v_dead + self.ch[1].area * x,
+            v_dead[0] + self.ch[0].area * (self.stroke - x),
+            v_dead[1] + self.ch[1].area * x,
         ]
     }
     fn equivalent_mass(&self, nodes: &NodesRef) -> f64 {
@@ -234,40 +199,38 @@ impl Component for Piston {
         let nodes = &mut *ctx.nodes;
         self.x = nodes[self.mech].x;
         let me = self.equivalent_mass(&nodes.as_ref());
-        let raw = self.raw_volumes(self.x);
-        let (beta, dt, alpha) = (self.beta, self.dt, self.alpha);
-        for (k, ch) in self.ch.iter_mut().enumerate() {
-            ch.volume(raw[k], beta, dt, alpha, me);
-            ch.ci = ch.p_start;
-            ch.p = ch.p_start;
-            for &port in &ch.ports {
-                let n = &mut nodes[port];
-                n.c = ch.p_start;
-                n.zc = ch.zc;
-                n.p = ch.p_start;
-                n.q = 0.0;
-            }
+        let v_dead = [
+            self.ch[0].v_dead.initial(&nodes.as_ref())?,
+            self.ch[1].v_dead.initial(&nodes.as_ref())?,
+        ];
+        let raw = self.raw_volumes(self.x, v_dead);
+        let (beta, dt) = (self.beta, self.dt);
+        for (k, side) in self.ch.iter_mut().enumerate() {
+            side.set_volume(raw[k], beta, dt, me);
+            side.chamber.initialize(nodes, side.p_start);
         }
         let [c1, c2] = &self.ch;
         let m = &mut nodes[self.mech];
-        m.c = c1.area * c1.ci - c2.area * c2.ci;
-        m.zc = c1.area * c1.area * c1.zc + c2.area * c2.area * c2.zc;
+        m.c = c1.area * c1.chamber.internal_wave() - c2.area * c2.chamber.internal_wave();
+        m.zc = c1.area * c1.area * c1.chamber.zc() + c2.area * c2.area * c2.chamber.zc();
         Ok(())
     }
 
     fn step(&mut self, ctx: &mut StepContext<'_>) {
+        let v_dead = [self.ch[0].v_dead.get(ctx), self.ch[1].v_dead.get(ctx)];
         let nodes = &mut *ctx.nodes;
         let (x, v) = (nodes[self.mech].x, nodes[self.mech].v);
         self.x = x;
         let me = self.equivalent_mass(&nodes.as_ref());
-        let raw = self.raw_volumes(x);
-        let (beta, dt, alpha) = (self.beta, self.dt, self.alpha);
+        let raw = self.raw_volumes(x, v_dead);
+        let (beta, dt) = (self.beta, self.dt);
         // Displacement flows into the chambers: positive v compresses chamber 1.
         let qi = [self.ch[0].area * v, -self.ch[1].area * v];
         let mut waves = [(0.0, 0.0); 2];
-        for (k, ch) in self.ch.iter_mut().enumerate() {
-            ch.volume(raw[k], beta, dt, alpha, me);
-            waves[k] = ch.step(nodes, qi[k], alpha);
+        for (k, side) in self.ch.iter_mut().enumerate() {
+            side.set_volume(raw[k], beta, dt, me);
+            side.chamber.step_with_flow(nodes, qi[k]);
+            waves[k] = side.chamber.internal_port(nodes);
         }
         let (a1, a2) = (self.ch[0].area, self.ch[1].area);
         let m = &mut nodes[self.mech];
@@ -277,14 +240,16 @@ impl Component for Piston {
 
     fn variable(&self, index: usize, _nodes: &NodesRef) -> f64 {
         let [c1, c2] = &self.ch;
+        let (p1, p2) = (c1.chamber.pressure(), c2.chamber.pressure());
+        let (v1, v2) = (c1.chamber.volume(), c2.chamber.volume());
         match index {
-            0 => c1.p,
-            1 => c2.p,
-            2 => c1.v,
-            3 => c2.v,
+            0 => p1,
+            1 => p2,
+            2 => v1,
+            3 => v2,
             4 => self.x,
-            5 => c1.area * c1.p - c2.area * c2.p,
-            _ => (c1.p * c1.p * c1.v + c2.p * c2.p * c2.v) / (2.0 * self.beta),
+            5 => c1.area * p1 - c2.area * p2,
+            _ => (p1 * p1 * v1 + p2 * p2 * v2) / (2.0 * self.beta),
         }
     }
 }

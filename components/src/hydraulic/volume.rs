@@ -1,10 +1,15 @@
 //! `hydraulic.volume` (C): a fluid volume with any number of ports.
 //!
-//! A volume is a one-step TLM line (DOMAIN.md §2; Hopsan HydraulicVolumeMultiPort):
-//! `Zc = N·β·Δt/(2·V·(1−α))`, `p̄ = Σ(cᵢ + 2·Zc·qᵢ)/N`,
+//! A volume is a one-step TLM line, the [`Chamber`] law (book: theory/tlm.md; Hopsan
+//! HydraulicVolumeMultiPort): `Zc = N·β·Δt/(2·V·(1−α))`, `p̄ = Σ(cᵢ + 2·Zc·qᵢ)/N`,
 //! `cᵢ ← α·cᵢ + (1−α)·(2·p̄ − cᵢ − 2·Zc·qᵢ)`. α is numerical damping only.
+//!
+//! `V` is drivable (`drive = { V = "comp.out" }`): the volume then changes every step and the
+//! chamber gets an internal port carrying the displacement flow `qᵢ = −(V(t) − V(t−Δt))/Δt`
+//! (so `N` counts it), which makes `dp/dt = β·(Σqᵢ − dV/dt)/V`.
 
 use percussim_core::network::*;
+use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
@@ -19,7 +24,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
         "ports (multiport: connect any number)",
     )],
     params: &[
-        ParamSpec::real("V", "m^3", 1e-3, 1e-15, 1e3, "volume"),
+        ParamSpec::real("V", "m^3", 1e-3, 1e-15, 1e3, "volume").drivable(),
         ParamSpec::real("beta", "Pa", 1.4e9, 1e3, 1e12, "effective bulk modulus"),
         ParamSpec::real("alpha", "-", 0.1, 0.0, 0.99, "numerical damping factor"),
         ParamSpec::real("p0", "Pa", 1e5, 0.0, 1e10, "start pressure"),
@@ -34,69 +39,80 @@ inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let ports = setup.hydraulic_multi("P1")?;
-    let (v, beta, alpha) = (setup.real("V")?, setup.real("beta")?, setup.real("alpha")?);
-    let n = ports.len() as f64;
-    Ok(Box::new(Volume {
-        zc: n * beta * setup.dt / (2.0 * v * (1.0 - alpha)),
-        ports,
-        alpha,
-        p0: setup.real("p0")?,
-        p_mean: setup.real("p0")?,
-    }))
+    let v = setup.driven("V")?;
+    let (beta, alpha) = (setup.real("beta")?, setup.real("alpha")?);
+    let p0 = setup.real("p0")?;
+    if v.is_driven() {
+        return Ok(Box::new(DrivenVolume {
+            chamber: Chamber::with_internal_port(ports, alpha),
+            v,
+            v_last: 0.0,
+            beta,
+            dt: setup.dt,
+            p0,
+        }));
+    }
+    let mut chamber = Chamber::new(ports, alpha);
+    chamber.set_volume(v.model_value(), beta, setup.dt);
+    Ok(Box::new(Volume { chamber, p0 }))
 }
 
+/// A volume of constant size.
 struct Volume {
-    ports: Vec<HydraulicPort>,
-    zc: f64,
-    alpha: f64,
+    chamber: Chamber,
     p0: f64,
-    p_mean: f64,
 }
 
 impl Component for Volume {
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        for &port in &self.ports {
-            let n = &mut ctx.nodes[port];
-            n.c = self.p0;
-            n.zc = self.zc;
-            n.p = self.p0;
-            n.q = 0.0;
-        }
-        self.p_mean = self.p0;
+        self.chamber.initialize(ctx.nodes, self.p0);
         Ok(())
     }
 
     fn step(&mut self, ctx: &mut StepContext<'_>) {
-        let nodes = &mut *ctx.nodes;
-        let zc2 = 2.0 * self.zc;
-        if let [port] = self.ports[..] {
-            // One port: p̄ = c + 2Zc·q, c ← αc + (1−α)(2p̄ − c − 2Zc·q) = αc + (1−α)(c + 2Zc·q).
-            let n = &mut nodes[port];
-            let p = n.c + zc2 * n.q;
-            self.p_mean = p;
-            n.c = self.alpha * n.c + (1.0 - self.alpha) * p;
-            n.zc = self.zc;
-            return;
-        }
-        let mut sum = 0.0;
-        for &port in &self.ports {
-            let n = &nodes[port];
-            sum += n.c + zc2 * n.q;
-        }
-        let p_mean = sum / self.ports.len() as f64;
-        self.p_mean = p_mean;
-        for &port in &self.ports {
-            let n = &mut nodes[port];
-            let c_new = 2.0 * p_mean - n.c - zc2 * n.q;
-            n.c = self.alpha * n.c + (1.0 - self.alpha) * c_new;
-            n.zc = self.zc;
-        }
+        self.chamber.step(ctx.nodes);
     }
 
     fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
-            0 => self.p_mean,
-            _ => self.ports.iter().map(|&p| nodes[p].q).sum(),
+            0 => self.chamber.pressure(),
+            _ => self.chamber.ports().iter().map(|&p| nodes[p].q).sum(),
+        }
+    }
+}
+
+/// A volume whose size a signal drives.
+struct DrivenVolume {
+    chamber: Chamber,
+    v: DrivenParam,
+    /// Volume of the previous step [m³].
+    v_last: f64,
+    beta: f64,
+    dt: f64,
+    p0: f64,
+}
+
+impl Component for DrivenVolume {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        let v = self.v.initial(&ctx.nodes.as_ref())?;
+        self.v_last = v;
+        self.chamber.set_volume(v, self.beta, self.dt);
+        self.chamber.initialize(ctx.nodes, self.p0);
+        Ok(())
+    }
+
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        let v = self.v.get(ctx);
+        let qi = Chamber::displacement_flow(self.v_last, v, self.dt);
+        self.v_last = v;
+        self.chamber.set_volume(v, self.beta, self.dt);
+        self.chamber.step_with_flow(ctx.nodes, qi);
+    }
+
+    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+        match index {
+            0 => self.chamber.pressure(),
+            _ => self.chamber.ports().iter().map(|&p| nodes[p].q).sum(),
         }
     }
 }

@@ -12,6 +12,11 @@
 //! type = "hydraulic.pressure_source"
 //! parameters = { p = 150e5 }
 //!
+//! [[component]]
+//! name = "cavity"
+//! type = "hydraulic.volume"
+//! drive = { V = "stroke.out" }    # a drivable parameter follows a signal output
+//!
 //! [network]
 //! connections = [["supply.P1", "orifice.P1"]]
 //!
@@ -34,7 +39,8 @@ use crate::analysis::hammer::HammerProbes;
 use crate::analysis::{EnergyAuditObserver, HammerAnalysisSpec, HammerObserver};
 use crate::network::recorder::resolve_probe;
 use crate::network::{
-    assemble, ConnectionSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder, Simulation,
+    assemble, ConnectionSpec, DriveSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder,
+    Simulation,
 };
 use crate::registry::Registry;
 use crate::structure::{Structure, StructureSection};
@@ -74,6 +80,10 @@ pub struct ComponentEntry {
     /// Parameters, by name.
     #[serde(default)]
     pub parameters: BTreeMap<Spanned<String>, Spanned<ParamToml>>,
+    /// Parameters driven by signals: `parameter = "component.signal_output"` (only the
+    /// parameters its type declares drivable).
+    #[serde(default)]
+    pub drive: BTreeMap<Spanned<String>, Spanned<String>>,
 }
 
 /// `[network]`: the connections.
@@ -352,6 +362,20 @@ impl Model {
                         b: b.get_ref().clone(),
                         b_span: span(b.span()),
                     }
+                })
+                .collect(),
+            drives: self
+                .file
+                .component
+                .iter()
+                .flat_map(|c| {
+                    c.drive.iter().map(move |(k, v)| DriveSpec {
+                        component: c.name.get_ref().clone(),
+                        param: k.get_ref().clone(),
+                        param_span: span(k.span()),
+                        signal: v.get_ref().clone(),
+                        signal_span: span(v.span()),
+                    })
                 })
                 .collect(),
         }

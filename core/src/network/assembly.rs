@@ -10,7 +10,7 @@ use std::ops::Range;
 
 use super::component::{Component, ComponentSetup, ParamValue, PortNodes};
 use super::metadata::{ComponentInfo, ComponentKind, Domain, ParamDefault, PortRole};
-use super::nodes::NodeStore;
+use super::nodes::{NodeStore, SignalPort};
 use crate::registry::Registry;
 
 /// A byte range in the model source, for error messages.
@@ -44,6 +44,21 @@ pub struct ConnectionSpec {
     pub b_span: Span,
 }
 
+/// One parameter driven by a signal: `drive = { param = "comp.out" }` of a `[[component]]`.
+#[derive(Clone, Debug)]
+pub struct DriveSpec {
+    /// Instance whose parameter is driven.
+    pub component: String,
+    /// The parameter (declared [`crate::network::ParamSpec::drivable`] by its type).
+    pub param: String,
+    /// Where the parameter is written.
+    pub param_span: Span,
+    /// The driving signal output, `comp.port`.
+    pub signal: String,
+    /// Where the signal is written.
+    pub signal_span: Span,
+}
+
 /// What to assemble.
 #[derive(Clone, Debug, Default)]
 pub struct NetworkSpec {
@@ -53,6 +68,8 @@ pub struct NetworkSpec {
     pub instances: Vec<InstanceSpec>,
     /// Connections.
     pub connections: Vec<ConnectionSpec>,
+    /// Parameters driven by signals.
+    pub drives: Vec<DriveSpec>,
 }
 
 /// An assembly error with the place in the model it refers to.
@@ -615,6 +632,9 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         port_nodes.push(list);
     }
 
+    // 4b. Parameters driven by signal outputs.
+    let drives = resolve_drives(spec, &by_name, &infos, &port_nodes)?;
+
     // 5. Create the components.
     let mut net = Network {
         nodes,
@@ -633,6 +653,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             params: &params[i],
             ports: &port_nodes[i],
             dt: spec.dt,
+            drives: &drives[i],
         };
         let comp = factories[i].create(&setup).map_err(|e| {
             AssemblyError::new(
@@ -663,7 +684,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     }
 
     // 6. Topological order of the signal blocks.
-    sort_signal_blocks(&mut net, &s_of_instance)?;
+    sort_signal_blocks(&mut net, &s_of_instance, &drives)?;
 
     // 7. Consecutive instances of one plugin type step in one plugin call (same order).
     let lists = [&mut net.s, &mut net.c, &mut net.q];
@@ -673,7 +694,130 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     Ok(net)
 }
 
-fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), AssemblyError> {
+/// The signal node driving each parameter of each instance (an empty list for an instance with
+/// no driven parameter), after checking every drive.
+fn resolve_drives(
+    spec: &NetworkSpec,
+    by_name: &HashMap<&str, usize>,
+    infos: &[&'static ComponentInfo],
+    port_nodes: &[Vec<PortNodes>],
+) -> Result<Vec<Vec<Option<SignalPort>>>, AssemblyError> {
+    let mut drives: Vec<Vec<Option<SignalPort>>> = vec![Vec::new(); infos.len()];
+    for d in &spec.drives {
+        let Some(&inst) = by_name.get(d.component.as_str()) else {
+            return Err(AssemblyError::new(
+                format!("no component named `{}` to drive", d.component),
+                &d.param_span,
+            ));
+        };
+        let info = infos[inst];
+        let name = &spec.instances[inst].name;
+        let drivable = info.drivable_param_names();
+        let drivable_help = || {
+            if drivable.is_empty() {
+                format!("{} has no drivable parameters", info.type_name)
+            } else {
+                format!("drivable parameters of {}: {drivable}", info.type_name)
+            }
+        };
+        let Some((param, pspec)) = info.param(&d.param) else {
+            return Err(AssemblyError::new(
+                format!(
+                    "`{name}` ({}) has no parameter `{}` to drive",
+                    info.type_name, d.param
+                ),
+                &d.param_span,
+            )
+            .help(drivable_help()));
+        };
+        if !pspec.drivable {
+            return Err(AssemblyError::new(
+                format!(
+                    "parameter `{}` of `{name}` ({}) cannot be driven by a signal",
+                    d.param, info.type_name
+                ),
+                &d.param_span,
+            )
+            .help(drivable_help()));
+        }
+        if let Some((_, _, span)) = spec.instances[inst]
+            .params
+            .iter()
+            .find(|(p, _, _)| *p == d.param)
+        {
+            return Err(AssemblyError::new(
+                format!(
+                    "parameter `{}` of `{name}` is both given a value and driven by `{}`",
+                    d.param, d.signal
+                ),
+                if span.is_some() { span } else { &d.param_span },
+            )
+            .help("a driven parameter takes the signal's value; remove one of the two"));
+        }
+        let Some((comp, port)) = d.signal.split_once('.') else {
+            return Err(AssemblyError::new(
+                format!("`{}` is not a signal output reference", d.signal),
+                &d.signal_span,
+            )
+            .help("write `component.port`, e.g. `ramp.out`"));
+        };
+        let Some(&src) = by_name.get(comp) else {
+            return Err(AssemblyError::new(
+                format!("no component named `{comp}` to drive `{name}.{}`", d.param),
+                &d.signal_span,
+            )
+            .help(format!(
+                "components: {}",
+                spec.instances
+                    .iter()
+                    .map(|i| i.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        };
+        let src_info = infos[src];
+        let Some((p, pspec)) = src_info.port(port) else {
+            return Err(AssemblyError::new(
+                format!("`{comp}` ({}) has no port `{port}`", src_info.type_name),
+                &d.signal_span,
+            )
+            .help(format!("its ports are: {}", src_info.port_names())));
+        };
+        let node = match (&port_nodes[src][p], pspec.role) {
+            (PortNodes::Signal(Some(node)), PortRole::SignalOut) => *node,
+            _ => {
+                return Err(AssemblyError::new(
+                    format!(
+                        "`{}` is not a signal output: a parameter is driven by a signal output",
+                        d.signal
+                    ),
+                    &d.signal_span,
+                )
+                .help(format!(
+                    "drive `{name}.{}` from a signal output such as `ramp.out`",
+                    d.param
+                )));
+            }
+        };
+        let list = &mut drives[inst];
+        if list.is_empty() {
+            *list = vec![None; info.params.len()];
+        }
+        if list[param].replace(node).is_some() {
+            return Err(AssemblyError::new(
+                format!("parameter `{}` of `{name}` is driven twice", d.param),
+                &d.param_span,
+            ));
+        }
+    }
+    Ok(drives)
+}
+
+fn sort_signal_blocks(
+    net: &mut Network,
+    s_instances: &[usize],
+    drives: &[Vec<Option<SignalPort>>],
+) -> Result<(), AssemblyError> {
     let n = s_instances.len();
     let mut driver: HashMap<u32, usize> = HashMap::new(); // signal node → S index driving it
     for (k, &i) in s_instances.iter().enumerate() {
@@ -694,6 +838,13 @@ fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), As
                     edges[from].push(k);
                     indegree[k] += 1;
                 }
+            }
+        }
+        // A signal block with a driven parameter runs after the block driving it.
+        for s in drives[i].iter().flatten() {
+            if let Some(&from) = driver.get(&s.0) {
+                edges[from].push(k);
+                indegree[k] += 1;
             }
         }
     }

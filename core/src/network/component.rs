@@ -109,6 +109,10 @@ pub struct ComponentSetup<'a> {
     pub ports: &'a [PortNodes],
     /// Fixed time step [s].
     pub dt: f64,
+    /// The signal node driving each parameter, in the order of `info.params` (`None`: not
+    /// driven); may be empty when no parameter is driven. Read through
+    /// [`ComponentSetup::driven`].
+    pub drives: &'a [Option<SignalPort>],
 }
 
 impl ComponentSetup<'_> {

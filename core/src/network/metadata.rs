@@ -194,6 +194,10 @@ pub struct ParamSpec {
     pub max: f64,
     /// One line for the component reference.
     pub description: &'static str,
+    /// The model may drive this parameter by a signal (`drive = { name = "comp.out" }` in its
+    /// `[[component]]`); the component then reads it through
+    /// [`crate::network::DrivenParam`]. Set with [`ParamSpec::drivable`].
+    pub drivable: bool,
 }
 
 impl ParamSpec {
@@ -213,6 +217,7 @@ impl ParamSpec {
             min,
             max,
             description,
+            drivable: false,
         }
     }
     /// A real parameter without default.
@@ -230,6 +235,21 @@ impl ParamSpec {
             min,
             max,
             description,
+            drivable: false,
+        }
+    }
+    /// The same parameter, drivable by a signal: the model may write
+    /// `drive = { name = "comp.out" }` instead of a value, and the component reads it through
+    /// [`crate::network::ComponentSetup::driven`]. Only a real parameter with a default can be
+    /// drivable (checked at compile time in a `static`).
+    pub const fn drivable(self) -> Self {
+        assert!(
+            matches!(self.default, ParamDefault::Real(_)),
+            "only a real parameter with a default can be drivable"
+        );
+        ParamSpec {
+            drivable: true,
+            ..self
         }
     }
     /// A list of reals without default; every element must lie in the range.
@@ -247,6 +267,7 @@ impl ParamSpec {
             min,
             max,
             description,
+            drivable: false,
         }
     }
 }
@@ -303,6 +324,15 @@ impl ComponentInfo {
     pub fn port_names(&self) -> String {
         self.ports
             .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+    /// Comma-separated names of the parameters a signal may drive (empty when none).
+    pub fn drivable_param_names(&self) -> String {
+        self.params
+            .iter()
+            .filter(|p| p.drivable)
             .map(|p| p.name)
             .collect::<Vec<_>>()
             .join(", ")

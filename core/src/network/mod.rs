@@ -2,17 +2,19 @@
 
 pub mod assembly;
 pub mod component;
+pub mod driven;
 pub mod metadata;
 pub mod nodes;
 pub mod recorder;
 pub mod scheduler;
 
 pub use assembly::{
-    assemble, AssemblyError, ConnectionSpec, InstanceSpec, Network, NetworkSpec, Span,
+    assemble, AssemblyError, ConnectionSpec, DriveSpec, InstanceSpec, Network, NetworkSpec, Span,
 };
 pub use component::{
     Component, ComponentFactory, ComponentSetup, ParamValue, PortNodes, StepContext,
 };
+pub use driven::DrivenParam;
 pub use metadata::{
     ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec, VariableSpec,
 };

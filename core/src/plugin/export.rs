@@ -205,6 +205,8 @@ fn create_inner(setup: &FfiSetup<'_>) -> Result<FfiComponentBox, String> {
         params: &params,
         ports: &ports,
         dt: setup.dt,
+        // The plugin ABI does not carry driven parameters yet (see `ParamSpec::drivable`).
+        drives: &[],
     })?;
     Ok(FfiComponent_TO::from_value(
         Wrapped {

@@ -433,6 +433,8 @@ pub(super) fn convert_param(p: &FfiParamSpec) -> ParamSpec {
         min: p.min,
         max: p.max,
         description: leak_str(p.description),
+        // The plugin ABI does not carry the flag yet: a plugin's parameters cannot be driven.
+        drivable: false,
     }
 }
 

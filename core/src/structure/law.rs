@@ -237,6 +237,7 @@ static ARCHARD: LawInfo = LawInfo {
         min: 0.0,
         max: f64::INFINITY,
         description: "dimensionless wear constant",
+        drivable: false,
     }],
 };
 
@@ -260,6 +261,7 @@ const fn axis_param(name: &'static str, default: f64) -> ParamSpec {
         min: -1.0,
         max: 1.0,
         description: "component of the axis hint that starts the fit",
+        drivable: false,
     }
 }
 

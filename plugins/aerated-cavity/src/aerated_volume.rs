@@ -12,8 +12,9 @@
 //! pressure and to `n·p` (the gas alone) at low pressure; `x_air = 0` gives `β` exactly. It is evaluated at
 //! `max(p̄, p_min)` so it stays positive near vacuum.
 //!
-//! **TLM scheme.** The built-in volume (Hopsan HydraulicVolumeMultiPort, DOMAIN.md §2) with
-//! `Zc = N·β_eff·Δt/(2·V·(1−α))` re-evaluated every step from the volume pressure:
+//! **TLM scheme.** The core's chamber law ([`Chamber`], its re-paired formulation; book:
+//! theory/tlm.md; Hopsan HydraulicVolumeMultiPort) with `Zc = N·β_eff·Δt/(2·V·(1−α))`
+//! re-evaluated every step from the volume pressure:
 //!
 //! 1. `p̄ = Σ(cᵢ + 2·Zc·qᵢ)/N` with the `Zc` the Q-side components used this step (the old one);
 //! 2. `Zc' = N·β_eff(p̄)·Δt/(2·V·(1−α))`;
@@ -27,6 +28,7 @@
 //! built-in volume. With `x_air = 0`, `Zc' = Zc` and the arithmetic is the built-in's, bit for bit.
 
 use percussim_core::network::*;
+use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
 
 static INFO: ComponentInfo = ComponentInfo {
@@ -72,20 +74,19 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         p_min: setup.real("p_min")?,
     };
     let mut volume = AeratedVolume {
-        ports,
+        chamber: Chamber::new(ports, alpha),
         law,
-        // Zc = zc_per_beta·β_eff, written as the built-in writes N·β·Δt/(2V(1−α)).
         n_ports: n,
         dt: setup.dt,
         v,
         alpha,
-        zc: 0.0,
         p0,
-        p_mean: p0,
         beta_eff: 0.0,
     };
     volume.beta_eff = volume.law.beta_eff(p0);
-    volume.zc = volume.impedance(volume.beta_eff);
+    volume
+        .chamber
+        .set_impedance(volume.impedance(volume.beta_eff));
     Ok(Box::new(volume))
 }
 
@@ -112,92 +113,48 @@ impl AirLaw {
 }
 
 struct AeratedVolume {
-    ports: Vec<HydraulicPort>,
+    /// The chamber law; its impedance is the one the Q-side components see this step.
+    chamber: Chamber,
     law: AirLaw,
     n_ports: f64,
     dt: f64,
     v: f64,
     alpha: f64,
-    /// Impedance the Q-side components see this step [Pa·s/m³].
-    zc: f64,
     p0: f64,
-    p_mean: f64,
     beta_eff: f64,
 }
 
 impl AeratedVolume {
-    /// `Zc = N·β_eff·Δt/(2·V·(1−α))`, the same expression as `hydraulic.volume`.
+    /// `Zc = N·β_eff·Δt/(2·V·(1−α))`, the chamber law's impedance with the effective modulus.
     #[inline]
     fn impedance(&self, beta_eff: f64) -> f64 {
-        self.n_ports * beta_eff * self.dt / (2.0 * self.v * (1.0 - self.alpha))
+        Chamber::impedance(self.n_ports, beta_eff, self.dt, self.v, self.alpha)
     }
 }
 
 impl Component for AeratedVolume {
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.beta_eff = self.law.beta_eff(self.p0);
-        self.zc = self.impedance(self.beta_eff);
-        for &port in &self.ports {
-            let n = &mut ctx.nodes[port];
-            n.c = self.p0;
-            n.zc = self.zc;
-            n.p = self.p0;
-            n.q = 0.0;
-        }
-        self.p_mean = self.p0;
+        self.chamber.set_impedance(self.impedance(self.beta_eff));
+        self.chamber.initialize(ctx.nodes, self.p0);
         Ok(())
     }
 
     fn step(&mut self, ctx: &mut StepContext<'_>) {
-        let nodes = &mut *ctx.nodes;
-        let zc = self.zc;
-        let zc2 = 2.0 * zc;
         // 1. Volume pressure with the impedance of this step.
-        let p_mean = if let [port] = self.ports[..] {
-            let n = &nodes[port];
-            n.c + zc2 * n.q
-        } else {
-            let mut sum = 0.0;
-            for &port in &self.ports {
-                let n = &nodes[port];
-                sum += n.c + zc2 * n.q;
-            }
-            sum / self.ports.len() as f64
-        };
-        self.p_mean = p_mean;
+        let p_mean = self.chamber.mean_pressure(ctx.nodes);
         // 2. New impedance from β_eff(p̄).
         self.beta_eff = self.law.beta_eff(p_mean);
         let zc_new = self.impedance(self.beta_eff);
-        let dz = zc_new - zc;
         // 3. Outgoing waves, re-paired with the new impedance.
-        if let [port] = self.ports[..] {
-            // One port: 2p̄ − c − 2Zc·q = p̄ (as hydraulic.volume writes it).
-            let n = &mut nodes[port];
-            let mut c = self.alpha * n.c + (1.0 - self.alpha) * p_mean;
-            if dz != 0.0 {
-                c += dz * n.q;
-            }
-            n.c = c;
-            n.zc = zc_new;
-        } else {
-            for &port in &self.ports {
-                let n = &mut nodes[port];
-                let c_new = 2.0 * p_mean - n.c - zc2 * n.q;
-                let mut c = self.alpha * n.c + (1.0 - self.alpha) * c_new;
-                if dz != 0.0 {
-                    c += dz * n.q;
-                }
-                n.c = c;
-                n.zc = zc_new;
-            }
-        }
-        self.zc = zc_new;
+        self.chamber
+            .update_waves_repaired(ctx.nodes, p_mean, zc_new);
     }
 
     fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
         match index {
-            0 => self.p_mean,
-            1 => self.ports.iter().map(|&p| nodes[p].q).sum(),
+            0 => self.chamber.pressure(),
+            1 => self.chamber.ports().iter().map(|&p| nodes[p].q).sum(),
             _ => self.beta_eff,
         }
     }
