@@ -1,5 +1,6 @@
 //! The SDK book and the README are kept true: the component reference is the generated one, every
-//! model in them builds and runs, every page of the summary exists.
+//! model in them builds and runs, every page of the summary exists, the Theory part is built, and
+//! every `book: theory/<page>.md#<anchor>` citation in the sources names a page and heading.
 
 use std::path::{Path, PathBuf};
 
@@ -10,14 +11,196 @@ fn root() -> PathBuf {
         .to_path_buf()
 }
 
+/// Every file under `dir` (recursively) whose name ends with one of `extensions`, sorted;
+/// `target/` and hidden folders are skipped.
+fn files_under(dir: &Path, extensions: &[&str]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display())) {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if path.is_dir() {
+                if name != "target" && name != "book" && !name.starts_with('.') {
+                    stack.push(path);
+                }
+            } else if extensions
+                .iter()
+                .any(|x| path.extension().is_some_and(|e| e == *x))
+            {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The pages of the SDK book, `sdk-docs/src/**/*.md`.
 fn book_pages() -> Vec<PathBuf> {
-    let mut pages: Vec<PathBuf> = std::fs::read_dir(root().join("sdk-docs/src"))
-        .expect("sdk-docs/src")
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "md"))
-        .collect();
-    pages.sort();
-    pages
+    files_under(&root().join("sdk-docs/src"), &["md"])
+}
+
+/// The pages of the book's Theory part.
+const THEORY_PAGES: &[&str] = &[
+    "index",
+    "tlm",
+    "orifices-and-valves",
+    "sealing-gaps",
+    "fe",
+    "contact",
+    "oil-film",
+    "wear",
+    "gap-fitting",
+    "hammer-analysis",
+    "ref200",
+    "verification",
+];
+
+/// The heading anchor mdBook gives a heading's text: lowercase alphanumerics, `_` and `-` kept,
+/// whitespace to `-`, everything else dropped (inline-code backticks included).
+fn anchor_of(heading: &str) -> String {
+    heading
+        .chars()
+        .filter_map(|c| {
+            if c.is_alphanumeric() || c == '_' || c == '-' {
+                Some(c.to_lowercase().next().unwrap_or(c))
+            } else if c.is_whitespace() {
+                Some('-')
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// The anchors of a Markdown page's headings (outside code fences), in order.
+fn heading_anchors(text: &str) -> Vec<String> {
+    let mut anchors = Vec::new();
+    let mut fenced = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if fenced || !line.starts_with('#') {
+            continue;
+        }
+        let title = line.trim_start_matches('#');
+        if title.starts_with(' ') {
+            anchors.push(anchor_of(title.trim()));
+        }
+    }
+    anchors
+}
+
+/// Where a citation or link points: a book page (relative to `sdk-docs/src`) and an anchor.
+#[derive(Debug)]
+struct Target {
+    /// The file and line that cites it.
+    from: String,
+    page: String,
+    anchor: Option<String>,
+}
+
+/// Every `book: theory/<page>.md[#anchor]` citation in the repository's sources (`.rs` and
+/// `.toml` files and the top-level Markdown files), the syntax `ARCHITECTURE.md` defines.
+fn book_citations() -> Vec<Target> {
+    let mut files = Vec::new();
+    for dir in ["core", "components", "cli", "plugins", "tests", "models"] {
+        files.extend(files_under(&root().join(dir), &["rs", "toml"]));
+    }
+    files.extend(files_under(&root(), &["toml"]).into_iter().filter(|p| p.parent() == Some(&root())));
+    files.push(root().join("ARCHITECTURE.md"));
+    files.push(root().join("README.md"));
+    let mut out = Vec::new();
+    for file in files {
+        let text = std::fs::read_to_string(&file).unwrap_or_default();
+        for (n, line) in text.lines().enumerate() {
+            for part in line.split("book: ").skip(1) {
+                let cited: String = part
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || "/._-#".contains(*c))
+                    .collect();
+                let cited = cited.trim_end_matches('.');
+                // `theory/<page>.md`, a placeholder in a description of the syntax, is no citation.
+                if !cited.starts_with("theory/") || cited == "theory/" {
+                    continue;
+                }
+                let (page, anchor) = match cited.split_once('#') {
+                    Some((p, a)) => (p.to_string(), Some(a.to_string())),
+                    None => (cited.to_string(), None),
+                };
+                out.push(Target {
+                    from: format!("{}:{}", file.strip_prefix(root()).unwrap().display(), n + 1),
+                    page,
+                    anchor,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Every relative Markdown link with an anchor in the book, `[text](page.md#anchor)`.
+fn book_anchor_links() -> Vec<Target> {
+    let src = root().join("sdk-docs/src");
+    let mut out = Vec::new();
+    for page in book_pages() {
+        let text = std::fs::read_to_string(&page).unwrap();
+        let here = page.parent().unwrap().strip_prefix(&src).unwrap().to_path_buf();
+        for (n, line) in text.lines().enumerate() {
+            for part in line.split("](").skip(1) {
+                let link = part.split(')').next().unwrap();
+                let Some((file, anchor)) = link.split_once('#') else {
+                    continue;
+                };
+                if link.contains("://") {
+                    continue;
+                }
+                let target = if file.is_empty() {
+                    page.strip_prefix(&src).unwrap().to_path_buf()
+                } else {
+                    let mut t = here.clone();
+                    for c in Path::new(file).components() {
+                        match c {
+                            std::path::Component::ParentDir => {
+                                t.pop();
+                            }
+                            c => t.push(c),
+                        }
+                    }
+                    t
+                };
+                out.push(Target {
+                    from: format!("{}:{}", page.strip_prefix(root()).unwrap().display(), n + 1),
+                    page: target.to_string_lossy().replace('\\', "/"),
+                    anchor: Some(anchor.to_string()),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Checks that each target names an existing book page and one of its headings.
+fn check_targets(targets: &[Target]) {
+    let src = root().join("sdk-docs/src");
+    for t in targets {
+        let path = src.join(&t.page);
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|_| panic!("{}: cites a missing book page {}", t.from, t.page));
+        if let Some(a) = &t.anchor {
+            let anchors = heading_anchors(&text);
+            assert!(
+                anchors.contains(a),
+                "{}: {}#{a} is not a heading of that page; its headings: {}",
+                t.from,
+                t.page,
+                anchors.join(", ")
+            );
+        }
+    }
 }
 
 /// The fenced ```toml blocks of a Markdown text.
@@ -117,6 +300,48 @@ fn every_book_include_exists() {
     );
 }
 
+#[test]
+fn the_theory_part_is_in_the_summary() {
+    let summary = std::fs::read_to_string(root().join("sdk-docs/src/SUMMARY.md")).unwrap();
+    assert!(summary.contains("\n# Theory\n"), "SUMMARY.md has a Theory part");
+    for page in THEORY_PAGES {
+        assert!(
+            summary.contains(&format!("](theory/{page}.md)")),
+            "SUMMARY.md links theory/{page}.md"
+        );
+    }
+}
+
+/// Every `book: theory/...` citation in the sources names an existing page and heading.
+#[test]
+fn every_book_citation_points_to_a_theory_page_and_heading() {
+    let citations = book_citations();
+    check_targets(&citations);
+    assert!(
+        citations.len() >= 5,
+        "found only {} book citations",
+        citations.len()
+    );
+}
+
+/// Every `[text](page.md#anchor)` link of the book names an existing page and heading.
+#[test]
+fn every_anchor_link_of_the_book_exists() {
+    let links = book_anchor_links();
+    check_targets(&links);
+    assert!(links.len() >= 10, "found only {} anchor links", links.len());
+}
+
+#[test]
+fn heading_anchors_follow_mdbook() {
+    assert_eq!(anchor_of("Eq. 23–24 normalisation"), "eq-2324-normalisation");
+    assert_eq!(anchor_of("The `[structure]` table"), "the-structure-table");
+    assert_eq!(
+        heading_anchors("# Title\n```text\n# not a heading\n```\n## Sign convention\n#x"),
+        vec!["title".to_string(), "sign-convention".to_string()]
+    );
+}
+
 /// `mdbook build` of the SDK book succeeds and the included plugin sources are in the pages.
 /// Needs `mdbook` (`.ci/run` installs it: `cargo install mdbook --locked`).
 #[test]
@@ -149,4 +374,27 @@ fn the_book_builds_with_mdbook() {
         "the wear-law chapter includes the plugin's source"
     );
     assert!(out.join("components.html").is_file());
+    // The Theory part is built, and every cited heading is an anchor of its built page.
+    for page in THEORY_PAGES {
+        assert!(
+            out.join(format!("theory/{page}.html")).is_file(),
+            "theory/{page}.html is built"
+        );
+    }
+    let mut targets = book_citations();
+    targets.extend(book_anchor_links());
+    for t in targets {
+        let html_path = out.join(t.page.replace(".md", ".html"));
+        let html = std::fs::read_to_string(&html_path)
+            .unwrap_or_else(|_| panic!("{}: {} is not built", t.from, html_path.display()));
+        if let Some(a) = &t.anchor {
+            assert!(
+                html.contains(&format!("id=\"{a}\"")),
+                "{}: the built {} has no anchor {a}",
+                t.from,
+                t.page
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
 }

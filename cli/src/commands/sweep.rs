@@ -2,10 +2,14 @@
 //!
 //! Every case is one `percussim run` into `DIR/case_NNN_<params>/` (timeseries.csv, summary.json,
 //! plots/). `DIR/sweep.csv` and `DIR/sweep.md` tabulate the case parameters and the hammer
-//! summary per case, with input and output power normalised to the first case as the seed's
-//! Eq. 23–24 (and frequency and impact energy likewise); `DIR/sweep_power.png` shows the
-//! normalised powers as grouped bars (the seed's Fig. 24). A case that fails (its model does not
-//! build, or its simulation stops) is reported in both tables and the others go on.
+//! summary per case, with input and output power normalised to the first case as Andersson
+//! (2022) Eqs. 23–24, and frequency and impact energy likewise (`core::analysis::study`;
+//! book: theory/hammer-analysis.md#normalised-parameter-study); `DIR/sweep_power.png` shows the
+//! normalised powers as grouped bars (Andersson 2022, Fig. 24). A case that fails (its model does
+//! not build, or its simulation stops) is reported in both tables and the others go on.
+//!
+//! The tables are filled from the typed results [`super::run::execute`] returns (the hammer
+//! summary and energy audit), not by reading `summary.json` back.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -13,6 +17,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use miette::{miette, Context, IntoDiagnostic};
+use percussim_core::analysis::{self, HammerResults, Normalised, StudyCase};
 use percussim_core::model::Model;
 use percussim_core::registry::Registry;
 use percussim_core::results::write_json;
@@ -108,8 +113,8 @@ pub fn parse_grid(args: &[String]) -> Result<Vec<Axis>, String> {
     Ok(axes)
 }
 
-/// The cartesian product of the axes as value indices, the first axis varying slowest (the seed's
-/// Case 11, 12, 21, 22 order for two axes of two values).
+/// The cartesian product of the axes as value indices, the first axis varying slowest (the
+/// Case 11, 12, 21, 22 order of Andersson 2022, Table 2, for two axes of two values).
 pub fn cartesian(axes: &[Axis]) -> Vec<Vec<usize>> {
     let mut cases: Vec<Vec<usize>> = vec![Vec::new()];
     for axis in axes {
@@ -176,25 +181,68 @@ pub struct CaseValues {
     pub wall_time_s: f64,
 }
 
+/// A value as the tables show it: non-finite values are NaN (empty in sweep.csv, `–` in
+/// sweep.md), as they are `null` in summary.json.
+fn finite_or_nan(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        f64::NAN
+    }
+}
+
 impl CaseValues {
-    fn from_summary(s: &serde_json::Value) -> CaseValues {
-        let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    /// Every value NaN: a case that did not run.
+    fn missing() -> CaseValues {
         CaseValues {
-            n_impacts: f("n_impacts"),
-            frequency_hz: f("impact_frequency_Hz"),
-            impact_energy_j: f("impact_energy_J"),
-            impact_velocity_m_s: f("impact_velocity_m_s"),
-            stroke_m: f("stroke_m"),
-            supply_flow_lpm: f("supply_flow_lpm"),
-            hp_min_pa: f("hp_pressure_min_Pa"),
-            hp_max_pa: f("hp_pressure_max_Pa"),
-            power_in_w: f("power_in_W"),
-            power_out_w: f("power_out_W"),
-            efficiency: f("efficiency"),
-            audit_residual_relative: s["energy_audit"]["residual_relative"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-            wall_time_s: f("wall_time_s"),
+            n_impacts: f64::NAN,
+            frequency_hz: f64::NAN,
+            impact_energy_j: f64::NAN,
+            impact_velocity_m_s: f64::NAN,
+            stroke_m: f64::NAN,
+            supply_flow_lpm: f64::NAN,
+            hp_min_pa: f64::NAN,
+            hp_max_pa: f64::NAN,
+            power_in_w: f64::NAN,
+            power_out_w: f64::NAN,
+            efficiency: f64::NAN,
+            audit_residual_relative: f64::NAN,
+            wall_time_s: f64::NAN,
+        }
+    }
+
+    /// The values of a run from the typed results `execute` returns: the hammer results (NaN
+    /// without a hammer analysis) and the wall time (NaN when the simulation stopped early).
+    fn from_run(hammer: Option<&HammerResults>, wall_time_s: f64) -> CaseValues {
+        let mut v = CaseValues {
+            wall_time_s: finite_or_nan(wall_time_s),
+            ..CaseValues::missing()
+        };
+        if let Some(h) = hammer {
+            let (s, f) = (&h.summary, finite_or_nan);
+            v.n_impacts = s.n_impacts as f64;
+            v.frequency_hz = f(s.impact_frequency_Hz);
+            v.impact_energy_j = f(s.impact_energy_J);
+            v.impact_velocity_m_s = f(s.impact_velocity_m_s);
+            v.stroke_m = f(s.stroke_m);
+            v.supply_flow_lpm = f(s.supply_flow_lpm);
+            v.hp_min_pa = f(s.hp_pressure_min_Pa);
+            v.hp_max_pa = f(s.hp_pressure_max_Pa);
+            v.power_in_w = f(s.power_in_W);
+            v.power_out_w = f(s.power_out_W);
+            v.efficiency = f(s.efficiency);
+            v.audit_residual_relative = f(h.energy_audit.residual_relative);
+        }
+        v
+    }
+
+    /// The quantities Eq. 23–24 normalise.
+    fn study(&self) -> StudyCase {
+        StudyCase {
+            power_in_w: self.power_in_w,
+            power_out_w: self.power_out_w,
+            frequency_hz: self.frequency_hz,
+            impact_energy_j: self.impact_energy_j,
         }
     }
 }
@@ -214,32 +262,19 @@ pub struct CaseResult {
     pub hammer: bool,
 }
 
-/// Normalised values of a case relative to the reference case (Eq. 23–24).
-#[derive(Clone, Copy, Debug)]
-pub struct Normalised {
-    pub power_in: f64,
-    pub power_out: f64,
-    pub frequency: f64,
-    pub impact_energy: f64,
-}
-
-/// Eq. 23–24: each case's powers (and frequency, impact energy) over the reference case's.
-pub fn normalise(cases: &[CaseResult], reference: Option<usize>) -> Vec<Option<Normalised>> {
-    let Some(r) = reference.and_then(|r| cases.get(r)) else {
-        return vec![None; cases.len()];
-    };
-    let rv = &r.values;
+/// The Eq. 23–24 quantities of each case: `None` for a case that failed or has no hammer
+/// analysis.
+fn study_cases(cases: &[CaseResult]) -> Vec<Option<StudyCase>> {
     cases
         .iter()
-        .map(|c| {
-            (c.error.is_none() && c.hammer).then(|| Normalised {
-                power_in: c.values.power_in_w / rv.power_in_w,
-                power_out: c.values.power_out_w / rv.power_out_w,
-                frequency: c.values.frequency_hz / rv.frequency_hz,
-                impact_energy: c.values.impact_energy_j / rv.impact_energy_j,
-            })
-        })
+        .map(|c| (c.error.is_none() && c.hammer).then(|| c.values.study()))
         .collect()
+}
+
+/// Eq. 23–24 ([`analysis::normalise`]): each completed hammer case's powers (and frequency,
+/// impact energy) over the reference case's.
+pub fn normalise(cases: &[CaseResult], reference: Option<usize>) -> Vec<Option<Normalised>> {
+    analysis::normalise(&study_cases(cases), reference)
 }
 
 /// A report as one line: the message, then its help.
@@ -319,7 +354,7 @@ fn run_case(
             dir: dir.clone(),
             combo: combo.to_vec(),
             error: Some(error),
-            values: CaseValues::from_summary(&serde_json::Value::Null),
+            values: CaseValues::missing(),
             hammer: false,
         }
     };
@@ -342,12 +377,16 @@ fn run_case(
         // Plots are a convenience: a case whose plots fail is still a completed case.
         let _ = super::plot::write_plots(&out);
     }
+    let wall_time_s = executed
+        .result
+        .as_ref()
+        .map_or(f64::NAN, |stats| stats.wall_time_s);
     CaseResult {
         dir,
         combo: combo.to_vec(),
-        error: executed.result.err().map(|e| e.to_string()),
-        values: CaseValues::from_summary(&summary),
+        values: CaseValues::from_run(executed.hammer.as_ref(), wall_time_s),
         hammer: executed.hammer.is_some(),
+        error: executed.result.err().map(|e| e.to_string()),
     }
 }
 
@@ -430,8 +469,9 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
 
-    let reference = results.iter().position(|c| c.error.is_none() && c.hammer);
-    let norm = normalise(&results, reference);
+    let study = study_cases(&results);
+    let reference = analysis::reference_case(&study);
+    let norm = analysis::normalise(&study, reference);
     let csv_path = args.out.join("sweep.csv");
     write_csv(&csv_path, &axes, &results, &norm)
         .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;

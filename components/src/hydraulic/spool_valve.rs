@@ -39,8 +39,8 @@ pub static INFO: ComponentInfo = ComponentInfo {
     kind: ComponentKind::Q,
     description: "3-way spool valve: A_PA = f·π·d·max(0, y − ov_PA), A_AT = f·π·d·max(0, y_max − y − ov_AT), \
                   sharp-edged paths; a covered land leaks laminarly (Eq. 15, length = remaining overlap ≥ \
-                  l_min); each path solved against its ports' c, Zc (Hopsan valves), pressure floor \
-                  (reference-hammer.md).",
+                  l_min); both paths solved together against the c, Zc of P, A and T (damped 2D Newton), \
+                  pressure floor (book: theory/orifices-and-valves.md#spool-valve).",
     ports: &[
         PortSpec::power("P", Domain::Hydraulic, "supply (high pressure)"),
         PortSpec::power("A", Domain::Hydraulic, "service port (cavity)"),

@@ -1,5 +1,5 @@
-//! Zero-phase low-pass filtering (the seed filtered measured and simulated signals at 500 Hz,
-//! Section 4.3) for plotted and compared signals.
+//! Zero-phase low-pass filtering for plotted and compared signals (Andersson 2022, Section 4.3,
+//! filtered measured and simulated signals at 500 Hz).
 
 use std::f64::consts::PI;
 

@@ -1,5 +1,6 @@
-//! Hammer analysis: impacts, frequency (Eq. 1), impact energy (½mv², or Eq. 19–20 from a tool
-//! stress), stroke, supply flow and pressure, input and output power (Eq. 21–22), efficiency.
+//! Hammer analysis: impacts, frequency (Andersson 2022 Eq. 1), impact energy (½mv², or Eqs. 19–20
+//! from a tool stress), stroke, supply flow and pressure, input and output power (Eqs. 21–22),
+//! efficiency; book: theory/hammer-analysis.md.
 //!
 //! [`HammerObserver`] watches every step at full resolution (so an impact is timed to one step and
 //! its velocity is the last one before contact); [`HammerObserver::summary`] turns what it saw into
@@ -66,7 +67,7 @@ pub struct HammerAnalysisSpec {
     /// Tool density [kg/m³] (Eq. 20).
     #[serde(default)]
     pub tool_density_kg_m3: Option<f64>,
-    /// Cut-off of the zero-phase low-pass used for plots [Hz] (the seed used 500 Hz).
+    /// Cut-off of the zero-phase low-pass used for plots [Hz] (Andersson 2022 used 500 Hz).
     #[serde(default = "default_cutoff")]
     pub filter_cutoff_hz: f64,
     /// The component whose cumulative `energy_loss` is the energy delivered in impacts (energy
@@ -352,11 +353,12 @@ impl Observer for HammerObserver {
     }
 }
 
-/// Eq. 19–20 (seed): impact energy from the stress wave at a tool gauge section,
+/// Andersson (2022) Eqs. 19–20 (book: theory/hammer-analysis.md#impact-energy): impact energy
+/// from the stress wave at a tool gauge section,
 /// `W = (A·c0/E)·∫σ² dt`, `c0 = sqrt(E/ρ)`, integrated over the primary pulse of each impact.
 ///
 /// For each impact, the primary pulse is the first one after the impact time whose |σ| exceeds
-/// 10 % of the largest |σ| of the record; its limits t1, t2 (the seed's Fig. 18d) are where σ
+/// 10 % of the largest |σ| of the record; its limits t1, t2 (Andersson 2022, Fig. 18d) are where σ
 /// last and next has the pulse's sign, so the reflected wave of opposite sign is not counted.
 /// The integral is trapezoidal over the samples; `t` must be increasing.
 pub fn impact_energy_from_stress(

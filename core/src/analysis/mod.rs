@@ -1,12 +1,15 @@
 //! Analysis of simulation results: the hammer quantities (impact energy, frequency, stroke,
-//! power, efficiency), the energy audit, and zero-phase filtering.
+//! power, efficiency), the energy audit, zero-phase filtering, and the normalisation of a
+//! parameter study (book: theory/hammer-analysis.md).
 
 pub mod audit;
 pub mod filter;
 pub mod hammer;
+pub mod study;
 
 pub use audit::{EnergyAudit, EnergyAuditObserver};
 pub use hammer::{HammerAnalysisSpec, HammerObserver, HammerSummary};
+pub use study::{normalise, reference_case, Normalised, StudyCase};
 
 use serde::Serialize;
 
