@@ -272,7 +272,8 @@ fn study_cases(cases: &[CaseResult]) -> Vec<Option<StudyCase>> {
 }
 
 /// Eq. 23–24 ([`analysis::normalise`]): each completed hammer case's powers (and frequency,
-/// impact energy) over the reference case's.
+/// impact energy) over the reference case's (the first completed hammer case,
+/// [`analysis::reference_case`]).
 pub fn normalise(cases: &[CaseResult], reference: Option<usize>) -> Vec<Option<Normalised>> {
     analysis::normalise(&study_cases(cases), reference)
 }
@@ -469,9 +470,8 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
 
-    let study = study_cases(&results);
-    let reference = analysis::reference_case(&study);
-    let norm = analysis::normalise(&study, reference);
+    let reference = analysis::reference_case(&study_cases(&results));
+    let norm = normalise(&results, reference);
     let csv_path = args.out.join("sweep.csv");
     write_csv(&csv_path, &axes, &results, &norm)
         .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;
