@@ -110,7 +110,11 @@ fn book_citations() -> Vec<Target> {
     for dir in ["core", "components", "cli", "plugins", "tests", "models"] {
         files.extend(files_under(&root().join(dir), &["rs", "toml"]));
     }
-    files.extend(files_under(&root(), &["toml"]).into_iter().filter(|p| p.parent() == Some(&root())));
+    files.extend(
+        files_under(&root(), &["toml"])
+            .into_iter()
+            .filter(|p| p.parent() == Some(&root())),
+    );
     files.push(root().join("ARCHITECTURE.md"));
     files.push(root().join("README.md"));
     let mut out = Vec::new();
@@ -148,7 +152,12 @@ fn book_anchor_links() -> Vec<Target> {
     let mut out = Vec::new();
     for page in book_pages() {
         let text = std::fs::read_to_string(&page).unwrap();
-        let here = page.parent().unwrap().strip_prefix(&src).unwrap().to_path_buf();
+        let here = page
+            .parent()
+            .unwrap()
+            .strip_prefix(&src)
+            .unwrap()
+            .to_path_buf();
         for (n, line) in text.lines().enumerate() {
             for part in line.split("](").skip(1) {
                 let link = part.split(')').next().unwrap();
@@ -303,7 +312,10 @@ fn every_book_include_exists() {
 #[test]
 fn the_theory_part_is_in_the_summary() {
     let summary = std::fs::read_to_string(root().join("sdk-docs/src/SUMMARY.md")).unwrap();
-    assert!(summary.contains("\n# Theory\n"), "SUMMARY.md has a Theory part");
+    assert!(
+        summary.contains("\n# Theory\n"),
+        "SUMMARY.md has a Theory part"
+    );
     for page in THEORY_PAGES {
         assert!(
             summary.contains(&format!("](theory/{page}.md)")),
@@ -334,7 +346,10 @@ fn every_anchor_link_of_the_book_exists() {
 
 #[test]
 fn heading_anchors_follow_mdbook() {
-    assert_eq!(anchor_of("Eq. 23–24 normalisation"), "eq-2324-normalisation");
+    assert_eq!(
+        anchor_of("Eq. 23–24 normalisation"),
+        "eq-2324-normalisation"
+    );
     assert_eq!(anchor_of("The `[structure]` table"), "the-structure-table");
     assert_eq!(
         heading_anchors("# Title\n```text\n# not a heading\n```\n## Sign convention\n#x"),
