@@ -30,7 +30,7 @@ fn cavity_loads_only_segments_inside_its_interval_and_momentum_follows() {
         initial_pressure_pa: p,
     });
     let mut s = b.build().unwrap();
-    let cavity = s.cavity_index("chamber").unwrap();
+    let cavity = s.cavity_id("chamber").unwrap();
     let segments: Vec<[u32; 4]> = s.segment_set("bar.xmax").unwrap().to_vec();
     assert_eq!(segments.len(), n);
     let seg_area = side * length / n as f64;

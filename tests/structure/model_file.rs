@@ -22,7 +22,9 @@ fn bar_impact_model_file_runs_and_writes_outputs() {
     let mut s = w.structure.build(&models_dir()).unwrap();
     let out = std::env::temp_dir().join(format!("percussim_bar_impact_{}", std::process::id()));
     let mut last = 0.0;
-    let summary = s.run(&out, &mut |f| last = f).unwrap();
+    let summary = s
+        .run_with(&w.structure.run_settings(), &out, &mut |f| last = f)
+        .unwrap();
     assert!((last - 1.0).abs() < 1e-12);
     let dir = out.join("structure");
     for f in [
@@ -138,7 +140,8 @@ fn oil_film_model_file_records_gaps_and_wear() {
     let w: Wrapper = toml::from_str(&text).unwrap();
     let mut s = w.structure.build(&models_dir()).unwrap();
     let out = std::env::temp_dir().join(format!("percussim_oil_film_{}", std::process::id()));
-    s.run(&out, &mut |_| {}).unwrap();
+    s.run_with(&w.structure.run_settings(), &out, &mut |_| {})
+        .unwrap();
     let dir = out.join("structure");
     let read = |f: &str| -> (Vec<String>, Vec<Vec<f64>>) {
         let text = std::fs::read_to_string(dir.join(f)).unwrap();

@@ -26,12 +26,11 @@ pub fn run_structure(
         return Err(miette!("{model_name} has no [structure] table"));
     };
     std::fs::create_dir_all(out).into_diagnostic()?;
-    let end = model
-        .file
-        .structure
-        .as_ref()
-        .map(|s| s.get_ref().end_time_s)
-        .unwrap_or(0.0);
+    let Some(section) = model.file.structure.as_ref() else {
+        return Err(miette!("{model_name} has no [structure] table"));
+    };
+    let settings = section.get_ref().run_settings();
+    let end = settings.end_time_s;
     let bar = if !quiet && std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(1000);
         bar.set_style(
@@ -45,9 +44,10 @@ pub fn run_structure(
         ProgressBar::hidden()
     };
     let start = std::time::Instant::now();
-    let result = structure.run(out, &mut |t| {
-        bar.set_position(((t / end.max(1e-300)) * 1000.0) as u64);
-        bar.set_message(format!("t = {t:.3e} s"));
+    // `run_with` reports the fraction of the run done.
+    let result = structure.run_with(&settings, out, &mut |fraction| {
+        bar.set_position((fraction * 1000.0) as u64);
+        bar.set_message(format!("t = {:.3e} s", fraction * end));
     });
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();

@@ -11,7 +11,7 @@
 //!
 //! [`super::Structure::update_gaps`] evaluates every gap of a model (no allocation: the point
 //! buffers are preallocated at build); [`super::Structure::gap_signals`] returns
-//! `[h, e, tilt, overlap]` for the coupling; [`super::Structure::run`] records them to
+//! `[h, e, tilt, overlap]` for the coupling; [`super::Structure::run_with`] records them to
 //! `structure/gaps.csv`.
 
 use nalgebra::{Matrix3, Matrix5, Vector3, Vector5};
@@ -443,16 +443,16 @@ pub(crate) fn region_nodes(
 
 impl Structure {
     /// Evaluates every sealing gap on the current geometry (no allocation). Call it whenever the
-    /// coupling needs fresh `h, e` ([`Structure::run`] calls it at every history row). A failing
+    /// coupling needs fresh `h, e` ([`Structure::run_with`] calls it at every history row). A failing
     /// parametriser gives [`StructureError::LawFailed`].
     pub fn update_gaps(&mut self) -> Result<(), StructureError> {
-        let t = self.time;
+        let t = self.clock.time;
         for g in &mut self.gaps {
             for (b, &n) in g.liner_buf.iter_mut().zip(&g.liner_nodes) {
-                *b = self.pos[n as usize];
+                *b = self.nodes.pos[n as usize];
             }
             for (b, &n) in g.piston_buf.iter_mut().zip(&g.piston_nodes) {
-                *b = self.pos[n as usize];
+                *b = self.nodes.pos[n as usize];
             }
             let batch = GapBatch {
                 liner_m: &g.liner_buf,

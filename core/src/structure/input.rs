@@ -716,7 +716,7 @@ impl StructureSection {
     }
 
     /// Builds the structure: meshes (Gmsh paths relative to `base_dir`), parts, contacts, loads,
-    /// cavities, constraints, discrete elements, and the run settings [`Structure::run`] uses.
+    /// cavities, constraints, discrete elements; [`Self::run_settings`] are what to run and record.
     /// Contact laws, wear laws and gap parametrisers other than the built-ins' special forms
     /// (`oil_film` tables, `archard` with `k` or a table) are looked up in `registry`, so plugin
     /// laws work once their plugin is loaded.
@@ -1039,6 +1039,13 @@ impl StructureSection {
         }
         let mut s = b.build()?;
         s.warnings.extend(warnings);
+        s.resolve_history(&self.run_settings().history)?; // fail at build time on bad names
+        Ok(s)
+    }
+
+    /// The run settings of the table: end time, frame and history intervals, history channels
+    /// (for [`Structure::run_with`] or a [`super::output::StructureWriter`]).
+    pub fn run_settings(&self) -> RunSettings {
         let history = self
             .history
             .iter()
@@ -1069,38 +1076,12 @@ impl StructureSection {
                 },
             })
             .collect::<Vec<_>>();
-        let settings = RunSettings {
+        RunSettings {
             end_time_s: self.end_time_s,
             output_interval_s: self.output_interval_s,
             history_interval_s: self.history_interval_s,
             history,
-        };
-        s.resolve_history(&settings.history)?; // fail at build time on bad names
-        s.run_settings = Some(settings);
-        Ok(s)
-    }
-}
-
-impl Structure {
-    /// Runs with the settings from the model file ([`StructureSection::build`]) or
-    /// [`Structure::set_run_settings`]; see [`Structure::run_with`] for the files written.
-    pub fn run(
-        &mut self,
-        out_dir: &Path,
-        progress: &mut dyn FnMut(f64),
-    ) -> Result<super::output::StructureSummary, StructureError> {
-        let settings = self.run_settings.clone().ok_or_else(|| {
-            StructureError::invalid(
-                "run",
-                "no run settings: build from a StructureSection or call set_run_settings",
-            )
-        })?;
-        self.run_with(&settings, out_dir, progress)
-    }
-
-    /// Sets the run settings used by [`Structure::run`].
-    pub fn set_run_settings(&mut self, settings: RunSettings) {
-        self.run_settings = Some(settings);
+        }
     }
 }
 

@@ -5,9 +5,16 @@
 //! - [`mesh`], [`mesher`], [`gmsh`]: part meshes (nodes, hex8, named node and segment sets) from
 //!   parametric meshers (block, O-grid cylinder, tube) or Gmsh MSH 4.1 files.
 //! - [`model`]: materials, part options, loads, cavities, constraints, discrete elements, contacts,
-//!   [`IntegrationParameters`], and the [`StructureBuilder`] that assembles a [`Structure`].
+//!   [`IntegrationParameters`], and the [`StructureBuilder`].
+//! - `build`: [`StructureBuilder::build`], the assembly in named phases (numbering, mass, time
+//!   step, rigid bodies, constraints, loads, discrete elements, contacts, gaps, schedule).
+//! - [`state`]: the [`Structure`]'s state grouped — topology, node state, elements, loads, energy
+//!   ledger, [`Clock`].
 //! - [`element`]: the one-point hexahedron with Flanagan–Belytschko hourglass control.
-//! - [`solver`]: the [`Structure`] and its explicit step (central difference, seed Eqs. 8–10).
+//! - [`solver`]: the [`Structure`] and its explicit step (central difference, seed Eqs. 8–10);
+//!   `schedule`: the coloured element schedule and the thread pool.
+//! - [`coupling`]: the per-step coupling interface (cavity pressures, volumes and their change
+//!   over an exchange, node-set forces and velocities, reactions), with typed handles.
 //! - `stable_step`: the global (Lanczos) estimate of the assembled mesh's highest mode, which
 //!   bounds the stable step where the element estimate `L_e/c` is optimistic (thin parts).
 //! - [`contact`]: node-to-surface contact (node or 2×2 Gauss-point segment integration) through the
@@ -21,11 +28,17 @@
 //!   [`law::LawRegistration`]), built-in or from plugins.
 //! - [`table`]: bilinear clamped tables.
 //! - [`rigid`]: rigid parts (Newton–Euler).
-//! - [`output`]: VTU/PVD, history and energy files, the run driver.
+//! - [`output`]: VTU/PVD, history and energy files through the [`StructureWriter`]
+//!   (`open / record / finish`, for a structure stepped by anyone), and the run driver
+//!   [`Structure::run_with`].
+//! - [`energy`], [`section`]: the energy report; cross-sections and their mean stress.
 //! - [`input`]: [`StructureSection`], the `[structure]` table of model files.
 //!
-//! Coupling hooks: [`Structure::set_cavity_pressure`], [`Structure::cavity_volume_rate_m3_s`],
-//! [`Structure::add_prescribed_velocity`], per-contact-node pressure, sliding speed and wear in
+//! Coupling hooks (see [`coupling`]): [`Structure::set_cavity_pressure`],
+//! [`Structure::cavity_volume_m3`], [`Structure::begin_exchange`] and
+//! [`Structure::volume_change_since_exchange_m3`], [`Structure::cavity_volume_rate_m3_s`],
+//! [`Structure::set_node_set_force`], [`Structure::set_node_set_velocity`] and
+//! [`Structure::node_set_reaction_force`], per-contact-node pressure, sliding speed and wear in
 //! [`contact::ContactSideState`], and the gap signals [`Structure::gap_signals`].
 
 // Kernels index several fixed-size arrays with one index (clearer than zips), and `!(x > 0.0)`
@@ -38,8 +51,13 @@
     clippy::manual_is_multiple_of
 )]
 
+mod accessors;
+mod build;
+mod cavity_volume;
 pub mod contact;
+pub mod coupling;
 pub mod element;
+pub mod energy;
 pub mod error;
 pub mod gap;
 pub mod gmsh;
@@ -51,12 +69,17 @@ pub mod model;
 pub mod oil_film;
 pub mod output;
 pub mod rigid;
+mod schedule;
+pub mod section;
 pub mod solver;
 mod stable_step;
+pub mod state;
 pub mod table;
 pub mod wear;
 
 pub use contact::{ContactBatch, ContactIntegration, ContactLaw, ContactSideState, PenaltyLaw};
+pub use coupling::{CavityId, ForceSetId, VelocitySetId};
+pub use energy::{EnergyReport, PartEnergy};
 pub use error::StructureError;
 pub use gap::{
     fit_cylinder, Cylinder, CylinderFitGap, Gap, GapBatch, GapParametriser, GapSpec, GAP_SIGNALS,
@@ -65,7 +88,11 @@ pub use input::StructureSection;
 pub use mesh::Mesh;
 pub use model::*;
 pub use oil_film::{FilmRules, OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
-pub use output::{HistorySpec, RunSettings, StructureSummary};
-pub use solver::{EnergyReport, PartEnergy, PartInfo, SectionSelection, Structure};
+pub use output::{
+    HistorySpec, Recorded, RunSettings, StructureSummary, StructureWriter, WrittenFiles,
+};
+pub use section::SectionSelection;
+pub use solver::Structure;
+pub use state::{Cavity, Clock, PartInfo};
 pub use table::Table2;
 pub use wear::{ArchardWear, WearBatch, WearLaw, WearState, WearSummary};

@@ -1,0 +1,215 @@
+//! Read access to a [`Structure`] and its setup-time setters.
+
+use nalgebra::Vector3;
+
+use super::contact::Contact;
+use super::element::ElementState;
+use super::error::StructureError;
+use super::mesh::{add, scale};
+use super::model::{Material, TimeFunction};
+use super::rigid::RigidBody;
+use super::solver::Structure;
+use super::state::{Clock, PartInfo, Prescribed};
+
+impl Structure {
+    /// The clock: time, step, step count, stable step.
+    pub fn clock(&self) -> &Clock {
+        &self.clock
+    }
+    /// Simulation time [s].
+    pub fn time_s(&self) -> f64 {
+        self.clock.time
+    }
+    /// The time step in use [s].
+    pub fn time_step_s(&self) -> f64 {
+        self.clock.dt
+    }
+    /// The stable step [s]: TSSFAC times the smaller of the element estimate min L_e/c and the
+    /// global estimate 2/ω_max of the assembled mesh (after mass scaling), reduced where penalty
+    /// contact springs on light nodes need less (a warning says so when it costs more than 1 %).
+    pub fn stable_time_step_s(&self) -> f64 {
+        self.clock.stable_step_s
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.clock.steps
+    }
+    /// Sets the time step [s]; refused above the stable step.
+    pub fn set_time_step_s(&mut self, dt: f64) -> Result<(), StructureError> {
+        if !(dt > 0.0) || dt > self.clock.stable_step_s * (1.0 + 1e-12) {
+            return Err(StructureError::UnstableTimeStep {
+                requested_s: dt,
+                stable_s: self.clock.stable_step_s,
+                limit: self.clock.stable_limit.clone(),
+            });
+        }
+        self.clock.dt = dt;
+        Ok(())
+    }
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.pos.len()
+    }
+    /// Number of elements.
+    pub fn element_count(&self) -> usize {
+        self.topo.conn.len()
+    }
+    /// Parts.
+    pub fn parts(&self) -> &[PartInfo] {
+        &self.topo.parts
+    }
+    /// Index of the part called `name`.
+    pub fn part_index(&self, name: &str) -> Result<usize, StructureError> {
+        self.topo
+            .parts
+            .iter()
+            .position(|p| p.name == name)
+            .ok_or_else(|| {
+                StructureError::unknown(
+                    "part",
+                    name,
+                    self.topo.parts.iter().map(|p| p.name.as_str()),
+                )
+            })
+    }
+    /// Materials.
+    pub fn materials(&self) -> &[Material] {
+        &self.topo.materials
+    }
+    /// The nodes of set `"part.set"`.
+    pub fn node_set(&self, name: &str) -> Result<&[u32], StructureError> {
+        self.topo.node_set(name).map(|v| v.as_slice())
+    }
+    /// The segments of set `"part.set"`.
+    pub fn segment_set(&self, name: &str) -> Result<&[[u32; 4]], StructureError> {
+        self.topo.segment_set(name).map(|v| v.as_slice())
+    }
+    /// Current node positions [m].
+    pub fn positions(&self) -> &[[f64; 3]] {
+        &self.nodes.pos
+    }
+    /// Initial node positions [m].
+    pub fn initial_positions(&self) -> &[[f64; 3]] {
+        &self.topo.pos0
+    }
+    /// Node velocities at the last half step [m/s].
+    pub fn velocities(&self) -> &[[f64; 3]] {
+        &self.nodes.vel
+    }
+    /// Lumped nodal masses (including added and discrete mass) [kg].
+    pub fn masses(&self) -> &[f64] {
+        &self.nodes.mass
+    }
+    /// Element connectivity.
+    pub fn elements(&self) -> &[[u32; 8]] {
+        &self.topo.conn
+    }
+    /// Part index of each element.
+    pub fn element_parts(&self) -> &[u32] {
+        &self.topo.elem_part
+    }
+    /// Element states (stress, energies).
+    pub fn element_states(&self) -> &[ElementState] {
+        &self.elements.state
+    }
+    /// Sets a node's velocity [m/s] (for initial conditions; nodes of deformable parts).
+    pub fn set_node_velocity(&mut self, node: usize, v: [f64; 3]) {
+        self.nodes.vel[node] = v;
+        if self.clock.steps == 0 {
+            self.compute_kinetic_energy_now();
+            self.energy.initial_energy = self.energy.ke_part.iter().sum();
+        }
+    }
+    /// Prescribes the velocity of one node of a deformable part in `dofs` to `velocity·scale(t)`
+    /// (setup-time call; it allocates). Mechanical coupling ports use this.
+    pub fn add_prescribed_velocity(
+        &mut self,
+        node: usize,
+        dofs: super::model::DofMask,
+        velocity_m_s: [f64; 3],
+        scale: TimeFunction,
+    ) -> Result<(), StructureError> {
+        if node >= self.nodes.pos.len() {
+            return Err(StructureError::invalid(
+                "prescribed velocity",
+                format!("node {node} out of range"),
+            ));
+        }
+        if self.topo.parts[self.topo.node_part[node] as usize]
+            .rigid
+            .is_some()
+        {
+            return Err(super::build::rigid_constraint_error(&format!(
+                "node {node}"
+            )));
+        }
+        let s = scale.at(self.clock.time);
+        self.loads.functions.push(scale);
+        self.loads.prescribed.push(Prescribed {
+            node: node as u32,
+            dofs,
+            velocity: velocity_m_s,
+            scale: self.loads.functions.len() - 1,
+        });
+        if self.clock.steps == 0 {
+            for k in 0..3 {
+                if dofs & (1 << k) != 0 {
+                    self.nodes.vel[node][k] = velocity_m_s[k] * s;
+                }
+            }
+            // The start velocity is part of the initial state, as for a `Velocity` constraint
+            // and `set_node_velocity`: the energy balance starts from it.
+            self.compute_kinetic_energy_now();
+            self.energy.initial_energy = self.energy.ke_part.iter().sum();
+        }
+        Ok(())
+    }
+    /// Rigid bodies.
+    pub fn rigid_bodies(&self) -> &[RigidBody] {
+        &self.rigid
+    }
+    /// Contacts (per-slave-node pressure and sliding speed for wear: `contacts()[c].sides[s]`).
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+    /// Warnings collected so far (mass scaling, hourglass energy, imports).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Total momentum of all nodes [kg·m/s].
+    pub fn momentum(&self) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        for (v, m) in self.nodes.vel.iter().zip(&self.nodes.mass) {
+            p = add(p, scale(*v, *m));
+        }
+        p
+    }
+    /// Total angular momentum of all nodes about the origin [kg·m²/s].
+    pub fn angular_momentum(&self) -> [f64; 3] {
+        let mut l = Vector3::zeros();
+        for ((x, v), m) in self
+            .nodes
+            .pos
+            .iter()
+            .zip(&self.nodes.vel)
+            .zip(&self.nodes.mass)
+        {
+            l += Vector3::from(*x).cross(&(Vector3::from(*v) * *m));
+        }
+        [l.x, l.y, l.z]
+    }
+
+    /// Nodal contact pressure: the largest over all contact sides where the node is a slave [Pa].
+    pub fn nodal_contact_pressure(&self) -> Vec<f64> {
+        let mut p = vec![0.0; self.nodes.pos.len()];
+        for c in &self.contacts {
+            for s in &c.sides {
+                for (i, &n) in s.slave_nodes.iter().enumerate() {
+                    p[n as usize] = f64::max(p[n as usize], s.pressure_pa[i]);
+                }
+            }
+        }
+        p
+    }
+}

@@ -1,0 +1,282 @@
+//! The per-step coupling interface: what a coupler (the network scheduler, an FMU, another
+//! process) sets before it advances the structure and reads back after.
+//!
+//! A network step of `Δt_n` with the structure as a Q-type participant, in `k` structure steps:
+//!
+//! ```no_run
+//! # use percussim_core::structure::{Structure, CavityId, ForceSetId, VelocitySetId};
+//! # fn exchange(s: &mut Structure, cav: CavityId, rod: ForceSetId, tool: VelocitySetId,
+//! #             p: f64, f: [f64; 3], v: [f64; 3], k: usize, dt_n: f64)
+//! #             -> Result<(), percussim_core::structure::StructureError> {
+//! s.begin_exchange(); //                              volumes and impulses start here
+//! s.set_cavity_pressure(cav, p); //                    p = c + Zc·q from the network
+//! s.set_node_set_force(rod, f); //                     applied every step until changed
+//! s.set_node_set_velocity(tool, v); //                 prescribed every step until changed
+//! for _ in 0..k {
+//!     s.step()?;
+//! }
+//! let q = -s.volume_change_since_exchange_m3(cav) / dt_n; // flow into the network's volume
+//! let r = s.reaction_impulse_since_exchange_n_s(tool); //     r / dt_n: step-mean reaction
+//! # let _ = (q, r); Ok(()) }
+//! ```
+//!
+//! Handles ([`CavityId`], [`ForceSetId`], [`VelocitySetId`]) are resolved once, by name, at setup
+//! (with an error naming the known entries); the per-step calls take handles and do no lookup
+//! and no allocation. A handle belongs to the structure that issued it.
+
+use super::cavity_volume::clipped_quad_volume;
+use super::error::StructureError;
+use super::mesh::{add, dot, norm, quad_area_vector, scale};
+use super::model::DofMask;
+use super::solver::Structure;
+use super::state::{Cavity, CoupledForce, CoupledVelocity};
+
+/// Handle of a cavity ([`Structure::cavity_id`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct CavityId(usize);
+
+/// Handle of a node set whose total force a coupler sets ([`Structure::add_node_set_force`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ForceSetId(usize);
+
+/// Handle of a node set whose velocity a coupler prescribes
+/// ([`Structure::add_node_set_velocity`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VelocitySetId(usize);
+
+impl CavityId {
+    /// Position in [`Structure::cavities`].
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+impl Structure {
+    // ------------------------------------------------------------------ cavities
+
+    /// The cavity called `name`; an unknown name is an error listing the cavities.
+    pub fn cavity_id(&self, name: &str) -> Result<CavityId, StructureError> {
+        self.loads
+            .cavities
+            .iter()
+            .position(|c| c.name == name)
+            .map(CavityId)
+            .ok_or_else(|| {
+                StructureError::unknown(
+                    "cavity",
+                    name,
+                    self.loads.cavities.iter().map(|c| c.name.as_str()),
+                )
+            })
+    }
+    /// Cavities.
+    pub fn cavities(&self) -> &[Cavity] {
+        &self.loads.cavities
+    }
+    /// Sets the pressure of a cavity [Pa] for the next steps (the fluid side calls this).
+    pub fn set_cavity_pressure(&mut self, cavity: CavityId, pressure_pa: f64) {
+        self.loads.cavities[cavity.0].pressure_pa = pressure_pa;
+    }
+    /// Moves the axial interval of a cavity [m] (e.g. to follow a moving liner).
+    pub fn set_cavity_interval(&mut self, cavity: CavityId, interval_m: [f64; 2]) {
+        self.loads.cavities[cavity.0].interval_m = interval_m;
+    }
+    /// Volume change rate of a cavity caused by its loaded segments [m³/s]:
+    /// `Σ v·n·A` over the segments inside the interval, with `n` the cavity's outward normal (into
+    /// the solid) and `v` the segment's mean node velocity at the last half step. Positive when the
+    /// cavity grows; the fluid side takes `q = −dV/dt` as the flow the structure pushes into it.
+    pub fn cavity_volume_rate_m3_s(&self, cavity: CavityId) -> f64 {
+        let c = &self.loads.cavities[cavity.0];
+        let mut rate = 0.0;
+        for (j, s) in c.load.segments.iter().enumerate() {
+            if !c.inside[j] {
+                continue;
+            }
+            let a = quad_area_vector(s.map(|n| self.nodes.pos[n as usize]));
+            let mut v = [0.0; 3];
+            for &n in s {
+                v = add(v, self.nodes.vel[n as usize]);
+            }
+            // Segment normal a points out of the solid, i.e. into the cavity: n_cavity = −a/|a|.
+            rate -= 0.25 * dot(v, a);
+        }
+        rate
+    }
+    /// Loaded (inside) area of a cavity [m²].
+    pub fn cavity_loaded_area_m2(&self, cavity: CavityId) -> f64 {
+        let c = &self.loads.cavities[cavity.0];
+        c.load
+            .segments
+            .iter()
+            .zip(&c.inside)
+            .filter(|(_, i)| **i)
+            .map(|(s, _)| norm(quad_area_vector(s.map(|n| self.nodes.pos[n as usize]))))
+            .sum()
+    }
+
+    /// Enclosed volume of a cavity in the current configuration [m³].
+    ///
+    /// `V = ∫ ½ x⊥·n dA` over the cavity's segments clipped exactly to its axial interval, with
+    /// `x⊥` the position relative to the cavity axis and `n` the cavity's outward normal (into the
+    /// solid). The field `x⊥/2` has divergence 1 and no flux through planes perpendicular to the
+    /// axis, so when the segments and the two interval planes bound a region, `V` is its volume
+    /// (exact for the polyhedron of the segments split into triangles): a bore of radius `r`
+    /// spanning the interval of length `L` gives `π r² L` (its inscribed polygon's area times
+    /// `L` on a mesh), and a piston face moving by `dx` into the interval changes `V` by `−A·dx`.
+    /// A segment set that does not close the region gives the signed volume between its walls and
+    /// the axis: walls facing away from the axis (a bore) add, walls facing it (a rod) subtract,
+    /// faces perpendicular to the axis add nothing.
+    ///
+    /// Unlike the pressure load (the cavity rule: whole segments whose centroid lies inside the
+    /// interval), the volume clips segments at the interval's ends, so it changes continuously as
+    /// walls slide through them.
+    pub fn cavity_volume_m3(&self, cavity: CavityId) -> f64 {
+        self.cavity_volume_of(&self.loads.cavities[cavity.0])
+    }
+
+    fn cavity_volume_of(&self, c: &Cavity) -> f64 {
+        let mut v = 0.0;
+        for s in &c.load.segments {
+            let p = s.map(|n| self.nodes.pos[n as usize]);
+            v += clipped_quad_volume(p, c.origin, c.dir, c.interval_m);
+        }
+        v
+    }
+
+    /// Starts a coupling exchange: remembers every cavity's volume and zeroes the reaction
+    /// impulses of the prescribed node sets. [`Structure::volume_change_since_exchange_m3`] and
+    /// [`Structure::reaction_impulse_since_exchange_n_s`] then accumulate over the steps that
+    /// follow. No allocation.
+    pub fn begin_exchange(&mut self) {
+        for i in 0..self.loads.cavities.len() {
+            let v = self.cavity_volume_of(&self.loads.cavities[i]);
+            self.loads.cavities[i].exchange_volume_m3 = v;
+        }
+        for cv in &mut self.loads.coupled_velocities {
+            cv.impulse_n_s = [0.0; 3];
+        }
+    }
+
+    /// Change of [`Structure::cavity_volume_m3`] since the last [`Structure::begin_exchange`]
+    /// (or since assembly) [m³]: positive when the cavity grew. Over a network step `Δt_n` the
+    /// step-averaged flow the structure pushes into the fluid volume is `q = −ΔV/Δt_n`.
+    pub fn volume_change_since_exchange_m3(&self, cavity: CavityId) -> f64 {
+        let c = &self.loads.cavities[cavity.0];
+        self.cavity_volume_of(c) - c.exchange_volume_m3
+    }
+
+    // ------------------------------------------------------------------ node-set forces
+
+    /// Makes the total force on node set `set` settable by [`Structure::set_node_set_force`]
+    /// (zero until set). Setup-time call (it allocates). Errors: an unknown set (naming the
+    /// known ones), a set already coupled for force.
+    pub fn add_node_set_force(&mut self, set: &str) -> Result<ForceSetId, StructureError> {
+        let nodes = self.topo.node_set(set)?.clone();
+        if self.loads.coupled_forces.iter().any(|f| f.name == set) {
+            return Err(StructureError::invalid(
+                format!("coupled force on '{set}'"),
+                "the set already has a coupled force",
+            ));
+        }
+        self.loads.coupled_forces.push(CoupledForce {
+            name: set.to_string(),
+            nodes,
+            total_n: [0.0; 3],
+            per_node: [0.0; 3],
+            work_j: 0.0,
+        });
+        Ok(ForceSetId(self.loads.coupled_forces.len() - 1))
+    }
+
+    /// Sets the total force on a coupled node set [N], spread evenly over its nodes and applied
+    /// in every step from the next one on until changed. Its work enters the energy balance as
+    /// external work.
+    pub fn set_node_set_force(&mut self, set: ForceSetId, force_n: [f64; 3]) {
+        let f = &mut self.loads.coupled_forces[set.0];
+        f.total_n = force_n;
+        f.per_node = scale(force_n, 1.0 / f.nodes.len() as f64);
+    }
+
+    /// The total force last set on a coupled node set [N].
+    pub fn node_set_force(&self, set: ForceSetId) -> [f64; 3] {
+        self.loads.coupled_forces[set.0].total_n
+    }
+
+    // ------------------------------------------------------------------ node-set velocities
+
+    /// Makes the velocity of node set `set` in `dofs` prescribable by
+    /// [`Structure::set_node_set_velocity`]; the prescribed velocity is zero until set.
+    /// Setup-time call (it allocates). Errors: an unknown set, no degree of freedom, nodes of a
+    /// rigid part, or a degree of freedom already fixed or prescribed on one of its nodes.
+    ///
+    /// Contacts assembled before this call keep their stability caps: as for
+    /// [`Structure::add_prescribed_velocity`], a driven node is not treated as infinitely heavy.
+    pub fn add_node_set_velocity(
+        &mut self,
+        set: &str,
+        dofs: DofMask,
+    ) -> Result<VelocitySetId, StructureError> {
+        let what = || format!("coupled velocity on '{set}'");
+        let nodes = self.topo.node_set(set)?.clone();
+        if dofs & 0b111 == 0 || dofs & !0b111 != 0 {
+            return Err(StructureError::invalid(
+                what(),
+                "dofs must name x, y and/or z",
+            ));
+        }
+        let mut held = vec![0u8; self.nodes.pos.len()];
+        for p in &self.loads.prescribed {
+            held[p.node as usize] |= p.dofs;
+        }
+        for cv in &self.loads.coupled_velocities {
+            for &n in &cv.nodes {
+                held[n as usize] |= cv.dofs;
+            }
+        }
+        for &n in &nodes {
+            if self.topo.is_rigid_node(n) {
+                return Err(super::build::rigid_constraint_error(set));
+            }
+            let taken = (held[n as usize] | self.nodes.fixed_mask[n as usize]) & dofs;
+            if taken != 0 {
+                return Err(StructureError::invalid(
+                    what(),
+                    format!("node {n} already has a fixed or prescribed degree of freedom there"),
+                ));
+            }
+        }
+        self.loads.coupled_velocities.push(CoupledVelocity {
+            nodes,
+            dofs,
+            velocity_m_s: [0.0; 3],
+            reaction_n: [0.0; 3],
+            impulse_n_s: [0.0; 3],
+            work_j: 0.0,
+        });
+        Ok(VelocitySetId(self.loads.coupled_velocities.len() - 1))
+    }
+
+    /// Sets the velocity prescribed on a coupled node set [m/s] (components outside its degrees
+    /// of freedom are ignored), imposed at the end of every step from the next one on until
+    /// changed: the step's integrated velocity is replaced by it and the position corrected.
+    pub fn set_node_set_velocity(&mut self, set: VelocitySetId, velocity_m_s: [f64; 3]) {
+        self.loads.coupled_velocities[set.0].velocity_m_s = velocity_m_s;
+    }
+
+    /// The force that held the prescribed velocity of a coupled node set in the last step [N]:
+    /// `R = Σ m (v_prescribed − v_free)/Δt` over its nodes, per prescribed degree of freedom
+    /// (zero in the others), with `v_free` the velocity the step would have given. It is the
+    /// external force the set needs beyond every other force on it (internal, contact, load):
+    /// `R = M·a − F_other`, so a set held still reads minus the force the structure exerts on
+    /// it. For parts with mass damping `α`, the damping's share `(1 + αΔt/2)` is not included.
+    pub fn node_set_reaction_force(&self, set: VelocitySetId) -> [f64; 3] {
+        self.loads.coupled_velocities[set.0].reaction_n
+    }
+
+    /// Impulse `Σ R·Δt` of the reaction of a coupled node set since the last
+    /// [`Structure::begin_exchange`] [N·s]; divided by the exchange's duration it is the
+    /// step-averaged reaction force.
+    pub fn reaction_impulse_since_exchange_n_s(&self, set: VelocitySetId) -> [f64; 3] {
+        self.loads.coupled_velocities[set.0].impulse_n_s
+    }
+}

@@ -1,0 +1,201 @@
+//! Outputs: ParaView VTU per output step plus a `.pvd` collection, history CSV, energy CSV and an
+//! energy report, written by the [`StructureWriter`] (`open / record / finish`) whoever steps the
+//! structure, and the [`Structure::run_with`] driver that steps a structure on its own and
+//! writes them into `out_dir/structure/`.
+
+mod history;
+mod report;
+mod vtu;
+mod writer;
+
+use std::path::{Path, PathBuf};
+
+use super::energy::EnergyReport;
+use super::error::StructureError;
+use super::solver::Structure;
+
+pub use report::format_energy_report;
+pub use writer::{Recorded, StructureWriter, WrittenFiles};
+
+/// One history channel: what to record.
+#[derive(Clone, Debug, PartialEq)]
+pub enum HistorySpec {
+    /// Displacement and velocity of the node of `part` nearest to `point_m`.
+    Node {
+        /// Column prefix.
+        name: String,
+        /// Part name.
+        part: String,
+        /// Point [m] (initial configuration).
+        point_m: [f64; 3],
+    },
+    /// Kinetic energy, centre-of-mass position and velocity of a part.
+    Part {
+        /// Column prefix.
+        name: String,
+        /// Part name.
+        part: String,
+    },
+    /// Mean normal (axial) stress of a cross-section, for Eq. 19 (seed).
+    Section {
+        /// Column prefix.
+        name: String,
+        /// Part name.
+        part: String,
+        /// A point on the section plane [m].
+        point_m: [f64; 3],
+        /// Plane normal.
+        normal: [f64; 3],
+    },
+}
+
+/// Run settings: how long to run and what to write ([`Structure::run_with`], [`StructureWriter`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    /// End time [s].
+    pub end_time_s: f64,
+    /// Interval between VTU frames [s] (`None`: first and last only).
+    pub output_interval_s: Option<f64>,
+    /// Interval between history rows [s] (`None`: every step).
+    pub history_interval_s: Option<f64>,
+    /// History channels.
+    pub history: Vec<HistorySpec>,
+}
+
+/// What a run did, serialisable into the results summary.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StructureSummary {
+    /// End time reached [s].
+    pub end_time_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Time step [s].
+    pub time_step_s: f64,
+    /// Stable step [s].
+    pub stable_time_step_s: f64,
+    /// Nodes.
+    pub nodes: usize,
+    /// Elements.
+    pub elements: usize,
+    /// Per part: name, mass, added mass.
+    pub parts: Vec<PartSummary>,
+    /// Final energy report.
+    pub energy: EnergyReport,
+    /// Warnings (mass scaling, hourglass energy, imports).
+    pub warnings: Vec<String>,
+    /// Files written (relative to out_dir).
+    pub files: Vec<PathBuf>,
+    /// Wall-clock time [s].
+    pub wall_time_s: f64,
+    /// Element cycles per wall-clock second.
+    pub element_cycles_per_s: f64,
+}
+
+/// Mass facts of one part.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PartSummary {
+    /// Part name.
+    pub name: String,
+    /// Physical mass [kg].
+    pub mass_kg: f64,
+    /// Mass added by mass scaling [kg].
+    pub added_mass_kg: f64,
+    /// Added mass in percent of the physical mass.
+    pub added_mass_percent: f64,
+    /// Rigid part.
+    pub rigid: bool,
+}
+
+impl RunSettings {
+    /// Steps to `end_time_s` at the step `dt`: `⌈end_time_s/dt⌉`.
+    pub fn total_steps(&self, dt: f64) -> u64 {
+        (self.end_time_s / dt).ceil() as u64
+    }
+}
+
+/// `r`, with an I/O error naming `path`.
+fn io<T>(path: &Path, r: std::io::Result<T>) -> Result<T, StructureError> {
+    r.map_err(|e| StructureError::io(path, e))
+}
+
+impl Structure {
+    /// Runs to `settings.end_time_s`, writing into `out_dir/structure/` with a
+    /// [`StructureWriter`] (see there for the files) and evaluating the sealing gaps at every
+    /// history row. On a failure (negative volume, energy blow-up, a failing gap parametriser)
+    /// the files written so far are completed (PVD closed, CSV flushed, a final frame written)
+    /// and the error is returned; a failing gap parametriser stops the run after the step's
+    /// history and wear rows. `progress` receives the fraction done at every energy row.
+    pub fn run_with(
+        &mut self,
+        settings: &RunSettings,
+        out_dir: &Path,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<StructureSummary, StructureError> {
+        let mut writer = StructureWriter::create(self, settings, out_dir)?;
+        let total_steps = writer.total_steps();
+        let start = std::time::Instant::now();
+        let elem0 = self.clock.steps;
+        let mut result = self.update_gaps();
+        writer.write_start(self, result.is_ok())?;
+        let mut k = 0u64;
+        while result.is_ok() && k < total_steps {
+            if let Err(e) = self.step() {
+                result = Err(e);
+                break;
+            }
+            k += 1;
+            // A failing gap parametriser stops the run like a failing step.
+            let gaps = if writer.history_due(self) {
+                self.update_gaps()
+            } else {
+                Ok(())
+            };
+            let gaps_ok = gaps.is_ok();
+            let done = writer.record_step(self, gaps_ok)?;
+            if let Err(e) = gaps {
+                result = Err(e);
+                break;
+            }
+            if done.energy {
+                progress(k as f64 / total_steps as f64);
+            }
+        }
+        let written = writer.finish(self)?;
+        self.warnings.extend(written.warnings);
+        result?;
+        let wall = start.elapsed().as_secs_f64();
+        let deformable: usize = self
+            .topo
+            .parts
+            .iter()
+            .filter(|p| p.rigid.is_none())
+            .map(|p| p.elements.len())
+            .sum();
+        Ok(StructureSummary {
+            end_time_s: self.clock.time,
+            steps: self.clock.steps,
+            time_step_s: self.clock.dt,
+            stable_time_step_s: self.clock.stable_step_s,
+            nodes: self.nodes.pos.len(),
+            elements: self.topo.conn.len(),
+            parts: self
+                .topo
+                .parts
+                .iter()
+                .map(|p| PartSummary {
+                    name: p.name.clone(),
+                    mass_kg: p.mass_kg,
+                    added_mass_kg: p.added_mass_kg,
+                    added_mass_percent: 100.0 * p.added_mass_kg / p.mass_kg,
+                    rigid: p.rigid.is_some(),
+                })
+                .collect(),
+            energy: self.energy_report(),
+            warnings: self.warnings.clone(),
+            files: written.files,
+            wall_time_s: wall,
+            element_cycles_per_s: (self.clock.steps - elem0) as f64 * deformable as f64
+                / wall.max(1e-9),
+        })
+    }
+}

@@ -1,0 +1,103 @@
+//! Cross-sections: the elements cut by a plane and their mean normal stress (for the seed's
+//! Eq. 19 energy of a stress wave).
+
+use super::element::hex_volume;
+use super::error::StructureError;
+use super::mesh::{dot, norm, scale};
+use super::solver::Structure;
+
+impl Structure {
+    /// Section's mean normal (axial) stress: volume-weighted mean of `σ_ij n_i n_j` over the
+    /// selected elements [Pa] (tension positive). Eq. 19 (seed) integrates its square.
+    pub fn section_mean_normal_stress_pa(&self, section: &SectionSelection) -> f64 {
+        let n = section.normal;
+        let mut num = 0.0;
+        let mut den = 0.0;
+        for (&e, &w) in section.elements.iter().zip(&section.weights) {
+            let s = &self.elements.state[e as usize].stress;
+            let sn = s[0] * n[0] * n[0]
+                + s[1] * n[1] * n[1]
+                + s[2] * n[2] * n[2]
+                + 2.0 * (s[3] * n[0] * n[1] + s[4] * n[1] * n[2] + s[5] * n[2] * n[0]);
+            num += w * sn;
+            den += w;
+        }
+        if den > 0.0 {
+            num / den
+        } else {
+            0.0
+        }
+    }
+
+    /// Selects the elements of `part` cut by the plane through `point` with `normal` (in the
+    /// initial configuration), weighted by their initial volume.
+    pub fn select_section(
+        &self,
+        part: &str,
+        point: [f64; 3],
+        normal: [f64; 3],
+    ) -> Result<SectionSelection, StructureError> {
+        let pi = self.part_index(part)?;
+        let l = norm(normal);
+        if !(l > 0.0) {
+            return Err(StructureError::invalid(
+                format!("section in part '{part}'"),
+                "normal must be non-zero",
+            ));
+        }
+        let n = scale(normal, 1.0 / l);
+        let mut elements = Vec::new();
+        let mut weights = Vec::new();
+        for e in self.topo.parts[pi].elements.clone() {
+            let d: Vec<f64> = self.topo.conn[e]
+                .iter()
+                .map(|&k| {
+                    dot(
+                        n,
+                        [
+                            self.topo.pos0[k as usize][0] - point[0],
+                            self.topo.pos0[k as usize][1] - point[1],
+                            self.topo.pos0[k as usize][2] - point[2],
+                        ],
+                    )
+                })
+                .collect();
+            let (mn, mx) = d
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            if mn < 0.0 && mx >= 0.0 {
+                let p = self.topo.conn[e].map(|k| self.topo.pos0[k as usize]);
+                elements.push(e as u32);
+                weights.push(hex_volume(
+                    &p.map(|q| q[0]),
+                    &p.map(|q| q[1]),
+                    &p.map(|q| q[2]),
+                ));
+            }
+        }
+        if elements.is_empty() {
+            return Err(StructureError::invalid(
+                format!("section in part '{part}'"),
+                format!("the plane through {point:?} cuts no element"),
+            ));
+        }
+        Ok(SectionSelection {
+            elements,
+            weights,
+            normal: n,
+        })
+    }
+}
+
+/// Elements of a cross-section, for [`Structure::section_mean_normal_stress_pa`].
+#[derive(Clone, Debug)]
+pub struct SectionSelection {
+    /// Element indices.
+    pub elements: Vec<u32>,
+    /// Initial volumes (weights) [m³].
+    pub weights: Vec<f64>,
+    /// Unit normal of the section plane.
+    pub normal: [f64; 3],
+}

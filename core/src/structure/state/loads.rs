@@ -1,0 +1,163 @@
+//! Loads: pressure loads, cavities, node forces, prescribed velocities, and the coupling's
+//! node-set forces and velocities.
+
+use super::super::mesh::{add, dot, quad_area_vector, scale};
+use super::super::model::{DofMask, TimeFunction};
+
+/// Everything applied to the nodes from outside the mesh.
+pub(crate) struct Loads {
+    pub pressure: Vec<PressureLoad>,
+    pub cavities: Vec<Cavity>,
+    pub node_forces: Vec<NodeForce>,
+    pub prescribed: Vec<Prescribed>,
+    /// Scale functions of the prescribed velocities (indexed by [`Prescribed::scale`]).
+    pub functions: Vec<TimeFunction>,
+    /// Node-set forces set by a coupler ([`Structure::set_node_set_force`](super::super::Structure::set_node_set_force)).
+    pub coupled_forces: Vec<CoupledForce>,
+    /// Node-set velocities set by a coupler ([`Structure::set_node_set_velocity`](super::super::Structure::set_node_set_velocity)).
+    pub coupled_velocities: Vec<CoupledVelocity>,
+}
+
+/// A prescribed velocity `velocity·scale(t)` on one node.
+pub(crate) struct Prescribed {
+    pub node: u32,
+    pub dofs: u8,
+    pub velocity: [f64; 3],
+    pub scale: usize,
+}
+
+/// A pressure on a set of segments, with the force of each segment and its work.
+pub(crate) struct SegmentLoad {
+    pub segments: Vec<[u32; 4]>,
+    pub seg_force: Vec<[f64; 3]>,
+    pub work_j: f64,
+}
+
+/// A pressure load `p(t)` on a segment set.
+pub(crate) struct PressureLoad {
+    pub load: SegmentLoad,
+    pub pressure: TimeFunction,
+}
+
+/// A fluid cavity: pressure set from outside, applied by the cavity rule.
+pub struct Cavity {
+    /// Cavity name.
+    pub name: String,
+    pub(crate) load: SegmentLoad,
+    pub(crate) origin: [f64; 3],
+    pub(crate) dir: [f64; 3],
+    /// Axial interval `[s_min, s_max]` [m].
+    pub interval_m: [f64; 2],
+    /// Current pressure [Pa].
+    pub pressure_pa: f64,
+    /// Per segment: loaded in the last step (centroid inside the interval).
+    pub inside: Vec<bool>,
+    /// Volume at the last [`Structure::begin_exchange`](super::super::Structure::begin_exchange) [m³].
+    pub(crate) exchange_volume_m3: f64,
+}
+
+impl Cavity {
+    /// Axis origin [m].
+    pub fn axis_origin_m(&self) -> [f64; 3] {
+        self.origin
+    }
+    /// Unit axis direction.
+    pub fn axis_direction(&self) -> [f64; 3] {
+        self.dir
+    }
+    /// The cavity's segments.
+    pub fn segments(&self) -> &[[u32; 4]] {
+        &self.load.segments
+    }
+}
+
+/// A force `force_n·scale(t)` spread evenly over a node set.
+pub(crate) struct NodeForce {
+    pub nodes: Vec<u32>,
+    pub force_per_node: [f64; 3],
+    pub scale: TimeFunction,
+    pub current: [f64; 3],
+    pub work_j: f64,
+}
+
+/// A total force on a node set, set by a coupler and applied every step until changed.
+pub(crate) struct CoupledForce {
+    pub name: String,
+    pub nodes: Vec<u32>,
+    /// The total force [N].
+    pub total_n: [f64; 3],
+    /// `total / nodes` [N].
+    pub per_node: [f64; 3],
+    pub work_j: f64,
+}
+
+/// A velocity on a node set's degrees of freedom, set by a coupler and prescribed every step.
+pub(crate) struct CoupledVelocity {
+    pub nodes: Vec<u32>,
+    pub dofs: DofMask,
+    pub velocity_m_s: [f64; 3],
+    /// Force that held the prescribed velocity in the last step [N].
+    pub reaction_n: [f64; 3],
+    /// Impulse of the reaction since the last exchange [N·s].
+    pub impulse_n_s: [f64; 3],
+    pub work_j: f64,
+}
+
+impl SegmentLoad {
+    pub fn new(segments: Vec<[u32; 4]>) -> Self {
+        let n = segments.len();
+        SegmentLoad {
+            segments,
+            seg_force: vec![[0.0; 3]; n],
+            work_j: 0.0,
+        }
+    }
+
+    /// `F = −p·A` on each segment, a quarter to each node (LS-DYNA one-point pressure load).
+    pub fn apply(
+        &mut self,
+        pos: &[[f64; 3]],
+        force: &mut [[f64; 3]],
+        p: f64,
+        inside: Option<&[bool]>,
+    ) {
+        for (j, s) in self.segments.iter().enumerate() {
+            let loaded = match inside {
+                Some(m) => m[j],
+                None => true,
+            };
+            if !loaded || p == 0.0 {
+                self.seg_force[j] = [0.0; 3];
+                continue;
+            }
+            let a = quad_area_vector(s.map(|n| pos[n as usize]));
+            let f = scale(a, -p);
+            self.seg_force[j] = f;
+            for &n in s {
+                let fi = &mut force[n as usize];
+                for k in 0..3 {
+                    fi[k] += 0.25 * f[k];
+                }
+            }
+        }
+    }
+
+    /// Adds the work of the last step's segment forces with the step-average velocities and
+    /// returns it.
+    pub fn accumulate_work(&mut self, vel: &[[f64; 3]], vel_old: &[[f64; 3]], dt: f64) -> f64 {
+        let mut w = 0.0;
+        for (j, s) in self.segments.iter().enumerate() {
+            let f = self.seg_force[j];
+            if f == [0.0; 3] {
+                continue;
+            }
+            let mut v = [0.0; 3];
+            for &n in s {
+                v = add(v, add(vel[n as usize], vel_old[n as usize]));
+            }
+            w += dot(f, scale(v, 0.125)) * dt;
+        }
+        self.work_j += w;
+        w
+    }
+}

@@ -1,0 +1,82 @@
+//! What does not change while stepping: materials, parts, connectivity, sets, the initial
+//! configuration.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use super::super::element::ElementParams;
+use super::super::error::StructureError;
+use super::super::model::Material;
+
+/// Read-only facts about one part after assembly.
+#[derive(Clone, Debug)]
+pub struct PartInfo {
+    /// Part name.
+    pub name: String,
+    /// Material index.
+    pub material: usize,
+    /// Global node range.
+    pub nodes: Range<usize>,
+    /// Global element range.
+    pub elements: Range<usize>,
+    /// Index into the rigid bodies, for rigid parts.
+    pub rigid: Option<usize>,
+    /// Mass scaling refused.
+    pub unscalable: bool,
+    /// Mass-proportional damping α [1/s].
+    pub damping_per_s: f64,
+    /// Physical mass ρV [kg].
+    pub mass_kg: f64,
+    /// Mass added by mass scaling [kg].
+    pub added_mass_kg: f64,
+    /// The part's own stable step TSSFAC·min L_e/c before scaling [s] (∞ for rigid parts).
+    pub stable_step_s: f64,
+    /// Element constants.
+    pub params: ElementParams,
+}
+
+/// Global numbering: parts, elements, nodes and named sets (`"part.set"`).
+pub(crate) struct Topology {
+    pub materials: Vec<Material>,
+    pub parts: Vec<PartInfo>,
+    /// Element connectivity (global node indices).
+    pub conn: Vec<[u32; 8]>,
+    /// Part of each element.
+    pub elem_part: Vec<u32>,
+    /// Part of each node.
+    pub node_part: Vec<u32>,
+    pub node_sets: BTreeMap<String, Vec<u32>>,
+    pub segment_sets: BTreeMap<String, Vec<[u32; 4]>>,
+    /// Initial node positions [m].
+    pub pos0: Vec<[f64; 3]>,
+    /// Element ranges of the deformable parts, with their part (the fused kernel runs part by
+    /// part).
+    pub deformable_ranges: Vec<(usize, Range<usize>)>,
+}
+
+impl Topology {
+    /// The nodes of set `name`.
+    pub fn node_set(&self, name: &str) -> Result<&Vec<u32>, StructureError> {
+        lookup(&self.node_sets, name, "node set")
+    }
+    /// The segments of set `name`.
+    pub fn segment_set(&self, name: &str) -> Result<&Vec<[u32; 4]>, StructureError> {
+        lookup(&self.segment_sets, name, "segment set")
+    }
+    /// Whether node `n` belongs to a rigid part.
+    pub fn is_rigid_node(&self, n: u32) -> bool {
+        self.parts[self.node_part[n as usize] as usize]
+            .rigid
+            .is_some()
+    }
+}
+
+/// `map[name]`, or an error naming the known keys.
+pub(crate) fn lookup<'a, T>(
+    map: &'a BTreeMap<String, T>,
+    name: &str,
+    kind: &'static str,
+) -> Result<&'a T, StructureError> {
+    map.get(name)
+        .ok_or_else(|| StructureError::unknown(kind, name, map.keys().map(|k| k.as_str())))
+}
