@@ -4,8 +4,8 @@
 //! node-set velocities and their reactions (M·a; a spring's k·u), and the errors for bad names.
 
 use percussim_core::structure::{
-    mesher, CavitySpec, DiscreteSpec, IntegrationParameters, PartOptions, RigidConstraint,
-    Structure, StructureBuilder, DOF_XYZ,
+    mesher, CavitySpec, DiscreteSpec, IntegrationParameters, LoadSpec, PartOptions,
+    RigidConstraint, Structure, StructureBuilder, TimeFunction, DOF_XYZ,
 };
 
 use super::common::{rel, steel};
@@ -126,13 +126,20 @@ fn a_piston_moving_by_dx_changes_the_volume_by_minus_a_dx() {
     assert!(rel(rate_integral, -area * dx) < 1e-9);
 }
 
-/// A free steel block 0.02 × 0.02 × 0.04 (2 × 2 × 4 hexes), no gravity.
-fn free_block(k_spring: Option<f64>) -> Structure {
+/// A free steel block 0.02 × 0.02 × 0.04 (2 × 2 × 4 hexes, part `block`), no gravity.
+fn free_block_builder() -> StructureBuilder {
     let mut b = StructureBuilder::new(IntegrationParameters::default());
     b.add_material(steel()).unwrap();
     let m = mesher::block([0.02, 0.02, 0.04], [2, 2, 4]).unwrap();
     b.add_part("block", "steel", m, PartOptions::default())
         .unwrap();
+    b
+}
+
+/// [`free_block_builder`], with a spring of total stiffness `k_spring` from all its nodes to
+/// the ground.
+fn free_block(k_spring: Option<f64>) -> Structure {
+    let mut b = free_block_builder();
     if let Some(k) = k_spring {
         b.add_discrete(DiscreteSpec {
             node_set_a: "block.all".into(),
@@ -151,15 +158,32 @@ fn total_mass(s: &Structure) -> f64 {
 
 #[test]
 fn a_node_set_force_acts_every_step_until_changed() {
+    let f = [3.0, -2.0, 50.0];
+    // The same force as a constant node-force load, for comparison.
+    let mut loaded = {
+        let mut b = free_block_builder();
+        b.add_load(LoadSpec::NodeForce {
+            node_set: "block.zmax".into(),
+            force_n: f,
+            scale: TimeFunction::Constant(1.0),
+        });
+        b.build().unwrap()
+    };
     let mut s = free_block(None);
     let top = s.add_node_set_force("block.zmax").unwrap();
-    let f = [3.0, -2.0, 50.0];
     s.set_node_set_force(top, f);
     assert_eq!(s.node_set_force(top), f);
     let (n1, n2) = (40, 25);
     for _ in 0..n1 {
         s.step().unwrap();
+        loaded.step().unwrap();
     }
+    // It acts exactly as the load does, its work included in the energy balance.
+    assert_eq!(s.positions(), loaded.positions());
+    let (r, r_load) = (s.energy_report(), loaded.energy_report());
+    assert!(r.external_work_j > 0.0);
+    assert_eq!(r.external_work_j, r_load.external_work_j);
+    assert_eq!(r.balance_error_j, r_load.balance_error_j);
     s.set_node_set_force(top, [0.0; 3]);
     for _ in 0..n2 {
         s.step().unwrap();
@@ -174,15 +198,6 @@ fn a_node_set_force_acts_every_step_until_changed() {
             f.map(|x| x * n1 as f64 * dt)
         );
     }
-    // Its work is external work: the energy balance closes.
-    let r = s.energy_report();
-    assert!(r.external_work_j > 0.0);
-    assert!(
-        r.balance_error_j.abs() < 1e-6 * r.external_work_j,
-        "balance {} J of work {} J",
-        r.balance_error_j,
-        r.external_work_j
-    );
 }
 
 #[test]

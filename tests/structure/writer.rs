@@ -29,6 +29,7 @@ fn a_caller_stepping_the_structure_writes_what_the_run_driver_writes() {
     let settings = RunSettings {
         end_time_s: 2.0e-4,
         output_interval_s: Some(5.0e-5),
+        history_interval_s: Some(1.0e-5),
         ..w.structure.run_settings()
     };
     let base = std::env::temp_dir().join(format!("percussim_writer_{}", std::process::id()));
