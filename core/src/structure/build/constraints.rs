@@ -2,7 +2,7 @@
 //! also set the initial velocity).
 
 use super::super::error::StructureError;
-use super::super::model::{ConstraintSpec, TimeFunction};
+use super::super::model::{ConstraintSpec, StructureBuilder, TimeFunction};
 use super::super::state::{Prescribed, Topology};
 
 /// The constraints resolved to nodes.
@@ -17,10 +17,11 @@ pub(super) struct Constraints {
 /// Resolves the constraints and zeroes (or prescribes) the constrained initial velocities.
 /// Nodes of rigid parts cannot be constrained individually.
 pub(super) fn apply(
-    specs: &[ConstraintSpec],
+    b: &StructureBuilder,
     topo: &Topology,
     vel: &mut [[f64; 3]],
 ) -> Result<Constraints, StructureError> {
+    let specs = &b.constraints;
     let mut fixed_mask = vec![0u8; topo.pos0.len()];
     let mut prescribed = Vec::new();
     let mut functions = Vec::new();

@@ -8,8 +8,9 @@ use super::super::error::StructureError;
 use super::super::mesh::{face_key, norm, quad_area_vector, HEX_FACES};
 use super::super::model::{ContactSpec, IntegrationParameters};
 use super::super::rigid::RigidBody;
-use super::super::state::{Prescribed, Topology};
+use super::super::state::Topology;
 use super::super::wear::WearState;
+use super::constraints::Constraints;
 use super::mass::Masses;
 use super::time_step::{dt_e_min, TimeStep};
 
@@ -21,9 +22,9 @@ pub(super) fn assemble(
     topo: &Topology,
     masses: &Masses,
     rigid: &[RigidBody],
-    fixed_mask: &[u8],
-    prescribed: &[Prescribed],
+    cons: &Constraints,
 ) -> Result<Vec<Contact>, StructureError> {
+    let (fixed_mask, prescribed) = (&cons.fixed_mask, &cons.prescribed);
     let (conn, pos0, mass) = (&topo.conn, &topo.pos0, &masses.nodal);
     let (parts, elem_part, node_part) = (&topo.parts, &topo.elem_part, &topo.node_part);
     let materials = &topo.materials;

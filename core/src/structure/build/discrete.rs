@@ -2,20 +2,22 @@
 
 use super::super::error::StructureError;
 use super::super::mesh::{norm, scale};
-use super::super::model::DiscreteSpec;
+use super::super::model::StructureBuilder;
 use super::super::state::{Discrete, Topology, GROUND};
+use super::mass::Masses;
+use super::time_step::TimeStep;
 
 /// One element per node of set a (to the matching node of set b, its single node, or the
 /// ground), with the set's stiffness and damping shared evenly. Refused when its stable step
 /// `TSSFAC·2/(a + sqrt(a² + ω²))` is below `dt`, with `ω² = k (1/m_a + 1/m_b)` and
 /// `a = c (1/m_a + 1/m_b)/2`.
 pub(super) fn assemble(
-    specs: &[DiscreteSpec],
+    b: &StructureBuilder,
     topo: &Topology,
-    mass: &[f64],
-    tssfac: f64,
-    dt: f64,
+    masses: &Masses,
+    step: &TimeStep,
 ) -> Result<Vec<Discrete>, StructureError> {
+    let (specs, mass, tssfac, dt) = (&b.discretes, &masses.nodal, b.params.tssfac, step.dt);
     let pos0 = &topo.pos0;
     let mut discretes = Vec::new();
     for d in specs {

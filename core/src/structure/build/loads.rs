@@ -2,7 +2,7 @@
 
 use super::super::error::StructureError;
 use super::super::mesh::{norm, scale};
-use super::super::model::{CavitySpec, LoadSpec};
+use super::super::model::{LoadSpec, StructureBuilder};
 use super::super::state::{Cavity, NodeForce, PressureLoad, SegmentLoad, Topology};
 
 /// Loads resolved to segments and nodes.
@@ -15,10 +15,10 @@ pub(super) struct ResolvedLoads {
 /// Resolves the load and cavity specifications to their sets; a node force is spread evenly
 /// over its set's nodes.
 pub(super) fn resolve(
-    loads: &[LoadSpec],
-    cavities: &[CavitySpec],
+    b: &StructureBuilder,
     topo: &Topology,
 ) -> Result<ResolvedLoads, StructureError> {
+    let (loads, cavities) = (&b.loads, &b.cavities);
     let mut pressure = Vec::new();
     let mut node_forces = Vec::new();
     for l in loads {

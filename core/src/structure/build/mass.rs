@@ -2,7 +2,7 @@
 
 use super::super::element::{element_critical_step, hex_volume};
 use super::super::error::StructureError;
-use super::super::model::{IntegrationParameters, PartDef};
+use super::super::model::StructureBuilder;
 use super::super::state::Topology;
 
 /// Nodal masses and the element quantities the later phases need.
@@ -19,12 +19,8 @@ pub(super) struct Masses {
 
 /// Lumps `ρV/8` to each node of each element, adds the discrete masses and sets the parts' mass
 /// and own stable step. A non-positive element volume is an error.
-pub(super) fn lump(
-    params: &IntegrationParameters,
-    defs: &[PartDef],
-    discrete_masses: &[(String, f64)],
-    topo: &mut Topology,
-) -> Result<Masses, StructureError> {
+pub(super) fn lump(b: &StructureBuilder, topo: &mut Topology) -> Result<Masses, StructureError> {
+    let (params, defs, discrete_masses) = (&b.params, &b.parts, &b.masses);
     let (conn, pos0, elem_part) = (&topo.conn, &topo.pos0, &topo.elem_part);
     let nn = pos0.len();
     let ne = conn.len();

@@ -17,116 +17,127 @@ pub(crate) use constraints::rigid_constraint_error;
 
 use super::element::ElementState;
 use super::error::StructureError;
-use super::model::StructureBuilder;
+use super::model::{IntegrationParameters, StructureBuilder};
 use super::schedule::Execution;
 use super::solver::Structure;
-use super::state::{Clock, ElementData, EnergyLedger, Loads, NodeState};
+use super::state::{Clock, ElementData, EnergyLedger, Loads, NodeState, Topology};
 
 impl StructureBuilder {
-    /// Assembles the model: global numbering, lumped masses, stable step and mass scaling, rigid
-    /// bodies, constraints, loads, discrete elements, contacts, gaps and the element schedule.
-    pub fn build(self) -> Result<Structure, StructureError> {
-        let StructureBuilder {
-            params,
-            materials,
-            parts: defs,
-            contacts: contact_specs,
-            constraints: constraint_specs,
-            loads: load_specs,
-            cavities: cavity_specs,
-            discretes: discrete_specs,
-            masses: discrete_masses,
-            gaps: gap_specs,
-        } = self;
-        check_parameters(&params, defs.len())?;
-        let mut topo = numbering::number(&params, materials, &defs); //    nodes, elements, sets
-        let mut masses = mass::lump(&params, &defs, &discrete_masses, &mut topo)?; // ρV/8, Δt_e
-        let mut step =
-            time_step::choose(&params, &defs, &constraint_specs, &mut topo, &mut masses)?; // Δt, mass scaling
-        let rigid = rigid_bodies::assemble(&defs, &mut topo, &masses.nodal)?; // Newton–Euler bodies
-        let mut vel = rigid_bodies::initial_velocities(&defs, &topo, &masses.nodal); // v0 + ω × r
-        let cons = constraints::apply(&constraint_specs, &topo, &mut vel)?; // fixed, symmetry, velocity
-        let loads = loads::resolve(&load_specs, &cavity_specs, &topo)?; //   pressures, forces, cavities
-        let discretes = discrete::assemble(
-            &discrete_specs,
-            &topo,
-            &masses.nodal,
-            params.tssfac,
-            step.dt,
-        )?; // springs, dampers
-        let contacts = contacts::assemble(
-            contact_specs,
-            &topo,
-            &masses,
-            &rigid,
-            &cons.fixed_mask,
-            &cons.prescribed,
-        )?; // penalty contacts
-        let contact_warning =
-            contacts::limit_time_step(&contacts, &params, &topo, &masses, &mut step)?; // contact Δt
-        let gaps = gaps::resolve(gap_specs, &topo)?; //                       sealing gaps
-        let exec = schedule(&mut topo, params.threads)?; //                   element schedule, threads
-
-        let nn = topo.pos0.len();
-        let ne = topo.conn.len();
-        let np = topo.parts.len();
-        let mut s = Structure {
-            params,
-            nodes: NodeState {
-                pos: topo.pos0.clone(),
-                vel_old: vel.clone(),
-                vel,
-                force: vec![[0.0; 3]; nn],
-                mass: masses.nodal,
-                fixed_mask: cons.fixed_mask,
-            },
-            elements: ElementData {
-                state: vec![ElementState::default(); ne],
-                hourglass: vec![[0.0; 12]; ne],
-                len: masses.elem_len,
-            },
+    /// Assembles the model phase by phase: global numbering, lumped masses, stable step and mass
+    /// scaling, rigid bodies, constraints, loads, discrete elements, contacts, gaps and the
+    /// element schedule.
+    pub fn build(mut self) -> Result<Structure, StructureError> {
+        let b = &mut self;
+        check_parameters(b)?; //                                 TSSFAC, at least one part
+        let mut topo = numbering::number(b); //                  nodes, elements, "part.set" sets
+        let mut m = mass::lump(b, &mut topo)?; //                ρV/8, discrete masses, Δt_e
+        let mut step = time_step::choose(b, &mut topo, &mut m)?; // Δt, global estimate, scaling
+        let rigid = rigid_bodies::assemble(b, &mut topo, &m)?; //  Newton–Euler bodies
+        let mut vel = rigid_bodies::initial_velocities(b, &topo, &m); // v0 + ω × (x − x_c)
+        let cons = constraints::apply(b, &topo, &mut vel)?; //   fixed, symmetry, velocity
+        let loads = loads::resolve(b, &topo)?; //                pressures, node forces, cavities
+        let discretes = discrete::assemble(b, &topo, &m, &step)?; // springs, dampers (vs Δt)
+        let specs = std::mem::take(&mut b.contacts);
+        let contacts = contacts::assemble(specs, &topo, &m, &rigid, &cons)?; // penalty contacts
+        let warning = contacts::limit_time_step(&contacts, &b.params, &topo, &m, &mut step)?;
+        let gaps = gaps::resolve(std::mem::take(&mut b.gaps), &topo)?; // sealing gaps
+        let exec = schedule(&mut topo, b.params.threads)?; //    element schedule, threads
+        let assembled = Assembled {
             topo,
-            exec,
+            masses: m,
+            step,
             rigid,
+            vel,
+            cons,
+            loads,
             discretes,
             contacts,
             gaps,
-            loads: Loads {
-                pressure: loads.pressure,
-                cavities: loads.cavities,
-                node_forces: loads.node_forces,
-                prescribed: cons.prescribed,
-                functions: cons.functions,
-                coupled_forces: Vec::new(),
-                coupled_velocities: Vec::new(),
-            },
-            clock: Clock::new(step.dt, step.stable, step.stable_limit),
-            energy: EnergyLedger::new(np),
-            warnings: Vec::new(),
+            exec,
         };
-        s.compute_kinetic_energy_now();
-        s.energy.initial_energy = s.energy.ke_part.iter().sum();
-        s.begin_exchange(); // volume changes count from the initial configuration
-        s.warnings.extend(contact_warning);
-        for p in &s.topo.parts {
-            if p.added_mass_kg > 0.0 {
-                s.warnings.push(format!(
-                    "mass scaling added {:.4e} kg ({:.3} %) to part '{}'",
-                    p.added_mass_kg,
-                    100.0 * p.added_mass_kg / p.mass_kg,
-                    p.name
-                ));
-            }
-        }
-        Ok(s)
+        Ok(finish(self.params, assembled, warning))
     }
 }
 
+/// What the phases produced.
+struct Assembled {
+    topo: Topology,
+    masses: mass::Masses,
+    step: time_step::TimeStep,
+    rigid: Vec<super::rigid::RigidBody>,
+    vel: Vec<[f64; 3]>,
+    cons: constraints::Constraints,
+    loads: loads::ResolvedLoads,
+    discretes: Vec<super::state::Discrete>,
+    contacts: Vec<super::contact::Contact>,
+    gaps: Vec<super::gap::Gap>,
+    exec: Execution,
+}
+
+/// The structure at rest in its initial state: initial kinetic energy, warnings (the contacts'
+/// limit on the step, mass scaling), cavity volumes as the first exchange's reference.
+fn finish(
+    params: IntegrationParameters,
+    a: Assembled,
+    contact_warning: Option<String>,
+) -> Structure {
+    let nn = a.topo.pos0.len();
+    let ne = a.topo.conn.len();
+    let np = a.topo.parts.len();
+    let mut s = Structure {
+        params,
+        nodes: NodeState {
+            pos: a.topo.pos0.clone(),
+            vel_old: a.vel.clone(),
+            vel: a.vel,
+            force: vec![[0.0; 3]; nn],
+            mass: a.masses.nodal,
+            fixed_mask: a.cons.fixed_mask,
+        },
+        elements: ElementData {
+            state: vec![ElementState::default(); ne],
+            hourglass: vec![[0.0; 12]; ne],
+            len: a.masses.elem_len,
+        },
+        topo: a.topo,
+        exec: a.exec,
+        rigid: a.rigid,
+        discretes: a.discretes,
+        contacts: a.contacts,
+        gaps: a.gaps,
+        loads: Loads {
+            pressure: a.loads.pressure,
+            cavities: a.loads.cavities,
+            node_forces: a.loads.node_forces,
+            prescribed: a.cons.prescribed,
+            functions: a.cons.functions,
+            coupled_forces: Vec::new(),
+            coupled_velocities: Vec::new(),
+        },
+        clock: Clock::new(a.step.dt, a.step.stable, a.step.stable_limit),
+        energy: EnergyLedger::new(np),
+        warnings: Vec::new(),
+    };
+    s.compute_kinetic_energy_now();
+    s.energy.initial_energy = s.energy.ke_part.iter().sum();
+    s.begin_exchange(); // volume changes count from the initial configuration
+    s.warnings.extend(contact_warning);
+    for p in &s.topo.parts {
+        if p.added_mass_kg > 0.0 {
+            s.warnings.push(format!(
+                "mass scaling added {:.4e} kg ({:.3} %) to part '{}'",
+                p.added_mass_kg,
+                100.0 * p.added_mass_kg / p.mass_kg,
+                p.name
+            ));
+        }
+    }
+    s
+}
+
 /// Phase 0: the integration parameters and at least one part.
-fn check_parameters(
-    params: &super::model::IntegrationParameters,
-    parts: usize,
-) -> Result<(), StructureError> {
+fn check_parameters(b: &StructureBuilder) -> Result<(), StructureError> {
+    let (params, parts) = (&b.params, b.parts.len());
     if !(params.tssfac > 0.0 && params.tssfac <= 1.0) {
         return Err(StructureError::invalid(
             "tssfac",
@@ -141,10 +152,7 @@ fn check_parameters(
 
 /// Phase 10: the element ranges of the deformable parts (the fused kernel runs part by part),
 /// their coloured schedule and the thread pool.
-fn schedule(
-    topo: &mut super::state::Topology,
-    threads: usize,
-) -> Result<Execution, StructureError> {
+fn schedule(topo: &mut Topology, threads: usize) -> Result<Execution, StructureError> {
     let mut deformable_ranges = Vec::new();
     for (pi, p) in topo.parts.iter().enumerate() {
         if p.rigid.is_none() {

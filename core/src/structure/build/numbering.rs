@@ -3,16 +3,15 @@
 use std::collections::BTreeMap;
 
 use super::super::element::ElementParams;
-use super::super::model::{HourglassForm, IntegrationParameters, Material, PartDef};
+use super::super::model::{HourglassForm, StructureBuilder};
 use super::super::state::{PartInfo, Topology};
 
 /// Concatenates the part meshes: part `i`'s nodes and elements follow part `i−1`'s; its sets are
 /// named `"part.set"`, plus `"part.all"` for all its nodes.
-pub(super) fn number(
-    params: &IntegrationParameters,
-    materials: Vec<Material>,
-    defs: &[PartDef],
-) -> Topology {
+/// Takes the builder's materials.
+pub(super) fn number(b: &mut StructureBuilder) -> Topology {
+    let materials = std::mem::take(&mut b.materials);
+    let (params, defs) = (&b.params, &b.parts);
     let mut parts = Vec::new();
     let mut conn = Vec::new();
     let mut elem_part = Vec::new();

@@ -3,17 +3,19 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use super::super::error::StructureError;
-use super::super::model::{PartDef, RigidConstraint};
+use super::super::model::{RigidConstraint, StructureBuilder};
 use super::super::rigid::{point_inertia, RigidBody};
 use super::super::state::Topology;
+use super::mass::Masses;
 
 /// One body per rigid part, from its nodal masses (or `rigid_mass_kg`, `rigid_inertia_kg_m2`);
 /// sets `PartInfo::rigid`.
 pub(super) fn assemble(
-    defs: &[PartDef],
+    b: &StructureBuilder,
     topo: &mut Topology,
-    mass: &[f64],
+    masses: &Masses,
 ) -> Result<Vec<RigidBody>, StructureError> {
+    let (defs, mass) = (&b.parts, &masses.nodal);
     let mut rigid = Vec::new();
     for (pi, pd) in defs.iter().enumerate() {
         if !pd.options.rigid {
@@ -67,7 +69,12 @@ pub(super) fn assemble(
 }
 
 /// Initial velocities `v = v0 + ω × (x − x_c)` per part (zero on fixed rigid parts).
-pub(super) fn initial_velocities(defs: &[PartDef], topo: &Topology, mass: &[f64]) -> Vec<[f64; 3]> {
+pub(super) fn initial_velocities(
+    b: &StructureBuilder,
+    topo: &Topology,
+    masses: &Masses,
+) -> Vec<[f64; 3]> {
+    let (defs, mass) = (&b.parts, &masses.nodal);
     let pos0 = &topo.pos0;
     let mut vel = vec![[0.0; 3]; pos0.len()];
     for (pi, pd) in defs.iter().enumerate() {

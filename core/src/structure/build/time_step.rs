@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use super::super::element::ElementParams;
 use super::super::error::StructureError;
-use super::super::model::{ConstraintSpec, IntegrationParameters, PartDef};
+use super::super::model::{ConstraintSpec, StructureBuilder};
 use super::super::stable_step::max_eigenvalue;
 use super::super::state::{lookup, Topology};
 use super::mass::Masses;
@@ -32,12 +32,11 @@ pub(super) struct TimeStep {
 /// highest mode; then the requested step (refused above the stable one), the stable step, or the
 /// mass-scaling target (with the added mass recorded per part).
 pub(super) fn choose(
-    params: &IntegrationParameters,
-    defs: &[PartDef],
-    constraints: &[ConstraintSpec],
+    b: &StructureBuilder,
     topo: &mut Topology,
     masses: &mut Masses,
 ) -> Result<TimeStep, StructureError> {
+    let (params, defs, constraints) = (&b.params, &b.parts, &b.constraints);
     let (conn, pos0) = (&topo.conn, &topo.pos0);
     let (elem_part, parts) = (&topo.elem_part, &mut topo.parts);
     let (dt_e, vol) = (&masses.dt_e, &masses.vol);
