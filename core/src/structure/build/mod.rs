@@ -1,0 +1,169 @@
+//! Assembly of a [`Structure`] from a [`StructureBuilder`], phase by phase.
+//!
+//! [`StructureBuilder::build`] lists the phases the way [`Structure::step`] lists its stages;
+//! each phase is a function in its own module that takes what the earlier phases produced.
+
+mod constraints;
+mod contacts;
+mod discrete;
+mod gaps;
+mod loads;
+mod mass;
+mod numbering;
+mod rigid_bodies;
+mod time_step;
+
+pub(crate) use constraints::rigid_constraint_error;
+
+use super::element::ElementState;
+use super::error::StructureError;
+use super::model::{IntegrationParameters, StructureBuilder};
+use super::schedule::Execution;
+use super::solver::Structure;
+use super::state::{Clock, ElementData, EnergyLedger, Loads, NodeState, Topology};
+
+impl StructureBuilder {
+    /// Assembles the model phase by phase: global numbering, lumped masses, stable step and mass
+    /// scaling, rigid bodies, constraints, loads, discrete elements, contacts, gaps and the
+    /// element schedule.
+    pub fn build(mut self) -> Result<Structure, StructureError> {
+        let b = &mut self;
+        check_parameters(b)?; //                                 TSSFAC, at least one part
+        let mut topo = numbering::number(b); //                  nodes, elements, "part.set" sets
+        let mut m = mass::lump(b, &mut topo)?; //                ρV/8, discrete masses, Δt_e
+        let mut step = time_step::choose(b, &mut topo, &mut m)?; // Δt, global estimate, scaling
+        let rigid = rigid_bodies::assemble(b, &mut topo, &m)?; //  Newton–Euler bodies
+        let mut vel = rigid_bodies::initial_velocities(b, &topo, &m); // v0 + ω × (x − x_c)
+        let cons = constraints::apply(b, &topo, &mut vel)?; //   fixed, symmetry, velocity
+        let loads = loads::resolve(b, &topo)?; //                pressures, node forces, cavities
+        let discretes = discrete::assemble(b, &topo, &m, &step)?; // springs, dampers (vs Δt)
+        let specs = std::mem::take(&mut b.contacts);
+        let contacts = contacts::assemble(specs, &topo, &m, &rigid, &cons)?; // penalty contacts
+        let warning = contacts::limit_time_step(&contacts, &b.params, &topo, &m, &mut step)?;
+        let gaps = gaps::resolve(std::mem::take(&mut b.gaps), &topo)?; // sealing gaps
+        let exec = schedule(&mut topo, b.params.threads)?; //    element schedule, threads
+        let assembled = Assembled {
+            topo,
+            masses: m,
+            step,
+            rigid,
+            vel,
+            cons,
+            loads,
+            discretes,
+            contacts,
+            gaps,
+            exec,
+        };
+        Ok(finish(self.params, assembled, warning))
+    }
+}
+
+/// What the phases produced.
+struct Assembled {
+    topo: Topology,
+    masses: mass::Masses,
+    step: time_step::TimeStep,
+    rigid: Vec<super::rigid::RigidBody>,
+    vel: Vec<[f64; 3]>,
+    cons: constraints::Constraints,
+    loads: loads::ResolvedLoads,
+    discretes: Vec<super::state::Discrete>,
+    contacts: Vec<super::contact::Contact>,
+    gaps: Vec<super::gap::Gap>,
+    exec: Execution,
+}
+
+/// The structure at rest in its initial state: initial kinetic energy, warnings (the contacts'
+/// limit on the step, mass scaling), cavity volumes as the first exchange's reference.
+fn finish(
+    params: IntegrationParameters,
+    a: Assembled,
+    contact_warning: Option<String>,
+) -> Structure {
+    let nn = a.topo.pos0.len();
+    let ne = a.topo.conn.len();
+    let np = a.topo.parts.len();
+    let mut s = Structure {
+        params,
+        nodes: NodeState {
+            pos: a.topo.pos0.clone(),
+            vel_old: a.vel.clone(),
+            vel: a.vel,
+            force: vec![[0.0; 3]; nn],
+            mass: a.masses.nodal,
+            fixed_mask: a.cons.fixed_mask,
+        },
+        elements: ElementData {
+            state: vec![ElementState::default(); ne],
+            hourglass: vec![[0.0; 12]; ne],
+            len: a.masses.elem_len,
+        },
+        topo: a.topo,
+        exec: a.exec,
+        rigid: a.rigid,
+        discretes: a.discretes,
+        contacts: a.contacts,
+        gaps: a.gaps,
+        loads: Loads {
+            pressure: a.loads.pressure,
+            cavities: a.loads.cavities,
+            node_forces: a.loads.node_forces,
+            prescribed: a.cons.prescribed,
+            functions: a.cons.functions,
+            coupled_forces: Vec::new(),
+            coupled_velocities: Vec::new(),
+        },
+        clock: Clock::new(a.step.dt, a.step.stable, a.step.stable_limit),
+        energy: EnergyLedger::new(np),
+        warnings: Vec::new(),
+    };
+    s.compute_kinetic_energy_now();
+    s.energy.initial_energy = s.energy.ke_part.iter().sum();
+    s.begin_exchange(); // volume changes count from the initial configuration
+    s.warnings.extend(contact_warning);
+    for p in &s.topo.parts {
+        if p.added_mass_kg > 0.0 {
+            s.warnings.push(format!(
+                "mass scaling added {:.4e} kg ({:.3} %) to part '{}'",
+                p.added_mass_kg,
+                100.0 * p.added_mass_kg / p.mass_kg,
+                p.name
+            ));
+        }
+    }
+    s
+}
+
+/// Phase 0: the integration parameters and at least one part.
+fn check_parameters(b: &StructureBuilder) -> Result<(), StructureError> {
+    let (params, parts) = (&b.params, b.parts.len());
+    if !(params.tssfac > 0.0 && params.tssfac <= 1.0) {
+        return Err(StructureError::invalid(
+            "tssfac",
+            format!("must be in (0, 1], got {}", params.tssfac),
+        ));
+    }
+    if parts == 0 {
+        return Err(StructureError::invalid("structure", "no parts"));
+    }
+    Ok(())
+}
+
+/// Phase 10: the element ranges of the deformable parts (the fused kernel runs part by part),
+/// their coloured schedule and the thread pool.
+fn schedule(topo: &mut Topology, threads: usize) -> Result<Execution, StructureError> {
+    let mut deformable_ranges = Vec::new();
+    for (pi, p) in topo.parts.iter().enumerate() {
+        if p.rigid.is_none() {
+            deformable_ranges.push((pi, p.elements.clone()));
+        }
+    }
+    topo.deformable_ranges = deformable_ranges;
+    Execution::new(
+        &topo.conn,
+        &topo.deformable_ranges,
+        topo.pos0.len(),
+        threads,
+    )
+}
