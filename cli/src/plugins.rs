@@ -35,6 +35,11 @@ fn args() -> &'static PluginArgs {
     ARGS.get_or_init(PluginArgs::default)
 }
 
+/// True with `--verbose`.
+pub fn verbose() -> bool {
+    args().verbose
+}
+
 fn report(error: &PluginError) -> miette::Report {
     if args().verbose {
         if let Some(details) = error.details() {

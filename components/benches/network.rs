@@ -14,6 +14,7 @@ pub fn chain(n: usize) -> Simulation {
         n,
         "hydraulic.turbulent_orifice",
         &percussim_components::builtin_registry(),
+        false,
     )
 }
 
@@ -22,7 +23,7 @@ fn bench_chain(c: &mut Criterion) {
     const STEPS: u64 = 1000;
     for &n in &[10usize, 100, 1000, 5000] {
         let mut sim = chain(n);
-        let components = (sim.network.s.len() + sim.network.c.len() + sim.network.q.len()) as u64;
+        let components = sim.network.stages.iter().map(|s| s.len()).sum::<usize>() as u64;
         // Throughput in component-steps: criterion prints elements/s; ns per component-step is
         // its inverse (the `report` line below prints it too).
         group.throughput(Throughput::Elements(components * STEPS));

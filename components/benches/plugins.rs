@@ -6,7 +6,7 @@
 //!
 //! Three cases: built-in orifices; plugin orifices stepped in one batch (the default: the
 //! consecutive plugin instances of one type cross the boundary in one call per step); and plugin
-//! orifices stepped one call per instance (batching off, `set_plugin_batching(false)`).
+//! orifices stepped one call per instance (batching off, `NetworkSpec::unbatched`).
 //!
 //! The plugin is built first with `cargo build --release` into `target/plugin-build` (a minute
 //! the first time). Target: plugin ≤ 1.3 × built-in. After criterion's report, the ratios are
@@ -17,7 +17,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use percussim_core::network::Simulation;
+use percussim_core::network::{ComponentKind, Simulation};
 
 mod common;
 use common::chain;
@@ -63,12 +63,7 @@ fn main() {
         ("plugin", "plugin.turbulent_orifice", true),
         ("plugin_unbatched", "plugin.turbulent_orifice", false),
     ];
-    let build = |orifice: &str, batching: bool| {
-        percussim_core::plugin::set_plugin_batching(batching);
-        let sim = chain(N, orifice, &registry);
-        percussim_core::plugin::set_plugin_batching(true);
-        sim
-    };
+    let build = |orifice: &str, batching: bool| chain(N, orifice, &registry, !batching);
 
     let mut c = Criterion::default()
         .sample_size(20)
@@ -77,7 +72,7 @@ fn main() {
     let mut group = c.benchmark_group("plugin_chain_1000");
     for (label, orifice, batching) in cases {
         let mut sim = build(orifice, batching);
-        let components = (sim.network.c.len() + sim.network.q.len()) as u64;
+        let components = (sim.stage_len(ComponentKind::C) + sim.stage_len(ComponentKind::Q)) as u64;
         group.throughput(Throughput::Elements(components * STEPS));
         group.bench_with_input(BenchmarkId::new(label, N), &N, |b, _| {
             b.iter(|| step(&mut sim, STEPS))

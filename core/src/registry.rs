@@ -2,8 +2,9 @@
 //!
 //! Built-in types register themselves with [`inventory::submit!`] of a [`ComponentRegistration`];
 //! [`Registry::with_builtins`] collects them. Types from plugins are added by
-//! [`Registry::load_plugin`] (through [`Registry::add`], which refuses a name that is already
-//! taken and names both origins).
+//! `Registry::load_plugin` (implemented by the plugin host, [`crate::plugin`]) through
+//! [`Registry::add_type`], which refuses a name that is already taken and names both origins.
+//! The registry itself knows component types only as [`ComponentType`] trait objects.
 //!
 //! The same table holds the structure law types — contact laws, wear laws and gap parametrisers
 //! ([`crate::structure::law`]) — registered by built-ins with a
@@ -11,23 +12,55 @@
 //! covers both: a law may not take a component's name either.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 use std::sync::Arc;
 
-use crate::network::component::{Component, ComponentFactory, ComponentSetup};
-use crate::network::metadata::ComponentInfo;
-use crate::plugin::{LoadedPlugin, PluginError, PluginLawType, PluginType};
+use crate::network::component::{BuiltinType, ComponentFactory, ComponentType, InstanceInfoFn};
+use crate::network::metadata::{ComponentInfo, StaticComponentInfo};
 use crate::structure::law::{
     LawConstructor, LawInfo, LawKind, LawRegistration, LawSetup, ResolvedLaw,
 };
 use crate::structure::{ContactLaw, GapParametriser, WearLaw};
 
-/// A component type, submitted with `inventory::submit!` (by built-ins and plugins alike).
+/// A component type, submitted with `inventory::submit!` (by built-ins and plugins alike):
+///
+/// ```ignore
+/// inventory::submit! { ComponentRegistration::new(&INFO, create) }
+/// ```
 pub struct ComponentRegistration {
     /// Metadata.
-    pub info: &'static ComponentInfo,
+    pub info: &'static StaticComponentInfo,
     /// Constructor.
     pub factory: ComponentFactory,
+    /// Per-instance metadata, for a type whose ports or variables depend on its parameters
+    /// (`None`: every instance has the type's).
+    pub instance_info: Option<InstanceInfoFn>,
+}
+
+impl ComponentRegistration {
+    /// A type whose instances all have the type's metadata.
+    pub const fn new(info: &'static StaticComponentInfo, factory: ComponentFactory) -> Self {
+        ComponentRegistration {
+            info,
+            factory,
+            instance_info: None,
+        }
+    }
+    /// A type that builds each instance's metadata from its parameters.
+    pub const fn with_instance_info(
+        info: &'static StaticComponentInfo,
+        factory: ComponentFactory,
+        instance_info: InstanceInfoFn,
+    ) -> Self {
+        ComponentRegistration {
+            info,
+            factory,
+            instance_info: Some(instance_info),
+        }
+    }
+    /// The registered type.
+    pub fn component_type(&self) -> BuiltinType {
+        BuiltinType::new(self.info.to_arc(), self.factory, self.instance_info)
+    }
 }
 
 inventory::collect!(ComponentRegistration);
@@ -50,40 +83,22 @@ impl std::fmt::Display for Origin {
     }
 }
 
-/// How a registered type makes instances.
-#[derive(Clone, Debug)]
-pub enum Factory {
-    /// A constructor linked into the program.
-    Builtin(ComponentFactory),
-    /// A type of a loaded plugin.
-    Plugin(Arc<PluginType>),
-}
-
-impl Factory {
-    /// Creates an instance.
-    pub fn create(&self, setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
-        match self {
-            Factory::Builtin(f) => f(setup),
-            Factory::Plugin(t) => t.create(setup),
-        }
-    }
-}
-
-impl From<ComponentFactory> for Factory {
-    fn from(f: ComponentFactory) -> Self {
-        Factory::Builtin(f)
-    }
-}
-
 /// One entry of the registry.
 #[derive(Clone)]
 pub struct RegisteredComponent {
-    /// Metadata.
-    pub info: &'static ComponentInfo,
-    /// Constructor.
-    pub factory: Factory,
+    /// Metadata of the type.
+    pub info: Arc<ComponentInfo>,
+    /// What makes instances.
+    pub factory: Arc<dyn ComponentType>,
     /// Origin.
     pub origin: Origin,
+}
+
+/// A law type that is not a plain constructor linked into the program (the plugin host's law
+/// types implement it).
+pub trait LawType: Send + Sync {
+    /// Creates a law of the type's kind.
+    fn create(&self, setup: &LawSetup<'_>) -> Result<ResolvedLaw, String>;
 }
 
 /// How a registered law type makes instances.
@@ -91,8 +106,14 @@ pub struct RegisteredComponent {
 pub enum LawFactory {
     /// A constructor linked into the program.
     Builtin(LawConstructor),
-    /// A type of a loaded plugin.
-    Plugin(Arc<PluginLawType>),
+    /// A type made elsewhere (a loaded plugin).
+    Dynamic(Arc<dyn LawType>),
+}
+
+impl std::fmt::Debug for dyn LawType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("LawType")
+    }
 }
 
 /// One law entry of the registry.
@@ -119,7 +140,7 @@ impl RegisteredLaw {
             LawFactory::Builtin(LawConstructor::Contact(f)) => f(setup).map(ResolvedLaw::Contact),
             LawFactory::Builtin(LawConstructor::Wear(f)) => f(setup).map(ResolvedLaw::Wear),
             LawFactory::Builtin(LawConstructor::Gap(f)) => f(setup).map(ResolvedLaw::Gap),
-            LawFactory::Plugin(t) => t.create(setup),
+            LawFactory::Dynamic(t) => t.create(setup),
         }
     }
 
@@ -163,7 +184,7 @@ pub struct NameClash {
 /// The table of known component types.
 #[derive(Clone, Default)]
 pub struct Registry {
-    components: BTreeMap<&'static str, RegisteredComponent>,
+    components: BTreeMap<String, RegisteredComponent>,
     laws: BTreeMap<&'static str, RegisteredLaw>,
 }
 
@@ -180,7 +201,7 @@ impl Registry {
     pub fn with_builtins() -> Self {
         let mut registry = Registry::new();
         for reg in inventory::iter::<ComponentRegistration> {
-            let _ = registry.add(reg.info, reg.factory, Origin::Builtin);
+            let _ = registry.add_type(Arc::new(reg.component_type()), Origin::Builtin);
         }
         let core_laws = crate::structure::law::BUILTIN_LAWS.iter();
         for reg in core_laws.chain(inventory::iter::<LawRegistration>) {
@@ -198,24 +219,24 @@ impl Registry {
     /// Adds a type with a plain constructor; a taken name is an error naming both origins.
     pub fn add(
         &mut self,
-        info: &'static ComponentInfo,
+        info: &'static StaticComponentInfo,
         factory: ComponentFactory,
         origin: Origin,
     ) -> Result<(), NameClash> {
-        self.add_factory(info, Factory::Builtin(factory), origin)
+        self.add_type(Arc::new(BuiltinType::from_static(info, factory)), origin)
     }
 
-    /// Adds a type with any [`Factory`] (plugin types come this way); a taken name is an error
-    /// naming both origins.
-    pub fn add_factory(
+    /// Adds any [`ComponentType`] (plugin types come this way); a taken name is an error naming
+    /// both origins.
+    pub fn add_type(
         &mut self,
-        info: &'static ComponentInfo,
-        factory: Factory,
+        factory: Arc<dyn ComponentType>,
         origin: Origin,
     ) -> Result<(), NameClash> {
-        self.check_free(info.type_name, &origin)?;
+        let info = factory.info().clone();
+        self.check_free(&info.type_name, &origin)?;
         self.components.insert(
-            info.type_name,
+            info.type_name.to_string(),
             RegisteredComponent {
                 info,
                 factory,
@@ -281,15 +302,6 @@ impl Registry {
             .join(", ")
     }
 
-    /// Loads the plugin library at `path` and adds its component and law types.
-    ///
-    /// Nothing is added when it fails: not a loadable library, not a percussim plugin, another
-    /// interface version, a failed layout check, or a type name already taken (built-in or
-    /// another plugin, or the same plugin loaded twice).
-    pub fn load_plugin(&mut self, path: &Path) -> Result<LoadedPlugin, PluginError> {
-        crate::plugin::load_plugin(self, path)
-    }
-
     /// Looks up a type.
     pub fn get(&self, type_name: &str) -> Option<&RegisteredComponent> {
         self.components.get(type_name)
@@ -314,7 +326,7 @@ impl Registry {
     pub fn type_names(&self) -> String {
         self.components
             .keys()
-            .copied()
+            .map(String::as_str)
             .collect::<Vec<_>>()
             .join(", ")
     }

@@ -2,6 +2,7 @@
 
 mod hydraulic;
 mod mechanical;
+mod coupling;
 mod model_errors;
 mod scheduler;
 mod signal;

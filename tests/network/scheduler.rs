@@ -7,7 +7,7 @@ use percussim_core::registry::{Origin, Registry};
 
 /// A C-type test component whose wave variable turns to NaN (or which reports a failure) after
 /// `t_fail`.
-static BREAKER: ComponentInfo = ComponentInfo {
+static BREAKER: StaticComponentInfo = StaticComponentInfo {
     type_name: "test.breaker",
     kind: ComponentKind::C,
     description: "test component",
@@ -162,9 +162,11 @@ fn step_order_is_s_then_c_then_q() {
     let mut built = model.build(&registry).unwrap();
     built.simulation.step().unwrap();
     let net = &built.simulation.network;
-    let q = net
-        .component(net.instance("orifice").unwrap())
-        .variable(0, &net.nodes.view_ref());
+    let q = net.read_variable(
+        &net
+            .bind_variable(net.instance("orifice").unwrap(), "q")
+            .expect("orifice.q binds"),
+    );
     let ks = 0.65 * 1e-5 * (2.0_f64 / 870.0).sqrt();
     let expected = ks * 2e5 / (4e10_f64 + 1e8).sqrt().sqrt();
     assert!((q / expected - 1.0).abs() < 1e-12, "{q} vs {expected}");

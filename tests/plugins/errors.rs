@@ -3,7 +3,9 @@
 
 use std::path::Path;
 
-use percussim_core::network::{Component, ComponentSetup, SimulationError, StepContext};
+use percussim_core::network::{
+    Component, ComponentKind, ComponentSetup, SimulationError, StepContext,
+};
 use percussim_core::plugin::PluginError;
 use percussim_core::registry::{Origin, Registry};
 
@@ -127,7 +129,8 @@ fn nothing(_: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
 /// names the built-in and the plugin file, and nothing of the plugin is added.
 #[test]
 fn plugin_type_named_like_builtin_clashes() {
-    static TAKEN: percussim_core::network::ComponentInfo = percussim_core::network::ComponentInfo {
+    static TAKEN: percussim_core::network::StaticComponentInfo =
+        percussim_core::network::StaticComponentInfo {
         type_name: "plugin.aerated_volume",
         kind: percussim_core::network::ComponentKind::C,
         description: "a built-in that took the plugin's name",
@@ -253,13 +256,11 @@ fn panic_inside_a_batch_names_the_instance() {
         "#;
     let built = build_with(model, &registry);
     let mut sim = built.simulation;
-    // One batch: the scheduler calls only its first instance.
-    assert_eq!(sim.network.s.len(), 3);
-    assert_eq!(
-        sim.network.stepped[0],
-        [0],
-        "the three instances form one batch"
-    );
+    // One batch: the scheduler makes one call for the three instances.
+    let stage = sim.network.stage(ComponentKind::S);
+    assert_eq!(stage.len(), 3);
+    assert_eq!(stage.steppers.len(), 1, "the three instances form one batch");
+    assert!(stage.steppers[0].is_batch(), "the three instances form one batch");
     let err = sim
         .run_until(built.stop_time_s, &mut |_| {})
         .expect_err("the panic stops the run");

@@ -5,6 +5,7 @@
 pub mod build;
 mod equivalence;
 mod errors;
+mod interface;
 mod laws;
 
 use std::path::Path;

@@ -1,6 +1,8 @@
 //! `percussim components`: every type with ports and parameters, from the metadata.
 
-use percussim_core::reference::{component_reference_markdown, default_text, role_name as role};
+use percussim_core::reference::{
+    component_reference_markdown, default_text, range_text, role_name as role,
+};
 
 use percussim_core::network::ParamSpec;
 
@@ -15,7 +17,7 @@ pub fn components(format: Format) -> miette::Result<()> {
             let mut list: Vec<serde_json::Value> = registry
                 .iter()
                 .map(|r| {
-                    let mut v = serde_json::to_value(r.info).unwrap_or_default();
+                    let mut v = serde_json::to_value(&*r.info).unwrap_or_default();
                     v["origin"] = serde_json::Value::String(r.origin.to_string());
                     v
                 })
@@ -36,7 +38,7 @@ pub fn components(format: Format) -> miette::Result<()> {
         }
         Format::Text => {
             for reg in registry.iter() {
-                let info = reg.info;
+                let info = &reg.info;
                 println!(
                     "{} ({}-type, {})",
                     info.type_name,
@@ -44,7 +46,7 @@ pub fn components(format: Format) -> miette::Result<()> {
                     reg.origin
                 );
                 println!("    {}", info.description);
-                for p in info.ports {
+                for p in info.ports.iter() {
                     println!(
                         "    port  {:<10} {:<10} {:<10} {}",
                         p.name,
@@ -53,7 +55,7 @@ pub fn components(format: Format) -> miette::Result<()> {
                         p.description
                     );
                 }
-                print_params(info.params);
+                print_params(&info.params);
                 println!();
             }
             for reg in registry.laws() {
@@ -72,12 +74,11 @@ pub fn components(format: Format) -> miette::Result<()> {
 fn print_params(params: &[ParamSpec]) {
     for p in params {
         println!(
-            "    param {:<10} {:<8} default {:<12} range [{}, {}]  {}",
+            "    param {:<10} {:<8} default {:<12} range {}  {}",
             p.name,
             p.unit,
             default_text(p.default),
-            p.min,
-            p.max,
+            range_text(p),
             p.description
         );
     }

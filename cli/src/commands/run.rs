@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use miette::{miette, Context, IntoDiagnostic};
 use percussim_core::analysis::HammerResults;
 use percussim_core::model::{BuiltModel, Model};
-use percussim_core::network::{RunStats, SimulationError};
+use percussim_core::network::{RunStats, SimulationError, StageTimes};
 use percussim_core::registry::Registry;
 use percussim_core::results::{write_json, write_timeseries_csv};
 use serde_json::json;
@@ -105,6 +105,9 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
                     stats.wall_time_s,
                     sim.time / stats.wall_time_s.max(1e-12)
                 );
+                if crate::plugins::verbose() {
+                    print!("{}", stage_table(&stats.stages, stats.wall_time_s));
+                }
                 match hammer {
                     Some(h) => print!(
                         "{}",
@@ -129,6 +132,23 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
             "{e}"
         )),
     }
+}
+
+/// The per-stage wall times of a run (`--verbose`), estimated from the sampled steps.
+fn stage_table(stages: &StageTimes, wall_time_s: f64) -> String {
+    let mut s = format!(
+        "  stage wall times (one step in {} timed, scaled to {} steps):\n",
+        stages.steps.checked_div(stages.sampled_steps).unwrap_or(0),
+        stages.steps
+    );
+    for (name, d) in stages.estimated() {
+        let t = d.as_secs_f64();
+        s += &format!(
+            "    {name:<7} {t:>10.4} s {:>6.1} %\n",
+            100.0 * t / wall_time_s.max(1e-12)
+        );
+    }
+    s
 }
 
 /// A finished (or stopped) run whose `timeseries.csv` and `summary.json` are written.
@@ -173,7 +193,8 @@ pub fn execute(
     } else {
         ProgressBar::hidden()
     };
-    let result = built.simulation.run_until(stop, &mut |t| {
+    // `run` finalizes every component and hook, also when the run stops early.
+    let result = built.simulation.run(stop, &mut |t| {
         bar.set_position(((t / stop.max(1e-300)) * 1000.0) as u64);
         bar.set_message(format!("t = {t:.4} s"));
     });

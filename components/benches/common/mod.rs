@@ -15,6 +15,7 @@ fn instance(name: String, type_name: &str, params: &[(&str, f64)]) -> InstanceSp
             .iter()
             .map(|(k, v)| (k.to_string(), ParamValue::Real(*v), None))
             .collect(),
+        substeps: 1,
     }
 }
 
@@ -27,10 +28,12 @@ fn connect(a: String, b: String) -> ConnectionSpec {
     }
 }
 
-/// The chain with `n` orifice–volume pairs, orifices of type `orifice`.
-pub fn chain(n: usize, orifice: &str, registry: &Registry) -> Simulation {
+/// The chain with `n` orifice–volume pairs, orifices of type `orifice`; plugin orifices are
+/// stepped one call per instance when `unbatched`, else in one batch.
+pub fn chain(n: usize, orifice: &str, registry: &Registry, unbatched: bool) -> Simulation {
     let mut spec = NetworkSpec {
         dt: 1e-6,
+        unbatched,
         ..Default::default()
     };
     spec.instances.push(instance(

@@ -29,7 +29,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.accumulator",
     kind: ComponentKind::C,
     description:
@@ -91,7 +91,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let ports = setup.hydraulic_multi("P1")?;
@@ -265,8 +265,29 @@ impl Component for Accumulator {
         }
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "p" => 0,
+
+            "Vg" => 1,
+
+            "q" => 2,
+
+            "V_in" => 3,
+
+            "energy" => 4,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.p,
             1 => self.gas.vg(self.p),
             2 => self.ports.iter().map(|&p| nodes[p].q).sum(),

@@ -19,7 +19,7 @@ use percussim_core::physics::hydraulics::{
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.check_valve",
     kind: ComponentKind::Q,
     description: "Check valve P1 → P2: turbulent orifice q = φ·Cq·A·sqrt(2/ρ)·g(Δp), opening φ rising \
@@ -45,7 +45,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(CheckValve {
@@ -116,9 +116,19 @@ impl Component for CheckValve {
             law.flow(c1, zc1, c2, zc2)
         });
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "q" => 0,
+            "dp" => 1,
+            "opening" => 2,
+            "power_loss" => 3,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => n1.p - n2.p,
             2 => self.law.opening(n1.p - n2.p).0,

@@ -26,7 +26,7 @@ use percussim_core::physics::sealing_gap::narrow_annulus_conductance;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.control_edge",
     kind: ComponentKind::Q,
     description: "Control edge: A = min(A_max, f·π·d·max(0, dir·(x − x_open))) sharp-edged, in parallel \
@@ -63,7 +63,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let direction = setup.real("direction")?;
@@ -146,10 +146,33 @@ impl Component for ControlEdge {
         });
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "q" => 0,
+
+            "q_leak" => 1,
+
+            "A" => 2,
+
+            "l_gap" => 3,
+
+            "dp" => 4,
+
+            "power_loss" => 5,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
         let dp = n1.p - n2.p;
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => self.kl * dp,
             2 => self.area,

@@ -10,7 +10,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.flow_source",
     kind: ComponentKind::Q,
     description: "Ideal flow source: writes q into the node (positive into the connected C-type \
@@ -35,7 +35,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(FlowSource {
@@ -74,9 +74,18 @@ impl Component for FlowSource {
         n.q = q;
         n.p = p;
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "q" => 0,
+            "p" => 1,
+            "power" => 2,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let n = nodes[self.port];
-        match index {
+        match id.0 {
             0 => n.q,
             1 => n.p,
             _ => n.p * n.q,

@@ -9,7 +9,7 @@ use percussim_core::physics::hydraulics::{laminar_flow, solve_two_port};
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.laminar_orifice",
     kind: ComponentKind::Q,
     description: "Laminar restriction q = Kc·Δp, TLM closed form q = Kc(c1−c2)/(1+Kc(Zc1+Zc2)) \
@@ -37,7 +37,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(LaminarOrifice {
@@ -69,9 +69,18 @@ impl Component for LaminarOrifice {
             laminar_flow(kc, c1, zc1, c2, zc2)
         });
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "q" => 0,
+            "dp" => 1,
+            "power_loss" => 2,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => n1.p - n2.p,
             _ => (n1.p - n2.p) * n2.q,

@@ -18,7 +18,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.line",
     kind: ComponentKind::C,
     description:
@@ -54,7 +54,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let (l, d, beta, rho) = (
@@ -133,8 +133,25 @@ impl Component for Line {
         n2.zc = self.zc;
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "Zc" => 0,
+
+            "T" => 1,
+
+            "energy" => 2,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.zc,
             1 => self.steps as f64 * self.dt,
             _ => {

@@ -29,18 +29,18 @@ use percussim_core::registry::ComponentRegistration;
 const W_FAK: f64 = 0.1;
 
 const fn chamber_port(name: &'static str, description: &'static str) -> PortSpec {
-    PortSpec {
+    PortSpec::new(
         name,
-        domain: Domain::Hydraulic,
-        role: PortRole::Power,
-        required: false,
-        multi: true,
+        Domain::Hydraulic,
+        PortRole::Power,
+        false,
+        true,
         description,
-    }
+    )
 }
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.piston",
     kind: ComponentKind::C,
     description:
@@ -118,7 +118,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let chamber = |port: &str, a: &str, v0: &str, p0: &str| -> Result<Chamber, String> {
@@ -275,9 +275,34 @@ impl Component for Piston {
         m.zc = a1 * a1 * waves[0].1 + a2 * a2 * waves[1].1;
     }
 
-    fn variable(&self, index: usize, _nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "p1" => 0,
+
+            "p2" => 1,
+
+            "V1" => 2,
+
+            "V2" => 3,
+
+            "x" => 4,
+
+            "force" => 5,
+
+            "energy" => 6,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, _nodes: &NodesRef) -> f64 {
         let [c1, c2] = &self.ch;
-        match index {
+        match id.0 {
             0 => c1.p,
             1 => c2.p,
             2 => c1.v,

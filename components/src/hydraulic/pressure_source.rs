@@ -8,7 +8,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.pressure_source",
     kind: ComponentKind::C,
     description: "Ideal pressure source: c = p, Zc = 0 (Hopsan HydraulicPressureSourceC).",
@@ -39,7 +39,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(PressureSource {
@@ -75,10 +75,19 @@ impl Component for PressureSource {
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         self.write(ctx.nodes);
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "p" => 0,
+            "q" => 1,
+            "power" => 2,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         // q is positive from the Q-side into this C-side component: the source delivers −q.
         let n = &nodes[self.port];
-        match index {
+        match id.0 {
             0 => self.p,
             1 => -n.q,
             _ => -n.p * n.q,

@@ -23,7 +23,7 @@ use percussim_core::physics::hydraulics::solve_two_port;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.relief_valve",
     kind: ComponentKind::Q,
     description: "Pressure relief valve P1 → P2: q = K·s, opening s → max(0, p − p_crack) through \
@@ -55,7 +55,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let tau = setup.real("tau")?;
@@ -165,9 +165,19 @@ impl Component for ReliefValve {
         self.law.y_old = y;
         self.law.s_old = s;
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "q" => 0,
+            "dp" => 1,
+            "opening" => 2,
+            "power_loss" => 3,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => n1.p - n2.p,
             2 => self.law.s_old,

@@ -24,7 +24,7 @@ use percussim_core::physics::sealing_gap::{
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.sealing_gap",
     kind: ComponentKind::Q,
     description: "Annular sealing gap P1 → P2: q = K·Δp + π·D·h·U/2, K = π·D·h³/(12μl)·(1 + 1.5(e/h)²) \
@@ -56,7 +56,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let mut gap = SealingGap {
@@ -151,9 +151,30 @@ impl Component for SealingGap {
         });
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "q" => 0,
+
+            "q_couette" => 1,
+
+            "K" => 2,
+
+            "dp" => 3,
+
+            "power_loss" => 4,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => self.q_c,
             2 => self.k,

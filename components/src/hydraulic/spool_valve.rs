@@ -34,7 +34,7 @@ use percussim_core::physics::sealing_gap::narrow_annulus_conductance;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.spool_valve",
     kind: ComponentKind::Q,
     description: "3-way spool valve: A_PA = f·π·d·max(0, y − ov_PA), A_AT = f·π·d·max(0, y_max − y − ov_AT), \
@@ -70,7 +70,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let (d, f) = (setup.real("d")?, setup.real("f")?);
@@ -262,9 +262,32 @@ impl Component for SpoolValve {
         self.q_at = q_at;
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "q_PA" => 0,
+
+            "q_AT" => 1,
+
+            "A_PA" => 2,
+
+            "A_AT" => 3,
+
+            "y" => 4,
+
+            "power_loss" => 5,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (pp, pa, pt) = (nodes[self.p].p, nodes[self.a].p, nodes[self.t].p);
-        match index {
+        match id.0 {
             0 => self.q_pa,
             1 => self.q_at,
             2 => self.path(self.y - self.ov_pa).0,

@@ -7,7 +7,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.tank",
     kind: ComponentKind::C,
     description:
@@ -29,7 +29,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(Tank {
@@ -61,9 +61,18 @@ impl Component for Tank {
             n.zc = 0.0;
         }
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "p" => 0,
+            "q_in" => 1,
+            "power" => 2,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let q_in: f64 = self.ports.iter().map(|&p| nodes[p].q).sum();
-        match index {
+        match id.0 {
             0 => self.p,
             1 => q_in,
             _ => -self.p * q_in,

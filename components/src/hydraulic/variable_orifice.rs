@@ -11,7 +11,7 @@ use percussim_core::physics::hydraulics::{solve_two_port, turbulent_coefficient,
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.variable_orifice",
     kind: ComponentKind::Q,
     description: "Sharp-edged orifice with area from the signal A_in (clamped ≥ 0): \
@@ -35,7 +35,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(VariableOrifice {
@@ -76,9 +76,19 @@ impl Component for VariableOrifice {
             turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess)
         });
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "q" => 0,
+            "dp" => 1,
+            "A" => 2,
+            "power_loss" => 3,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => n1.p - n2.p,
             2 => self.area,

@@ -8,7 +8,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.volume",
     kind: ComponentKind::C,
     description: "Fluid volume, one-step TLM line with N ports: Zc = N·β·Δt/(2V(1−α)), \
@@ -30,7 +30,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let ports = setup.hydraulic_multi("P1")?;
@@ -93,8 +93,23 @@ impl Component for Volume {
         }
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "p" => 0,
+
+            "q_in" => 1,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.p_mean,
             _ => self.ports.iter().map(|&p| nodes[p].q).sum(),
         }

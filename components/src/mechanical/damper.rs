@@ -15,7 +15,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.damper",
     kind: ComponentKind::Q,
     description: "Massless linear damper F = −B·(v1 + v2) (v out of the damper at both ports), solved in closed \
@@ -31,7 +31,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(Damper {
@@ -99,8 +99,23 @@ impl Component for Damper {
         }
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "f" => 0,
+
+            "power_loss" => 1,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.f,
             _ => {
                 let dv = nodes[self.p1].v + nodes[self.p2].v;

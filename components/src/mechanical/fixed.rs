@@ -7,7 +7,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.fixed",
     kind: ComponentKind::Q,
     description: "Fixed point: v = 0, F = c, x = x0 (Hopsan MechanicFixedPosition).",
@@ -30,7 +30,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     )],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(Fixed {
@@ -60,7 +60,20 @@ impl Component for Fixed {
         n.me = self.me;
     }
 
-    fn variable(&self, _index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "f" => 0,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, _id: VariableId, nodes: &NodesRef) -> f64 {
         nodes[self.port].f
     }
 }

@@ -8,7 +8,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.force_source",
     kind: ComponentKind::C,
     description: "Ideal force source: c = F, Zc = 0 (Hopsan MechanicForceTransformer); F pushes into the Q-side \
@@ -24,7 +24,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(ForceSource {
@@ -60,8 +60,16 @@ impl Component for ForceSource {
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         self.write(ctx.nodes);
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "F" => 0,
+            "power" => 1,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.f,
             // v is positive from the Q side into this component: the source delivers −F·v.
             _ => -self.f * nodes[self.port].v,

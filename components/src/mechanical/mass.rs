@@ -36,7 +36,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.mass",
     kind: ComponentKind::Q,
     description: "Translational mass: m·a = c1 − c2 + m·g − (B + Zc1 + Zc2)·v − k·x + F_stop, trapezoidal \
@@ -88,7 +88,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 /// One end stop.
 #[derive(Clone, Copy, Debug)]
@@ -387,8 +387,39 @@ impl Component for Mass {
         self.write(ctx.nodes);
     }
 
-    fn variable(&self, index: usize, _nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "x" => 0,
+
+            "v" => 1,
+
+            "a" => 2,
+
+            "energy" => 3,
+
+            "power_loss" => 4,
+
+            "energy_loss" => 5,
+
+            "n_impacts" => 6,
+
+            "v_impact" => 7,
+
+            "t_impact" => 8,
+
+            "f_stop" => 9,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, _nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.x,
             1 => self.v,
             2 => self.a,

@@ -13,7 +13,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.spring",
     kind: ComponentKind::C,
     description:
@@ -53,7 +53,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let (k, alpha) = (setup.real("k")?, setup.real("alpha")?);
@@ -103,9 +103,24 @@ impl Component for Spring {
         m2.zc = zc;
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "f" => 0,
+
+            "energy" => 1,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => 0.5 * (n1.f + n2.f),
             _ => {
                 let (w1, w2) = (n1.f + self.zc * n1.v, n2.f + self.zc * n2.v);

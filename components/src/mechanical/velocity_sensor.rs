@@ -11,7 +11,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.velocity_sensor",
     kind: ComponentKind::S,
     description: "Velocity sensor: out = v of the node at P1 (previous step's value; Hopsan MechanicSpeedSensor).",
@@ -23,7 +23,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(VelocitySensor {

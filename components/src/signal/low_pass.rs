@@ -11,7 +11,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "signal.low_pass",
     kind: ComponentKind::S,
     description: "First-order low-pass 1/(1 + sτ), τ = 1/(2π·f_c), Tustin: y⁺(τ/Δt + ½) = y(τ/Δt − ½) + (u⁺ + u)/2 \
@@ -24,7 +24,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[VariableSpec::new("tau", "s", "time constant 1/(2π·f_c)")],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let tau = 1.0 / (TAU * setup.real("f_c")?);
@@ -66,7 +66,14 @@ impl Component for LowPass {
         self.u = u;
         ctx.nodes[self.out] = self.y;
     }
-    fn variable(&self, _index: usize, _nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "tau" => 0,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, _id: VariableId, _nodes: &NodesRef) -> f64 {
         self.tau
     }
 }

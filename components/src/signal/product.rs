@@ -4,7 +4,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "signal.product",
     kind: ComponentKind::S,
     description: "Product: out = in1·in2 (Hopsan SignalMultiply).",
@@ -17,7 +17,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(Product {

@@ -5,7 +5,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "signal.ramp",
     kind: ComponentKind::S,
     description:
@@ -28,7 +28,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let (t_start, t_end) = (setup.real("t_start")?, setup.real("t_end")?);

@@ -5,7 +5,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "signal.step",
     kind: ComponentKind::S,
     description: "Step: out = y_before for t < t_step, y_after for t ≥ t_step (Hopsan SignalStep).",
@@ -25,7 +25,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(Step {

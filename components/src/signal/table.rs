@@ -7,7 +7,7 @@ use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "signal.table",
     kind: ComponentKind::S,
     description:
@@ -36,7 +36,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     variables: &[],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let (x, y) = (setup.array("x")?, setup.array("y")?);

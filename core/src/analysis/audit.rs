@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::network::recorder::{read_probe, Probe};
-use crate::network::{ComponentKind, Network, Observer};
+use crate::network::{Network, Observer};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum TermKind {
@@ -71,23 +71,21 @@ impl EnergyAuditObserver {
     pub fn new(network: &Network, supply_component: &str, impact_component: &str) -> Self {
         let mut terms = Vec::new();
         for m in &network.instances {
-            for (j, v) in m.info.variables.iter().enumerate() {
-                let kind = match v.name {
+            for v in m.info.variables.iter() {
+                let kind = match &*v.name {
                     "power" => TermKind::Power,
                     "power_loss" => TermKind::PowerLoss,
                     "energy" => TermKind::Energy,
                     "energy_loss" => TermKind::EnergyLoss,
                     _ => continue,
                 };
-                let (k, i): (ComponentKind, usize) = m.slot;
+                let Some(bound) = network.bind_variable(m, &v.name) else {
+                    continue;
+                };
                 terms.push(Term {
                     component: m.name.clone(),
                     kind,
-                    probe: Probe::Variable {
-                        kind: k,
-                        index: i,
-                        variable: j,
-                    },
+                    probe: Probe::Variable(bound),
                     first: f64::NAN,
                     last: f64::NAN,
                     integral: 0.0,

@@ -52,7 +52,7 @@ pub struct SimulationSection {
     pub record_interval_s: Option<Spanned<f64>>,
 }
 
-/// A parameter value as written: a number or a list of numbers.
+/// A parameter value as written: a number, a list of numbers or a text.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(untagged)]
 pub enum ParamToml {
@@ -60,6 +60,8 @@ pub enum ParamToml {
     Real(f64),
     /// A list of numbers.
     Array(Vec<f64>),
+    /// A text (a file name, a part name).
+    Text(String),
 }
 
 /// One `[[component]]`.
@@ -74,6 +76,10 @@ pub struct ComponentEntry {
     /// Parameters, by name.
     #[serde(default)]
     pub parameters: BTreeMap<Spanned<String>, Spanned<ParamToml>>,
+    /// Internal steps per network step (default 1): the component steps at Δt/k, its inputs
+    /// held over the network step.
+    #[serde(default)]
+    pub substeps: Option<Spanned<u32>>,
 }
 
 /// `[network]`: the connections.
@@ -251,7 +257,8 @@ impl Model {
         ModelError::at(&self.path, &self.source, span, message.into(), help)
     }
 
-    /// Sets `component.parameter` to `value` (a number or `[a, b, ...]`), as `--set` does.
+    /// Sets `component.parameter` to `value` (a number, `[a, b, ...]`, or a text in double
+    /// quotes, `"part_a"`), as `--set` does.
     pub fn set_parameter(&mut self, assignment: &str) -> Result<(), ModelError> {
         let bad = |m: String, h: Option<String>| {
             ModelError::plain(format!("--set {assignment}"), m).with_help(h)
@@ -266,17 +273,20 @@ impl Model {
             ));
         };
         let value = value.trim();
+        let quoted = value.len() >= 2 && value.starts_with('"') && value.ends_with('"');
         let parsed = if value.starts_with('[') {
             toml::from_str::<BTreeMap<String, Vec<f64>>>(&format!("v = {value}"))
                 .ok()
                 .map(|m| ParamToml::Array(m["v"].clone()))
+        } else if quoted {
+            Some(ParamToml::Text(value[1..value.len() - 1].to_string()))
         } else {
             value.parse::<f64>().ok().map(ParamToml::Real)
         };
         let Some(parsed) = parsed else {
             return Err(bad(
-                format!("`{value}` is not a number or a list of numbers"),
-                None,
+                format!("`{value}` is not a number, a list of numbers or a quoted text"),
+                Some(format!("a text is written in quotes: {target}=\"{value}\"")),
             ));
         };
         let names: Vec<String> = self
@@ -332,11 +342,13 @@ impl Model {
                             let value = match v.get_ref() {
                                 ParamToml::Real(x) => ParamValue::Real(*x),
                                 ParamToml::Array(a) => ParamValue::Array(a.clone()),
+                                ParamToml::Text(t) => ParamValue::Text(t.clone()),
                             };
                             let s = span(v.span()).or(span(k.span()));
                             (k.get_ref().clone(), value, s)
                         })
                         .collect(),
+                    substeps: c.substeps.as_ref().map_or(1, |k| *k.get_ref()),
                 })
                 .collect(),
             connections: self
@@ -354,6 +366,7 @@ impl Model {
                     }
                 })
                 .collect(),
+            unbatched: false,
         }
     }
 
@@ -437,7 +450,7 @@ impl Model {
         let mut probes = Vec::new();
         if self.file.record.variables.is_empty() {
             for m in &network.instances {
-                for v in m.info.variables {
+                for v in m.info.variables.iter() {
                     let name = format!("{}.{}", m.name, v.name);
                     probes.push(
                         resolve_probe(&network, &name)

@@ -7,10 +7,13 @@
 
 use std::collections::HashMap;
 use std::ops::Range;
+use std::sync::Arc;
 
-use super::component::{Component, ComponentSetup, ParamValue, PortNodes};
+use super::component::{
+    Component, ComponentBatch, ComponentSetup, ComponentType, ParamValue, PortNodes, VariableId,
+};
 use super::metadata::{ComponentInfo, ComponentKind, Domain, ParamDefault, PortRole};
-use super::nodes::NodeStore;
+use super::nodes::{NodeStore, NodesRef};
 use crate::registry::Registry;
 
 /// A byte range in the model source, for error messages.
@@ -29,6 +32,9 @@ pub struct InstanceSpec {
     pub type_span: Span,
     /// Parameters given in the model, with where each is written.
     pub params: Vec<(String, ParamValue, Span)>,
+    /// Internal steps per network step (at least 1): the component is created with the time
+    /// step Δt/k and stepped k times per network step, its inputs held.
+    pub substeps: u32,
 }
 
 /// One connection `a ↔ b` between two `component.port` references.
@@ -53,6 +59,10 @@ pub struct NetworkSpec {
     pub instances: Vec<InstanceSpec>,
     /// Connections.
     pub connections: Vec<ConnectionSpec>,
+    /// Step every instance on its own, never in batches (benchmarks of the one-call-per-instance
+    /// path); default false: consecutive instances of a batching type (plugin types) in a stage
+    /// are stepped in one call.
+    pub unbatched: bool,
 }
 
 /// An assembly error with the place in the model it refers to.
@@ -86,34 +96,162 @@ impl AssemblyError {
 pub struct InstanceMeta {
     /// Instance name.
     pub name: String,
-    /// Type metadata.
-    pub info: &'static ComponentInfo,
-    /// Which list the instance is in, and where.
+    /// The instance's metadata (its type's, or built for it from its parameters).
+    pub info: Arc<ComponentInfo>,
+    /// Its stage, and its position in the stage (counting the members of batches one by one):
+    /// what [`crate::network::StepContext::current`] says while it steps.
     pub slot: (ComponentKind, usize),
+    /// Which stepper of the stage holds it, and which member of that stepper it is.
+    pub place: (usize, usize),
     /// Port nodes in the order of `info.ports`.
     pub ports: Vec<PortNodes>,
     /// Parameter values in the order of `info.params`.
     pub params: Vec<ParamValue>,
+    /// Internal steps per network step.
+    pub substeps: u32,
 }
 
-/// An assembled network: node storage and the instances in step order.
+/// A component stepped `substeps` times per network step at `dt / substeps`, its inputs (the
+/// node values the others wrote) held over the network step.
+pub struct Substepped {
+    /// The component (created with the time step `dt`).
+    pub component: Box<dyn Component>,
+    /// Internal steps per network step (≥ 2).
+    pub substeps: u32,
+    /// The component's time step [s].
+    pub dt: f64,
+}
+
+/// What the scheduler calls in a stage: one component, one component with internal steps, or a
+/// batch of instances of one type stepped in one call.
+pub enum Stepper {
+    /// One component, one step per network step.
+    Native(Box<dyn Component>),
+    /// One component with internal steps.
+    Substepped(Box<Substepped>),
+    /// Consecutive instances of one batching type (a plugin type), stepped in one call.
+    Batch(Box<dyn ComponentBatch>),
+}
+
+impl Stepper {
+    /// Number of instances it steps.
+    pub fn len(&self) -> usize {
+        match self {
+            Stepper::Native(_) | Stepper::Substepped(_) => 1,
+            Stepper::Batch(b) => b.len(),
+        }
+    }
+    /// True when it steps no instance (never, for an assembled network).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Whether it is a batch.
+    pub fn is_batch(&self) -> bool {
+        matches!(self, Stepper::Batch(_))
+    }
+    fn single(&self) -> Option<&dyn Component> {
+        match self {
+            Stepper::Native(c) => Some(c.as_ref()),
+            Stepper::Substepped(s) => Some(s.component.as_ref()),
+            Stepper::Batch(_) => None,
+        }
+    }
+    /// [`Component::bind_variable`] of member `k`.
+    pub fn bind_variable(&self, k: usize, name: &str) -> Option<VariableId> {
+        match self.single() {
+            Some(c) => c.bind_variable(name),
+            None => match self {
+                Stepper::Batch(b) => b.bind_variable(k, name),
+                _ => None,
+            },
+        }
+    }
+    /// [`Component::read_variable`] of member `k`.
+    #[inline]
+    pub fn read_variable(&self, k: usize, id: VariableId, nodes: &NodesRef) -> f64 {
+        match self {
+            Stepper::Native(c) => c.read_variable(id, nodes),
+            Stepper::Substepped(s) => s.component.read_variable(id, nodes),
+            Stepper::Batch(b) => b.read_variable(k, id, nodes),
+        }
+    }
+    /// [`Component::notes`] of member `k`.
+    pub fn notes(&self, k: usize) -> Vec<String> {
+        match self {
+            Stepper::Native(c) => c.notes(),
+            Stepper::Substepped(s) => s.component.notes(),
+            Stepper::Batch(b) => b.notes(k),
+        }
+    }
+}
+
+/// The steppers of one stage (S, C or Q) in step order.
+pub struct Stage {
+    /// Which stage.
+    pub kind: ComponentKind,
+    /// Steppers in order.
+    pub steppers: Vec<Stepper>,
+    /// Position in the stage of each stepper's first instance.
+    pub first: Vec<usize>,
+}
+
+impl Stage {
+    fn new(kind: ComponentKind) -> Self {
+        Stage {
+            kind,
+            steppers: Vec::new(),
+            first: Vec::new(),
+        }
+    }
+    /// Number of instances in the stage (members of batches counted one by one).
+    pub fn len(&self) -> usize {
+        self.steppers.iter().map(Stepper::len).sum()
+    }
+    /// True when the stage has no instance.
+    pub fn is_empty(&self) -> bool {
+        self.steppers.is_empty()
+    }
+    fn push(&mut self, stepper: Stepper) -> usize {
+        let position = self.len();
+        self.first.push(position);
+        self.steppers.push(stepper);
+        position
+    }
+}
+
+/// A component variable bound for reading ([`Network::bind_variable`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BoundVariable {
+    /// Stage.
+    pub kind: ComponentKind,
+    /// Stepper in the stage.
+    pub stepper: u32,
+    /// Member of the stepper.
+    pub member: u32,
+    /// The component's handle.
+    pub id: VariableId,
+}
+
+/// An assembled network: node storage and the instances in step order, stage by stage.
 pub struct Network {
     /// Node data.
     pub nodes: NodeStore,
-    /// Signal components in topological order.
-    pub s: Vec<Box<dyn Component>>,
-    /// C-type components.
-    pub c: Vec<Box<dyn Component>>,
-    /// Q-type components.
-    pub q: Vec<Box<dyn Component>>,
+    /// The S (signal blocks, topologically sorted), C and Q stages, in this order.
+    pub stages: [Stage; 3],
     /// Instance metadata, in model order.
     pub instances: Vec<InstanceMeta>,
     /// Time step [s].
     pub dt: f64,
-    /// The indices of `s`, `c` and `q` the scheduler calls each step, in order: all of them
-    /// except the members of plugin batches, which their batch's first instance steps
-    /// ([`crate::plugin::batch_plugin_runs`]).
-    pub stepped: [Vec<u32>; 3],
+}
+
+/// Index of a stage in [`Network::stages`].
+#[inline]
+pub fn stage_index(kind: ComponentKind) -> usize {
+    match kind {
+        ComponentKind::S => 0,
+        ComponentKind::C => 1,
+        ComponentKind::Q => 2,
+    }
 }
 
 impl Network {
@@ -121,22 +259,40 @@ impl Network {
     pub fn instance(&self, name: &str) -> Option<&InstanceMeta> {
         self.instances.iter().find(|i| i.name == name)
     }
-    /// The component behind an instance.
-    pub fn component(&self, meta: &InstanceMeta) -> &dyn Component {
-        let (kind, i) = meta.slot;
-        match kind {
-            ComponentKind::S => self.s[i].as_ref(),
-            ComponentKind::C => self.c[i].as_ref(),
-            ComponentKind::Q => self.q[i].as_ref(),
-        }
+    /// The stage of `kind`.
+    pub fn stage(&self, kind: ComponentKind) -> &Stage {
+        &self.stages[stage_index(kind)]
+    }
+    /// The stepper holding an instance.
+    pub fn stepper(&self, meta: &InstanceMeta) -> &Stepper {
+        &self.stage(meta.slot.0).steppers[meta.place.0]
+    }
+    /// Binds variable `name` of an instance (once, when a recorder or observer is built).
+    pub fn bind_variable(&self, meta: &InstanceMeta, name: &str) -> Option<BoundVariable> {
+        let id = self.stepper(meta).bind_variable(meta.place.1, name)?;
+        Some(BoundVariable {
+            kind: meta.slot.0,
+            stepper: meta.place.0 as u32,
+            member: meta.place.1 as u32,
+            id,
+        })
+    }
+    /// The current value of a bound variable.
+    #[inline]
+    pub fn read_variable(&self, v: &BoundVariable) -> f64 {
+        self.stages[stage_index(v.kind)].steppers[v.stepper as usize].read_variable(
+            v.member as usize,
+            v.id,
+            &self.nodes.view_ref(),
+        )
     }
     /// Notes the components have for the user (rounded delays and the like).
     pub fn notes(&self) -> Vec<String> {
         self.instances
             .iter()
             .flat_map(|m| {
-                self.component(m)
-                    .notes()
+                self.stepper(m)
+                    .notes(m.place.1)
                     .into_iter()
                     .map(move |n| format!("{}: {n}", m.name))
             })
@@ -182,6 +338,7 @@ fn check_params(
         .iter()
         .map(|p| match p.default {
             ParamDefault::Real(v) => Some(ParamValue::Real(v)),
+            ParamDefault::Text(t) => Some(ParamValue::Text(t.to_string())),
             _ => None,
         })
         .collect();
@@ -207,6 +364,29 @@ fn check_params(
         let in_range = |v: f64| v >= p.min && v <= p.max;
         let range = format!("[{}, {}] {}", p.min, p.max, p.unit);
         match (p.default, value) {
+            (ParamDefault::Text(_) | ParamDefault::RequiredText, ParamValue::Text(_)) => {}
+            (ParamDefault::Text(_) | ParamDefault::RequiredText, _) => {
+                return Err(AssemblyError::new(
+                    format!("parameter `{name}` of `{}` must be a text", spec.name),
+                    span,
+                )
+                .help(format!("e.g. {name} = \"...\" ({})", p.description)));
+            }
+            (_, ParamValue::Text(_)) => {
+                let what = if p.default == ParamDefault::RequiredArray {
+                    "a list of numbers"
+                } else {
+                    "a number"
+                };
+                return Err(AssemblyError::new(
+                    format!(
+                        "parameter `{name}` of `{}` must be {what}, not a text",
+                        spec.name
+                    ),
+                    span,
+                )
+                .help(format!("allowed: {range} ({})", p.description)));
+            }
             (ParamDefault::RequiredArray, ParamValue::Array(a)) => {
                 if let Some(bad) = a.iter().find(|v| !in_range(**v)) {
                     return Err(AssemblyError::new(
@@ -255,7 +435,7 @@ fn check_params(
     }
     values
         .into_iter()
-        .zip(info.params)
+        .zip(info.params.iter())
         .map(|(v, p)| {
             v.ok_or_else(|| {
                 AssemblyError::new(
@@ -269,6 +449,35 @@ fn check_params(
             })
         })
         .collect()
+}
+
+/// The metadata of one instance: the type's, or what the type builds from the parameters (which
+/// must keep the type's name, kind and parameters).
+fn instance_info(
+    spec: &InstanceSpec,
+    factory: &dyn ComponentType,
+    params: &[ParamValue],
+) -> Result<Arc<ComponentInfo>, AssemblyError> {
+    let ty = factory.info();
+    let info = factory.instance_info(params).map_err(|e| {
+        AssemblyError::new(
+            format!("cannot create `{}` ({}): {e}", spec.name, ty.type_name),
+            &spec.name_span,
+        )
+    })?;
+    let same_params = info.params.len() == ty.params.len()
+        && info.params.iter().zip(ty.params.iter()).all(|(a, b)| a.name == b.name);
+    if info.type_name != ty.type_name || info.kind != ty.kind || !same_params {
+        return Err(AssemblyError::new(
+            format!(
+                "component type `{}` described instance `{}` as another type (name, kind or \
+                 parameters changed)",
+                ty.type_name, spec.name
+            ),
+            &spec.name_span,
+        ));
+    }
+    Ok(info)
 }
 
 struct UnionFind {
@@ -312,8 +521,8 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     }
     // 1. Instances: names, types, parameters.
     let mut by_name: HashMap<&str, usize> = HashMap::new();
-    let mut infos = Vec::new();
-    let mut factories = Vec::new();
+    let mut infos: Vec<Arc<ComponentInfo>> = Vec::new();
+    let mut factories: Vec<Arc<dyn ComponentType>> = Vec::new();
     let mut params = Vec::new();
     for (i, inst) in spec.instances.iter().enumerate() {
         if !valid_name(&inst.name) {
@@ -336,9 +545,17 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             )
             .help(format!("known types: {}", registry.type_names())));
         };
-        params.push(check_params(inst, reg.info)?);
-        infos.push(reg.info);
-        factories.push(&reg.factory);
+        if inst.substeps == 0 {
+            return Err(AssemblyError::new(
+                format!("`{}` has substeps = 0", inst.name),
+                &inst.name_span,
+            )
+            .help("substeps is the number of internal steps per network step, at least 1"));
+        }
+        let values = check_params(inst, &reg.info)?;
+        infos.push(instance_info(inst, reg.factory.as_ref(), &values)?);
+        params.push(values);
+        factories.push(reg.factory.clone());
     }
 
     // 2. Slots: one per single port, one per connection end on a multiport.
@@ -370,7 +587,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
                 )),
             );
         };
-        let info = infos[inst];
+        let info = &infos[inst];
         let Some((p, _)) = info.port(port) else {
             return Err(AssemblyError::new(
                 format!("`{comp}` ({}) has no port `{port}`", info.type_name),
@@ -588,7 +805,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
                     ),
                     &spec.instances[i].name_span,
                 )
-                .help(p.description));
+                .help(p.description.clone()));
             }
             list.push(match p.domain {
                 Domain::Hydraulic => PortNodes::Hydraulic(if unconnected {
@@ -615,69 +832,115 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         port_nodes.push(list);
     }
 
-    // 5. Create the components.
-    let mut net = Network {
-        nodes,
-        s: Vec::new(),
-        c: Vec::new(),
-        q: Vec::new(),
-        instances: Vec::new(),
-        dt: spec.dt,
-        stepped: Default::default(),
-    };
-    let mut s_of_instance = Vec::new();
-    for (i, inst) in spec.instances.iter().enumerate() {
-        let setup = ComponentSetup {
-            name: &inst.name,
-            info: infos[i],
-            params: &params[i],
-            ports: &port_nodes[i],
-            dt: spec.dt,
-        };
-        let comp = factories[i].create(&setup).map_err(|e| {
-            AssemblyError::new(
-                format!(
-                    "cannot create `{}` ({}): {e}",
-                    inst.name, infos[i].type_name
-                ),
-                &inst.name_span,
-            )
-        })?;
-        let list = match infos[i].kind {
-            ComponentKind::S => &mut net.s,
-            ComponentKind::C => &mut net.c,
-            ComponentKind::Q => &mut net.q,
-        };
-        list.push(comp);
-        let slot = (infos[i].kind, list.len() - 1);
-        if infos[i].kind == ComponentKind::S {
-            s_of_instance.push(i);
-        }
-        net.instances.push(InstanceMeta {
+    // 5. The instances' metadata, then the order of the signal blocks.
+    let mut instances: Vec<InstanceMeta> = spec
+        .instances
+        .iter()
+        .enumerate()
+        .map(|(i, inst)| InstanceMeta {
             name: inst.name.clone(),
-            info: infos[i],
-            slot,
+            info: infos[i].clone(),
+            slot: (infos[i].kind, 0),
+            place: (0, 0),
             ports: port_nodes[i].clone(),
             params: params[i].clone(),
-        });
-    }
+            substeps: inst.substeps,
+        })
+        .collect();
+    let s_order = sort_signal_blocks(&instances)?;
+    let c_order: Vec<usize> = (0..instances.len())
+        .filter(|&i| instances[i].info.kind == ComponentKind::C)
+        .collect();
+    let q_order: Vec<usize> = (0..instances.len())
+        .filter(|&i| instances[i].info.kind == ComponentKind::Q)
+        .collect();
 
-    // 6. Topological order of the signal blocks.
-    sort_signal_blocks(&mut net, &s_of_instance)?;
-
-    // 7. Consecutive instances of one plugin type step in one plugin call (same order).
-    let lists = [&mut net.s, &mut net.c, &mut net.q];
-    for (stepped, list) in net.stepped.iter_mut().zip(lists) {
-        *stepped = crate::plugin::batch_plugin_runs(list);
+    // 6. Create the components stage by stage: a run of consecutive instances of one batching
+    // type (plugin types) becomes one batch, stepped in one call.
+    let mut stages = [
+        Stage::new(ComponentKind::S),
+        Stage::new(ComponentKind::C),
+        Stage::new(ComponentKind::Q),
+    ];
+    let cannot_create = |i: usize, e: String| {
+        AssemblyError::new(
+            format!(
+                "cannot create `{}` ({}): {e}",
+                spec.instances[i].name, infos[i].type_name
+            ),
+            &spec.instances[i].name_span,
+        )
+    };
+    let setup_of = |i: usize| ComponentSetup {
+        name: &spec.instances[i].name,
+        info: &infos[i],
+        params: &params[i],
+        ports: &port_nodes[i],
+        dt: spec.dt / spec.instances[i].substeps as f64,
+    };
+    for (stage, order) in stages.iter_mut().zip([s_order, c_order, q_order]) {
+        let mut k = 0;
+        while k < order.len() {
+            let i = order[k];
+            let batchable = |j: usize| {
+                !spec.unbatched
+                    && spec.instances[j].substeps == 1
+                    && factories[j].batches()
+                    && Arc::ptr_eq(&factories[j], &factories[i])
+            };
+            let mut end = k + 1;
+            if batchable(i) {
+                while end < order.len() && batchable(order[end]) {
+                    end += 1;
+                }
+            }
+            let stepper_index = stage.steppers.len();
+            let stepper = if end - k >= 2 {
+                let setups: Vec<ComponentSetup<'_>> =
+                    order[k..end].iter().map(|&j| setup_of(j)).collect();
+                let batch = factories[i]
+                    .create_batch(&setups)
+                    .map_err(|(m, e)| cannot_create(order[k + m.min(end - k - 1)], e))?;
+                Stepper::Batch(batch)
+            } else {
+                let component = factories[i]
+                    .create(&setup_of(i))
+                    .map_err(|e| cannot_create(i, e))?;
+                match spec.instances[i].substeps {
+                    1 => Stepper::Native(component),
+                    n => Stepper::Substepped(Box::new(Substepped {
+                        component,
+                        substeps: n,
+                        dt: spec.dt / n as f64,
+                    })),
+                }
+            };
+            let first = stage.push(stepper);
+            for (m, &j) in order[k..end].iter().enumerate() {
+                instances[j].slot = (stage.kind, first + m);
+                instances[j].place = (stepper_index, m);
+            }
+            k = end;
+        }
     }
-    Ok(net)
+    Ok(Network {
+        nodes,
+        stages,
+        instances,
+        dt: spec.dt,
+    })
 }
 
-fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), AssemblyError> {
+/// The signal blocks (indices into `instances`) in an order where every block comes after the
+/// blocks that feed it; among independent blocks, model order.
+fn sort_signal_blocks(instances: &[InstanceMeta]) -> Result<Vec<usize>, AssemblyError> {
+    let s_instances: Vec<usize> = (0..instances.len())
+        .filter(|&i| instances[i].info.kind == ComponentKind::S)
+        .collect();
     let n = s_instances.len();
     let mut driver: HashMap<u32, usize> = HashMap::new(); // signal node → S index driving it
     for (k, &i) in s_instances.iter().enumerate() {
-        let m = &net.instances[i];
+        let m = &instances[i];
         for (p, nodes) in m.info.ports.iter().zip(&m.ports) {
             if let (PortRole::SignalOut, PortNodes::Signal(Some(s))) = (p.role, nodes) {
                 driver.insert(s.0, k);
@@ -687,7 +950,7 @@ fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), As
     let mut indegree = vec![0usize; n];
     let mut edges: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (k, &i) in s_instances.iter().enumerate() {
-        let m = &net.instances[i];
+        let m = &instances[i];
         for (p, nodes) in m.info.ports.iter().zip(&m.ports) {
             if let (PortRole::SignalIn, PortNodes::Signal(Some(s))) = (p.role, nodes) {
                 if let Some(&from) = driver.get(&s.0) {
@@ -711,7 +974,7 @@ fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), As
     if order.len() < n {
         let names: Vec<&str> = (0..n)
             .filter(|&k| indegree[k] > 0)
-            .map(|k| net.instances[s_instances[k]].name.as_str())
+            .map(|k| instances[s_instances[k]].name.as_str())
             .collect();
         return Err(AssemblyError::new(
             format!("algebraic loop among signal blocks: {}", names.join(", ")),
@@ -719,12 +982,5 @@ fn sort_signal_blocks(net: &mut Network, s_instances: &[usize]) -> Result<(), As
         )
         .help("break the loop with a dynamic block such as signal.low_pass"));
     }
-    // Reorder net.s and fix the slots.
-    let mut old: Vec<Option<Box<dyn Component>>> =
-        std::mem::take(&mut net.s).into_iter().map(Some).collect();
-    for (new_pos, &k) in order.iter().enumerate() {
-        net.s.push(old[k].take().expect("each block once"));
-        net.instances[s_instances[k]].slot = (ComponentKind::S, new_pos);
-    }
-    Ok(())
+    Ok(order.into_iter().map(|k| s_instances[k]).collect())
 }

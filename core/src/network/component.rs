@@ -1,10 +1,13 @@
 //! The component traits: how a component talks to the core.
 //!
 //! A component sees only its ports (node handles given at creation), its parameters (given at
-//! creation) and a [`StepContext`] each step. That narrow surface is what lets the same trait be
+//! creation) and a [`StepContext`] each step. A [`ComponentType`] makes instances; assembly
+//! asks it for each instance's metadata first, so ports and variables may depend on parameters. That narrow surface is what lets the same trait be
 //! implemented by built-ins and by dynamically loaded plugins.
 
-use super::metadata::{ComponentInfo, ComponentKind};
+use std::sync::Arc;
+
+use super::metadata::{ComponentInfo, ComponentKind, StaticComponentInfo};
 use super::nodes::{HydraulicPort, MechanicalPort, Nodes, NodesRef, SignalPort};
 
 /// What a component sees during `initialize` and `step`.
@@ -59,23 +62,39 @@ pub trait Component: Send {
     }
     /// Advances the component by one time step.
     fn step(&mut self, ctx: &mut StepContext<'_>);
-    /// Value of the recordable variable number `index` of [`ComponentInfo::variables`].
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        let _ = (index, nodes);
+    /// The handle of the recordable variable called `name` (one of
+    /// [`ComponentInfo::variables`]), or `None` when the component has no such variable.
+    ///
+    /// Called once per recorded variable when a recorder is built, never in the step loop; the
+    /// handle is the component's own choice (typically a small number it matches on in
+    /// [`Component::read_variable`]). Every declared variable must bind: the test suite checks
+    /// it for every built-in type.
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        let _ = name;
+        None
+    }
+    /// The current value of the variable bound as `id` by [`Component::bind_variable`].
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        let _ = (id, nodes);
         f64::NAN
     }
     /// Notes to tell the user after assembly (e.g. a line delay rounded to whole steps).
     fn notes(&self) -> Vec<String> {
         Vec::new()
     }
-    /// The component as `Any`, for hosts that treat some implementations specially (the
-    /// assembler finds plugin instances this way to step runs of them in one plugin call).
-    /// Default `None`; components need not implement it.
-    #[doc(hidden)]
-    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
-        None
+    /// Called once when the run ends, normally or early (a failure, an instability); the place
+    /// to flush what a component gathered. `ctx.time` is the time reached. An error is reported
+    /// after the run's own outcome.
+    fn finalize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        let _ = ctx;
+        Ok(())
     }
 }
+
+/// A component's handle on one of its recordable variables, chosen by the component in
+/// [`Component::bind_variable`] and given back to [`Component::read_variable`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VariableId(pub u32);
 
 /// A parameter value as given in a model (after defaults are applied).
 #[derive(Clone, Debug, PartialEq)]
@@ -84,6 +103,8 @@ pub enum ParamValue {
     Real(f64),
     /// A list of reals.
     Array(Vec<f64>),
+    /// A text (a file name, a part name).
+    Text(String),
 }
 
 /// The node handles of one port of an instance.
@@ -101,13 +122,13 @@ pub enum PortNodes {
 pub struct ComponentSetup<'a> {
     /// Instance name from the model.
     pub name: &'a str,
-    /// The type's metadata.
-    pub info: &'static ComponentInfo,
+    /// The instance's metadata (the type's, or what the type built for this instance).
+    pub info: &'a ComponentInfo,
     /// Parameter values in the order of `info.params`, defaults applied.
     pub params: &'a [ParamValue],
     /// Port nodes in the order of `info.ports`.
     pub ports: &'a [PortNodes],
-    /// Fixed time step [s].
+    /// The component's own time step [s]: the network's, divided by its number of substeps.
     pub dt: f64,
 }
 
@@ -132,7 +153,7 @@ impl ComponentSetup<'_> {
     pub fn real(&self, name: &str) -> Result<f64, String> {
         match &self.params[self.param_index(name)?] {
             ParamValue::Real(v) => Ok(*v),
-            ParamValue::Array(_) => Err(format!(
+            _ => Err(format!(
                 "parameter `{name}` of `{}` must be a number",
                 self.name
             )),
@@ -142,8 +163,18 @@ impl ComponentSetup<'_> {
     pub fn array(&self, name: &str) -> Result<&[f64], String> {
         match &self.params[self.param_index(name)?] {
             ParamValue::Array(v) => Ok(v),
-            ParamValue::Real(_) => Err(format!(
+            _ => Err(format!(
                 "parameter `{name}` of `{}` must be a list of numbers",
+                self.name
+            )),
+        }
+    }
+    /// A text parameter.
+    pub fn text(&self, name: &str) -> Result<&str, String> {
+        match &self.params[self.param_index(name)?] {
+            ParamValue::Text(v) => Ok(v),
+            _ => Err(format!(
+                "parameter `{name}` of `{}` must be a text",
                 self.name
             )),
         }
@@ -194,3 +225,110 @@ impl ComponentSetup<'_> {
 
 /// Creates an instance from its setup.
 pub type ComponentFactory = fn(&ComponentSetup<'_>) -> Result<Box<dyn Component>, String>;
+
+/// Builds the metadata of one instance from its parameter values (in the order of the type's
+/// parameters, defaults applied): its own ports and variables. It must keep the type's name,
+/// kind and parameters.
+pub type InstanceInfoFn =
+    fn(type_info: &ComponentInfo, params: &[ParamValue]) -> Result<ComponentInfo, String>;
+
+/// A component type as assembly sees it: metadata, per-instance metadata, constructors.
+///
+/// Built-in types are [`BuiltinType`]s; the plugin host implements it for the types of a loaded
+/// library (and steps runs of them in one call, [`ComponentType::create_batch`]).
+pub trait ComponentType: Send + Sync {
+    /// The type's metadata.
+    fn info(&self) -> &Arc<ComponentInfo>;
+    /// The metadata of one instance with these parameter values (checked against the type's
+    /// parameters). Default: the type's.
+    fn instance_info(&self, params: &[ParamValue]) -> Result<Arc<ComponentInfo>, String> {
+        let _ = params;
+        Ok(self.info().clone())
+    }
+    /// Creates one instance.
+    fn create(&self, setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String>;
+    /// True when consecutive instances of this type in one stage can be stepped as one
+    /// [`ComponentBatch`] ([`ComponentType::create_batch`]).
+    fn batches(&self) -> bool {
+        false
+    }
+    /// Creates the instances of `setups` as one batch, stepped in order in one call. Only called
+    /// when [`ComponentType::batches`] is true; an error names the index of the failing setup.
+    fn create_batch(
+        &self,
+        setups: &[ComponentSetup<'_>],
+    ) -> Result<Box<dyn ComponentBatch>, (usize, String)> {
+        let _ = setups;
+        Err((0, "this component type does not step in batches".into()))
+    }
+}
+
+/// Several instances of one type stepped together in one call (the instances of a plugin type
+/// that are consecutive in a stage: one crossing of the library boundary per step).
+///
+/// Stepping the batch gives the results of stepping its members one by one in order. Member
+/// `k` is addressed by its index in the batch.
+pub trait ComponentBatch: Send {
+    /// Number of members.
+    fn len(&self) -> usize;
+    /// True when the batch has no member.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// [`Component::initialize`] of member `k`.
+    fn initialize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String>;
+    /// Steps every member in order. A failure is reported with `ctx.fail` after setting
+    /// `ctx.current.1` to the failing member's position in the stage (the batch's first member
+    /// is at the position the scheduler set before the call).
+    fn step(&mut self, ctx: &mut StepContext<'_>);
+    /// [`Component::bind_variable`] of member `k`.
+    fn bind_variable(&self, k: usize, name: &str) -> Option<VariableId>;
+    /// [`Component::read_variable`] of member `k`.
+    fn read_variable(&self, k: usize, id: VariableId, nodes: &NodesRef) -> f64;
+    /// [`Component::notes`] of member `k`.
+    fn notes(&self, k: usize) -> Vec<String>;
+    /// [`Component::finalize`] of member `k`.
+    fn finalize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String>;
+}
+
+/// A built-in component type: a static metadata table, a constructor and, for types whose
+/// ports or variables depend on their parameters, a per-instance metadata builder.
+pub struct BuiltinType {
+    info: Arc<ComponentInfo>,
+    factory: ComponentFactory,
+    instance_info: Option<InstanceInfoFn>,
+}
+
+impl BuiltinType {
+    /// A type from its metadata and constructor.
+    pub fn new(
+        info: Arc<ComponentInfo>,
+        factory: ComponentFactory,
+        instance_info: Option<InstanceInfoFn>,
+    ) -> Self {
+        BuiltinType {
+            info,
+            factory,
+            instance_info,
+        }
+    }
+    /// A type from a static table and constructor.
+    pub fn from_static(info: &'static StaticComponentInfo, factory: ComponentFactory) -> Self {
+        BuiltinType::new(info.to_arc(), factory, None)
+    }
+}
+
+impl ComponentType for BuiltinType {
+    fn info(&self) -> &Arc<ComponentInfo> {
+        &self.info
+    }
+    fn instance_info(&self, params: &[ParamValue]) -> Result<Arc<ComponentInfo>, String> {
+        match self.instance_info {
+            None => Ok(self.info.clone()),
+            Some(f) => f(&self.info, params).map(Arc::new),
+        }
+    }
+    fn create(&self, setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+        (self.factory)(setup)
+    }
+}

@@ -3,6 +3,9 @@
 //! The registry, the model-file validator, `percussim components` and the SDK book's component
 //! reference are all generated from these declarations.
 
+use std::borrow::Cow;
+use std::sync::Arc;
+
 use serde::Serialize;
 
 /// The TLM role of a component (DOMAIN.md §2).
@@ -63,10 +66,13 @@ pub enum PortRole {
 }
 
 /// Declaration of one port.
-#[derive(Clone, Copy, Debug, Serialize)]
+///
+/// The name is a [`Cow`] so that a type may build its ports per instance (one per cavity of a
+/// coupled structure, one per variable of an FMU); the `const` constructors borrow.
+#[derive(Clone, Debug, Serialize)]
 pub struct PortSpec {
     /// Port name, unique within the component (`P1`, `mech`, `in`, `out`, ...).
-    pub name: &'static str,
+    pub name: Cow<'static, str>,
     /// Domain of the node the port attaches to.
     pub domain: Domain,
     /// Role in the node.
@@ -77,19 +83,54 @@ pub struct PortSpec {
     /// A multiport accepts any number of connections, each on its own node.
     pub multi: bool,
     /// One line for the component reference.
-    pub description: &'static str,
+    pub description: Cow<'static, str>,
 }
 
 impl PortSpec {
+    /// A port with every field given.
+    pub const fn new(
+        name: &'static str,
+        domain: Domain,
+        role: PortRole,
+        required: bool,
+        multi: bool,
+        description: &'static str,
+    ) -> Self {
+        PortSpec {
+            name: Cow::Borrowed(name),
+            domain,
+            role,
+            required,
+            multi,
+            description: Cow::Borrowed(description),
+        }
+    }
+    /// A port with an owned name and description (for metadata built per instance).
+    pub fn owned(
+        name: impl Into<String>,
+        domain: Domain,
+        role: PortRole,
+        required: bool,
+        description: impl Into<String>,
+    ) -> Self {
+        PortSpec {
+            name: Cow::Owned(name.into()),
+            domain,
+            role,
+            required,
+            multi: false,
+            description: Cow::Owned(description.into()),
+        }
+    }
     /// A required single power port.
     pub const fn power(name: &'static str, domain: Domain, description: &'static str) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain,
             role: PortRole::Power,
             required: true,
             multi: false,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
     /// An optional single power port.
@@ -99,12 +140,12 @@ impl PortSpec {
         description: &'static str,
     ) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain,
             role: PortRole::Power,
             required: false,
             multi: false,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
     /// A power multiport (at least one connection).
@@ -114,56 +155,56 @@ impl PortSpec {
         description: &'static str,
     ) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain,
             role: PortRole::Power,
             required: true,
             multi: true,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
     /// A required read-only port.
     pub const fn read(name: &'static str, domain: Domain, description: &'static str) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain,
             role: PortRole::Read,
             required: true,
             multi: false,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
     /// A required signal input.
     pub const fn signal_in(name: &'static str, description: &'static str) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain: Domain::Signal,
             role: PortRole::SignalIn,
             required: true,
             multi: false,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
     /// An optional signal input (the component falls back on a parameter).
     pub const fn optional_signal_in(name: &'static str, description: &'static str) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain: Domain::Signal,
             role: PortRole::SignalIn,
             required: false,
             multi: false,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
     /// A signal output (never required to be connected).
     pub const fn signal_out(name: &'static str, description: &'static str) -> Self {
         PortSpec {
-            name,
+            name: Cow::Borrowed(name),
             domain: Domain::Signal,
             role: PortRole::SignalOut,
             required: false,
             multi: false,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
 }
@@ -177,6 +218,17 @@ pub enum ParamDefault {
     RequiredReal,
     /// A list of reals the model must give (tables).
     RequiredArray,
+    /// A text (a file name, a part name) with this default.
+    Text(&'static str),
+    /// A text the model must give.
+    RequiredText,
+}
+
+impl ParamDefault {
+    /// True for the text kinds ([`ParamDefault::Text`], [`ParamDefault::RequiredText`]).
+    pub fn is_text(self) -> bool {
+        matches!(self, ParamDefault::Text(_) | ParamDefault::RequiredText)
+    }
 }
 
 /// Declaration of one parameter.
@@ -249,33 +301,106 @@ impl ParamSpec {
             description,
         }
     }
+    /// A text parameter with a default (a file name, a part name); it has no range.
+    pub const fn text(name: &'static str, default: &'static str, description: &'static str) -> Self {
+        ParamSpec {
+            name,
+            unit: "",
+            default: ParamDefault::Text(default),
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            description,
+        }
+    }
+    /// A text parameter the model must give.
+    pub const fn required_text(name: &'static str, description: &'static str) -> Self {
+        ParamSpec {
+            name,
+            unit: "",
+            default: ParamDefault::RequiredText,
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            description,
+        }
+    }
 }
 
 /// Declaration of a recordable variable of the component (beyond its port variables).
-#[derive(Clone, Copy, Debug, Serialize)]
+///
+/// The component binds each declared name to a value it can read
+/// ([`crate::network::Component::bind_variable`]); the order of the list is only the order of
+/// the component reference and of the default recording.
+#[derive(Clone, Debug, Serialize)]
 pub struct VariableSpec {
     /// Name used in `record` lists (`comp.name`).
-    pub name: &'static str,
+    pub name: Cow<'static, str>,
     /// SI unit.
-    pub unit: &'static str,
+    pub unit: Cow<'static, str>,
     /// One line for the component reference.
-    pub description: &'static str,
+    pub description: Cow<'static, str>,
 }
 
 impl VariableSpec {
     /// Shorthand constructor.
     pub const fn new(name: &'static str, unit: &'static str, description: &'static str) -> Self {
         VariableSpec {
-            name,
-            unit,
-            description,
+            name: Cow::Borrowed(name),
+            unit: Cow::Borrowed(unit),
+            description: Cow::Borrowed(description),
+        }
+    }
+    /// A variable with owned strings (for metadata built per instance).
+    pub fn owned(
+        name: impl Into<String>,
+        unit: impl Into<String>,
+        description: impl Into<String>,
+    ) -> Self {
+        VariableSpec {
+            name: Cow::Owned(name.into()),
+            unit: Cow::Owned(unit.into()),
+            description: Cow::Owned(description.into()),
         }
     }
 }
 
-/// Everything a component type declares.
-#[derive(Clone, Copy, Debug, Serialize)]
+/// Everything a component type (or one instance of it) declares, as the core holds it: owned or
+/// borrowed from a [`StaticComponentInfo`], shared as `Arc<ComponentInfo>`.
+///
+/// A type whose ports or variables depend on its parameters (a coupling participant with one
+/// port per cavity, an FMU whose variables come from its description file) builds one per
+/// instance ([`crate::network::ComponentType::instance_info`]); it keeps the type's name, kind
+/// and parameters.
+#[derive(Clone, Debug, Serialize)]
 pub struct ComponentInfo {
+    /// Registry key, `domain.name` (`hydraulic.volume`).
+    pub type_name: Cow<'static, str>,
+    /// TLM role.
+    pub kind: ComponentKind,
+    /// One paragraph: what it models, its equations and their source.
+    pub description: Cow<'static, str>,
+    /// Ports.
+    pub ports: Cow<'static, [PortSpec]>,
+    /// Parameters.
+    pub params: Cow<'static, [ParamSpec]>,
+    /// Recordable internal variables.
+    pub variables: Cow<'static, [VariableSpec]>,
+}
+
+/// The `const` form of [`ComponentInfo`] that built-in and plugin components declare as a
+/// `static INFO` table:
+///
+/// ```ignore
+/// pub static INFO: StaticComponentInfo = StaticComponentInfo {
+///     type_name: "hydraulic.volume",
+///     kind: ComponentKind::C,
+///     description: "...",
+///     ports: &[PortSpec::multi_power("P1", Domain::Hydraulic, "ports")],
+///     params: &[ParamSpec::real("V", "m^3", 1e-3, 1e-15, 1e3, "volume")],
+///     variables: &[VariableSpec::new("p", "Pa", "mean pressure")],
+/// };
+/// ```
+#[derive(Debug)]
+pub struct StaticComponentInfo {
     /// Registry key, `domain.name` (`hydraulic.volume`).
     pub type_name: &'static str,
     /// TLM role.
@@ -290,7 +415,32 @@ pub struct ComponentInfo {
     pub variables: &'static [VariableSpec],
 }
 
+impl StaticComponentInfo {
+    /// The [`ComponentInfo`] borrowing this table (no copy).
+    pub fn to_info(&'static self) -> ComponentInfo {
+        ComponentInfo {
+            type_name: Cow::Borrowed(self.type_name),
+            kind: self.kind,
+            description: Cow::Borrowed(self.description),
+            ports: Cow::Borrowed(self.ports),
+            params: Cow::Borrowed(self.params),
+            variables: Cow::Borrowed(self.variables),
+        }
+    }
+    /// [`StaticComponentInfo::to_info`] in an `Arc`.
+    pub fn to_arc(&'static self) -> Arc<ComponentInfo> {
+        Arc::new(self.to_info())
+    }
+}
+
 impl ComponentInfo {
+    /// Looks up a variable by name.
+    pub fn variable(&self, name: &str) -> Option<(usize, &VariableSpec)> {
+        self.variables
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.name == name)
+    }
     /// Looks up a port by name.
     pub fn port(&self, name: &str) -> Option<(usize, &PortSpec)> {
         self.ports.iter().enumerate().find(|(_, p)| p.name == name)
@@ -303,7 +453,7 @@ impl ComponentInfo {
     pub fn port_names(&self) -> String {
         self.ports
             .iter()
-            .map(|p| p.name)
+            .map(|p| &*p.name)
             .collect::<Vec<_>>()
             .join(", ")
     }

@@ -8,17 +8,20 @@ pub mod recorder;
 pub mod scheduler;
 
 pub use assembly::{
-    assemble, AssemblyError, ConnectionSpec, InstanceSpec, Network, NetworkSpec, Span,
+    assemble, AssemblyError, BoundVariable, ConnectionSpec, InstanceMeta, InstanceSpec, Network,
+    NetworkSpec, Span, Stage, Stepper, Substepped,
 };
 pub use component::{
-    Component, ComponentFactory, ComponentSetup, ParamValue, PortNodes, StepContext,
+    BuiltinType, Component, ComponentBatch, ComponentFactory, ComponentSetup, ComponentType,
+    InstanceInfoFn, ParamValue, PortNodes, StepContext, VariableId,
 };
 pub use metadata::{
-    ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec, VariableSpec,
+    ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec,
+    StaticComponentInfo, VariableSpec,
 };
 pub use nodes::{
     HydraulicNode, HydraulicPort, MechanicalNode, MechanicalPort, NodeStore, Nodes, NodesRef,
     SignalPort,
 };
 pub use recorder::{Probe, Recorder, Recording};
-pub use scheduler::{Observer, RunStats, Simulation, SimulationError};
+pub use scheduler::{ExchangeHook, Observer, RunStats, Simulation, SimulationError, StageTimes};

@@ -1,8 +1,8 @@
 //! The recorder: chosen variables stored every k-th step into preallocated memory.
 
-use super::assembly::Network;
+use super::assembly::{BoundVariable, Network};
 use super::component::PortNodes;
-use super::metadata::{port_variables, ComponentKind, Domain};
+use super::metadata::{port_variables, Domain};
 
 /// Where a recorded value comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -13,12 +13,8 @@ pub enum Probe {
     Mechanical { node: u32, field: u8 },
     /// A signal node.
     Signal { node: u32 },
-    /// A component variable.
-    Variable {
-        kind: ComponentKind,
-        index: usize,
-        variable: usize,
-    },
+    /// A component variable, bound by name when the probe was resolved.
+    Variable(BoundVariable),
 }
 
 /// Error resolving a record name.
@@ -48,14 +44,14 @@ pub fn resolve_probe(network: &Network, name: &str) -> Result<Probe, ProbeError>
             ),
         });
     };
-    let info = meta.info;
+    let info = &meta.info;
     let available = || {
         let mut names: Vec<String> = info
             .variables
             .iter()
             .map(|v| format!("{}.{}", meta.name, v.name))
             .collect();
-        for p in info.ports {
+        for p in info.ports.iter() {
             for v in port_variables(p.domain) {
                 if p.domain == Domain::Signal {
                     names.push(format!("{}.{}", meta.name, p.name));
@@ -87,16 +83,23 @@ pub fn resolve_probe(network: &Network, name: &str) -> Result<Probe, ProbeError>
         }
     };
     let probe = match parts.len() {
-        2 => info
-            .variables
-            .iter()
-            .position(|v| v.name == parts[1])
-            .map(|variable| Probe::Variable {
-                kind: meta.slot.0,
-                index: meta.slot.1,
-                variable,
-            })
-            .or_else(|| port_probe(parts[1], None)),
+        2 => match info.variable(parts[1]) {
+            Some(_) => match network.bind_variable(meta, parts[1]) {
+                Some(bound) => Some(Probe::Variable(bound)),
+                None => {
+                    return Err(ProbeError {
+                        message: format!(
+                            "cannot record `{name}`: `{}` ({}) declares the variable but does \
+                             not provide it",
+                            meta.name, info.type_name
+                        ),
+                        help: "this is a defect of the component type; report it to its author"
+                            .into(),
+                    })
+                }
+            },
+            None => port_probe(parts[1], None),
+        },
         3 => port_probe(parts[1], Some(parts[2])),
         _ => None,
     };
@@ -120,18 +123,7 @@ pub fn read_probe(network: &Network, probe: &Probe) -> f64 {
             [n.f, n.v, n.x, n.c, n.zc][field as usize]
         }
         Probe::Signal { node } => nodes.signal[node as usize],
-        Probe::Variable {
-            kind,
-            index,
-            variable,
-        } => {
-            let comp = match kind {
-                ComponentKind::S => &network.s[index],
-                ComponentKind::C => &network.c[index],
-                ComponentKind::Q => &network.q[index],
-            };
-            comp.variable(variable, &nodes.view_ref())
-        }
+        Probe::Variable(v) => network.read_variable(&v),
     }
 }
 

@@ -1,10 +1,27 @@
 //! The fixed-step scheduler: owns time, the step loop, recording, progress and instability checks.
 //!
-//! One step (DOMAIN.md §2): `t += Δt`; S components in topological order; all C; all Q; record.
+//! One step ([`Simulation::step`], book: theory/tlm.md) is a list of stages:
+//!
+//! 1. `t += Δt`;
+//! 2. **S**: the signal blocks in topological order;
+//! 3. **C**: every C-type component (new `c`, `Zc` at its nodes);
+//! 4. exchange hooks, [`ExchangeHook::after_c`] (a coupling partner reads `c`, `Zc`);
+//! 5. **Q**: every Q-type component (new `p`, `q` / `F`, `v`);
+//! 6. exchange hooks, [`ExchangeHook::after_q`];
+//! 7. checks: failures reported by components, observers, the periodic finiteness check;
+//! 8. **record**: every k-th step.
+//!
+//! Each stage runs its [`Stepper`]s in order: a single component, a component with internal
+//! steps (`substeps`), or a batch of plugin instances stepped in one call. At the end of a run
+//! [`Simulation::finalize`] calls every component's and hook's `finalize` once.
+//! [`StageTimes`] counts the wall time of each stage (sampled).
 
-use super::assembly::Network;
+use std::time::{Duration, Instant};
+
+use super::assembly::{stage_index, Network, Stage, Stepper};
 use super::component::StepContext;
-use super::metadata::Domain;
+use super::metadata::{ComponentKind, Domain};
+use super::nodes::{Nodes, NodesRef};
 use super::recorder::Recorder;
 
 /// Why a run stopped early.
@@ -38,6 +55,96 @@ pub enum SimulationError {
         /// What the component said.
         message: String,
     },
+    /// An exchange hook failed (a coupling partner went away, a protocol error).
+    #[error("exchange hook `{hook}` failed at t = {time:.6e} s ({stage}): {message}")]
+    Hook {
+        /// Simulation time [s].
+        time: f64,
+        /// The hook's name.
+        hook: String,
+        /// `after C`, `after Q` or `finalize`.
+        stage: &'static str,
+        /// What the hook said.
+        message: String,
+    },
+    /// A component's `finalize` failed.
+    #[error("finalizing `{component}` failed at t = {time:.6e} s: {message}")]
+    Finalize {
+        /// Simulation time [s].
+        time: f64,
+        /// Instance name.
+        component: String,
+        /// What the component said.
+        message: String,
+    },
+}
+
+/// Wall time spent in each stage of the step ([`Simulation::step`]), estimated from the
+/// sampled steps (one step in [`Simulation::timing_every`] is timed stage by stage).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Signal blocks.
+    pub s: Duration,
+    /// C-type components.
+    pub c: Duration,
+    /// Q-type components.
+    pub q: Duration,
+    /// Exchange hooks (after C and after Q).
+    pub hooks: Duration,
+    /// Failure check, observers and the finiteness check.
+    pub checks: Duration,
+    /// Recording.
+    pub record: Duration,
+    /// Steps that were timed.
+    pub sampled_steps: u64,
+    /// Steps the estimate stands for.
+    pub steps: u64,
+}
+
+impl StageTimes {
+    /// The stages with their names, scaled from the sampled steps to all steps.
+    pub fn estimated(&self) -> [(&'static str, Duration); 6] {
+        let scale = if self.sampled_steps == 0 {
+            0.0
+        } else {
+            self.steps as f64 / self.sampled_steps as f64
+        };
+        let e = |d: Duration| d.mul_f64(scale);
+        [
+            ("S", e(self.s)),
+            ("C", e(self.c)),
+            ("Q", e(self.q)),
+            ("hooks", e(self.hooks)),
+            ("checks", e(self.checks)),
+            ("record", e(self.record)),
+        ]
+    }
+}
+
+/// A participant that trades node data with something outside the network once per step: a
+/// socket, an MPI rank, an FMU. The only place of a step where I/O is allowed.
+///
+/// `after_c` runs after the C stage (the `c`, `Zc` of this step are known: send them, receive
+/// what the partner computes for the Q side); `after_q` after the Q stage (`p`, `q` known). An
+/// error stops the run cleanly with [`SimulationError::Hook`] naming the hook.
+pub trait ExchangeHook: Send {
+    /// Name for messages.
+    fn name(&self) -> &str;
+    /// After the C stage of the step that ends at `time`.
+    fn after_c(&mut self, time: f64, nodes: &mut Nodes<'_>) -> Result<(), String> {
+        let _ = (time, nodes);
+        Ok(())
+    }
+    /// After the Q stage of the step that ends at `time`.
+    fn after_q(&mut self, time: f64, nodes: &mut Nodes<'_>) -> Result<(), String> {
+        let _ = (time, nodes);
+        Ok(())
+    }
+    /// Once at the end of the run (also after a failure), at the time reached.
+    fn finalize(&mut self, time: f64, nodes: &NodesRef<'_>) -> Result<(), String> {
+        let _ = (time, nodes);
+        Ok(())
+    }
 }
 
 /// Counters of a finished (or stopped) run.
@@ -47,6 +154,8 @@ pub struct RunStats {
     pub steps: u64,
     /// Wall time of the step loop [s].
     pub wall_time_s: f64,
+    /// Wall time per stage over the whole simulation so far.
+    pub stages: StageTimes,
 }
 
 /// Something that watches every step at full resolution (analysis, energy audits).
@@ -74,6 +183,41 @@ pub struct Simulation {
     pub check_every: u64,
     /// Observers called every step.
     pub observers: Vec<Box<dyn Observer>>,
+    /// Exchange hooks, called in order after the C and after the Q stage of every step.
+    pub hooks: Vec<Box<dyn ExchangeHook>>,
+    /// Time the stages of one step in this many (0: never).
+    pub timing_every: u64,
+    /// Wall time per stage so far.
+    pub stage_times: StageTimes,
+    finalized: bool,
+}
+
+/// Steps every stepper of a stage in order; `ctx.current` names the running instance (its
+/// position in the stage) so that a reported failure can be traced to it.
+#[inline(always)]
+fn run_stage(stage: &mut Stage, ctx: &mut StepContext<'_>) {
+    let kind = stage.kind;
+    for (stepper, &first) in stage.steppers.iter_mut().zip(&stage.first) {
+        ctx.current = (kind, first);
+        match stepper {
+            Stepper::Native(c) => c.step(ctx),
+            Stepper::Batch(b) => b.step(ctx),
+            Stepper::Substepped(sub) => {
+                // k internal steps at Δt/k over the held node values; the last one ends at the
+                // network step's time exactly.
+                let (time, dt) = (ctx.time, ctx.dt);
+                let start = time - dt;
+                ctx.dt = sub.dt;
+                for j in 1..sub.substeps {
+                    ctx.time = start + j as f64 * sub.dt;
+                    sub.component.step(ctx);
+                }
+                ctx.time = time;
+                sub.component.step(ctx);
+                ctx.dt = dt;
+            }
+        }
+    }
 }
 
 impl Simulation {
@@ -86,10 +230,14 @@ impl Simulation {
             recorder,
             check_every: 64,
             observers: Vec::new(),
+            hooks: Vec::new(),
+            timing_every: 16,
+            stage_times: StageTimes::default(),
+            finalized: false,
         }
     }
 
-    fn component_name(&self, kind: super::metadata::ComponentKind, index: usize) -> String {
+    fn component_name(&self, kind: ComponentKind, index: usize) -> String {
         self.network
             .instances
             .iter()
@@ -100,15 +248,27 @@ impl Simulation {
 
     /// Initialises every component (S, C, Q order) and records the start row.
     pub fn initialize(&mut self) -> Result<(), SimulationError> {
-        use super::metadata::ComponentKind::*;
         let net = &mut self.network;
         let mut view = net.nodes.view();
         let mut ctx = StepContext::new(self.time, net.dt, &mut view);
         let mut fail = None;
-        'outer: for (kind, list) in [(S, &mut net.s), (C, &mut net.c), (Q, &mut net.q)] {
-            for (i, comp) in list.iter_mut().enumerate() {
-                if let Err(message) = comp.initialize(&mut ctx) {
-                    fail = Some((kind, i, message));
+        'outer: for stage in &mut net.stages {
+            let kind = stage.kind;
+            for (stepper, &first) in stage.steppers.iter_mut().zip(&stage.first) {
+                let result = match stepper {
+                    Stepper::Native(c) => c.initialize(&mut ctx).map_err(|m| (0, m)),
+                    Stepper::Substepped(sub) => {
+                        ctx.dt = sub.dt;
+                        let r = sub.component.initialize(&mut ctx).map_err(|m| (0, m));
+                        ctx.dt = net.dt;
+                        r
+                    }
+                    Stepper::Batch(b) => {
+                        (0..b.len()).try_for_each(|k| b.initialize(k, &mut ctx).map_err(|m| (k, m)))
+                    }
+                };
+                if let Err((k, message)) = result {
+                    fail = Some((kind, first + k, message));
                     break 'outer;
                 }
             }
@@ -132,6 +292,11 @@ impl Simulation {
         self.observers.push(observer);
     }
 
+    /// Adds an exchange hook (called after the hooks added before it).
+    pub fn add_hook(&mut self, hook: Box<dyn ExchangeHook>) {
+        self.hooks.push(hook);
+    }
+
     /// The first observer of type `T`.
     pub fn observer<T: 'static>(&self) -> Option<&T> {
         self.observers
@@ -139,48 +304,62 @@ impl Simulation {
             .find_map(|o| o.as_any().downcast_ref::<T>())
     }
 
-    /// Takes one step.
+    /// Takes one step: the stages S, C, hooks after C, Q, hooks after Q, checks, record.
     #[inline]
     pub fn step(&mut self) -> Result<(), SimulationError> {
-        use super::metadata::ComponentKind::*;
-        let net = &mut self.network;
         self.steps += 1;
-        self.time = self.steps as f64 * net.dt;
+        self.time = self.steps as f64 * self.network.dt;
+        let timed = self.timing_every != 0 && self.steps.is_multiple_of(self.timing_every);
+        let mut clock = StageClock::start(timed);
+        let net = &mut self.network;
+        let time = self.time;
         let mut view = net.nodes.view();
-        let mut ctx = StepContext::new(self.time, net.dt, &mut view);
-        // `ctx.current` names the running component so a reported failure can be traced to it.
-        // `stepped` skips the members of plugin batches (their batch's first instance steps them).
-        let [s_steps, c_steps, q_steps] = &net.stepped;
-        for (kind, list, steps) in [
-            (S, &mut net.s, s_steps),
-            (C, &mut net.c, c_steps),
-            (Q, &mut net.q, q_steps),
-        ] {
-            for &i in steps {
-                let i = i as usize;
-                ctx.current = (kind, i);
-                list[i].step(&mut ctx);
+        let mut ctx = StepContext::new(time, net.dt, &mut view);
+        let [s, c, q] = &mut net.stages;
+        run_stage(s, &mut ctx);
+        clock.lap(&mut self.stage_times.s);
+        run_stage(c, &mut ctx);
+        clock.lap(&mut self.stage_times.c);
+        let mut hook_error = None;
+        if !self.hooks.is_empty() {
+            hook_error = exchange(&mut self.hooks, time, ctx.nodes, "after C");
+            clock.lap(&mut self.stage_times.hooks);
+        }
+        if hook_error.is_none() {
+            run_stage(q, &mut ctx);
+            clock.lap(&mut self.stage_times.q);
+            if !self.hooks.is_empty() {
+                hook_error = exchange(&mut self.hooks, time, ctx.nodes, "after Q");
+                clock.lap(&mut self.stage_times.hooks);
             }
         }
         if let Some((kind, i, message)) = ctx.take_failure() {
             return Err(SimulationError::ComponentFailed {
-                time: self.time,
+                time,
                 component: self.component_name(kind, i),
                 message,
             });
         }
+        if let Some(e) = hook_error {
+            return Err(e);
+        }
         for o in &mut self.observers {
-            o.observe(self.time, &self.network);
+            o.observe(time, &self.network);
         }
         if self.steps.is_multiple_of(self.check_every) {
             self.check_finite()?;
         }
+        clock.lap(&mut self.stage_times.checks);
         if self.steps.is_multiple_of(self.recorder.every) {
-            self.recorder.record(self.time, &self.network);
+            self.recorder.record(time, &self.network);
         }
+        clock.lap(&mut self.stage_times.record);
+        if timed {
+            self.stage_times.sampled_steps += 1;
+        }
+        self.stage_times.steps = self.steps;
         Ok(())
     }
-
     /// Fails with the nodes and their components when any node value is not finite.
     pub fn check_finite(&self) -> Result<(), SimulationError> {
         if self.network.nodes.first_non_finite().is_none() {
@@ -229,13 +408,14 @@ impl Simulation {
 
     /// Runs until `stop_time`, calling `progress(time)` about every 1 % of the run.
     ///
-    /// On error the recording holds every row up to the failing step.
+    /// On error the recording holds every row up to the failing step. It does not finalize:
+    /// a run may be continued with another call; [`Simulation::run`] finalizes.
     pub fn run_until(
         &mut self,
         stop_time: f64,
         progress: &mut dyn FnMut(f64),
     ) -> Result<RunStats, SimulationError> {
-        let start = std::time::Instant::now();
+        let start = Instant::now();
         let first = self.steps;
         let total = ((stop_time / self.network.dt) - 1e-9).ceil().max(0.0) as u64;
         let chunk = (total.saturating_sub(first) / 100).max(1);
@@ -255,7 +435,131 @@ impl Simulation {
         let stats = RunStats {
             steps: self.steps - first,
             wall_time_s: start.elapsed().as_secs_f64(),
+            stages: self.stage_times,
         };
         result.map(|_| stats)
+    }
+
+    /// [`Simulation::run_until`], then [`Simulation::finalize`] — also when the run stopped
+    /// early, whose error is then the one returned.
+    pub fn run(
+        &mut self,
+        stop_time: f64,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<RunStats, SimulationError> {
+        let result = self.run_until(stop_time, progress);
+        let finalized = self.finalize();
+        let stats = result?;
+        finalized.map(|_| stats)
+    }
+
+    /// Ends the run: calls `finalize` of every component (stage order) and then of every hook,
+    /// once — later calls do nothing. All are called even when one fails; the first error is
+    /// returned.
+    pub fn finalize(&mut self) -> Result<(), SimulationError> {
+        if self.finalized {
+            return Ok(());
+        }
+        self.finalized = true;
+        let time = self.time;
+        let net = &mut self.network;
+        let mut first_error: Option<(ComponentKind, usize, String)> = None;
+        {
+            let mut view = net.nodes.view();
+            let mut ctx = StepContext::new(time, net.dt, &mut view);
+            for stage in &mut net.stages {
+                let kind = stage.kind;
+                for (stepper, &first) in stage.steppers.iter_mut().zip(&stage.first) {
+                    let mut note = |k: usize, r: Result<(), String>| {
+                        if let (Err(m), None) = (r, &first_error) {
+                            first_error = Some((kind, first + k, m));
+                        }
+                    };
+                    match stepper {
+                        Stepper::Native(c) => note(0, c.finalize(&mut ctx)),
+                        Stepper::Substepped(sub) => note(0, sub.component.finalize(&mut ctx)),
+                        Stepper::Batch(b) => {
+                            for k in 0..b.len() {
+                                note(k, b.finalize(k, &mut ctx));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut hook_error = None;
+        let nodes = net.nodes.view_ref();
+        for h in &mut self.hooks {
+            if let Err(message) = h.finalize(time, &nodes) {
+                hook_error.get_or_insert(SimulationError::Hook {
+                    time,
+                    hook: h.name().to_string(),
+                    stage: "finalize",
+                    message,
+                });
+            }
+        }
+        if let Some((kind, i, message)) = first_error {
+            return Err(SimulationError::Finalize {
+                time,
+                component: self.component_name(kind, i),
+                message,
+            });
+        }
+        hook_error.map_or(Ok(()), Err)
+    }
+
+    /// Number of instances in the stage of `kind` (members of batches counted one by one).
+    pub fn stage_len(&self, kind: ComponentKind) -> usize {
+        self.network.stages[stage_index(kind)].len()
+    }
+}
+
+/// Calls every hook's `after_c` or `after_q`; the first error stops the others.
+#[inline]
+fn exchange(
+    hooks: &mut [Box<dyn ExchangeHook>],
+    time: f64,
+    nodes: &mut Nodes<'_>,
+    stage: &'static str,
+) -> Option<SimulationError> {
+    for h in hooks.iter_mut() {
+        let r = if stage == "after C" {
+            h.after_c(time, nodes)
+        } else {
+            h.after_q(time, nodes)
+        };
+        if let Err(message) = r {
+            return Some(SimulationError::Hook {
+                time,
+                hook: h.name().to_string(),
+                stage,
+                message,
+            });
+        }
+    }
+    None
+}
+
+/// Lap timer of a sampled step: does nothing on the steps that are not timed.
+struct StageClock {
+    last: Option<Instant>,
+}
+
+impl StageClock {
+    #[inline(always)]
+    fn start(timed: bool) -> Self {
+        StageClock {
+            last: timed.then(Instant::now),
+        }
+    }
+    /// Adds the time since the last lap to `into`.
+    #[inline(always)]
+    fn lap(&mut self, into: &mut Duration) {
+        if let Some(last) = &mut self.last {
+            let now = Instant::now();
+            *into += now - *last;
+            *last = now;
+        }
     }
 }

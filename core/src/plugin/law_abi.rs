@@ -8,7 +8,7 @@
 use abi_stable::std_types::{RBox, RResult, RSlice, RSliceMut, RStr, RString, RVec, Tuple2};
 use abi_stable::{sabi_trait, StableAbi};
 
-use super::abi::FfiParamSpec;
+use super::ffi::FfiParamSpec;
 use crate::structure::law::{ContactBatch, GapBatch, LawKind, WearBatch};
 
 /// Kind of a law type ([`LawKind`]).

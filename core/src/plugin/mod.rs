@@ -10,8 +10,8 @@
 //! use percussim_core::network::*;
 //! use percussim_core::registry::ComponentRegistration;
 //!
-//! static INFO: ComponentInfo = ComponentInfo { type_name: "plugin.my_orifice", /* ... */ };
-//! percussim_core::inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+//! static INFO: StaticComponentInfo = StaticComponentInfo { type_name: "plugin.my_orifice", /* ... */ };
+//! percussim_core::inventory::submit! { ComponentRegistration::new(&INFO, create) }
 //! fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> { /* ... */ }
 //!
 //! percussim_core::export_plugin!(name = "my-plugin");
@@ -31,18 +31,28 @@
 //!
 //! # What crosses
 //!
-//! Metadata crosses once, as `#[repr(C)]` descriptors, and is converted into leaked
-//! `&'static ComponentInfo` (plugins are never unloaded). Each instance is a `#[sabi_trait]`
-//! object: one call per component per step, with node data as raw parts (pointers and lengths
-//! of the three node slices) that the plugin side turns back into [`crate::network::Nodes`].
-//! Every plugin-side call runs the user code under `catch_unwind`: a panic becomes an error
-//! value (in `step`, a failure of the step naming the plugin and the component type).
+//! Metadata crosses once per type, as `#[repr(C)]` descriptors with owned strings
+//! ([`ffi::FfiComponentInfo`]), and again per instance when assembly asks for the metadata of an
+//! instance with its parameter values (`PluginRoot::instance_info`: a plugin type may give each
+//! instance its own ports and variables). The host keeps it as `Arc<ComponentInfo>`; nothing is
+//! leaked. Each instance is a `#[sabi_trait]` object: one call per component per step, with node
+//! data as raw parts (pointers and lengths of the three node slices) that the plugin side turns
+//! back into [`crate::network::Nodes`]. Parameters cross as reals, lists or texts; recorded
+//! variables are bound by name once and read by the plugin's handle. Every plugin-side call
+//! runs the user code under `catch_unwind`: a panic becomes an error value (in `step`, a failure
+//! of the step naming the plugin and the component type).
 //!
-//! Batches: at assembly, every run of two or more consecutive instances of one plugin type (in
-//! the S, C or Q list) becomes a batch ([`batch_plugin_runs`]): the first instance owns the run's
-//! objects and steps them all, in the same order, in one call ([`PluginRoot::step_batch`], one
-//! `catch_unwind` per batch and step); the results are those of stepping them one by one, and a
-//! failure is still traced to the instance that failed.
+//! Batches: at assembly, every run of two or more consecutive instances of one plugin type in a
+//! stage (S, C or Q) becomes one [`host::PluginBatch`] stepper: it owns the run's objects and
+//! steps them all, in the same order, in one call (`PluginRoot::step_batch`, one `catch_unwind`
+//! per batch and step); the results are those of stepping them one by one, and a failure is
+//! still traced to the instance that failed.
+//!
+//! # Layout
+//!
+//! [`ffi`] holds what both interfaces share; [`abi`] (components, the root module) and
+//! [`law_abi`] (structure laws) build on it. [`guest`] is what a plugin library runs, [`host`]
+//! what the program runs; neither uses the other.
 //!
 //! Structure laws ([`crate::structure::law`]: contact laws, wear laws, gap parametrisers) cross
 //! the same way ([`law_abi`]): metadata once, then one call per contact side (or gap) per
@@ -53,26 +63,24 @@
 //! optional fields.
 
 pub mod abi;
+pub mod ffi;
 #[doc(hidden)]
-pub mod export;
-mod export_laws;
+pub mod guest;
+pub mod host;
 pub mod law_abi;
-mod load;
-mod load_laws;
 
 pub use abi::{PluginRoot, PluginRootRef};
-pub use load::{
-    batch_plugin_runs, load_plugin, plugins_from_env, plugins_in_search_path, set_plugin_batching,
-    LoadedPlugin, PluginError, PluginType,
+pub use host::{
+    load_plugin, plugins_from_env, plugins_in_search_path, LoadedPlugin, PluginError,
+    PluginLawType, PluginType,
 };
-pub use load_laws::PluginLawType;
 
 #[doc(hidden)]
 pub use abi_stable;
 
 /// Version of the plugin interface: bumped on any change to the types in [`abi`] or to what the
 /// plugin side of [`crate::export_plugin!`] does with them.
-pub const PLUGIN_INTERFACE_VERSION: u32 = 2;
+pub const PLUGIN_INTERFACE_VERSION: u32 = 3;
 
 /// The interface version [`crate::export_plugin!`] writes into a plugin. Equal to
 /// [`PLUGIN_INTERFACE_VERSION`] except with the `test-interface-mismatch` feature, which the
@@ -105,7 +113,7 @@ macro_rules! export_plugin {
         pub static PERCUSSIM_PLUGIN_INTERFACE: u32 = $crate::plugin::EXPORTED_INTERFACE_VERSION;
 
         fn __percussim_plugin_root() -> $crate::plugin::PluginRootRef {
-            $crate::plugin::export::plugin_root($name, env!("CARGO_PKG_VERSION"))
+            $crate::plugin::guest::plugin_root($name, env!("CARGO_PKG_VERSION"))
         }
 
         /// The `abi_stable` library header (what `#[export_root_module]` emits; the name is

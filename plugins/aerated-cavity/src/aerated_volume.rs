@@ -29,7 +29,7 @@
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
-static INFO: ComponentInfo = ComponentInfo {
+static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "plugin.aerated_volume",
     kind: ComponentKind::C,
     description: "Fluid volume with entrained air: β_eff(p) = (1+r)/(1/β + r/(n·p)), \
@@ -57,7 +57,7 @@ static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-percussim_core::inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+percussim_core::inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let ports = setup.hydraulic_multi("P1")?;
@@ -194,8 +194,25 @@ impl Component for AeratedVolume {
         self.zc = zc_new;
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
-        match index {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+
+        Some(VariableId(match name {
+
+            "p" => 0,
+
+            "q_in" => 1,
+
+            "beta_eff" => 2,
+
+            _ => return None,
+
+        }))
+
+    }
+
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
             0 => self.p_mean,
             1 => self.ports.iter().map(|&p| nodes[p].q).sum(),
             _ => self.beta_eff,

@@ -18,7 +18,7 @@ use percussim_core::network::*;
 use percussim_core::physics::hydraulics::solve_two_port;
 use percussim_core::registry::ComponentRegistration;
 
-static INFO: ComponentInfo = ComponentInfo {
+static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "plugin.tabulated_orifice",
     kind: ComponentKind::Q,
     description: "Orifice with a tabulated characteristic q(Δp): linear interpolation of (dp, q) \
@@ -51,7 +51,7 @@ static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-percussim_core::inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+percussim_core::inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(TabulatedOrifice {
@@ -166,9 +166,18 @@ impl Component for TabulatedOrifice {
             table.solve(c1 - c2, zc1 + zc2)
         });
     }
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "q" => 0,
+            "dp" => 1,
+            "power_loss" => 2,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);
-        match index {
+        match id.0 {
             0 => n2.q,
             1 => n1.p - n2.p,
             _ => (n1.p - n2.p) * n2.q,

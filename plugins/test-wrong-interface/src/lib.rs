@@ -4,7 +4,7 @@
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
-static INFO: ComponentInfo = ComponentInfo {
+static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "plugin.wrong_interface",
     kind: ComponentKind::S,
     description: "Test type: a constant 1 on `out`.",
@@ -13,7 +13,7 @@ static INFO: ComponentInfo = ComponentInfo {
     variables: &[],
 };
 
-percussim_core::inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+percussim_core::inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(One(setup.signal("out")?)))

@@ -1,12 +1,15 @@
 //! The host side of structure laws in plugins: a law type of a loaded plugin, and host-side
 //! handles that implement the SDK's law traits over the plugin objects.
 
+use std::sync::Arc;
+
 use abi_stable::std_types::{RResult, RSlice, RSliceMut, RStr};
 
-use super::abi::PluginRootRef;
-use super::law_abi::*;
-use super::load::{convert_param, leak_str};
 use crate::network::ParamSpec;
+use crate::plugin::abi::PluginRootRef;
+use crate::plugin::ffi::FfiParamSpec;
+use crate::plugin::law_abi::*;
+use crate::registry::LawType;
 use crate::structure::law::{
     ContactBatch, ContactLaw, GapBatch, GapParametriser, LawInfo, LawKind, LawSetup, ResolvedLaw,
     WearBatch, WearLaw,
@@ -18,8 +21,9 @@ pub struct PluginLawType {
     root: PluginRootRef,
     index: usize,
     /// The plugin file (for messages).
-    pub file: &'static str,
-    /// The type's metadata (converted once, leaked).
+    pub file: Arc<str>,
+    /// The type's metadata (converted once and leaked: the structure's law metadata is
+    /// `'static`; its strings are the never-unloaded plugin's static data).
     pub info: &'static LawInfo,
 }
 
@@ -36,14 +40,14 @@ impl PluginLawType {
     pub(super) fn new(
         root: PluginRootRef,
         index: usize,
-        file: &'static str,
+        file: Arc<str>,
         ffi: &FfiLawInfo,
     ) -> Self {
-        let params: Vec<ParamSpec> = ffi.params.iter().map(convert_param).collect();
+        let params: Vec<ParamSpec> = ffi.params.iter().map(FfiParamSpec::to_spec).collect();
         let info = Box::leak(Box::new(LawInfo {
-            type_name: leak_str(ffi.type_name),
+            type_name: ffi.type_name.as_str(),
             kind: ffi.kind.into(),
-            description: leak_str(ffi.description),
+            description: ffi.description.as_str(),
             params: params.leak(),
         }));
         PluginLawType {
@@ -54,15 +58,18 @@ impl PluginLawType {
         }
     }
 
+}
+
+impl LawType for PluginLawType {
     /// Creates an instance in the plugin.
-    pub fn create(&self, setup: &LawSetup<'_>) -> Result<ResolvedLaw, String> {
+    fn create(&self, setup: &LawSetup<'_>) -> Result<ResolvedLaw, String> {
         let ffi = FfiLawSetup {
             type_index: self.index,
             name: RStr::from_str(setup.name),
             params: RSlice::from_slice(setup.params),
         };
         let handle = |parameters| PluginLaw {
-            file: self.file,
+            file: self.file.clone(),
             type_name: self.info.type_name,
             parameters,
         };
@@ -109,7 +116,7 @@ fn report(list: FfiParameters) -> Vec<(String, f64)> {
 
 /// What every host-side law handle knows about its plugin law.
 struct PluginLaw {
-    file: &'static str,
+    file: Arc<str>,
     type_name: &'static str,
     /// The law's parameter report, read once at creation.
     parameters: Vec<(String, f64)>,

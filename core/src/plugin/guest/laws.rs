@@ -1,4 +1,4 @@
-//! The plugin side of structure laws: the plugin's own `inventory` law registrations behind the
+//! The guest side of structure laws: the plugin's own `inventory` law registrations behind the
 //! ABI ([`super::law_abi`]), every call under `catch_unwind`.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -7,8 +7,10 @@ use std::sync::OnceLock;
 use abi_stable::sabi_trait::TD_Opaque;
 use abi_stable::std_types::{RResult, RSliceMut, RString, RVec, Tuple2};
 
-use super::export::{ffi_param_spec, panic_message, rstr};
-use super::law_abi::*;
+use abi_stable::std_types::RStr;
+
+use crate::plugin::ffi::{panic_message, FfiParamSpec};
+use crate::plugin::law_abi::*;
 use crate::structure::law::{
     ContactLaw, GapParametriser, LawConstructor, LawKind, LawRegistration, LawSetup, WearLaw,
 };
@@ -31,10 +33,10 @@ pub(super) extern "C" fn law_types() -> RVec<FfiLawInfo> {
         registrations()
             .iter()
             .map(|r| FfiLawInfo {
-                type_name: rstr(r.info.type_name),
+                type_name: RStr::from_str(r.info.type_name),
                 kind: r.info.kind.into(),
-                description: rstr(r.info.description),
-                params: r.info.params.iter().map(ffi_param_spec).collect(),
+                description: RStr::from_str(r.info.description),
+                params: r.info.params.iter().map(FfiParamSpec::new).collect(),
             })
             .collect()
     })
