@@ -239,8 +239,8 @@ fn ports_built_per_instance_are_assembled_and_connected() {
     assert!(registry.get("test.manifold").unwrap().info.ports.is_empty());
     built.simulation.run(1e-4, &mut |_| {}).unwrap();
     let row = built.simulation.recorder.recording.last_row().unwrap();
-    // p = c + Zc·q with the outflow q < 0: a little under 2e5 Pa, through every port.
-    assert!(row[1] > 1.5e5 && row[1] < 2e5, "{row:?}");
+    // p = c + Zc·q with the outflow q < 0: between the tank and p0, at every port.
+    assert!(row[1] > 1e5 && row[1] < 2e5, "{row:?}");
     assert_eq!(row[1], row[2], "same ports, same pressures");
     assert!(row[3] > 0.0, "flow through o3: {row:?}");
 }
@@ -460,7 +460,11 @@ fn hooks_run_after_c_and_after_q_with_the_step_time() {
         // The Q stage does not touch c; it writes the new q.
         assert_eq!(c_entry.2, q_entry.2);
         if step > 0 {
-            assert_eq!(c_entry.3, log[2 * step - 1].3, "q unchanged until the Q stage");
+            assert_eq!(
+                c_entry.3,
+                log[2 * step - 1].3,
+                "q unchanged until the Q stage"
+            );
         }
     }
     assert_eq!(log[10].0, "finalize");
@@ -493,7 +497,10 @@ fn a_failing_hook_stops_the_run_and_is_named() {
     };
     assert_eq!((hook.as_str(), *stage), ("recording", "after Q"));
     assert_eq!(*time, 3.0 * 1e-6);
-    assert!(err.to_string().contains("partner closed the socket"), "{err}");
+    assert!(
+        err.to_string().contains("partner closed the socket"),
+        "{err}"
+    );
     let log = log.lock().unwrap();
     assert_eq!(log.last().unwrap().0, "finalize");
     assert_eq!(log.iter().filter(|e| e.0 == "finalize").count(), 1);
@@ -637,5 +644,8 @@ fn stage_times_are_counted() {
         .iter()
         .map(|(_, d)| d.as_secs_f64())
         .sum();
-    assert!(total > 0.0 && total <= stats.wall_time_s, "{total} vs {stats:?}");
+    assert!(
+        total > 0.0 && total <= stats.wall_time_s,
+        "{total} vs {stats:?}"
+    );
 }

@@ -1,8 +1,8 @@
 //! TLM network: components against analytical solutions, model-file errors.
 
+mod coupling;
 mod hydraulic;
 mod mechanical;
-mod coupling;
 mod model_errors;
 mod scheduler;
 mod signal;

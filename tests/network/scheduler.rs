@@ -163,8 +163,7 @@ fn step_order_is_s_then_c_then_q() {
     built.simulation.step().unwrap();
     let net = &built.simulation.network;
     let q = net.read_variable(
-        &net
-            .bind_variable(net.instance("orifice").unwrap(), "q")
+        &net.bind_variable(net.instance("orifice").unwrap(), "q")
             .expect("orifice.q binds"),
     );
     let ks = 0.65 * 1e-5 * (2.0_f64 / 870.0).sqrt();

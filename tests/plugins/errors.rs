@@ -131,13 +131,13 @@ fn nothing(_: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
 fn plugin_type_named_like_builtin_clashes() {
     static TAKEN: percussim_core::network::StaticComponentInfo =
         percussim_core::network::StaticComponentInfo {
-        type_name: "plugin.aerated_volume",
-        kind: percussim_core::network::ComponentKind::C,
-        description: "a built-in that took the plugin's name",
-        ports: &[],
-        params: &[],
-        variables: &[],
-    };
+            type_name: "plugin.aerated_volume",
+            kind: percussim_core::network::ComponentKind::C,
+            description: "a built-in that took the plugin's name",
+            ports: &[],
+            params: &[],
+            variables: &[],
+        };
     let mut registry = Registry::new();
     registry.add(&TAKEN, nothing, Origin::Builtin).unwrap();
     let err = registry
@@ -259,8 +259,15 @@ fn panic_inside_a_batch_names_the_instance() {
     // One batch: the scheduler makes one call for the three instances.
     let stage = sim.network.stage(ComponentKind::S);
     assert_eq!(stage.len(), 3);
-    assert_eq!(stage.steppers.len(), 1, "the three instances form one batch");
-    assert!(stage.steppers[0].is_batch(), "the three instances form one batch");
+    assert_eq!(
+        stage.steppers.len(),
+        1,
+        "the three instances form one batch"
+    );
+    assert!(
+        stage.steppers[0].is_batch(),
+        "the three instances form one batch"
+    );
     let err = sim
         .run_until(built.stop_time_s, &mut |_| {})
         .expect_err("the panic stops the run");

@@ -119,7 +119,13 @@ variables = ["a.v1", "b.v3"]
     assert_eq!(stage.steppers.len(), 1);
     assert!(stage.steppers[0].is_batch());
     built.simulation.run(1e-3, &mut |_| {}).unwrap();
-    let row = built.simulation.recorder.recording.last_row().unwrap().to_vec();
+    let row = built
+        .simulation
+        .recorder
+        .recording
+        .last_row()
+        .unwrap()
+        .to_vec();
     assert_eq!(row[1], row[0]);
     assert_eq!(row[2], 3.0 * row[0]);
 }

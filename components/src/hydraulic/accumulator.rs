@@ -266,9 +266,7 @@ impl Component for Accumulator {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "p" => 0,
 
             "Vg" => 1,
@@ -280,11 +278,8 @@ impl Component for Accumulator {
             "energy" => 4,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         match id.0 {

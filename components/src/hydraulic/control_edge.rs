@@ -147,9 +147,7 @@ impl Component for ControlEdge {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "q" => 0,
 
             "q_leak" => 1,
@@ -163,11 +161,8 @@ impl Component for ControlEdge {
             "power_loss" => 5,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);

@@ -134,9 +134,7 @@ impl Component for Line {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "Zc" => 0,
 
             "T" => 1,
@@ -144,11 +142,8 @@ impl Component for Line {
             "energy" => 2,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         match id.0 {

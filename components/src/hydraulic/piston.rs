@@ -276,9 +276,7 @@ impl Component for Piston {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "p1" => 0,
 
             "p2" => 1,
@@ -294,11 +292,8 @@ impl Component for Piston {
             "energy" => 6,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, _nodes: &NodesRef) -> f64 {
         let [c1, c2] = &self.ch;

@@ -152,9 +152,7 @@ impl Component for SealingGap {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "q" => 0,
 
             "q_couette" => 1,
@@ -166,11 +164,8 @@ impl Component for SealingGap {
             "power_loss" => 4,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);

@@ -263,9 +263,7 @@ impl Component for SpoolValve {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "q_PA" => 0,
 
             "q_AT" => 1,
@@ -279,11 +277,8 @@ impl Component for SpoolValve {
             "power_loss" => 5,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (pp, pa, pt) = (nodes[self.p].p, nodes[self.a].p, nodes[self.t].p);

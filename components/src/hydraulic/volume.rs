@@ -94,19 +94,14 @@ impl Component for Volume {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "p" => 0,
 
             "q_in" => 1,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         match id.0 {

@@ -100,19 +100,14 @@ impl Component for Damper {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "f" => 0,
 
             "power_loss" => 1,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         match id.0 {

@@ -61,17 +61,12 @@ impl Component for Fixed {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "f" => 0,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, _id: VariableId, nodes: &NodesRef) -> f64 {
         nodes[self.port].f

@@ -388,9 +388,7 @@ impl Component for Mass {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "x" => 0,
 
             "v" => 1,
@@ -412,11 +410,8 @@ impl Component for Mass {
             "f_stop" => 9,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, _nodes: &NodesRef) -> f64 {
         match id.0 {

@@ -104,19 +104,14 @@ impl Component for Spring {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "f" => 0,
 
             "energy" => 1,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let (n1, n2) = (nodes[self.p1], nodes[self.p2]);

@@ -466,7 +466,11 @@ fn instance_info(
         )
     })?;
     let same_params = info.params.len() == ty.params.len()
-        && info.params.iter().zip(ty.params.iter()).all(|(a, b)| a.name == b.name);
+        && info
+            .params
+            .iter()
+            .zip(ty.params.iter())
+            .all(|(a, b)| a.name == b.name);
     if info.type_name != ty.type_name || info.kind != ty.kind || !same_params {
         return Err(AssemblyError::new(
             format!(

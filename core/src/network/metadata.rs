@@ -302,7 +302,11 @@ impl ParamSpec {
         }
     }
     /// A text parameter with a default (a file name, a part name); it has no range.
-    pub const fn text(name: &'static str, default: &'static str, description: &'static str) -> Self {
+    pub const fn text(
+        name: &'static str,
+        default: &'static str,
+        description: &'static str,
+    ) -> Self {
         ParamSpec {
             name,
             unit: "",

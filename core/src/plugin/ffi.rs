@@ -317,7 +317,6 @@ pub enum FfiStatus {
     Panicked,
 }
 
-
 /// Kind of a parameter value.
 #[repr(u8)]
 #[derive(StableAbi, Clone, Copy, Debug, PartialEq, Eq)]

@@ -195,9 +195,7 @@ impl Component for AeratedVolume {
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
-
         Some(VariableId(match name {
-
             "p" => 0,
 
             "q_in" => 1,
@@ -205,11 +203,8 @@ impl Component for AeratedVolume {
             "beta_eff" => 2,
 
             _ => return None,
-
         }))
-
     }
-
 
     fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         match id.0 {

@@ -74,14 +74,7 @@ static FAN_OUT: StaticComponentInfo = StaticComponentInfo {
     params: &[
         ParamSpec::real("n", "-", 2.0, 1.0, 16.0, "number of outputs"),
         ParamSpec::text("label", "fan", "a name told in the notes"),
-        ParamSpec::real(
-            "fail_finalize",
-            "-",
-            0.0,
-            0.0,
-            1.0,
-            "1: finalize fails",
-        ),
+        ParamSpec::real("fail_finalize", "-", 0.0, 0.0, 1.0, "1: finalize fails"),
     ],
     variables: &[],
 };
@@ -162,7 +155,10 @@ impl Component for FanOut {
     }
     fn finalize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         if self.fail_finalize {
-            Err(format!("{} could not finish at t = {:e} s", self.label, ctx.time))
+            Err(format!(
+                "{} could not finish at t = {:e} s",
+                self.label, ctx.time
+            ))
         } else {
             Ok(())
         }

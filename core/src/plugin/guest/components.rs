@@ -74,7 +74,9 @@ fn described(
     Ok((ty, ty.instance_info(params)?))
 }
 
-pub(super) extern "C" fn create_component(setup: &FfiSetup<'_>) -> RResult<FfiComponentBox, RString> {
+pub(super) extern "C" fn create_component(
+    setup: &FfiSetup<'_>,
+) -> RResult<FfiComponentBox, RString> {
     let result = catch_unwind(AssertUnwindSafe(|| create_inner(setup)));
     match result {
         Ok(Ok(component)) => RResult::ROk(component),

@@ -7,8 +7,8 @@ use std::sync::Arc;
 use abi_stable::std_types::{ROption, RSlice, RSliceMut, RStr, RString};
 
 use crate::network::{
-    Component, ComponentBatch, ComponentInfo, ComponentSetup, ComponentType, NodesRef,
-    ParamValue, PortNodes, StepContext, VariableId,
+    Component, ComponentBatch, ComponentInfo, ComponentSetup, ComponentType, NodesRef, ParamValue,
+    PortNodes, StepContext, VariableId,
 };
 use crate::plugin::abi::*;
 use crate::plugin::ffi::*;

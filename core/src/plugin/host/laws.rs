@@ -37,12 +37,7 @@ impl std::fmt::Debug for PluginLawType {
 }
 
 impl PluginLawType {
-    pub(super) fn new(
-        root: PluginRootRef,
-        index: usize,
-        file: Arc<str>,
-        ffi: &FfiLawInfo,
-    ) -> Self {
+    pub(super) fn new(root: PluginRootRef, index: usize, file: Arc<str>, ffi: &FfiLawInfo) -> Self {
         let params: Vec<ParamSpec> = ffi.params.iter().map(FfiParamSpec::to_spec).collect();
         let info = Box::leak(Box::new(LawInfo {
             type_name: ffi.type_name.as_str(),
@@ -57,7 +52,6 @@ impl PluginLawType {
             info,
         }
     }
-
 }
 
 impl LawType for PluginLawType {
