@@ -70,6 +70,7 @@ fn every_declared_variable_of_every_builtin_binds() {
             params: &params,
             ports: &ports,
             dt: 1e-6,
+            drives: &[],
         };
         let component = match reg.factory.create(&setup) {
             Ok(c) => c,

@@ -13,7 +13,7 @@ use super::component::{
     Component, ComponentBatch, ComponentSetup, ComponentType, ParamValue, PortNodes, VariableId,
 };
 use super::metadata::{ComponentInfo, ComponentKind, Domain, ParamDefault, PortRole};
-use super::nodes::{NodeStore, NodesRef};
+use super::nodes::{NodeStore, NodesRef, SignalPort};
 use crate::registry::Registry;
 
 /// A byte range in the model source, for error messages.
@@ -50,6 +50,21 @@ pub struct ConnectionSpec {
     pub b_span: Span,
 }
 
+/// One parameter driven by a signal: `drive = { param = "comp.out" }` of a `[[component]]`.
+#[derive(Clone, Debug)]
+pub struct DriveSpec {
+    /// Instance whose parameter is driven.
+    pub component: String,
+    /// The parameter (declared [`crate::network::ParamSpec::drivable`] by its type).
+    pub param: String,
+    /// Where the parameter is written.
+    pub param_span: Span,
+    /// The driving signal output, `comp.port`.
+    pub signal: String,
+    /// Where the signal is written.
+    pub signal_span: Span,
+}
+
 /// What to assemble.
 #[derive(Clone, Debug, Default)]
 pub struct NetworkSpec {
@@ -63,6 +78,8 @@ pub struct NetworkSpec {
     /// path); default false: consecutive instances of a batching type (plugin types) in a stage
     /// are stepped in one call.
     pub unbatched: bool,
+    /// Parameters driven by signals.
+    pub drives: Vec<DriveSpec>,
 }
 
 /// An assembly error with the place in the model it refers to.
@@ -836,6 +853,9 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         port_nodes.push(list);
     }
 
+    // 4b. Parameters driven by signal outputs.
+    let drives = resolve_drives(spec, &by_name, &infos, &port_nodes)?;
+
     // 5. The instances' metadata, then the order of the signal blocks.
     let mut instances: Vec<InstanceMeta> = spec
         .instances
@@ -851,7 +871,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             substeps: inst.substeps,
         })
         .collect();
-    let s_order = sort_signal_blocks(&instances)?;
+    let s_order = sort_signal_blocks(&instances, &drives)?;
     let c_order: Vec<usize> = (0..instances.len())
         .filter(|&i| instances[i].info.kind == ComponentKind::C)
         .collect();
@@ -881,6 +901,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         params: &params[i],
         ports: &port_nodes[i],
         dt: spec.dt / spec.instances[i].substeps as f64,
+        drives: &drives[i],
     };
     for (stage, order) in stages.iter_mut().zip([s_order, c_order, q_order]) {
         let mut k = 0;
@@ -935,9 +956,131 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
     })
 }
 
+/// The signal node driving each parameter of each instance (an empty list for an instance with
+/// no driven parameter), after checking every drive.
+fn resolve_drives(
+    spec: &NetworkSpec,
+    by_name: &HashMap<&str, usize>,
+    infos: &[Arc<ComponentInfo>],
+    port_nodes: &[Vec<PortNodes>],
+) -> Result<Vec<Vec<Option<SignalPort>>>, AssemblyError> {
+    let mut drives: Vec<Vec<Option<SignalPort>>> = vec![Vec::new(); infos.len()];
+    for d in &spec.drives {
+        let Some(&inst) = by_name.get(d.component.as_str()) else {
+            return Err(AssemblyError::new(
+                format!("no component named `{}` to drive", d.component),
+                &d.param_span,
+            ));
+        };
+        let info = &infos[inst];
+        let name = &spec.instances[inst].name;
+        let drivable = info.drivable_param_names();
+        let drivable_help = || {
+            if drivable.is_empty() {
+                format!("{} has no drivable parameters", info.type_name)
+            } else {
+                format!("drivable parameters of {}: {drivable}", info.type_name)
+            }
+        };
+        let Some((param, pspec)) = info.param(&d.param) else {
+            return Err(AssemblyError::new(
+                format!(
+                    "`{name}` ({}) has no parameter `{}` to drive",
+                    info.type_name, d.param
+                ),
+                &d.param_span,
+            )
+            .help(drivable_help()));
+        };
+        if !pspec.drivable {
+            return Err(AssemblyError::new(
+                format!(
+                    "parameter `{}` of `{name}` ({}) cannot be driven by a signal",
+                    d.param, info.type_name
+                ),
+                &d.param_span,
+            )
+            .help(drivable_help()));
+        }
+        if let Some((_, _, span)) = spec.instances[inst]
+            .params
+            .iter()
+            .find(|(p, _, _)| *p == d.param)
+        {
+            return Err(AssemblyError::new(
+                format!(
+                    "parameter `{}` of `{name}` is both given a value and driven by `{}`",
+                    d.param, d.signal
+                ),
+                if span.is_some() { span } else { &d.param_span },
+            )
+            .help("a driven parameter takes the signal's value; remove one of the two"));
+        }
+        let Some((comp, port)) = d.signal.split_once('.') else {
+            return Err(AssemblyError::new(
+                format!("`{}` is not a signal output reference", d.signal),
+                &d.signal_span,
+            )
+            .help("write `component.port`, e.g. `ramp.out`"));
+        };
+        let Some(&src) = by_name.get(comp) else {
+            return Err(AssemblyError::new(
+                format!("no component named `{comp}` to drive `{name}.{}`", d.param),
+                &d.signal_span,
+            )
+            .help(format!(
+                "components: {}",
+                spec.instances
+                    .iter()
+                    .map(|i| i.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        };
+        let src_info = &infos[src];
+        let Some((p, pspec)) = src_info.port(port) else {
+            return Err(AssemblyError::new(
+                format!("`{comp}` ({}) has no port `{port}`", src_info.type_name),
+                &d.signal_span,
+            )
+            .help(format!("its ports are: {}", src_info.port_names())));
+        };
+        let node = match (&port_nodes[src][p], pspec.role) {
+            (PortNodes::Signal(Some(node)), PortRole::SignalOut) => *node,
+            _ => {
+                return Err(AssemblyError::new(
+                    format!(
+                        "`{}` is not a signal output: a parameter is driven by a signal output",
+                        d.signal
+                    ),
+                    &d.signal_span,
+                )
+                .help(format!(
+                    "drive `{name}.{}` from a signal output such as `ramp.out`",
+                    d.param
+                )));
+            }
+        };
+        let list = &mut drives[inst];
+        if list.is_empty() {
+            *list = vec![None; info.params.len()];
+        }
+        if list[param].replace(node).is_some() {
+            return Err(AssemblyError::new(
+                format!("parameter `{}` of `{name}` is driven twice", d.param),
+                &d.param_span,
+            ));
+        }
+    }
+    Ok(drives)
+}
+
 /// The signal blocks (indices into `instances`) in an order where every block comes after the
 /// blocks that feed it; among independent blocks, model order.
-fn sort_signal_blocks(instances: &[InstanceMeta]) -> Result<Vec<usize>, AssemblyError> {
+fn sort_signal_blocks(
+    instances: &[InstanceMeta],
+    drives: &[Vec<Option<SignalPort>>],
+) -> Result<Vec<usize>, AssemblyError> {
     let s_instances: Vec<usize> = (0..instances.len())
         .filter(|&i| instances[i].info.kind == ComponentKind::S)
         .collect();
@@ -961,6 +1104,13 @@ fn sort_signal_blocks(instances: &[InstanceMeta]) -> Result<Vec<usize>, Assembly
                     edges[from].push(k);
                     indegree[k] += 1;
                 }
+            }
+        }
+        // A signal block with a driven parameter runs after the block driving it.
+        for s in drives[i].iter().flatten() {
+            if let Some(&from) = driver.get(&s.0) {
+                edges[from].push(k);
+                indegree[k] += 1;
             }
         }
     }

@@ -130,6 +130,10 @@ pub struct ComponentSetup<'a> {
     pub ports: &'a [PortNodes],
     /// The component's own time step [s]: the network's, divided by its number of substeps.
     pub dt: f64,
+    /// The signal node driving each parameter, in the order of `info.params` (`None`: not
+    /// driven); may be empty when no parameter is driven. Read through
+    /// [`ComponentSetup::driven`].
+    pub drives: &'a [Option<SignalPort>],
 }
 
 impl ComponentSetup<'_> {

@@ -2,19 +2,21 @@
 
 pub mod assembly;
 pub mod component;
+pub mod driven;
 pub mod metadata;
 pub mod nodes;
 pub mod recorder;
 pub mod scheduler;
 
 pub use assembly::{
-    assemble, AssemblyError, BoundVariable, ConnectionSpec, InstanceMeta, InstanceSpec, Network,
-    NetworkSpec, Span, Stage, Stepper, Substepped,
+    assemble, AssemblyError, BoundVariable, ConnectionSpec, DriveSpec, InstanceMeta, InstanceSpec,
+    Network, NetworkSpec, Span, Stage, Stepper, Substepped,
 };
 pub use component::{
     BuiltinType, Component, ComponentBatch, ComponentFactory, ComponentSetup, ComponentType,
     InstanceInfoFn, ParamValue, PortNodes, StepContext, VariableId,
 };
+pub use driven::DrivenParam;
 pub use metadata::{
     ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec,
     StaticComponentInfo, VariableSpec,

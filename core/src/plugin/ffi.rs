@@ -443,6 +443,8 @@ impl FfiParamSpec {
             min: self.min,
             max: self.max,
             description: self.description.as_str(),
+            // The plugin ABI does not carry the flag yet: a plugin's parameters cannot be driven.
+            drivable: false,
         }
     }
 }
