@@ -234,15 +234,10 @@ impl Component for Accumulator {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "p" => 0,
-
             "Vg" => 1,
-
             "q" => 2,
-
             "V_in" => 3,
-
             "energy" => 4,
-
             _ => return None,
         }))
     }

@@ -149,17 +149,11 @@ impl Component for ControlEdge {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "q" => 0,
-
             "q_leak" => 1,
-
             "A" => 2,
-
             "l_gap" => 3,
-
             "dp" => 4,
-
             "power_loss" => 5,
-
             _ => return None,
         }))
     }

@@ -136,11 +136,8 @@ impl Component for Line {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "Zc" => 0,
-
             "T" => 1,
-
             "energy" => 2,
-
             _ => return None,
         }))
     }

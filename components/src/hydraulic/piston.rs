@@ -241,19 +241,12 @@ impl Component for Piston {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "p1" => 0,
-
             "p2" => 1,
-
             "V1" => 2,
-
             "V2" => 3,
-
             "x" => 4,
-
             "force" => 5,
-
             "energy" => 6,
-
             _ => return None,
         }))
     }

@@ -154,15 +154,10 @@ impl Component for SealingGap {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "q" => 0,
-
             "q_couette" => 1,
-
             "K" => 2,
-
             "dp" => 3,
-
             "power_loss" => 4,
-
             _ => return None,
         }))
     }

@@ -265,17 +265,11 @@ impl Component for SpoolValve {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "q_PA" => 0,
-
             "q_AT" => 1,
-
             "A_PA" => 2,
-
             "A_AT" => 3,
-
             "y" => 4,
-
             "power_loss" => 5,
-
             _ => return None,
         }))
     }

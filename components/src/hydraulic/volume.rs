@@ -76,9 +76,7 @@ impl Component for Volume {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "p" => 0,
-
             "q_in" => 1,
-
             _ => return None,
         }))
     }
@@ -122,9 +120,7 @@ impl Component for DrivenVolume {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "p" => 0,
-
             "q_in" => 1,
-
             _ => return None,
         }))
     }

@@ -102,9 +102,7 @@ impl Component for Damper {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "f" => 0,
-
             "power_loss" => 1,
-
             _ => return None,
         }))
     }

@@ -63,7 +63,6 @@ impl Component for Fixed {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "f" => 0,
-
             _ => return None,
         }))
     }

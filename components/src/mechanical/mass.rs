@@ -390,25 +390,15 @@ impl Component for Mass {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "x" => 0,
-
             "v" => 1,
-
             "a" => 2,
-
             "energy" => 3,
-
             "power_loss" => 4,
-
             "energy_loss" => 5,
-
             "n_impacts" => 6,
-
             "v_impact" => 7,
-
             "t_impact" => 8,
-
             "f_stop" => 9,
-
             _ => return None,
         }))
     }

@@ -106,9 +106,7 @@ impl Component for Spring {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "f" => 0,
-
             "energy" => 1,
-
             _ => return None,
         }))
     }

@@ -154,11 +154,8 @@ impl Component for AeratedVolume {
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "p" => 0,
-
             "q_in" => 1,
-
             "beta_eff" => 2,
-
             _ => return None,
         }))
     }
