@@ -151,6 +151,16 @@ fn stage_table(stages: &StageTimes, wall_time_s: f64) -> String {
     s
 }
 
+/// The per-stage wall times for `summary.json` (estimated from the sampled steps).
+fn stage_json(stages: &StageTimes) -> serde_json::Value {
+    let mut map = serde_json::Map::new();
+    for (name, d) in stages.estimated() {
+        map.insert(name.into(), json!(d.as_secs_f64()));
+    }
+    map.insert("sampled_steps".into(), json!(stages.sampled_steps));
+    serde_json::Value::Object(map)
+}
+
 /// A finished (or stopped) run whose `timeseries.csv` and `summary.json` are written.
 pub struct Executed {
     /// The simulation as it ended.
@@ -226,6 +236,7 @@ pub fn execute(
         "stop_time_s": stop,
         "end_time_s": sim.time,
         "wall_time_s": wall,
+        "stage_wall_times_s": stage_json(&sim.stage_times),
         "components": sim.network.instances.len(),
         "final_values": final_values,
     });
