@@ -1,5 +1,6 @@
 //! TLM network: components against analytical solutions, model-file errors.
 
+mod coupling;
 mod hydraulic;
 mod mechanical;
 mod model_errors;

@@ -3,7 +3,9 @@
 
 use std::path::Path;
 
-use percussim_core::network::{Component, ComponentSetup, SimulationError, StepContext};
+use percussim_core::network::{
+    Component, ComponentKind, ComponentSetup, SimulationError, StepContext,
+};
 use percussim_core::plugin::PluginError;
 use percussim_core::registry::{Origin, Registry};
 
@@ -127,14 +129,15 @@ fn nothing(_: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
 /// names the built-in and the plugin file, and nothing of the plugin is added.
 #[test]
 fn plugin_type_named_like_builtin_clashes() {
-    static TAKEN: percussim_core::network::ComponentInfo = percussim_core::network::ComponentInfo {
-        type_name: "plugin.aerated_volume",
-        kind: percussim_core::network::ComponentKind::C,
-        description: "a built-in that took the plugin's name",
-        ports: &[],
-        params: &[],
-        variables: &[],
-    };
+    static TAKEN: percussim_core::network::StaticComponentInfo =
+        percussim_core::network::StaticComponentInfo {
+            type_name: "plugin.aerated_volume",
+            kind: percussim_core::network::ComponentKind::C,
+            description: "a built-in that took the plugin's name",
+            ports: &[],
+            params: &[],
+            variables: &[],
+        };
     let mut registry = Registry::new();
     registry.add(&TAKEN, nothing, Origin::Builtin).unwrap();
     let err = registry
@@ -253,11 +256,16 @@ fn panic_inside_a_batch_names_the_instance() {
         "#;
     let built = build_with(model, &registry);
     let mut sim = built.simulation;
-    // One batch: the scheduler calls only its first instance.
-    assert_eq!(sim.network.s.len(), 3);
+    // One batch: the scheduler makes one call for the three instances.
+    let stage = sim.network.stage(ComponentKind::S);
+    assert_eq!(stage.len(), 3);
     assert_eq!(
-        sim.network.stepped[0],
-        [0],
+        stage.steppers.len(),
+        1,
+        "the three instances form one batch"
+    );
+    assert!(
+        stage.steppers[0].is_batch(),
         "the three instances form one batch"
     );
     let err = sim

@@ -31,7 +31,7 @@ use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
-pub static INFO: ComponentInfo = ComponentInfo {
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.accumulator",
     kind: ComponentKind::C,
     description:
@@ -93,7 +93,7 @@ pub static INFO: ComponentInfo = ComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration { info: &INFO, factory: create } }
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let ports = setup.hydraulic_multi("P1")?;
@@ -231,9 +231,20 @@ impl Component for Accumulator {
         self.chamber.set_state(ctx.nodes, p, zc);
     }
 
-    fn variable(&self, index: usize, nodes: &NodesRef) -> f64 {
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "p" => 0,
+            "Vg" => 1,
+            "q" => 2,
+            "V_in" => 3,
+            "energy" => 4,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
         let p = self.chamber.pressure();
-        match index {
+        match id.0 {
             0 => p,
             1 => self.gas.vg(p),
             2 => self.chamber.ports().iter().map(|&p| nodes[p].q).sum(),

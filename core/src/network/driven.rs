@@ -171,12 +171,12 @@ impl ComponentSetup<'_> {
 mod tests {
     use super::*;
     use crate::network::{
-        assemble, Component, ComponentInfo, ComponentKind, DriveSpec, InstanceSpec, NetworkSpec,
-        ParamSpec, PortNodes, PortSpec, Recorder, Simulation,
+        assemble, Component, ComponentKind, DriveSpec, InstanceSpec, NetworkSpec, ParamSpec,
+        PortNodes, PortSpec, Recorder, Simulation, StaticComponentInfo,
     };
     use crate::registry::{Origin, Registry};
 
-    static CLOCK: ComponentInfo = ComponentInfo {
+    static CLOCK: StaticComponentInfo = StaticComponentInfo {
         type_name: "test.clock",
         kind: ComponentKind::S,
         description: "out = t",
@@ -184,7 +184,7 @@ mod tests {
         params: &[],
         variables: &[],
     };
-    static FOLLOW: ComponentInfo = ComponentInfo {
+    static FOLLOW: StaticComponentInfo = StaticComponentInfo {
         type_name: "test.follow",
         kind: ComponentKind::S,
         description: "out = k",
@@ -230,6 +230,7 @@ mod tests {
             type_name: type_name.into(),
             type_span: None,
             params: Vec::new(),
+            substeps: 1,
         }
     }
 
@@ -245,6 +246,7 @@ mod tests {
                 instance("clock", "test.clock"),
             ],
             connections: Vec::new(),
+            unbatched: false,
             drives: vec![DriveSpec {
                 component: "follow".into(),
                 param: "k".into(),
@@ -286,6 +288,7 @@ mod tests {
             dt: 1e-3,
             instances: vec![instance("a", "test.follow"), instance("b", "test.clock")],
             connections: Vec::new(),
+            unbatched: false,
             drives: vec![DriveSpec {
                 component: "a".into(),
                 param: "k".into(),
