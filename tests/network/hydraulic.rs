@@ -1134,3 +1134,51 @@ fn driven_volume_mass_balance_through_an_orifice() {
     assert_eq!(v_end, v1);
     assert!(rel(out, expected) < 1e-7, "out {out}, expected {expected}");
 }
+
+/// A piston held by a wall with closed chambers and its dead volume `V01` driven down by a ramp:
+/// chamber 1 follows `p = p0 + β·ln(V1(0)/V1)` (`V1 = V01 + A1·stroke` at x = 0; the driven dead
+/// volume's change is a displacement flow), chamber 2 does not move. After the ramp the error
+/// is the backward difference's `β·(ΔV/V)·(ΔV/V)_step/2 ≈ 8 Pa`: within 100 Pa.
+#[test]
+fn piston_with_a_driven_dead_volume() {
+    let (a1, stroke, v01, beta, p0) = (6.9e-4, 0.11, 40e-6, 1.4e9, 50e5);
+    let v01_end = 0.99 * v01;
+    let rec = run(&format!(
+        r#"
+        [simulation]
+        time_step_s = 1e-6
+        stop_time_s = 2e-3
+        [[component]]
+        name = "dead"
+        type = "signal.ramp"
+        parameters = {{ y_start = {v01:e}, y_end = {v01_end:e}, t_start = 0.0, t_end = 1e-3 }}
+        [[component]]
+        name = "cyl"
+        type = "hydraulic.piston"
+        parameters = {{ A1 = {a1:e}, stroke = {stroke}, beta = {beta:e}, p1_0 = {p0:e}, p2_0 = {p0:e} }}
+        drive = {{ V01 = "dead.out" }}
+        [[component]]
+        name = "wall"
+        type = "mechanical.fixed"
+        [network]
+        connections = [["cyl.mech", "wall.P1"]]
+        [record]
+        variables = ["cyl.p1", "cyl.p2", "cyl.V1"]
+    "#
+    ));
+    let last = |name: &str| *rec.column_by_name(name).unwrap().last().unwrap();
+    let (v_start, v_end) = (v01 + a1 * stroke, v01_end + a1 * stroke);
+    assert!(
+        rel(last("cyl.V1"), v_end) < 1e-12,
+        "V1 = {}",
+        last("cyl.V1")
+    );
+    let expected = p0 + beta * (v_start / v_end).ln();
+    let err = (last("cyl.p1") - expected).abs();
+    eprintln!(
+        "piston, driven dead volume: p1 {:.6e} Pa, expected {expected:.6e} Pa, error {err:.2e} Pa",
+        last("cyl.p1")
+    );
+    assert!(err < 100.0, "p1 = {}, expected {expected}", last("cyl.p1"));
+    assert_eq!(last("cyl.p2"), p0);
+}

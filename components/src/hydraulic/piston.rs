@@ -25,8 +25,8 @@
 //! chamber.
 //!
 //! The dead volumes `V01`, `V02` are drivable (`drive = { V01 = "comp.out" }`); a driven dead
-//! volume enters `V_k` every step (its own rate of change is not a displacement flow: the
-//! piston's is `A·v`).
+//! volume enters `V_k` every step and its change adds to the chamber's displacement flow,
+//! `qi_k += −(V0_k(t) − V0_k(t−Δt))/Δt` ([`Chamber::displacement_flow`]).
 
 use percussim_core::network::*;
 use percussim_core::physics::chamber::Chamber;
@@ -133,6 +133,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
             chamber: Chamber::with_internal_port(setup.hydraulic_multi(port)?, alpha),
             area: setup.real(a)?,
             v_dead: setup.driven(v0)?,
+            v_dead_last: 0.0,
             p_start: setup.real(p0)?,
         })
     };
@@ -155,6 +156,8 @@ struct Side {
     chamber: Chamber,
     area: f64,
     v_dead: DrivenParam,
+    /// Dead volume of the previous step (driven dead volumes only) [m³].
+    v_dead_last: f64,
     p_start: f64,
 }
 
@@ -206,6 +209,7 @@ impl Component for Piston {
         let raw = self.raw_volumes(self.x, v_dead);
         let (beta, dt) = (self.beta, self.dt);
         for (k, side) in self.ch.iter_mut().enumerate() {
+            side.v_dead_last = v_dead[k];
             side.set_volume(raw[k], beta, dt, me);
             side.chamber.initialize(nodes, side.p_start);
         }
@@ -225,9 +229,13 @@ impl Component for Piston {
         let raw = self.raw_volumes(x, v_dead);
         let (beta, dt) = (self.beta, self.dt);
         // Displacement flows into the chambers: positive v compresses chamber 1.
-        let qi = [self.ch[0].area * v, -self.ch[1].area * v];
+        let mut qi = [self.ch[0].area * v, -self.ch[1].area * v];
         let mut waves = [(0.0, 0.0); 2];
         for (k, side) in self.ch.iter_mut().enumerate() {
+            if side.v_dead.is_driven() {
+                qi[k] += Chamber::displacement_flow(side.v_dead_last, v_dead[k], dt);
+                side.v_dead_last = v_dead[k];
+            }
             side.set_volume(raw[k], beta, dt, me);
             side.chamber.step_with_flow(nodes, qi[k]);
             waves[k] = side.chamber.internal_port(nodes);
