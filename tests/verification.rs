@@ -1,4 +1,4 @@
-//! Verification of percussim against analytical solutions (DOMAIN.md §8).
+//! Verification of percussim against analytical solutions (book: theory/verification.md).
 //!
 //! One test binary; each module is one subsystem.
 

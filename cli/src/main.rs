@@ -49,7 +49,7 @@ enum Command {
     },
     /// Parameter study: run every combination of the --grid values in parallel and tabulate them.
     ///
-    /// Example, the seed's four running conditions (150/100 bar × 6.0/5.4 mm restrictor):
+    /// Example, the four running conditions of Andersson (2022), Table 2 (150/100 bar × 6.0/5.4 mm restrictor):
     /// percussim sweep --grid supply.p=150e5,100e5 --grid restrictor.A=2.827433e-5,2.290221e-5
     Sweep {
         /// Model file (TOML). Without it, the embedded reference model.

@@ -1,7 +1,7 @@
 //! PNG plots (plotters, bitmap backend) with a bundled font, so no system fonts are needed.
 //!
 //! Two kinds of figure: stacked time-series panels sharing a time axis ([`Figure`]), and grouped
-//! bars ([`BarChart`], the normalised powers of a parameter study as the seed's Fig. 24).
+//! bars ([`BarChart`], the normalised powers of a parameter study as Andersson (2022), Fig. 24).
 
 use std::path::Path;
 use std::sync::OnceLock;

@@ -380,7 +380,7 @@ fn sweep_of_two_by_two_writes_four_cases_and_normalises_to_the_first() {
     ] {
         assert_eq!(rows[1][column(&rows, name)], "1", "{name} of case 0");
     }
-    // Lower supply pressure: less input and output power (the seed's Fig. 24 trend).
+    // Lower supply pressure: less input and output power (Andersson (2022), Fig. 24 trend).
     let n_in = column(&rows, "norm_power_in");
     let v: f64 = rows[3][n_in].parse().unwrap();
     assert!(v > 0.3 && v < 0.8, "norm P_in at 100 bar: {v}");

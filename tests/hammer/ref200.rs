@@ -49,7 +49,7 @@ fn cycles_steadily_and_its_energy_audit_closes() {
         "interval spread {}",
         s.impact_interval_spread
     );
-    // The machine class of DOMAIN.md §1: 15–25 Hz, 250–500 J, 50–80 l/min.
+    // The machine class of REF-200 (a 200 kg class hammer): 15–25 Hz, 250–500 J, 50–80 l/min.
     assert!(
         (15.0..=25.0).contains(&s.impact_frequency_Hz),
         "{} Hz",

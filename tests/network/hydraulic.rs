@@ -66,13 +66,13 @@ fn volume_filled_by_flow_source() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Water hammer and the lossless line (DOMAIN.md §8)
+// Water hammer and the lossless line (book: theory/verification.md#water-hammer)
 // ---------------------------------------------------------------------------------------------
 
 const RHO: f64 = 870.0;
 const BETA: f64 = 1.4e9;
 
-/// Instant closure of a valve at the end of a 10 m line fed from a reservoir (DOMAIN.md §8:
+/// Instant closure of a valve at the end of a 10 m line fed from a reservoir (book: theory/verification.md#water-hammer:
 /// d = 20 mm, ρ = 870, β = 1.4 GPa, a = 1269 m/s): Joukowsky surge `Δp = Zc·q` within 1 %,
 /// plateau `2L/a` and period `4L/a` within one step.
 #[test]

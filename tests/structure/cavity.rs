@@ -1,4 +1,4 @@
-//! The seed's cavity rule (Section 4.2): a segment is loaded only while its centroid lies inside
+//! The cavity rule of Andersson (2022) (Section 4.2.1): a segment is loaded only while its centroid lies inside
 //! the cavity's axial interval; the pressure is removed when it leaves and restored when it
 //! returns. A free bar slides axially through a cavity that wets one side face.
 

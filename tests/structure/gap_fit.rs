@@ -1,4 +1,4 @@
-//! Sealing-gap parametrisation (DOMAIN.md §6): least-squares cylinder fits on synthetic surfaces
+//! Sealing-gap parametrisation (book: theory/gap-fitting.md): least-squares cylinder fits on synthetic surfaces
 //! with known radii, axis offset and tilt, 2 µm ovality and noise.
 
 use percussim_core::structure::{CylinderFitGap, GapBatch, GapParametriser};

@@ -1,4 +1,4 @@
-//! Mass scaling to a target step: ρ' = ρ·(Δt_target/Δt_e)² (DOMAIN.md §7), the added mass
+//! Mass scaling to a target step: ρ' = ρ·(Δt_target/Δt_e)² (book: theory/fe.md#mass-scaling), the added mass
 //! reported per part, and refused for a part marked unscalable.
 
 use percussim_core::structure::{

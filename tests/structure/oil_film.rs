@@ -1,4 +1,4 @@
-//! Oil film (seed Section 3.4): the tabulated squeeze-film law with Gauss-point (segment)
+//! Oil film (Andersson (2022) Section 3.4; book: theory/oil-film.md): the tabulated squeeze-film law with Gauss-point (segment)
 //! integration against the short-bearing squeeze-film force, and the film keeping a piston centred.
 
 use percussim_core::structure::{
@@ -73,7 +73,7 @@ pub fn squeeze_model_with(e: f64, edot: f64, law: Box<dyn ContactLaw>) -> Struct
     b.build().unwrap()
 }
 
-/// The full-film squeeze force `F = π μ R L³ ė (1+2ε²)/(c³(1−ε²)^(5/2))` (DOMAIN.md §4).
+/// The full-film squeeze force `F = π μ R L³ ė (1+2ε²)/(c³(1−ε²)^(5/2))` (book: theory/oil-film.md#squeeze-film-pressure).
 pub fn full_film_force(eps: f64, edot: f64) -> f64 {
     std::f64::consts::PI * MU * R * L.powi(3) * edot * (1.0 + 2.0 * eps * eps)
         / (C.powi(3) * (1.0 - eps * eps).powf(2.5))
@@ -104,7 +104,7 @@ fn squeeze_film_force_matches_short_bearing_formula() {
     let edot = 0.01;
     let pi = std::f64::consts::PI;
     for eps in [0.0, 0.3, 0.5, 0.7] {
-        // Full film: F = π μ R L³ ė (1+2ε²)/(c³(1−ε²)^(5/2)) (DOMAIN.md §4).
+        // Full film: F = π μ R L³ ė (1+2ε²)/(c³(1−ε²)^(5/2)) (book: theory/oil-film.md#squeeze-film-pressure).
         let mut s = squeeze_model(eps * C, edot, Separation::Table);
         let f = squeeze_force(&mut s);
         let fy = s.contacts()[0].sides[0].resultant_force_n[1];
@@ -172,7 +172,7 @@ fn centring_run(film: bool, f_n: f64, t_end: f64) -> Vec<(f64, f64)> {
     pen.two_way = false;
     b.add_contact(pen);
     if film {
-        // A second contact on the same surface pair: the oil film (stacked laws, as the seed).
+        // A second contact on the same surface pair: the oil film (stacked laws, as Andersson (2022)).
         let mut g = SqueezeFilm::new(MU2, L, C2);
         g.full_film = true;
         let mut law = OilFilmLaw::new(g.table().unwrap());
@@ -206,7 +206,7 @@ fn oil_film_keeps_piston_centred() {
     let (f_n, m, t_end) = (20.0, 0.5, 4e-3);
     let pi = std::f64::consts::PI;
     // Reference: m ẍ = F − c_f(ε) ẋ with the full-film short-bearing damping
-    // c_f(ε) = π μ R L³ (1+2ε²)/(c³(1−ε²)^(5/2)) (DOMAIN.md §4), integrated finely.
+    // c_f(ε) = π μ R L³ (1+2ε²)/(c³(1−ε²)^(5/2)) (book: theory/oil-film.md#squeeze-film-pressure), integrated finely.
     let cf = |x: f64| {
         let e2 = (x / C2).powi(2);
         pi * MU2 * R * L.powi(3) * (1.0 + 2.0 * e2) / (C2.powi(3) * (1.0 - e2).powf(2.5))

@@ -1,4 +1,4 @@
-//! Symmetry planes (half and quarter models, as the seed's LS-DYNA models used): a symmetry-plane
+//! Symmetry planes (half and quarter models, as the LS-DYNA models of Andersson (2022) used): a symmetry-plane
 //! constraint must give the full model's result on the modelled part, and the analytical one.
 
 use percussim_core::structure::{

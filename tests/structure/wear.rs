@@ -1,4 +1,4 @@
-//! Archard wear (seed Eq. 18): a block sliding on a plate under a known pressure wears to
+//! Archard wear (Andersson (2022) Eq. 18; book: theory/wear.md#archards-law): a block sliding on a plate under a known pressure wears to
 //! `w = k·p·v·t/H`; its sliding distance is `v·t`.
 
 use percussim_core::structure::{

@@ -1,9 +1,9 @@
 //! `percussim plot DIR`: draws `DIR/plots/*.png` from `DIR/timeseries.csv` and `DIR/summary.json`.
 //!
-//! A hammer run (its `summary.json` holds the `analysis` table) gets the seed's set of figures
+//! A hammer run (its `summary.json` holds the `analysis` table) gets the set of figures of Andersson (2022)
 //! over the last impact cycles: piston position and velocity, spool position, the pressures p_A,
 //! p_B, p_HP, p_C and the supply flow — pressures and flow raw (thin, light) and zero-phase
-//! low-pass filtered (bold) at `analysis.filter_cutoff_hz` (500 Hz by default, as the seed).
+//! low-pass filtered (bold) at `analysis.filter_cutoff_hz` (500 Hz by default, as Andersson (2022) Section 4.3).
 //! Any other run gets one figure, `timeseries.png`, with a panel per recorded column over the
 //! whole run, in SI units.
 

@@ -619,7 +619,7 @@ fn markdown(
     );
     match reference {
         Some(0) => {
-            s += "Norm columns: the value over case 0's (Eq. 23–24 of the seed: Norm P = P_n / P_ref).\n"
+            s += "Norm columns: the value over case 0's (Andersson (2022) Eq. 23–24: Norm P = P_n / P_ref).\n"
         }
         Some(r) => {
             s += &format!(

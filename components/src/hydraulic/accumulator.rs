@@ -1,7 +1,7 @@
 //! `hydraulic.accumulator` (C): a gas-loaded (diaphragm/bladder) accumulator with its oil
 //! volume, any number of ports.
 //!
-//! Physics (DOMAIN.md §2, reference-hammer.md): the gas follows the polytropic law
+//! Physics (book: theory/tlm.md#accumulator): the gas follows the polytropic law
 //! `p·Vgⁿ = p0·V0ⁿ` (pre-charge `p0`, `V0`, exponent `n`) while `p > p0`; for `p ≤ p0` the
 //! diaphragm is bottomed (`Vg = V0`) and only the oil volume `V_oil` (compressibility `β`) is
 //! compliant. The oil volume stored relative to the start state, as a function of pressure,
@@ -37,7 +37,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     description:
         "Gas accumulator with oil volume: polytropic p·Vgⁿ = p0·V0ⁿ above the pre-charge, \
                   diaphragm bottomed below it; exact volume integration W += Δt·Σq, p = W⁻¹(W), \
-                  Zc = N·Δt/(2C(p)), C = V_oil/β + Vg/(n·p) (DOMAIN.md §2).",
+                  Zc = N·Δt/(2C(p)), C = V_oil/β + Vg/(n·p) (book: theory/tlm.md#accumulator).",
     ports: &[PortSpec::multi_power(
         "P1",
         Domain::Hydraulic,

@@ -1,11 +1,11 @@
 //! `hydraulic.check_valve` (Q): a non-return valve, open from P1 to P2 only.
 //!
-//! A sharp-edged orifice (law of reference-hammer.md, `q = Ks·φ·Δp/(Δp²+p_cr²)^(1/4)`,
+//! A sharp-edged orifice (law of book: theory/orifices-and-valves.md#laminar-region, `q = Ks·φ·Δp/(Δp²+p_cr²)^(1/4)`,
 //! `Ks = Cq·A·sqrt(2/ρ)`) whose opening fraction `φ` rises smoothly from 0 at
 //! `Δp = p1 − p2 = p_crack` to 1 at `p_crack + Δp_open` (cubic smoothstep
 //! `φ = 3s² − 2s³`, `s = (Δp − p_crack)/Δp_open`), so the flow is a continuous, nondecreasing
-//! function of Δp without a jump that would make the valve chatter (DOMAIN.md §2: "turbulent
-//! orifice open only for p1 > p2 (+ cracking)"). It is solved against the TLM ports in one
+//! function of Δp without a jump that would make the valve chatter (book: theory/orifices-and-valves.md#check-valve:
+//! a turbulent orifice open only for p1 > p2 plus cracking). It is solved against the TLM ports in one
 //! monotone Newton solve (`solve_pressure_drop_law`), with the pressure floor.
 //!
 //! Closed (`c1 − c2 ≤ p_crack`): the TLM closed form is `q = 0`, `p1 = c1`, `p2 = c2` — the
@@ -24,7 +24,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description: "Check valve P1 → P2: turbulent orifice q = φ·Cq·A·sqrt(2/ρ)·g(Δp), opening φ rising \
                   smoothly (smoothstep) from Δp = p_crack to p_crack + dp_open; closed: q = 0, p = c \
-                  (DOMAIN.md §2). One monotone Newton solve against TLM, pressure floor.",
+                  (book: theory/orifices-and-valves.md#check-valve). One monotone Newton solve against TLM, pressure floor.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet"),
         PortSpec::power("P2", Domain::Hydraulic, "outlet (flow P2 → P1 is blocked)"),

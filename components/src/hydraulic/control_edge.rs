@@ -2,18 +2,18 @@
 //! other (piston and liner), with the sealing-gap leakage of its land always in parallel.
 //!
 //! The moving part's position is the signal `x`. With `direction = +1` the edge opens for
-//! `x > x_open`, with `−1` for `x < x_open` (reference-hammer.md, control edges):
+//! `x > x_open`, with `−1` for `x < x_open` (book: theory/orifices-and-valves.md#control-edges):
 //!
 //! ```text
 //! A = min(A_max, f·π·d·max(0, direction·(x − x_open)))           sharp edge
 //! Kl = π·d·h³/(12·μ·l)·(1 + 1.5·(e/h)²),  l = max(direction·(x_open − x), l_min)
-//!                                                                  Eq. 15 × Eq. 14
+//!                                                                  Andersson (2022) Eq. 15 × Eq. 14
 //! q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4) + Kl·Δp
 //! ```
 //!
 //! (REF-200: `A_BC = min(A_sig_max, π·d_edge·max(0, x − x_sw))`, land `max(x_sw − x, l_min)`.)
-//! `h`, `e` are parameters or the optional signals `h_in`, `e_in` (from the structure, seed
-//! Section 3.3.1); `e` is limited to `[0, h]`. The parallel law is solved against the TLM ports
+//! `h`, `e` are parameters or the optional signals `h_in`, `e_in` (from the structure's gap fitting,
+//! Andersson (2022) Section 3.3.1; book: theory/gap-fitting.md); `e` is limited to `[0, h]`. The parallel law is solved against the TLM ports
 //! in one monotone Newton solve (`orifice_with_leakage_flow`), with the pressure floor.
 
 use std::f64::consts::PI;
@@ -31,7 +31,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description: "Control edge: A = min(A_max, f·π·d·max(0, dir·(x − x_open))) sharp-edged, in parallel \
                   with the land leakage π·d·h³/(12μl)·(1 + 1.5(e/h)²), l = max(dir·(x_open − x), l_min) \
-                  (Eq. 15 × 14, reference-hammer.md); one monotone Newton solve against TLM, pressure floor.",
+                  (Andersson (2022) Eq. 15 × 14; book: theory/orifices-and-valves.md#control-edges); one monotone Newton solve against TLM, pressure floor.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "port 1 (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "port 2"),
@@ -135,7 +135,7 @@ impl Component for ControlEdge {
         self.area = (self.width * opening.max(0.0)).min(self.a_max);
         self.l_gap = (-opening).max(self.l_min);
         self.kl = if self.h > 0.0 {
-            // Eq. 15 × Eq. 14
+            // Andersson (2022) Eq. 15 × Eq. 14
             narrow_annulus_conductance(self.d, self.h, self.l_gap, self.mu, self.e.min(self.h))
         } else {
             0.0

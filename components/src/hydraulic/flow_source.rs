@@ -1,7 +1,7 @@
 //! `hydraulic.flow_source` (Q): an ideal flow source.
 //!
-//! Writes the flow `q` into its node (positive into the C-type component on the node, DOMAIN.md
-//! §2; Hopsan HydraulicFlowSourceQ) and the pressure from the TLM relation `p = c + Zc·q`.
+//! Writes the flow `q` into its node (positive into the C-type component on the node,
+//! book: theory/tlm.md#sign-convention; Hopsan HydraulicFlowSourceQ) and the pressure from the TLM relation `p = c + Zc·q`.
 //! The flow is the parameter `q`, or the signal `q_in` when connected. Pressure floor: a flow
 //! drawn out of the node (`q < 0`) is reduced so that `p` does not fall below 0 Pa
 //! (`q = −c/Zc`, the source cavitates); the pressure is clamped at 0 Pa in any case.

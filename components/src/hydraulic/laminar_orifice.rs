@@ -1,6 +1,6 @@
 //! `hydraulic.laminar_orifice` (Q): a linear (laminar) restriction.
 //!
-//! `q = Kc·Δp`, solved in closed form against the TLM ports (DOMAIN.md §2; Hopsan
+//! `q = Kc·Δp`, solved in closed form against the TLM ports (book: theory/orifices-and-valves.md#laminar-orifice; Hopsan
 //! HydraulicLaminarOrifice): `q = Kc·(c1 − c2)/(1 + Kc·(Zc1 + Zc2))`, with the pressure floor.
 //! `Kc` is the parameter, or the signal `Kc_in` (clamped ≥ 0) when connected.
 
@@ -13,7 +13,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.laminar_orifice",
     kind: ComponentKind::Q,
     description: "Laminar restriction q = Kc·Δp, TLM closed form q = Kc(c1−c2)/(1+Kc(Zc1+Zc2)) \
-                  (DOMAIN.md §2, Hopsan HydraulicLaminarOrifice), pressure floor at 0 Pa.",
+                  (Hopsan HydraulicLaminarOrifice; book: theory/orifices-and-valves.md#laminar-orifice), pressure floor at 0 Pa.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "outlet"),

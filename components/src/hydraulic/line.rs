@@ -1,6 +1,6 @@
 //! `hydraulic.line` (C): a lossless transmission line (pipe).
 //!
-//! Method of characteristics on a lossless line (DOMAIN.md §2; Hopsan HydraulicTLMlossless):
+//! Method of characteristics on a lossless line (Hopsan HydraulicTLMlossless; book: theory/tlm.md#lossless-line):
 //! wave speed `a = sqrt(β/ρ)`, characteristic impedance `Zc = ρ·a/A`, `A = π·d²/4`, delay
 //! `T = L/a`, and
 //!
@@ -23,8 +23,8 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::C,
     description:
         "Lossless TLM line: a = sqrt(β/ρ), Zc = ρa/A, T = L/a rounded to whole steps (≥ 1); \
-                  c1(t) = p2(t−T) + Zc·q2(t−T), c2(t) = p1(t−T) + Zc·q1(t−T) (DOMAIN.md §2, Hopsan \
-                  HydraulicTLMlossless).",
+                  c1(t) = p2(t−T) + Zc·q2(t−T), c2(t) = p1(t−T) + Zc·q1(t−T) (Hopsan \
+                  HydraulicTLMlossless; book: theory/tlm.md#lossless-line).",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "end 1"),
         PortSpec::power("P2", Domain::Hydraulic, "end 2"),

@@ -1,6 +1,6 @@
 //! `hydraulic.piston` (C): a double-acting piston — two oil chambers and a mechanical port.
 //!
-//! Geometry (reference-hammer.md): the mechanical node position `x` is the position of the
+//! Geometry (REF-200's piston, book: theory/ref200.md#piston): the mechanical node position `x` is the position of the
 //! mass connected to `mech` (through the mass's port P2), and
 //!
 //! ```text
@@ -13,7 +13,7 @@
 //! chamber), `Zc_k = (N_k + 1)·β·Δt/(2·V_k·(1 − α))` for `N_k` external ports, mean
 //! `p̄ = Σ(cᵢ + 2Zc·qᵢ)/(N + 1)` over all its ports, `cᵢ ← α·cᵢ + (1−α)·(2p̄ − cᵢ − 2Zc·qᵢ)`.
 //! The mechanical port sees the internal waves through the areas:
-//! `c3 = A1·ci1 − A2·ci2`, `Zc3 = A1²·Zc1 + A2²·Zc2` (DOMAIN.md §2), so the force on the mass
+//! `c3 = A1·ci1 − A2·ci2`, `Zc3 = A1²·Zc1 + A2²·Zc2` (book: theory/tlm.md#piston), so the force on the mass
 //! `F = A1·p1 − A2·p2` is compressive positive (chamber 1 pushes against positive v).
 //!
 //! Volume floor (Hopsan, [`Chamber::mechanical_volume_floor`]):
@@ -50,8 +50,8 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     description:
         "Double-acting piston: chambers V1 = V01 + A1(stroke − x), V2 = V02 + A2·x as multiport \
                   TLM volumes with displacement flows A1·v, −A2·v; mech port c3 = A1·ci1 − A2·ci2, \
-                  Zc3 = A1²Zc1 + A2²Zc2; volume floor β·Δt²·A²/(0.1·me) (DOMAIN.md §2, Hopsan \
-                  HydraulicCylinderC).",
+                  Zc3 = A1²Zc1 + A2²Zc2; volume floor β·Δt²·A²/(0.1·me) (Hopsan \
+                  HydraulicCylinderC; book: theory/tlm.md#piston).",
     ports: &[
         chamber_port(
             "P1",

@@ -1,9 +1,9 @@
 //! `hydraulic.relief_valve` (Q): a pressure relief valve P1 → P2 (tank) with a linear
 //! flow–overpressure characteristic.
 //!
-//! Static law (reference-hammer.md, HP → tank): `q = K·max(0, p − p_crack)`, `p = p1` (or
-//! `p1 − p2` with `differential = 1`). Two optional dynamics, as DOMAIN.md §2 asks of a relief
-//! valve ("an opening that grows with p − p_crack through a first-order lag, with hysteresis"):
+//! Static law (REF-200, HP → tank; book: theory/orifices-and-valves.md#relief-valve): `q = K·max(0, p − p_crack)`, `p = p1` (or
+//! `p1 − p2` with `differential = 1`). Two optional dynamics (an opening that grows with p − p_crack
+//! through a first-order lag, with hysteresis; book: theory/orifices-and-valves.md#relief-valve):
 //!
 //! - hysteresis `Δh` as play (backlash) on the overpressure `u = p − p_crack`: the opening
 //!   variable follows `y = max(min(y_old, u + Δh), u)`, so the valve opens at `p_crack` and
@@ -28,7 +28,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description: "Pressure relief valve P1 → P2: q = K·s, opening s → max(0, p − p_crack) through \
                   optional hysteresis (play Δh, closes at p_crack − Δh) and first-order lag τ; static \
-                  law q = K·max(0, p1 − p_crack) (reference-hammer.md), solved implicitly against TLM.",
+                  law q = K·max(0, p1 − p_crack) (book: theory/orifices-and-valves.md#relief-valve), solved implicitly against TLM.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "pressure side (inlet)"),
         PortSpec::power("P2", Domain::Hydraulic, "tank side (outlet)"),
@@ -44,7 +44,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
             0.0,
             0.0,
             1.0,
-            "0: opening driven by p1 (reference-hammer.md); 1: by p1 − p2",
+            "0: opening driven by p1 (REF-200); 1: by p1 − p2",
         ),
     ],
     variables: &[

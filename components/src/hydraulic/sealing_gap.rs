@@ -3,12 +3,13 @@
 //!
 //! Pressure-driven flow `q_p = K·Δp` with, by `formula`:
 //!
-//! - 0 (default): Eq. 15 × Eq. 14 (seed): `K = π·D·h³/(12·μ·l)·(1 + 1.5·(e/h)²)`;
-//! - 1: the exact eccentric annulus of White, Eq. 12–13 (seed), with liner radius
+//! - 0 (default): Andersson (2022) Eq. 15 × Eq. 14 (book: theory/sealing-gaps.md#eccentric-factor): `K = π·D·h³/(12·μ·l)·(1 + 1.5·(e/h)²)`;
+//! - 1: the exact eccentric annulus of White, Andersson (2022) Eq. 12–13
+//!   (book: theory/sealing-gaps.md#exact-eccentric-annulus), with liner radius
 //!   `rc = (D + h)/2` and piston radius `rp = (D − h)/2`.
 //!
 //! `D` is the mean diameter of the gap (the narrow-gap formula is then exact to O((h/D)²) for the
-//! concentric annulus). Drag flow (DOMAIN.md §3): `q_c = π·D·h·U/2`, `U` the axial speed of the
+//! concentric annulus). Drag flow (book: theory/sealing-gaps.md#couette-term): `q_c = π·D·h·U/2`, `U` the axial speed of the
 //! inner wall relative to the outer one, positive from P1 towards P2. `h`, `e`, `l`, `U` are
 //! parameters or the optional signals `h_in`, `e_in`, `l_in`, `U_in`; `e` is limited to `[0, h]`.
 //! `q = K·Δp + q_c` is linear in Δp, so it is solved against the TLM ports in closed form:
@@ -29,7 +30,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description: "Annular sealing gap P1 → P2: q = K·Δp + π·D·h·U/2, K = π·D·h³/(12μl)·(1 + 1.5(e/h)²) \
                   (Eq. 15 × 14) or White's exact eccentric annulus (Eq. 12–13, formula = 1); closed-form \
-                  TLM solution, pressure floor (DOMAIN.md §3).",
+                  TLM solution, pressure floor (book: theory/sealing-gaps.md).",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "port 1 (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "port 2"),

@@ -1,6 +1,6 @@
 //! `hydraulic.spool_valve` (Q): a 3-way spool valve, P → A (drive) and A → T (return).
 //!
-//! Opening areas (reference-hammer.md, control valve; DOMAIN.md §2 "spool valve areas"), `y`
+//! Opening areas (REF-200's control valve, book: theory/ref200.md#control-valve; book: theory/orifices-and-valves.md#spool-valve), `y`
 //! the spool position (0 = fully return, `y_max` = fully drive):
 //!
 //! ```text
@@ -8,7 +8,7 @@
 //! ```
 //!
 //! Each path is a sharp-edged orifice, `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)`. While a path
-//! is covered its land leaks laminarly instead: concentric narrow annulus (Eq. 15),
+//! is covered its land leaks laminarly instead: concentric narrow annulus (Andersson (2022) Eq. 15; book: theory/sealing-gaps.md#concentric-narrow-annulus),
 //! `q = π·d·h³·Δp/(12·μ·l)`, `l = max(remaining overlap, l_min)`.
 //!
 //! Both paths share port A, and REF-200's geometry has both open for `ov_PA < y < y_max − ov_AT`,

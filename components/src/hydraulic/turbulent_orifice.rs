@@ -1,8 +1,8 @@
 //! `hydraulic.turbulent_orifice` (Q): a sharp-edged orifice.
 //!
-//! `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)` (reference-hammer.md; turbulent for |Δp| ≫ p_cr,
+//! `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)` (book: theory/orifices-and-valves.md#laminar-region; turbulent for |Δp| ≫ p_cr,
 //! laminar near zero), solved in closed form against the TLM port equations and refined by Newton
-//! (DOMAIN.md §2), with the pressure floor.
+//! (book: theory/orifices-and-valves.md#turbulent-orifice), with the pressure floor.
 
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{solve_two_port, turbulent_coefficient, turbulent_flow};
@@ -14,7 +14,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description:
         "Sharp-edged orifice q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4), closed-form TLM solution \
-                  refined by Newton (DOMAIN.md §2), pressure floor at 0 Pa.",
+                  refined by Newton (book: theory/orifices-and-valves.md#turbulent-orifice), pressure floor at 0 Pa.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "outlet"),

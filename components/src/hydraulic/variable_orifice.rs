@@ -1,9 +1,9 @@
 //! `hydraulic.variable_orifice` (Q): a sharp-edged orifice whose area is a signal.
 //!
 //! As `hydraulic.turbulent_orifice`, `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)`
-//! (reference-hammer.md), with the area `A = max(0, A_in)` read every step from the signal
+//! (book: theory/orifices-and-valves.md#laminar-region), with the area `A = max(0, A_in)` read every step from the signal
 //! `A_in` [m²] (the parameter `A` when unconnected); solved against the TLM ports in closed
-//! form refined by Newton (DOMAIN.md §2), with the pressure floor. `A = 0` closes it exactly
+//! form refined by Newton (book: theory/orifices-and-valves.md#turbulent-orifice), with the pressure floor. `A = 0` closes it exactly
 //! (`q = 0`, `p = c` on both sides).
 
 use percussim_core::network::*;

@@ -17,7 +17,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.volume",
     kind: ComponentKind::C,
     description: "Fluid volume, one-step TLM line with N ports: Zc = N·β·Δt/(2V(1−α)), \
-                  p̄ = Σ(cᵢ+2Zc·qᵢ)/N, cᵢ ← αcᵢ + (1−α)(2p̄ − cᵢ − 2Zc·qᵢ) (DOMAIN.md §2, Hopsan).",
+                  p̄ = Σ(cᵢ+2Zc·qᵢ)/N, cᵢ ← αcᵢ + (1−α)(2p̄ − cᵢ − 2Zc·qᵢ) (Hopsan; book: theory/tlm.md#volume).",
     ports: &[PortSpec::multi_power(
         "P1",
         Domain::Hydraulic,

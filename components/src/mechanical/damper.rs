@@ -2,7 +2,7 @@
 //!
 //! Port velocities are positive out of the damper into the C-side components, so the damper
 //! lengthens at `v1 + v2` and its (compressive) force is `F = −B·(v1 + v2)`; being massless it
-//! carries the same force at both ends. With `Fᵢ = cᵢ + Zcᵢ·vᵢ` (DOMAIN.md §2) the three equations
+//! carries the same force at both ends. With `Fᵢ = cᵢ + Zcᵢ·vᵢ` (book: theory/tlm.md#damper) the three equations
 //! solve in closed form, with `D = Zc1·Zc2 + B·(Zc1 + Zc2)`:
 //!
 //! `F = B·(c1·Zc2 + c2·Zc1)/D`, `v1 = (B·(c2 − c1) − c1·Zc2)/D`, `v2 = (B·(c1 − c2) − c2·Zc1)/D`
@@ -19,7 +19,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.damper",
     kind: ComponentKind::Q,
     description: "Massless linear damper F = −B·(v1 + v2) (v out of the damper at both ports), solved in closed \
-                  form against F = c + Zc·v at both ports (DOMAIN.md §2).",
+                  form against F = c + Zc·v at both ports (book: theory/tlm.md#damper).",
     ports: &[
         PortSpec::power("P1", Domain::Mechanical, "end 1 (v1 positive out of the damper)"),
         PortSpec::power("P2", Domain::Mechanical, "end 2 (v2 positive out of the damper)"),

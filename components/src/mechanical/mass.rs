@@ -1,7 +1,7 @@
 //! `mechanical.mass` (Q): a translational mass with viscous friction, a spring to ground, gravity and
 //! end stops.
 //!
-//! Equation of motion (DOMAIN.md §2; Hopsan MechanicTranslationalMass), with `F = c + Zc·v` at both
+//! Equation of motion (Hopsan MechanicTranslationalMass; book: theory/tlm.md#mass), with `F = c + Zc·v` at both
 //! ports, `v2 = v`, `v1 = −v`:
 //!
 //! `m·a = F1 − F2 − B·v − k·x + m·g + F_stop = (c1 − c2 + m·g) − (B + Zc1 + Zc2)·v − k·x + F_stop`
@@ -16,7 +16,7 @@
 //! stored acceleration `a` (instead of the previous inputs) keeps the rule exact when the
 //! coefficients change from step to step (port impedances, stops engaging).
 //!
-//! End stops (Hopsan's mass has only a clamp with v → 0; the restitution model is ours, DOMAIN.md §2):
+//! End stops (Hopsan's mass has only a clamp with v → 0; the restitution model is ours, book: theory/tlm.md#mass):
 //! - soft (`k_stop_* > 0`): `F_stop = −k_stop·(x − x_lim) − b_stop·v` beyond the limit (REF-200:
 //!   "acts for x ≥ x_geo"), folded into the implicit step by choosing the piecewise-linear region
 //!   the new position lies in (active-set iteration; when no region is self-consistent the mass ends
@@ -40,7 +40,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "mechanical.mass",
     kind: ComponentKind::Q,
     description: "Translational mass: m·a = c1 − c2 + m·g − (B + Zc1 + Zc2)·v − k·x + F_stop, trapezoidal \
-                  (Tustin) step (DOMAIN.md §2, Hopsan MechanicTranslationalMass). End stops at x_min, x_max: \
+                  (Tustin) step (Hopsan MechanicTranslationalMass; book: theory/tlm.md#mass). End stops at x_min, x_max: \
                   hard (clamp, v → −e·v, loss ½m(1−e²)v² into energy_loss) or soft (k_stop, b_stop beyond the \
                   limit, implicit). Port 2 moves with the mass (x2 = x, v2 = v), port 1 opposite.",
     ports: &[

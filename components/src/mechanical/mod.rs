@@ -1,6 +1,6 @@
 //! Mechanical (translational) components (force / velocity ports).
 //!
-//! Sign convention (DOMAIN.md §2): `F = c + Zc·v`, F compressive positive, v (and x) positive out
+//! Sign convention (book: theory/tlm.md#sign-convention): `F = c + Zc·v`, F compressive positive, v (and x) positive out
 //! of the node's Q-type component into its C-type component.
 
 pub mod damper;

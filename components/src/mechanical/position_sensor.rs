@@ -3,7 +3,7 @@
 //!
 //! The port is read-only (`PortSpec::read`): it takes no part in the node's C/Q pairing. The value
 //! is the node's position in the node's own direction (a mass writes `x` at P2 and `−x` at P1).
-//! Signal blocks run before the C and Q components in a step (DOMAIN.md §2), so the sensor sees the
+//! Signal blocks run before the C and Q components in a step (book: theory/tlm.md#the-step-loop), so the sensor sees the
 //! position the Q side wrote in the previous step (one-step delay; at initialisation it sees the
 //! node before the power components have written it). Read `mechanical.mass.x_out` for no delay.
 

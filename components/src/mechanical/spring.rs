@@ -1,6 +1,6 @@
 //! `mechanical.spring` (C): a linear translational spring as a one-step TLM line.
 //!
-//! DOMAIN.md §2; Hopsan MechanicTranslationalSpring: `Zc = k·Δt/(1−α)`,
+//! Hopsan MechanicTranslationalSpring (book: theory/tlm.md#spring): `Zc = k·Δt/(1−α)`,
 //! `c1 ← (1−α)·(c2 + 2·Zc·v2) + α·c1`, `c2 ← (1−α)·(c1 + 2·Zc·v1) + α·c2` (old values on the
 //! right). Velocities are positive into the spring at both ports (compression), forces compressive.
 //! α is a numerical filter only (0 = Hopsan's default, lossless).
@@ -18,7 +18,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::C,
     description:
         "Linear spring as a one-step TLM line: Zc = k·Δt/(1−α), c1 ← (1−α)(c2 + 2Zc·v2) + α·c1, \
-                  symmetric (DOMAIN.md §2, Hopsan MechanicTranslationalSpring).",
+                  symmetric (Hopsan MechanicTranslationalSpring; book: theory/tlm.md#spring).",
     ports: &[
         PortSpec::power(
             "P1",
@@ -92,7 +92,7 @@ impl Component for Spring {
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         let (a, zc) = (self.alpha, self.zc);
         let (n1, n2) = (ctx.nodes[self.p1], ctx.nodes[self.p2]);
-        // DOMAIN.md §2: c1 ← (1−α)(c2 + 2Zc·v2) + α·c1, and symmetric.
+        // book: theory/tlm.md#spring: c1 ← (1−α)(c2 + 2Zc·v2) + α·c1, and symmetric.
         let c1 = (1.0 - a) * (n2.c + 2.0 * zc * n2.v) + a * n1.c;
         let c2 = (1.0 - a) * (n1.c + 2.0 * zc * n1.v) + a * n2.c;
         let m1 = &mut ctx.nodes[self.p1];

@@ -1,6 +1,6 @@
 //! Assembly: from a list of instances and connections to a runnable [`Network`].
 //!
-//! Connection rules (DOMAIN.md §2): a power node joins at most one C-type and one Q-type power
+//! Connection rules (book: theory/tlm.md#component-kinds): a power node joins at most one C-type and one Q-type power
 //! port of one domain (plus any number of read-only sensor ports); C–C and Q–Q are refused; a
 //! signal node has exactly one output; required ports must be connected. S-type components are
 //! sorted so every signal block runs after the blocks that feed it.

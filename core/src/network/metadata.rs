@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-/// The TLM role of a component (DOMAIN.md §2).
+/// The TLM role of a component (book: theory/tlm.md#component-kinds).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum ComponentKind {
     /// Capacitive: computes `c`, `Zc` at its power ports (volumes, lines, springs).

@@ -1,6 +1,6 @@
 //! Node storage of the TLM network.
 //!
-//! Every power node joins exactly one C-type and one Q-type port (DOMAIN.md §2). Node data is stored
+//! Every power node joins exactly one C-type and one Q-type port (book: theory/tlm.md#component-kinds). Node data is stored
 //! contiguously per domain: one `Vec` of small `#[repr(C)]` records for hydraulic and mechanical
 //! nodes, one `Vec<f64>` for signals. Components address nodes through typed port handles
 //! ([`HydraulicPort`], [`MechanicalPort`], [`SignalPort`]) which index these vectors.

@@ -1,18 +1,18 @@
 //! Orifice flow laws solved against TLM boundary conditions, and the pressure floor.
 //!
 //! A Q-type two-port sees `p1 = c1 + Zc1·q1`, `p2 = c2 + Zc2·q2` with `q2 = q`, `q1 = −q` for a flow
-//! `q` through the component from port 1 to port 2 (DOMAIN.md §2).
+//! `q` through the component from port 1 to port 2 (book: theory/tlm.md#sign-convention).
 
 use crate::network::{HydraulicPort, Nodes};
 
 /// `sqrt(2/ρ)·Cq·A`: the turbulent flow coefficient `Ks` of a sharp-edged orifice
-/// (`q = Ks·sqrt(Δp)`, DOMAIN.md §2).
+/// (`q = Ks·sqrt(Δp)`, book: theory/orifices-and-valves.md#turbulent-orifice).
 #[inline]
 pub fn turbulent_coefficient(cq: f64, area: f64, rho: f64) -> f64 {
     cq * area * (2.0 / rho).sqrt()
 }
 
-/// The smooth orifice law of reference-hammer.md: `g(Δp) = Δp/(Δp²+p_cr²)^(1/4)`, so that
+/// The smooth orifice law of REF-200 (book: theory/orifices-and-valves.md#laminar-region): `g(Δp) = Δp/(Δp²+p_cr²)^(1/4)`, so that
 /// `q = Ks·g(Δp)` is turbulent (`Ks·sqrt|Δp|`) for `|Δp| ≫ p_cr` and laminar near zero.
 #[inline]
 pub fn smooth_sqrt(dp: f64, p_cr: f64) -> f64 {
@@ -33,7 +33,7 @@ fn smooth_sqrt_derivative(dp: f64, p_cr: f64) -> f64 {
 /// increasing in `q` (g is concave for Δp > 0), so Newton converges monotonically from any point
 /// above the root, and lands above it from any point below. Without a warm start it starts from
 /// the smaller of two closed forms that bound the root from above: the turbulent TLM solution
-/// `q = Ks·(sqrt(Δc + Zs²Ks²/4) − Ks·Zs/2)` (DOMAIN.md §2; `g ≤ sqrt`) and the laminar one
+/// `q = Ks·(sqrt(Δc + Zs²Ks²/4) − Ks·Zs/2)` (book: theory/orifices-and-valves.md#turbulent-orifice; `g ≤ sqrt`) and the laminar one
 /// `q = Kl·Δc/(1 + Kl·Zs)`, `Kl = Ks/sqrt(p_cr)` (`g ≤ Δp/sqrt(p_cr)`). `guess` (the previous
 /// step's flow) warm-starts the iteration when it lies in `(0, Δc/Zs)`.
 #[inline]
@@ -81,7 +81,7 @@ pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64, 
     sign * q
 }
 
-/// Flow from port 1 to port 2 of a laminar restriction `q = Kc·Δp` (DOMAIN.md §2):
+/// Flow from port 1 to port 2 of a laminar restriction `q = Kc·Δp` (book: theory/orifices-and-valves.md#laminar-orifice):
 /// `q = Kc·(c1−c2)/(1 + Kc·(Zc1+Zc2))`.
 #[inline]
 pub fn laminar_flow(kc: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
@@ -92,7 +92,7 @@ pub fn laminar_flow(kc: f64, c1: f64, zc1: f64, c2: f64, zc2: f64) -> f64 {
 ///
 /// `flow(c1, zc1, c2, zc2)` returns the flow from port 1 to port 2. When a resulting pressure would
 /// be negative (cavitation), that port's `c` and `Zc` are set to zero and the flow is recomputed, as
-/// Hopsan does, so no energy is pumped into a volume (DOMAIN.md §2, "Pressure floor").
+/// Hopsan does, so no energy is pumped into a volume (book: theory/tlm.md#pressure-floor).
 /// Returns the flow from port 1 to port 2.
 #[inline]
 pub fn solve_two_port(
@@ -138,7 +138,7 @@ pub fn dissipated_power(nodes: &Nodes, port1: HydraulicPort, port2: HydraulicPor
 /// and nondecreasing, with `q(0) = 0`, and returns the flow from port 1 to port 2.
 ///
 /// `law(Δp)` returns `(q, dq/dΔp)` for `Δp ≥ 0`. The TLM port equations of a two-port
-/// (`p1 = c1 − Zc1·q`, `p2 = c2 + Zc2·q`, DOMAIN.md §2) give `Δp = Δc − Zs·q`, `Zs = Zc1 + Zc2`;
+/// (`p1 = c1 − Zc1·q`, `p2 = c2 + Zc2·q`, book: theory/orifices-and-valves.md#general-monotone-laws) give `Δp = Δc − Zs·q`, `Zs = Zc1 + Zc2`;
 /// the left side is strictly increasing in `Δp`, so the root is unique and lies in `[0, Δc]`.
 /// Safeguarded Newton: a step that leaves the current bracket is replaced by bisection.
 /// For `Δc < 0` the law is applied to `−Δc` and the flow negated.
@@ -181,8 +181,8 @@ pub fn solve_pressure_drop_law(dc: f64, zs: f64, law: impl Fn(f64) -> (f64, f64)
 }
 
 /// Flow from port 1 to port 2 of a sharp-edged orifice in parallel with a laminar leakage
-/// (a control edge over a sealing-gap land, DOMAIN.md §3):
-/// `q = Ks·Δp/(Δp²+p_cr²)^(1/4) + Kl·Δp` (orifice law of reference-hammer.md plus Eq. 15),
+/// (a control edge over a sealing-gap land, book: theory/orifices-and-valves.md#control-edges):
+/// `q = Ks·Δp/(Δp²+p_cr²)^(1/4) + Kl·Δp` (the smooth orifice law plus Andersson (2022) Eq. 15),
 /// solved against the TLM ports `(c1, Zc1)`, `(c2, Zc2)` in one monotone Newton solve
 /// ([`solve_pressure_drop_law`]). `ks = 0` gives the closed-form laminar solution
 /// [`laminar_flow`], `kl = 0` the orifice alone ([`turbulent_flow`]).

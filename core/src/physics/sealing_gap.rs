@@ -1,9 +1,11 @@
-//! Leakage through the narrow annulus of a sealing gap (seed Section 3.3, DOMAIN.md §3).
+//! Leakage through the narrow annulus of a sealing gap (Andersson (2022) Section 3.3; book: theory/sealing-gaps.md).
 
 use std::f64::consts::PI;
 
-/// Laminar conductance `K = Q/Δp` of a concentric narrow annulus, Eq. 15 (seed, Massey):
-/// `Q = π·D·h³·Δp/(12·μ·l)`, times the eccentricity factor of Eq. 14 (seed, White):
+/// Laminar conductance `K = Q/Δp` of a concentric narrow annulus, Andersson (2022) Eq. 15 (Massey;
+/// book: theory/sealing-gaps.md#concentric-narrow-annulus):
+/// `Q = π·D·h³·Δp/(12·μ·l)`, times the eccentricity factor of Andersson (2022) Eq. 14 (White;
+/// book: theory/sealing-gaps.md#eccentric-factor):
 /// `Q_ecc/Q = 1 + 1.5·(e/h)²`.
 #[inline]
 pub fn narrow_annulus_conductance(
@@ -17,8 +19,8 @@ pub fn narrow_annulus_conductance(
     PI * diameter * height.powi(3) / (12.0 * viscosity * length) * (1.0 + 1.5 * eps * eps)
 }
 
-/// Exact laminar conductance of an eccentric annulus, Eq. 12–13 (seed; White, *Viscous Fluid
-/// Flow*): liner (outer) radius `rc`, piston (inner) radius `rp`, axis offset `e`.
+/// Exact laminar conductance of an eccentric annulus, Andersson (2022) Eq. 12–13 (White, *Viscous
+/// Fluid Flow*; book: theory/sealing-gaps.md#exact-eccentric-annulus): liner (outer) radius `rc`, piston (inner) radius `rp`, axis offset `e`.
 ///
 /// For `e → 0` it uses the exact concentric formula
 /// `Q = πΔp/(8μl)·[rc⁴ − rp⁴ − (rc² − rp²)²/ln(rc/rp)]`.
@@ -69,7 +71,7 @@ pub fn white_annulus_conductance(
 }
 
 /// Couette (drag) flow of a narrow annulus whose inner wall moves axially at `wall_speed` relative
-/// to the outer one (DOMAIN.md §3): `Q_c = π·D·h·U/2`, in the direction of the motion.
+/// to the outer one (book: theory/sealing-gaps.md#couette-term): `Q_c = π·D·h·U/2`, in the direction of the motion.
 #[inline]
 pub fn couette_flow(diameter: f64, height: f64, wall_speed: f64) -> f64 {
     0.5 * PI * diameter * height * wall_speed

@@ -1,11 +1,11 @@
-//! Sealing-gap parametrisation (seed Section 3.3.1, DOMAIN.md §6): the gap height `h`, the
+//! Sealing-gap parametrisation (Andersson (2022) Section 3.3.1; book: theory/gap-fitting.md): the gap height `h`, the
 //! eccentricity `e`, the tilt and the overlap length of a piston in a liner, extracted from the
 //! deformed FE surfaces through the object-safe [`GapParametriser`] trait.
 //!
 //! The built-in [`CylinderFitGap`] fits, in least squares, one cylinder to the liner region and one
 //! to the piston region: an algebraic (Kåsa) circle fit in two axial halves gives the start (axis
 //! point, axis direction, radius), Levenberg–Marquardt on the residual `|(X − P0) × d| − r` refines
-//! it. Then `h = r_c − r_p` (seed Eq. 11), `e` = distance between the two axes in the mid-plane of
+//! it. Then `h = r_c − r_p` (Andersson (2022) Eq. 11), `e` = distance between the two axes in the mid-plane of
 //! the axial overlap, `tilt` = angle between the axes, `overlap` = axial overlap of the regions
 //! along the liner axis.
 //!
@@ -130,7 +130,7 @@ impl KasaSums {
     }
 }
 
-/// Least-squares cylinder through `points` (DOMAIN.md §6).
+/// Least-squares cylinder through `points` (book: theory/gap-fitting.md#levenbergmarquardt-cylinder-fit).
 ///
 /// Start: the axis hint (the meshers' axis is +z) gives a frame; Kåsa circle fits of the points in
 /// the lower and upper axial halves give two centres, hence the start axis, and the mean radius.

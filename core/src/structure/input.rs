@@ -572,7 +572,7 @@ fn axis_index(s: &str) -> Result<usize, StructureError> {
 }
 
 impl OilFilmToml {
-    /// The oil-film law: from the table, or generated from μ, l, h (seed Eqs. 16–17).
+    /// The oil-film law: from the table, or generated from μ, l, h (Andersson (2022) Eqs. 16–17; book: theory/oil-film.md#squeeze-film-pressure).
     pub fn build(&self, what: &str) -> Result<OilFilmLaw, StructureError> {
         let generator = [self.viscosity_pa_s, self.film_length_m, self.clearance_m];
         let separation = match self.separation.as_deref() {

@@ -221,14 +221,15 @@ static OIL_FILM: LawInfo = LawInfo {
     type_name: "oil_film",
     kind: LawKind::Contact,
     description: "Prescribed film pressure p(g, ġ) from a table or the squeeze-film generator \
-                  (seed Section 3.4); configured by the contact's oil_film = { ... } table.",
+                  (Andersson (2022) Section 3.4); configured by the contact's oil_film = { ... } table.",
     params: &[],
 };
 
 static ARCHARD: LawInfo = LawInfo {
     type_name: "archard",
     kind: LawKind::Wear,
-    description: "Archard's law ẇ = k·p·ḋ/H (seed Eq. 18); a k(p, ḋ) table may replace k \
+    description:
+        "Archard's law ẇ = k·p·ḋ/H (Andersson (2022) Eq. 18); a k(p, ḋ) table may replace k \
                   (wear = { law = \"archard\", table = ... }).",
     params: &[ParamSpec {
         name: "k",
@@ -245,7 +246,7 @@ static CYLINDER_FIT: LawInfo = LawInfo {
     type_name: "cylinder_fit",
     kind: LawKind::Gap,
     description: "Least-squares cylinders fitted to the liner and piston regions (Kåsa start, \
-                  Levenberg–Marquardt): h = r_c − r_p (seed Eq. 11), e, tilt, overlap.",
+                  Levenberg–Marquardt): h = r_c − r_p (Andersson (2022) Eq. 11), e, tilt, overlap.",
     params: &[
         axis_param("axis_x", 0.0),
         axis_param("axis_y", 0.0),

@@ -11,7 +11,7 @@
 //! - [`state`]: the [`Structure`]'s state grouped — topology, node state, elements, loads, energy
 //!   ledger, [`Clock`].
 //! - [`element`]: the one-point hexahedron with Flanagan–Belytschko hourglass control.
-//! - [`solver`]: the [`Structure`] and its explicit step (central difference, seed Eqs. 8–10);
+//! - [`solver`]: the [`Structure`] and its explicit step (central difference, Andersson (2022) Eqs. 8–10; book: theory/fe.md#central-difference);
 //!   `schedule`: the coloured element schedule and the thread pool.
 //! - [`coupling`]: the per-step coupling interface (cavity pressures, volumes and their change
 //!   over an exchange, node-set forces and velocities, reactions), with typed handles.
@@ -20,9 +20,9 @@
 //! - [`contact`]: node-to-surface contact (node or 2×2 Gauss-point segment integration) through the
 //!   object-safe [`ContactLaw`] trait.
 //! - [`oil_film`]: the oil film as a tabulated prescribed pressure `p(g, ġ)` ([`OilFilmLaw`]) and
-//!   the squeeze-film table generator ([`SqueezeFilm`], seed Eqs. 16–17).
-//! - [`wear`]: Archard wear (seed Eq. 18) through the object-safe [`WearLaw`] trait.
-//! - [`gap`]: sealing-gap parametrisation (cylinder fits, seed Section 3.3.1) through the
+//!   the squeeze-film table generator ([`SqueezeFilm`], Andersson (2022) Eqs. 16–17).
+//! - [`wear`]: Archard wear (Andersson (2022) Eq. 18) through the object-safe [`WearLaw`] trait.
+//! - [`gap`]: sealing-gap parametrisation (cylinder fits, Andersson (2022) Section 3.3.1) through the
 //!   object-safe [`GapParametriser`] trait.
 //! - [`law`]: contact laws, wear laws and gap parametrisers as registry types ([`law::LawInfo`],
 //!   [`law::LawRegistration`]), built-in or from plugins.
@@ -42,8 +42,8 @@
 //! [`contact::ContactSideState`], and the gap signals [`Structure::gap_signals`].
 
 // Kernels index several fixed-size arrays with one index (clearer than zips), and `!(x > 0.0)`
-// deliberately rejects NaN as well as non-positive values; `%` instead of `is_multiple_of` keeps
-// the workspace's minimum Rust version (1.80).
+// deliberately rejects NaN as well as non-positive values; `%` is kept where the
+// code predates `is_multiple_of`.
 #![allow(
     clippy::needless_range_loop,
     clippy::neg_cmp_op_on_partial_ord,

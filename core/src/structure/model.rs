@@ -18,7 +18,7 @@ pub struct Material {
     pub poisson_ratio: f64,
     /// Density ρ [kg/m³].
     pub density_kg_m3: f64,
-    /// Hardness H [Pa] for wear laws (seed Eq. 18); `None`: no wear on this material.
+    /// Hardness H [Pa] for wear laws (Andersson (2022) Eq. 18; book: theory/wear.md#archards-law); `None`: no wear on this material.
     pub hardness_pa: Option<f64>,
 }
 
@@ -54,7 +54,7 @@ impl Material {
         self.youngs_modulus_pa / (3.0 * (1.0 - 2.0 * self.poisson_ratio))
     }
 
-    /// Dilatational wave speed `c = sqrt(E(1−ν)/((1+ν)(1−2ν)ρ))` [m/s] (DOMAIN §7).
+    /// Dilatational wave speed `c = sqrt(E(1−ν)/((1+ν)(1−2ν)ρ))` [m/s] (book: theory/fe.md#stable-step).
     pub fn wave_speed_m_s(&self) -> f64 {
         let (e, nu) = (self.youngs_modulus_pa, self.poisson_ratio);
         (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * self.density_kg_m3)).sqrt()
@@ -263,7 +263,7 @@ pub enum LoadSpec {
     },
 }
 
-/// A fluid cavity acting on segment sets through the cavity rule of the seed (Section 4.2.1): a
+/// A fluid cavity acting on segment sets through the cavity rule of Andersson (2022) (Section 4.2.1): a
 /// segment is loaded only while its centroid lies inside the axial interval.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CavitySpec {

@@ -1,5 +1,5 @@
-//! The oil film between piston and liner as a prescribed contact pressure `p(g, ġ)` (seed
-//! Section 3.4, DOMAIN.md §4), through the [`ContactLaw`] trait.
+//! The oil film between piston and liner as a prescribed contact pressure `p(g, ġ)` (Andersson (2022)
+//! Section 3.4; book: theory/oil-film.md), through the [`ContactLaw`] trait.
 //!
 //! [`OilFilmLaw`] interpolates a [`Table2`] bilinearly in (gap g, gap rate ġ), clamped to the
 //! table; it is zero while the surfaces separate (ġ > 0, [`Separation::Zero`], the half-film or
@@ -19,10 +19,10 @@
 //!   over the film length, `p = −μ·l²·ġ/g³`. Integrated over a cylinder with the local gap
 //!   `g = c − e·cos θ` and rate `ġ = −ė·cos θ` it gives exactly the full-film force
 //!   `F = π·μ·R·L³·ė·(1+2ε²)/(c³(1−ε²)^(5/2))` that Eq. 16 spreads over `4πRL`.
-//! - [`SqueezeFormula::SeedEq16`]: the seed's Eq. 16–17 as written,
+//! - [`SqueezeFormula::SeedEq16`]: Andersson (2022) Eq. 16–17 as written,
 //!   `p = μ·l²·(2ε²+1)/(4·h³·(1−ε²)^(5/2))·ė` with `ε = e/h = (h − g)/h` and `ė = −ġ`. It is a
 //!   mean film pressure: applied pointwise on a cylinder it gives only 25 % of `F` at ε → 0 (15 % at
-//!   ε = 0.7), so use it only to reproduce the seed's tables.
+//!   ε = 0.7), so use it only to reproduce Andersson's tables.
 
 use super::contact::{ContactBatch, ContactLaw};
 use super::error::StructureError;
@@ -178,7 +178,7 @@ pub enum SqueezeFormula {
     /// Local short-bearing Reynolds solution `p = −μ·l²·ġ/g³` (integrates to the full-film force).
     #[default]
     ShortBearing,
-    /// Seed Eq. 16–17 as written, with `ε = (h − g)/h`, `ė = −ġ`.
+    /// Andersson (2022) Eq. 16–17 as written, with `ε = (h − g)/h`, `ė = −ġ`.
     SeedEq16,
 }
 
@@ -227,7 +227,7 @@ impl SqueezeFilm {
         match self.formula {
             // Short bearing (Reynolds, ∂/∂z(g³/12μ ∂p/∂z) = ġ), mean over the length l.
             SqueezeFormula::ShortBearing => -mu * l * l * rate / (g * g * g),
-            // Eq. 16–17 (seed; Barrett & Gunter): ε = e/h with g = h − e.
+            // Andersson (2022) Eq. 16–17 (Barrett & Gunter; book: theory/oil-film.md#squeeze-film-pressure): ε = e/h with g = h − e.
             SqueezeFormula::SeedEq16 => {
                 let eps = (h - g) / h;
                 let e2 = eps * eps;

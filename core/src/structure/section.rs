@@ -1,5 +1,5 @@
-//! Cross-sections: the elements cut by a plane and their mean normal stress (for the seed's
-//! Eq. 19 energy of a stress wave).
+//! Cross-sections: the elements cut by a plane and their mean normal stress (for the impact
+//! energy of a stress wave, Andersson (2022) Eq. 19; book: theory/hammer-analysis.md#impact-energy).
 
 use super::element::hex_volume;
 use super::error::StructureError;
@@ -8,7 +8,7 @@ use super::solver::Structure;
 
 impl Structure {
     /// Section's mean normal (axial) stress: volume-weighted mean of `σ_ij n_i n_j` over the
-    /// selected elements [Pa] (tension positive). Eq. 19 (seed) integrates its square.
+    /// selected elements [Pa] (tension positive). Andersson (2022) Eq. 19 integrates its square.
     pub fn section_mean_normal_stress_pa(&self, section: &SectionSelection) -> f64 {
         let n = section.normal;
         let mut num = 0.0;

@@ -1,6 +1,6 @@
 //! The assembled structure and its explicit step.
 //!
-//! Central difference with lumped mass (seed Eqs. 8–10):
+//! Central difference with lumped mass (Andersson (2022) Eqs. 8–10; book: theory/fe.md#central-difference):
 //! `M a^n = f_ext^n − f_int^n − C v`, `v^(n+½) = v^(n−½) + a^n Δt`, `u^(n+1) = u^n + v^(n+½) Δt`,
 //! with `C = α M` per part (mass-proportional damping, integrated as
 //! `v^(n+½) = ((1 − αΔt/2) v^(n−½) + a Δt) / (1 + αΔt/2)`).
@@ -79,7 +79,7 @@ impl std::ops::Add for NodeSums {
     }
 }
 
-/// Seed Eqs. 9–10 for a chunk of nodes, with mass damping, gravity and fixed degrees of freedom.
+/// Andersson (2022) Eqs. 9–10 (book: theory/fe.md#central-difference) for a chunk of nodes, with mass damping, gravity and fixed degrees of freedom.
 /// Clears the forces. Returns kinetic energy at n (mean of the half-step velocities), damping
 /// dissipation and gravity work over the step.
 #[allow(clippy::too_many_arguments)]
@@ -105,7 +105,7 @@ fn integrate_node_chunk(
         let f = force[i];
         let mut vn = [0.0; 3];
         for k in 0..3 {
-            // Eq. 9 (seed), central difference, with C = αM.
+            // Andersson (2022) Eq. 9, central difference, with C = αM.
             vn[k] = (c1 * vo[k] + (f[k] * inv_m + g[k]) * dt) * c2;
         }
         let mk = mask[i];
@@ -127,7 +127,7 @@ fn integrate_node_chunk(
         s.gravity += m * (g[0] * va[0] + g[1] * va[1] + g[2] * va[2]) * dt;
         vel_old[i] = vo;
         vel[i] = vn;
-        // Eq. 10 (seed).
+        // Andersson (2022) Eq. 10.
         let p = &mut pos[i];
         p[0] += vn[0] * dt;
         p[1] += vn[1] * dt;
@@ -299,7 +299,7 @@ impl Structure {
         out
     }
 
-    /// Phase 2: pressure loads and cavities (cavity rule of the seed, Section 4.2.1: a segment is
+    /// Phase 2: pressure loads and cavities (cavity rule of Andersson (2022), Section 4.2.1: a segment is
     /// loaded only while its centroid lies inside the cavity's axial interval).
     fn calc_pressure_loads(&mut self) {
         let t = self.clock.time;
@@ -414,7 +414,7 @@ impl Structure {
         Ok(())
     }
 
-    /// Phase 4: seed Eqs. 9–10 for the nodes of deformable parts.
+    /// Phase 4: Andersson (2022) Eqs. 9–10 (book: theory/fe.md#central-difference) for the nodes of deformable parts.
     fn calc_velocity_and_position_for_nodes(&mut self) {
         let dt = self.clock.dt;
         let g = self.params.gravity_m_s2;

@@ -1,9 +1,9 @@
-//! Wear as post-processing of the contact (seed Section 3.5, DOMAIN.md §5), as LS-DYNA's
+//! Wear as post-processing of the contact (Andersson (2022) Section 3.5; book: theory/wear.md), as LS-DYNA's
 //! `*CONTACT_ADD_WEAR`: the geometry is not changed; per slave node of each contact side the wear
 //! depth `w` and the sliding distance `d` are accumulated from the contact pressure `p` and the
 //! sliding speed `ḋ` through the object-safe [`WearLaw`] trait.
 //!
-//! The built-in law is Archard's (seed Eq. 18): `ẇ = k·p·ḋ / H` with the wear constant `k` of the
+//! The built-in law is Archard's (Andersson (2022) Eq. 18; book: theory/wear.md#archards-law): `ẇ = k·p·ḋ / H` with the wear constant `k` of the
 //! contact (or a `k(p, ḋ)` table) and the hardness `H` of the slave node's material.
 //!
 //! Per step and slave node, while the node is in contact (`p > 0` or gap ≤ 0): `d += ḋ·Δt`,
@@ -44,7 +44,7 @@ pub trait WearLaw: Send + Sync {
     fn wear_rate(&self, batch: &WearBatch<'_>, rate_m_s: &mut [f64]) -> Result<(), String>;
 }
 
-/// Archard's law (seed Eq. 18): `ẇ = k·p·ḋ/H`, `k` constant or from a `k(p, ḋ)` table
+/// Archard's law (Andersson (2022) Eq. 18): `ẇ = k·p·ḋ/H`, `k` constant or from a `k(p, ḋ)` table
 /// (bilinear, clamped; first axis pressure [Pa], second sliding speed [m/s]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArchardWear {
@@ -75,7 +75,7 @@ impl WearLaw for ArchardWear {
                 Some(t) => t.eval(p, v),
                 None => self.k,
             };
-            // Eq. 18 (seed): ẇ = k p ḋ / H.
+            // Andersson (2022) Eq. 18: ẇ = k p ḋ / H.
             rate[i] = k * p * v / b.hardness_pa[i];
         }
         Ok(())

@@ -35,7 +35,7 @@ static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "plugin.aerated_volume",
     kind: ComponentKind::C,
     description: "Fluid volume with entrained air: β_eff(p) = (1+r)/(1/β + r/(n·p)), \
-                  r = x_air/(1−x_air)·(p_ref/p)^(1/n) (Merritt §2.5); TLM volume (DOMAIN.md §2) \
+                  r = x_air/(1−x_air)·(p_ref/p)^(1/n) (Merritt §2.5); TLM volume (book: theory/tlm.md#volume) \
                   with Zc = N·β_eff(p̄)·Δt/(2V(1−α)) updated each step, waves re-paired with the new Zc.",
     ports: &[PortSpec::multi_power(
         "P1",

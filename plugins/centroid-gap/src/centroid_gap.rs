@@ -3,7 +3,7 @@
 //! With the axis direction `d` (unit, a parameter) and, per region, the centroid `c` of its
 //! points `Xᵢ` and the radial parts `rᵢ = (Xᵢ − c) − ((Xᵢ − c)·d)·d`:
 //!
-//! - mean radius `R = Σ|rᵢ|/n` of each region; gap height `h = R_liner − R_piston` (seed
+//! - mean radius `R = Σ|rᵢ|/n` of each region; gap height `h = R_liner − R_piston` (Andersson (2022)
 //!   Eq. 11 with the radii of the two surfaces);
 //! - eccentricity `e = |(c_l − c_p) − ((c_l − c_p)·d)·d|`, the distance of the two centroids
 //!   across the axis;
@@ -20,7 +20,7 @@ static INFO: LawInfo = LawInfo {
     type_name: "plugin.centroid_gap",
     kind: LawKind::Gap,
     description: "Sealing gap from the regions' centroids and mean radii about the axis d: \
-                  h = R_liner − R_piston (seed Eq. 11), e = centroid distance across d, tilt 0, \
+                  h = R_liner − R_piston (Andersson (2022) Eq. 11), e = centroid distance across d, tilt 0, \
                   overlap along d; exact for evenly spaced nodes on circles.",
     params: &[
         ParamSpec::real(

@@ -8,7 +8,7 @@
 //!
 //! (positive while the gap closes, `ġ < 0`). Integrated over a cylinder with `g = c − e·cos θ`,
 //! `ġ = −ė·cos θ` it gives the full-film squeeze force
-//! `F = π·μ·R·l³·ė·(1 + 2ε²)/(c³·(1 − ε²)^(5/2))` (DOMAIN.md §4) — the same law the built-in
+//! `F = π·μ·R·l³·ė·(1 + 2ε²)/(c³·(1 − ε²)^(5/2))` (book: theory/oil-film.md#local-short-bearing-law) — the same law the built-in
 //! `oil_film` generator tabulates (`SqueezeFormula::ShortBearing`), here without the table.
 //!
 //! **Around the formula** the SDK's [`FilmRules`] do what every film law does: zero pressure while
@@ -22,7 +22,7 @@ static INFO: LawInfo = LawInfo {
     type_name: "plugin.short_bearing_film",
     kind: LawKind::Contact,
     description: "Squeeze-film pressure p = −μ·l²·ġ/g³ (short-bearing Reynolds solution averaged \
-                  over the film length l, DOMAIN.md §4) evaluated in closed form; zero while \
+                  over the film length l, book: theory/oil-film.md#local-short-bearing-law) evaluated in closed form; zero while \
                   separating unless full_film = 1; damping cap, pressure cap and penalty below \
                   min_gap_m as the built-in oil film.",
     params: &[

@@ -1,6 +1,6 @@
 //! `plugin.power_law_wear`: `ẇ = k·p^a·ḋ^b / H`.
 //!
-//! A power-law variant of Archard's law (seed Eq. 18, `ẇ = k·p·ḋ/H`): wear data of hydraulic
+//! A power-law variant of Archard's law (Andersson (2022) Eq. 18, `ẇ = k·p·ḋ/H`; book: theory/wear.md#archards-law): wear data of hydraulic
 //! sliding pairs often grow faster than linearly with contact pressure (mild-to-severe
 //! transition), which exponents fit. The pressure `p` [Pa] and sliding speed `ḋ` [m/s] enter
 //! through reference values `p_ref`, `v_ref` so that `k` keeps Archard's meaning and units:
@@ -15,7 +15,7 @@ static INFO: LawInfo = LawInfo {
     type_name: "plugin.power_law_wear",
     kind: LawKind::Wear,
     description: "Power-law Archard wear ẇ = k·p_ref·(p/p_ref)^a·v_ref·(ḋ/v_ref)^b/H \
-                  (a = b = 1: Archard, seed Eq. 18).",
+                  (a = b = 1: Archard, Andersson (2022) Eq. 18).",
     params: &[
         ParamSpec::required("k", "-", 0.0, f64::INFINITY, "dimensionless wear constant"),
         ParamSpec::real("a", "-", 1.0, 0.0, 10.0, "pressure exponent"),

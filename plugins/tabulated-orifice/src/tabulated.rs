@@ -6,7 +6,7 @@
 //! `f(−Δp) = −f(Δp)` (a point `(0, 0)` is added when missing); a table starting at a negative
 //! `dp` is used as given. `dp` must increase strictly and `q` must not decrease: a monotone law.
 //!
-//! TLM solution (DOMAIN.md §2): the port equations `p1 = c1 − Zc1·q`, `p2 = c2 + Zc2·q` give
+//! TLM solution (book: theory/orifices-and-valves.md#general-monotone-laws): the port equations `p1 = c1 − Zc1·q`, `p2 = c2 + Zc2·q` give
 //! `Δp = Δc − Zs·q` with `Δc = c1 − c2`, `Zs = Zc1 + Zc2`, so the pressure drop solves
 //! `F(Δp) = Δp + Zs·f(Δp) − Δc = 0`. `F` is piecewise linear and strictly increasing (slope
 //! `1 + Zs·f' ≥ 1`), so the root is unique and exact: a binary search over the breakpoints finds
@@ -23,7 +23,7 @@ static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description: "Orifice with a tabulated characteristic q(Δp): linear interpolation of (dp, q) \
                   (odd extension when dp starts at ≥ 0), monotone; exact piecewise-linear solution \
-                  of Δp + Zs·q(Δp) = Δc against the TLM ports (DOMAIN.md §2), pressure floor.",
+                  of Δp + Zs·q(Δp) = Δc against the TLM ports (book: theory/orifices-and-valves.md#general-monotone-laws), pressure floor.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "outlet"),

@@ -1,8 +1,8 @@
 //! `plugin.turbulent_orifice` (Q): the built-in sharp-edged orifice, as a plugin.
 //!
 //! Same law and solver as `hydraulic.turbulent_orifice`:
-//! `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)` (reference-hammer.md), solved against the TLM port
-//! equations (DOMAIN.md §2) with the pressure floor. It exists so that a benchmark can compare a
+//! `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)` (book: theory/orifices-and-valves.md#laminar-region), solved against the TLM
+//! port equations (book: theory/orifices-and-valves.md#turbulent-orifice) with the pressure floor. It exists so that a benchmark can compare a
 //! plugin and a built-in doing exactly the same arithmetic: the difference is the ABI's cost.
 
 use percussim_core::network::*;
@@ -14,7 +14,7 @@ static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description:
         "Plugin copy of hydraulic.turbulent_orifice: q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4), \
-                  TLM solution refined by Newton (DOMAIN.md §2), pressure floor at 0 Pa.",
+                  TLM solution refined by Newton (book: theory/orifices-and-valves.md#turbulent-orifice), pressure floor at 0 Pa.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "outlet"),

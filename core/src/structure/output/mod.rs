@@ -36,7 +36,7 @@ pub enum HistorySpec {
         /// Part name.
         part: String,
     },
-    /// Mean normal (axial) stress of a cross-section, for Eq. 19 (seed).
+    /// Mean normal (axial) stress of a cross-section, for Andersson (2022) Eq. 19 (book: theory/hammer-analysis.md#impact-energy).
     Section {
         /// Column prefix.
         name: String,
