@@ -17,7 +17,7 @@ use std::sync::Arc;
 use crate::network::component::{BuiltinType, ComponentFactory, ComponentType, InstanceInfoFn};
 use crate::network::metadata::{ComponentInfo, StaticComponentInfo};
 use crate::structure::law::{
-    LawConstructor, LawInfo, LawKind, LawRegistration, LawSetup, ResolvedLaw,
+    LawCatalog, LawConstructor, LawEntry, LawInfo, LawKind, LawRegistration, LawSetup, ResolvedLaw,
 };
 use crate::structure::{ContactLaw, GapParametriser, WearLaw};
 
@@ -137,9 +137,9 @@ impl RegisteredLaw {
             ));
         }
         match &self.factory {
-            LawFactory::Builtin(LawConstructor::Contact(f)) => f(setup).map(ResolvedLaw::Contact),
-            LawFactory::Builtin(LawConstructor::Wear(f)) => f(setup).map(ResolvedLaw::Wear),
-            LawFactory::Builtin(LawConstructor::Gap(f)) => f(setup).map(ResolvedLaw::Gap),
+            LawFactory::Builtin(constructor) => {
+                constructor.construct(self.info.type_name, kind, setup)
+            }
             LawFactory::Dynamic(t) => t.create(setup),
         }
     }
@@ -166,6 +166,24 @@ impl RegisteredLaw {
             ResolvedLaw::Gap(l) => Ok(l),
             _ => Err("constructor of the wrong kind".into()),
         }
+    }
+}
+
+impl LawEntry for RegisteredLaw {
+    fn law_info(&self) -> &'static LawInfo {
+        self.info
+    }
+    fn create_law(&self, kind: LawKind, setup: &LawSetup<'_>) -> Result<ResolvedLaw, String> {
+        self.create(kind, setup)
+    }
+}
+
+impl LawCatalog for Registry {
+    fn law_entry(&self, name: &str) -> Option<&dyn LawEntry> {
+        self.law(name).map(|l| l as &dyn LawEntry)
+    }
+    fn law_names(&self, kind: LawKind) -> String {
+        Registry::law_names(self, kind)
     }
 }
 

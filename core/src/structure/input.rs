@@ -45,7 +45,7 @@ use super::contact::{ContactIntegration, ContactLaw, PenaltyLaw};
 use super::error::StructureError;
 use super::gap::{CylinderFitGap, GapParametriser, GapSpec};
 use super::gmsh;
-use super::law::{resolve_parameters, LawKind, LawSetup};
+use super::law::{resolve_parameters, BuiltinLaws, LawCatalog, LawEntry, LawKind, LawSetup};
 use super::mesh::Mesh;
 use super::mesher;
 use super::model::{
@@ -58,7 +58,6 @@ use super::output::{HistorySpec, RunSettings};
 use super::solver::Structure;
 use super::table::Table2;
 use super::wear::{ArchardWear, WearLaw};
-use crate::registry::{RegisteredLaw, Registry};
 
 /// `[structure]`: a structure-only model.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -710,20 +709,22 @@ impl StructureSection {
         p
     }
 
-    /// Builds the structure with the built-in law types only: see [`Self::build_with`].
+    /// Builds the structure with the law types linked into the program only: see
+    /// [`Self::build_with`].
     pub fn build(&self, base_dir: &Path) -> Result<Structure, StructureError> {
-        self.build_with(base_dir, &Registry::with_builtins())
+        self.build_with(base_dir, &BuiltinLaws)
     }
 
     /// Builds the structure: meshes (Gmsh paths relative to `base_dir`), parts, contacts, loads,
     /// cavities, constraints, discrete elements; [`Self::run_settings`] are what to run and record.
     /// Contact laws, wear laws and gap parametrisers other than the built-ins' special forms
-    /// (`oil_film` tables, `archard` with `k` or a table) are looked up in `registry`, so plugin
-    /// laws work once their plugin is loaded.
+    /// (`oil_film` tables, `archard` with `k` or a table) are looked up in `registry` (the
+    /// program's [`crate::registry::Registry`], or any [`LawCatalog`]), so plugin laws work once
+    /// their plugin is loaded.
     pub fn build_with(
         &self,
         base_dir: &Path,
-        registry: &Registry,
+        registry: &dyn LawCatalog,
     ) -> Result<Structure, StructureError> {
         let mut b = StructureBuilder::new(self.integration_parameters());
         for m in &self.material {
@@ -826,7 +827,7 @@ impl StructureSection {
                     )?;
                     let setup = LawSetup {
                         name: &c.name,
-                        info: law.info,
+                        info: law.law_info(),
                         params: &values,
                     };
                     law.create_contact(&setup)
@@ -889,7 +890,7 @@ impl StructureSection {
                     )?;
                     let setup = LawSetup {
                         name: &c.name,
-                        info: law.info,
+                        info: law.law_info(),
                         params: &values,
                     };
                     Some(
@@ -934,7 +935,7 @@ impl StructureSection {
                     )?;
                     let setup = LawSetup {
                         name: &g.name,
-                        info: law.info,
+                        info: law.law_info(),
                         params: &values,
                     };
                     law.create_gap(&setup)
@@ -1089,20 +1090,20 @@ impl StructureSection {
 /// type's metadata and in declaration order. An unknown name or a law of another kind is an
 /// error listing the types of `kind`.
 fn registered_law<'r>(
-    registry: &'r Registry,
+    registry: &'r dyn LawCatalog,
     kind: LawKind,
     name: &str,
     parameters: &BTreeMap<String, f64>,
     what: &str,
-) -> Result<(&'r RegisteredLaw, Vec<f64>), StructureError> {
-    let law = match registry.law(name) {
-        Some(l) if l.info.kind == kind => l,
+) -> Result<(&'r dyn LawEntry, Vec<f64>), StructureError> {
+    let law = match registry.law_entry(name) {
+        Some(l) if l.law_info().kind == kind => l,
         Some(l) => {
             return Err(StructureError::invalid(
                 what,
                 format!(
                     "'{name}' is a {}, not a {kind}; {kind} types: {}",
-                    l.info.kind,
+                    l.law_info().kind,
                     registry.law_names(kind)
                 ),
             ))
@@ -1118,5 +1119,5 @@ fn registered_law<'r>(
             ))
         }
     };
-    Ok((law, resolve_parameters(law.info, parameters, what)?))
+    Ok((law, resolve_parameters(law.law_info(), parameters, what)?))
 }

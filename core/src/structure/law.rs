@@ -153,6 +153,110 @@ pub struct LawRegistration {
 
 inventory::collect!(LawRegistration);
 
+impl LawConstructor {
+    /// Calls the constructor; `kind` must be the kind it constructs (else an error saying what
+    /// the type `type_name` is).
+    pub fn construct(
+        &self,
+        type_name: &str,
+        kind: LawKind,
+        setup: &LawSetup<'_>,
+    ) -> Result<ResolvedLaw, String> {
+        if self.kind() != kind {
+            return Err(format!("'{type_name}' is a {}, not a {kind}", self.kind()));
+        }
+        match self {
+            LawConstructor::Contact(f) => f(setup).map(ResolvedLaw::Contact),
+            LawConstructor::Wear(f) => f(setup).map(ResolvedLaw::Wear),
+            LawConstructor::Gap(f) => f(setup).map(ResolvedLaw::Gap),
+        }
+    }
+}
+
+/// One law type as the structure's model input sees it: its metadata and a way to create it.
+/// The registry's entries (built-in or from a plugin) implement it, and so does a
+/// [`LawRegistration`].
+pub trait LawEntry {
+    /// The type's metadata.
+    fn law_info(&self) -> &'static LawInfo;
+    /// Creates a law, which must be of kind `kind`.
+    fn create_law(&self, kind: LawKind, setup: &LawSetup<'_>) -> Result<ResolvedLaw, String>;
+}
+
+impl LawEntry for LawRegistration {
+    fn law_info(&self) -> &'static LawInfo {
+        self.info
+    }
+    fn create_law(&self, kind: LawKind, setup: &LawSetup<'_>) -> Result<ResolvedLaw, String> {
+        self.constructor.construct(self.info.type_name, kind, setup)
+    }
+}
+
+impl dyn LawEntry + '_ {
+    /// Creates a contact law.
+    pub fn create_contact(&self, setup: &LawSetup<'_>) -> Result<Box<dyn ContactLaw>, String> {
+        match self.create_law(LawKind::Contact, setup)? {
+            ResolvedLaw::Contact(l) => Ok(l),
+            _ => Err("constructor of the wrong kind".into()),
+        }
+    }
+    /// Creates a wear law.
+    pub fn create_wear(&self, setup: &LawSetup<'_>) -> Result<Box<dyn WearLaw>, String> {
+        match self.create_law(LawKind::Wear, setup)? {
+            ResolvedLaw::Wear(l) => Ok(l),
+            _ => Err("constructor of the wrong kind".into()),
+        }
+    }
+    /// Creates a gap parametriser.
+    pub fn create_gap(&self, setup: &LawSetup<'_>) -> Result<Box<dyn GapParametriser>, String> {
+        match self.create_law(LawKind::Gap, setup)? {
+            ResolvedLaw::Gap(l) => Ok(l),
+            _ => Err("constructor of the wrong kind".into()),
+        }
+    }
+}
+
+/// Where the structure's model input ([`crate::structure::StructureSection`]) looks law types
+/// up by name. The registry implements it (built-in and plugin laws); [`BuiltinLaws`] holds the
+/// laws linked into the program. The structure depends on this trait, not on the registry.
+pub trait LawCatalog {
+    /// The law type called `name`, of any kind.
+    fn law_entry(&self, name: &str) -> Option<&dyn LawEntry>;
+    /// Comma-separated names of the law types of `kind`, sorted (for error messages).
+    fn law_names(&self, kind: LawKind) -> String;
+}
+
+/// The law types linked into the program: the core's built-ins ([`BUILTIN_LAWS`]) and every
+/// [`LawRegistration`] submitted with `inventory`, as `Registry::with_builtins` adds them.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BuiltinLaws;
+
+impl BuiltinLaws {
+    fn registrations() -> impl Iterator<Item = &'static LawRegistration> {
+        BUILTIN_LAWS
+            .iter()
+            .chain(inventory::iter::<LawRegistration>)
+            .filter(|reg| reg.constructor.kind() == reg.info.kind)
+    }
+}
+
+impl LawCatalog for BuiltinLaws {
+    fn law_entry(&self, name: &str) -> Option<&dyn LawEntry> {
+        Self::registrations()
+            .find(|reg| reg.info.type_name == name)
+            .map(|reg| reg as &dyn LawEntry)
+    }
+    fn law_names(&self, kind: LawKind) -> String {
+        let mut names: Vec<&str> = Self::registrations()
+            .filter(|reg| reg.info.kind == kind)
+            .map(|reg| reg.info.type_name)
+            .collect();
+        names.sort_unstable();
+        names.dedup();
+        names.join(", ")
+    }
+}
+
 /// Checks the `parameters = { ... }` a model gives a law against its metadata: unknown names are
 /// refused with the list of known ones, missing required ones named, ranges checked, defaults
 /// filled in. Returns the values in declaration order.
