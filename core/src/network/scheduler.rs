@@ -231,7 +231,7 @@ impl Simulation {
             check_every: 64,
             observers: Vec::new(),
             hooks: Vec::new(),
-            timing_every: 16,
+            timing_every: 256,
             stage_times: StageTimes::default(),
             finalized: false,
         }
