@@ -2,6 +2,7 @@
 //!
 //! One test binary; each module is one subsystem.
 
+mod cosim;
 mod docs;
 mod hammer;
 mod network;

@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod components;
+pub mod cosim;
 pub mod plot;
 pub mod report;
 pub mod run;

@@ -53,7 +53,7 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
     let registry = crate::plugins::registry(Some(&model))?;
-    if model.file.structure.is_some() {
+    if model.file.structure.is_some() && model.file.component.is_empty() {
         return super::structure_run::run_structure(
             &model,
             &registry,
@@ -107,6 +107,9 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
                 );
                 if crate::plugins::verbose() {
                     print!("{}", stage_table(&stats.stages, stats.wall_time_s));
+                }
+                if let Some(r) = super::cosim::report(built) {
+                    print!("{}", super::cosim::table(&r));
                 }
                 match hammer {
                     Some(h) => print!(
@@ -189,6 +192,7 @@ pub fn execute(
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot create {}", out.display()))?;
     notes(&built.notes);
+    super::cosim::attach(&mut built, model, out)?;
 
     let stop = built.stop_time_s;
     let bar = if show_progress {
@@ -251,6 +255,9 @@ pub fn execute(
                 serde_json::to_value(&h.energy_audit).unwrap_or_default(),
             );
         }
+    }
+    if let (Some(obj), Some(r)) = (summary.as_object_mut(), super::cosim::report(&built)) {
+        obj.extend(super::cosim::summary_entries(&r));
     }
     if let (Some(obj), Some(spec)) = (summary.as_object_mut(), &model.file.analysis) {
         // The analysis spec names the plotted variables (`percussim plot` reads it back).

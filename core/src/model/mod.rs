@@ -24,6 +24,7 @@
 //! variables = ["volume.p"]
 //! ```
 
+mod coupling;
 mod error;
 
 use std::collections::BTreeMap;
@@ -33,6 +34,7 @@ use std::sync::Arc;
 use serde::Deserialize;
 use serde_spanned::Spanned;
 
+pub use coupling::{CosimSection, CouplingEntry, CAVITY_TYPE, SIGNAL_TYPE};
 pub use error::{ModelError, ModelErrorDetails};
 
 use crate::analysis::hammer::HammerProbes;
@@ -145,9 +147,16 @@ pub struct ModelFile {
     /// `[analysis]`: hammer analysis and energy audit.
     #[serde(default)]
     pub analysis: Option<Spanned<HammerAnalysisSpec>>,
-    /// `[structure]`: an explicit finite-element structure (structure-only models for now).
+    /// `[structure]`: an explicit finite-element structure, on its own or coupled to the
+    /// network by `[[coupling]]`s.
     #[serde(default)]
     pub structure: Option<Spanned<StructureSection>>,
+    /// `[[coupling]]`: how the network and the structure are coupled.
+    #[serde(default)]
+    pub coupling: Vec<CouplingEntry>,
+    /// `[cosim]`: settings of a coupled run.
+    #[serde(default)]
+    pub cosim: CosimSection,
     /// `[plugins]`: plugin libraries whose component types the model uses.
     #[serde(default)]
     pub plugins: PluginsSection,
@@ -186,8 +195,12 @@ pub struct BuiltModel {
     pub stop_time_s: f64,
     /// Notes from assembly (rounded delays and the like).
     pub notes: Vec<String>,
-    /// The finite-element structure of a `[structure]` model (its network is then empty).
+    /// The finite-element structure of a `[structure]` model (for a structure-only model the
+    /// network is empty).
     pub structure: Option<Structure>,
+    /// The resolved couplings of a coupled model (network and structure with `[[coupling]]`):
+    /// give it and the structure to [`crate::cosim::Coupler::new`].
+    pub coupling: Option<crate::cosim::CouplingPlan>,
 }
 
 impl Model {
@@ -396,24 +409,56 @@ impl Model {
 
     /// Validates and assembles the model, resolves what to record and initialises the simulation.
     pub fn build(&self, registry: &Registry) -> Result<BuiltModel, ModelError> {
-        let structure = match &self.file.structure {
+        let mut structure = match &self.file.structure {
             None => None,
             Some(section) => {
-                if !self.file.component.is_empty() {
-                    return Err(self.err(
-                        Some(section.span()),
-                        "a model with [structure] cannot have [[component]]s yet",
-                        Some("coupling a network to a structure is not available yet; run the network and the structure as separate models".into()),
-                    ));
-                }
                 let base = std::path::Path::new(&self.path)
                     .parent()
                     .unwrap_or(std::path::Path::new("."));
-                Some(section.get_ref().build_with(base, registry).map_err(|e| {
+                // A coupled structure of rigid parts only has no stable step of its own: it
+                // steps at the network's step unless the model says otherwise.
+                let mut section_used = section.get_ref().clone();
+                if !self.file.component.is_empty()
+                    && section_used.time_step_s.is_none()
+                    && section_used.part.iter().all(|p| p.rigid)
+                {
+                    section_used.time_step_s = self
+                        .file
+                        .simulation
+                        .as_ref()
+                        .map(|s| *s.time_step_s.get_ref());
+                }
+                Some(section_used.build_with(base, registry).map_err(|e| {
                     self.err(Some(section.span()), format!("[structure]: {e}"), None)
                 })?)
             }
         };
+        let coupled = structure.is_some() && !self.file.component.is_empty();
+        if let Some(section) = &self.file.structure {
+            if coupled && self.file.coupling.is_empty() {
+                return Err(self.err(
+                    Some(section.span()),
+                    "the model has a network and a [structure] but no [[coupling]] between them",
+                    Some("add [[coupling]] tables (kind = \"cavity\", \"mechanical\", \"signal\", …), or run the network and the structure as separate models".into()),
+                ));
+            }
+            if coupled && self.file.simulation.is_none() {
+                return Err(self.err(
+                    Some(section.span()),
+                    "a coupled model needs [simulation] (the network's step and the stop time)",
+                    None,
+                ));
+            }
+        }
+        if !coupled {
+            if let Some(c) = self.file.coupling.first() {
+                return Err(self.err(
+                    Some(c.kind.span()),
+                    "[[coupling]] needs both a network ([[component]]s) and a [structure]",
+                    None,
+                ));
+            }
+        }
         let Some(sim) = &self.file.simulation else {
             if let Some(structure) = structure {
                 let network = assemble(
@@ -430,6 +475,7 @@ impl Model {
                     stop_time_s: 0.0,
                     notes: Vec::new(),
                     structure: Some(structure),
+                    coupling: None,
                 });
             }
             return Err(self.err(
@@ -468,8 +514,17 @@ impl Model {
                 ((v / dt).round() as u64).max(1)
             }
         };
-        let network = assemble(&self.network_spec(), registry)
+        let mut spec = self.network_spec();
+        let pending = match (&mut structure, coupled) {
+            (Some(s), true) => Some(self.resolve_structure_side(s, &mut spec)?),
+            _ => None,
+        };
+        let network = assemble(&spec, registry)
             .map_err(|e| self.err(e.span.clone(), e.message.clone(), e.help.clone()))?;
+        let coupling = match pending {
+            Some(p) => Some(self.resolve_network_side(&network, p)?),
+            None => None,
+        };
         let mut names = Vec::new();
         let mut probes = Vec::new();
         if self.file.record.variables.is_empty() {
@@ -550,6 +605,7 @@ impl Model {
             stop_time_s: stop,
             notes,
             structure,
+            coupling,
         })
     }
 

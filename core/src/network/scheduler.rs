@@ -145,6 +145,11 @@ pub trait ExchangeHook: Send {
         let _ = (time, nodes);
         Ok(())
     }
+    /// The hook as `Any`, so that its owner can find it after a run ([`Simulation::hook`]);
+    /// `None` (the default) keeps it private.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
 }
 
 /// Counters of a finished (or stopped) run.
@@ -295,6 +300,13 @@ impl Simulation {
     /// Adds an exchange hook (called after the hooks added before it).
     pub fn add_hook(&mut self, hook: Box<dyn ExchangeHook>) {
         self.hooks.push(hook);
+    }
+
+    /// The first hook of type `T` (one whose [`ExchangeHook::as_any`] shows it).
+    pub fn hook<T: 'static>(&self) -> Option<&T> {
+        self.hooks
+            .iter()
+            .find_map(|h| h.as_any().and_then(|a| a.downcast_ref::<T>()))
     }
 
     /// The first observer of type `T`.

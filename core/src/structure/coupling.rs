@@ -102,6 +102,34 @@ impl Structure {
         }
         rate
     }
+    /// Work done on the structure by a cavity's pressure since assembly [J]: `Σ F·v̄·Δt` of its
+    /// segment forces, the work the coupling's energy audit compares with the network's.
+    pub fn cavity_load_work_j(&self, cavity: CavityId) -> f64 {
+        self.loads.cavities[cavity.0].load.work_j
+    }
+    /// Area of the cavity's segments whose centroid lies inside its interval in the current
+    /// configuration [m²] (the area the cavity rule loads in the next step). A coupling refuses
+    /// a cavity with none at the start.
+    pub fn cavity_area_inside_m2(&self, cavity: CavityId) -> f64 {
+        let c = &self.loads.cavities[cavity.0];
+        let mut area = 0.0;
+        for s in &c.load.segments {
+            let p = s.map(|n| self.nodes.pos[n as usize]);
+            let cen = scale(add(add(p[0], p[1]), add(p[2], p[3])), 0.25);
+            let sax = dot(
+                [
+                    cen[0] - c.origin[0],
+                    cen[1] - c.origin[1],
+                    cen[2] - c.origin[2],
+                ],
+                c.dir,
+            );
+            if sax >= c.interval_m[0] && sax <= c.interval_m[1] {
+                area += norm(quad_area_vector(p));
+            }
+        }
+        area
+    }
     /// Loaded (inside) area of a cavity [m²].
     pub fn cavity_loaded_area_m2(&self, cavity: CavityId) -> f64 {
         let c = &self.loads.cavities[cavity.0];
@@ -195,6 +223,11 @@ impl Structure {
         let f = &mut self.loads.coupled_forces[set.0];
         f.total_n = force_n;
         f.per_node = scale(force_n, 1.0 / f.nodes.len() as f64);
+    }
+
+    /// Work done on the structure by a coupled node-set force since it was added [J].
+    pub fn node_set_force_work_j(&self, set: ForceSetId) -> f64 {
+        self.loads.coupled_forces[set.0].work_j
     }
 
     /// The total force last set on a coupled node set [N].

@@ -164,6 +164,12 @@ impl Structure {
         self.warnings.extend(written.warnings);
         result?;
         let wall = start.elapsed().as_secs_f64();
+        Ok(self.summary(written.files, wall, elem0))
+    }
+
+    /// The summary of a run that started at step `steps0` and took `wall_s` seconds, with the
+    /// files a [`StructureWriter`] wrote.
+    pub fn summary(&self, files: Vec<PathBuf>, wall_s: f64, steps0: u64) -> StructureSummary {
         let deformable: usize = self
             .topo
             .parts
@@ -171,7 +177,7 @@ impl Structure {
             .filter(|p| p.rigid.is_none())
             .map(|p| p.elements.len())
             .sum();
-        Ok(StructureSummary {
+        StructureSummary {
             end_time_s: self.clock.time,
             steps: self.clock.steps,
             time_step_s: self.clock.dt,
@@ -192,10 +198,10 @@ impl Structure {
                 .collect(),
             energy: self.energy_report(),
             warnings: self.warnings.clone(),
-            files: written.files,
-            wall_time_s: wall,
-            element_cycles_per_s: (self.clock.steps - elem0) as f64 * deformable as f64
-                / wall.max(1e-9),
-        })
+            files,
+            wall_time_s: wall_s,
+            element_cycles_per_s: (self.clock.steps - steps0) as f64 * deformable as f64
+                / wall_s.max(1e-9),
+        }
     }
 }

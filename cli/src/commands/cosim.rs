@@ -1,0 +1,101 @@
+//! The coupled run of a network and a `[structure]`: the [`Coupler`] hook, its results in
+//! `summary.json` and in the printed summary.
+
+use std::path::Path;
+
+use miette::miette;
+use percussim_core::cosim::{Coupler, CouplerReport};
+use percussim_core::model::{BuiltModel, Model};
+use serde_json::json;
+
+/// Couples the built structure to the built network of a coupled model (its `[[coupling]]`s):
+/// the structure's files go to `out/structure/`. Does nothing for other models.
+pub fn attach(built: &mut BuiltModel, model: &Model, out: &Path) -> miette::Result<()> {
+    let Some(plan) = built.coupling.take() else {
+        return Ok(());
+    };
+    let (Some(structure), Some(section)) = (built.structure.take(), &model.file.structure) else {
+        return Err(miette!("a coupled model without a structure"));
+    };
+    let mut settings = section.get_ref().run_settings();
+    settings.end_time_s = built.stop_time_s;
+    let coupler = Coupler::new(
+        structure,
+        plan,
+        built.simulation.network.dt,
+        section.get_ref().time_step_s.or_else(|| {
+            // Rigid parts only: the structure was built at the network's step.
+            section
+                .get_ref()
+                .part
+                .iter()
+                .all(|p| p.rigid)
+                .then_some(built.simulation.network.dt)
+        }),
+        Some((&settings, out)),
+    )
+    .map_err(|e| {
+        miette!(
+            help = "see [cosim] structure_substeps and [structure] time_step_s",
+            "cannot couple the structure: {e}"
+        )
+    })?;
+    built.simulation.add_hook(Box::new(coupler));
+    Ok(())
+}
+
+/// The coupler's report after a run, if the model was coupled.
+pub fn report(built: &BuiltModel) -> Option<CouplerReport> {
+    built.simulation.hook::<Coupler>().map(Coupler::report)
+}
+
+/// `summary.json`'s `"coupling"` (one object per audited coupling, by name), `"cosim"` and
+/// `"structure"`.
+pub fn summary_entries(r: &CouplerReport) -> Vec<(String, serde_json::Value)> {
+    let mut couplings = serde_json::Map::new();
+    for a in &r.audits {
+        couplings.insert(a.name.clone(), serde_json::to_value(a).unwrap_or_default());
+    }
+    vec![
+        ("coupling".into(), serde_json::Value::Object(couplings)),
+        (
+            "cosim".into(),
+            json!({
+                "structure_substeps": r.substeps,
+                "structure_time_step_s": r.structure_time_step_s,
+                "structure_stable_step_s": r.structure_stable_step_s,
+                "structure_wall_time_s": r.structure_wall_s,
+                "coupling_wall_time_s": r.coupling_wall_s,
+                "structure_output_wall_time_s": r.output_wall_s,
+            }),
+        ),
+        (
+            "structure".into(),
+            serde_json::to_value(&r.structure).unwrap_or_default(),
+        ),
+    ]
+}
+
+/// The coupling lines of the printed run summary.
+pub fn table(r: &CouplerReport) -> String {
+    let mut t = format!(
+        "  structure: {} sub-steps of {:.3e} s per network step (stable {:.3e} s)\n",
+        r.substeps, r.structure_time_step_s, r.structure_stable_step_s
+    );
+    t += &format!(
+        "  wall time: structure {:.3} s, coupling {:.3} s, structure files {:.3} s\n",
+        r.structure_wall_s, r.coupling_wall_s, r.output_wall_s
+    );
+    for a in &r.audits {
+        t += &format!(
+            "  coupling {:<20} network out {:>11.4e} J  structure in {:>11.4e} J  residual {:>9.2e} ({:.3} % of {:.3e} J)\n",
+            a.name,
+            a.network_out_j,
+            a.structure_in_j,
+            a.residual_j,
+            100.0 * a.residual_relative,
+            a.throughput_j
+        );
+    }
+    t
+}

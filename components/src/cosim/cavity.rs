@@ -1,0 +1,174 @@
+//! `cosim.cavity` (C): a fluid chamber whose walls are the surfaces of a structure cavity.
+//!
+//! The chamber is the [`Chamber`] law (book: theory/tlm.md#volume; Hopsan
+//! HydraulicVolumeMultiPort) over the ports `P1` (any number, to orifices, gaps and lines) and
+//! the wall port `W`, which a cavity coupling (`[[coupling]] kind = "cavity"`) binds to a
+//! structure cavity. The structure is the Q-type side of `W`: after the C stage it reads the wall
+//! wave `c_W` and `Zc`, loads the cavity's segments with `p = c_W + Zc·q`, advances, and returns
+//! the step-averaged wall flow `q_W = −ΔV/Δt` (book: coupling.md#cavity). With `N` ports
+//! (`W` included):
+//!
+//! ```text
+//! V   = V_dead + V_wall(t),   V_wall(t) = V_wall0 − Σ q_W·Δt      (the wall flow is −dV/dt)
+//! Zc  = N·β·Δt / (2·V·(1 − α))
+//! p̄   = Σ (cᵢ + 2·Zc·qᵢ) / N,   cᵢ ← α·cᵢ + (1 − α)·(2·p̄ − cᵢ − 2·Zc·qᵢ)
+//! ```
+//!
+//! The volume follows the structure: integrating the wall flow gives back the structure cavity's
+//! volume change exactly (to round-off), so rigid motion and the elastic breathing of the walls
+//! both enter `V` and `Zc`. `V_wall0` is the structure cavity's volume at the start; the coupling
+//! fills it in when the model is built. Unlike `hydraulic.piston`'s chambers, the displacement
+//! flow is not computed here from a velocity but comes through `W` from the structure. An
+//! unbound `W` keeps `q_W = 0` (a closed rigid chamber of volume `V_dead + V_wall0`).
+
+use percussim_core::network::*;
+use percussim_core::physics::chamber::Chamber;
+use percussim_core::registry::ComponentRegistration;
+
+/// Metadata.
+pub static INFO: StaticComponentInfo = StaticComponentInfo {
+    type_name: "cosim.cavity",
+    kind: ComponentKind::C,
+    description: "Fluid chamber whose wall port W a cavity coupling binds to a structure cavity: \
+                  V = V_dead + V_wall0 − ∫q_W dt, Zc = N·β·Δt/(2V(1−α)), p̄ = Σ(cᵢ+2Zc·qᵢ)/N, \
+                  cᵢ ← αcᵢ + (1−α)(2p̄ − cᵢ − 2Zc·qᵢ) (book: coupling.md#cavity).",
+    ports: &[
+        PortSpec::multi_power(
+            "P1",
+            Domain::Hydraulic,
+            "ports (multiport: connect any number)",
+        ),
+        PortSpec::optional_power(
+            "W",
+            Domain::Hydraulic,
+            "wall port, bound by a cavity coupling (leave it unconnected in [network])",
+        ),
+    ],
+    params: &[
+        ParamSpec::real(
+            "V_dead",
+            "m^3",
+            0.0,
+            0.0,
+            1e3,
+            "volume beyond the structure cavity (drillings, ports)",
+        ),
+        ParamSpec::real(
+            "V_wall0",
+            "m^3",
+            0.0,
+            0.0,
+            1e3,
+            "the structure cavity's start volume (filled in by the coupling)",
+        ),
+        ParamSpec::real(
+            "beta",
+            "Pa",
+            1.4e9,
+            1e3,
+            1e12,
+            "effective bulk modulus of the oil",
+        ),
+        ParamSpec::real("alpha", "-", 0.1, 0.0, 0.99, "numerical damping factor"),
+        ParamSpec::real("p0", "Pa", 1e5, 0.0, 1e10, "start pressure"),
+        ParamSpec::real(
+            "V_min",
+            "m^3",
+            1e-9,
+            1e-15,
+            1e3,
+            "smallest volume (a guard against a closing cavity)",
+        ),
+    ],
+    variables: &[
+        VariableSpec::new("p", "Pa", "mean pressure p̄"),
+        VariableSpec::new("V", "m^3", "chamber volume"),
+        VariableSpec::new(
+            "q_wall",
+            "m^3/s",
+            "flow from the structure into the chamber",
+        ),
+        VariableSpec::new("q_in", "m^3/s", "net flow into the chamber through P1"),
+    ],
+};
+
+inventory::submit! { ComponentRegistration::new(&INFO, create) }
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    let ports = setup.hydraulic_multi("P1")?;
+    let wall = setup.hydraulic("W")?;
+    let v0 = setup.real("V_dead")? + setup.real("V_wall0")?;
+    let v_min = setup.real("V_min")?;
+    if v0.is_nan() || v0 <= 0.0 {
+        return Err(
+            "V_dead + V_wall0 must be positive (is the structure cavity empty at the start?)"
+                .into(),
+        );
+    }
+    let n_external = ports.len();
+    let mut all = ports;
+    all.push(wall);
+    Ok(Box::new(Cavity {
+        chamber: Chamber::new(all, setup.real("alpha")?),
+        n_external,
+        wall,
+        v: v0,
+        v_min,
+        beta: setup.real("beta")?,
+        dt: setup.dt,
+        p0: setup.real("p0")?,
+    }))
+}
+
+/// A chamber whose wall flow comes from the structure.
+struct Cavity {
+    /// Ports `P1…` then `W`.
+    chamber: Chamber,
+    n_external: usize,
+    wall: HydraulicPort,
+    /// Volume of the step [m³].
+    v: f64,
+    v_min: f64,
+    beta: f64,
+    dt: f64,
+    p0: f64,
+}
+
+impl Component for Cavity {
+    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.chamber
+            .set_volume(self.v.max(self.v_min), self.beta, self.dt);
+        self.chamber.initialize(ctx.nodes, self.p0);
+        Ok(())
+    }
+
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        // The wall flow of the last step is −dV/dt of the structure cavity.
+        self.v -= ctx.nodes[self.wall].q * self.dt;
+        self.chamber
+            .set_volume(self.v.max(self.v_min), self.beta, self.dt);
+        self.chamber.step(ctx.nodes);
+    }
+
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        Some(VariableId(match name {
+            "p" => 0,
+            "V" => 1,
+            "q_wall" => 2,
+            "q_in" => 3,
+            _ => return None,
+        }))
+    }
+
+    fn read_variable(&self, id: VariableId, nodes: &NodesRef) -> f64 {
+        match id.0 {
+            0 => self.chamber.pressure(),
+            1 => self.v,
+            2 => nodes[self.wall].q,
+            _ => self.chamber.ports()[..self.n_external]
+                .iter()
+                .map(|&p| nodes[p].q)
+                .sum(),
+        }
+    }
+}

@@ -1,0 +1,7 @@
+//! Co-simulation of the network and the structure (book: coupling.md): closed forms for cavity
+//! and mechanical couplings, the energy audit of every coupling, multi-rate stepping, and the
+//! located errors of bad `[[coupling]]` input.
+
+mod common;
+mod errors;
+mod rigid_oscillator;

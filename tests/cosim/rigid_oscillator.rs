@@ -1,0 +1,73 @@
+//! A rigid piston on a closed oil column, coupled through a cavity: the structure's rigid piston
+//! (mass m) closes a `cosim.cavity` of volume V0; a constant force balances the start pressure.
+//! Closed form: `m·ẍ = −(β·A²/V0)·x`, so `ω² = β·A²/(m·V0)` with `A` the piston face (the mesh's
+//! inscribed octagon, `2√2·r²`). Checked: the volume follows the piston (`V = V0 − A·Δx`, one step behind), the
+//! chamber's pressure follows its volume (`dp/dV = −β/V0`), the piston's motion obeys
+//! `ẍ = −ω²·x` to 0.1 %, the period from the upward crossings matches `2π/ω` to 0.2 %, and the
+//! coupling creates less than 0.05 % of the work through it.
+
+use super::common::{column, run, slope, upward_crossings};
+
+const MODEL: &str = include_str!("rigid_oscillator.toml");
+const BETA: f64 = 1.4e9;
+const MASS: f64 = 5.0;
+const R: f64 = 0.02;
+
+#[test]
+fn rigid_piston_on_an_oil_column_oscillates_at_the_closed_form_frequency() {
+    let (built, report) = run(MODEL);
+    let sim = &built.simulation;
+    let t = column(sim, "time_s");
+    let p = column(sim, "column.p");
+    let v = column(sim, "column.V");
+    let x = column(sim, "x_piston.value");
+    let area = 2.0 * 2f64.sqrt() * R * R;
+    let v0 = v.iter().sum::<f64>() / v.len() as f64;
+
+    // The chamber's volume follows the FE piston: the chamber of step n has the volume the
+    // structure reached at the end of step n − 1 (the TLM delay), V = V0 − A·(x − x0).
+    let worst = (0..x.len() - 1)
+        .map(|i| (v[i + 1] - v[0] + area * (x[i] - x[0])).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9 * v0, "|V − (V0 − A·Δx)| up to {worst:e} m³");
+    // Its pressure follows its volume with the oil's bulk modulus.
+    let beta = -slope(&v, &p) * v0;
+    assert!((beta / BETA - 1.0).abs() < 1e-4, "β from p(V) = {beta:e}");
+
+    // ẍ = −ω²·(x − x_eq) with ω² = βA²/(mV0).
+    let omega2 = BETA * area * area / (MASS * v0);
+    let dt = t[1] - t[0];
+    let acc: Vec<f64> = (1..x.len() - 1)
+        .map(|i| (x[i + 1] - 2.0 * x[i] + x[i - 1]) / (dt * dt))
+        .collect();
+    let k = -slope(&x[1..x.len() - 1], &acc);
+    assert!(
+        (k / omega2 - 1.0).abs() < 1e-3,
+        "ω² from the motion {k:e}, closed form {omega2:e}"
+    );
+    // The period, from the upward crossings of the start position (the equilibrium).
+    let up = upward_crossings(&t, &x, x[0]);
+    assert!(up.len() >= 3, "{} upward crossings", up.len());
+    let period = (up[up.len() - 1] - up[0]) / (up.len() - 1) as f64;
+    let expected = 2.0 * std::f64::consts::PI / omega2.sqrt();
+    assert!(
+        (period / expected - 1.0).abs() < 2e-3,
+        "period {period:e} s, closed form {expected:e} s"
+    );
+
+    // The coupling's energy audit.
+    let a = &report.audits[0];
+    assert_eq!(a.name, "column");
+    assert!(
+        a.throughput_j > 1.0,
+        "work through the coupling {:e} J",
+        a.throughput_j
+    );
+    assert!(
+        a.residual_relative < 5e-4,
+        "coupling residual {:e} J of {:e} J",
+        a.residual_j,
+        a.throughput_j
+    );
+    assert_eq!(report.substeps, 1);
+}
