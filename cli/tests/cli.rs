@@ -520,3 +520,42 @@ fn bad_structure_model_names_the_table_and_line() {
         "{err}"
     );
 }
+
+#[test]
+fn a_coupled_model_writes_network_structure_and_coupling_results() {
+    let dir = temp_dir("coupled");
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/oil_column.toml");
+    let out = percussim()
+        .args(["run", model, "--stop-time", "3e-3", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("coupling column"), "{stdout}");
+    for f in [
+        "timeseries.csv",
+        "summary.json",
+        "structure/structure.pvd",
+        "structure/history.csv",
+        "structure/energy.csv",
+        "structure/frame_00000.vtu",
+    ] {
+        assert!(dir.join(f).exists(), "{f} not written");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "completed");
+    let c = &s["coupling"]["column"];
+    assert_eq!(c["kind"], "cavity");
+    assert!(c["throughput_j"].as_f64().unwrap() > 0.1, "{c}");
+    assert!(c["residual_relative"].as_f64().unwrap() < 5e-3, "{c}");
+    assert_eq!(s["cosim"]["structure_substeps"], 1);
+    // The structure ran to the network's stop time.
+    let end = s["structure"]["end_time_s"].as_f64().unwrap();
+    assert!((end - 3e-3).abs() < 1e-9, "structure end time {end}");
+}

@@ -5,7 +5,7 @@
 //! the wall port `W`, which a cavity coupling (`[[coupling]] kind = "cavity"`) binds to a
 //! structure cavity. The structure is the Q-type side of `W`: after the C stage it reads the wall
 //! wave `c_W` and `Zc`, loads the cavity's segments with `p = c_W + Zc·q`, advances, and returns
-//! the step-averaged wall flow `q_W = −ΔV/Δt` (book: coupling.md#cavity). With `N` ports
+//! the step-averaged wall flow `q_W = −ΔV/Δt` (book: theory/coupling.md#cavity). With `N` ports
 //! (`W` included):
 //!
 //! ```text
@@ -31,7 +31,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::C,
     description: "Fluid chamber whose wall port W a cavity coupling binds to a structure cavity: \
                   V = V_dead + V_wall0 − ∫q_W dt, Zc = N·β·Δt/(2V(1−α)), p̄ = Σ(cᵢ+2Zc·qᵢ)/N, \
-                  cᵢ ← αcᵢ + (1−α)(2p̄ − cᵢ − 2Zc·qᵢ) (book: coupling.md#cavity).",
+                  cᵢ ← αcᵢ + (1−α)(2p̄ − cᵢ − 2Zc·qᵢ) (book: theory/coupling.md#cavity).",
     ports: &[
         PortSpec::multi_power(
             "P1",

@@ -1,5 +1,5 @@
 //! Co-simulation components: the network side of a coupling to the finite-element structure
-//! (book: coupling.md).
+//! (book: theory/coupling.md).
 //!
 //! - `cosim.cavity` (C): a fluid chamber one of whose walls is a structure cavity; the coupling
 //!   acts on its wall port `W` as the Q-type side.

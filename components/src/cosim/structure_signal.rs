@@ -3,7 +3,7 @@
 //! Its output `out` carries a quantity of the finite-element structure — a part's or node set's
 //! position or velocity along an axis, a sealing gap's `h`, `e`, tilt or overlap, a section's
 //! mean normal stress — written by the coupling after the structure's sub-steps of every network
-//! step (`[[coupling]] kind = "signal"`, book: coupling.md#signals). Components of the Q stage see
+//! step (`[[coupling]] kind = "signal"`, book: theory/coupling.md#signals). Components of the Q stage see
 //! the value of the same step, those of the S and C stages the value of the step before (the
 //! TLM delay). The block itself computes nothing; `value0` (filled in by the coupling from the
 //! structure at the start) is the output before the first step.
@@ -17,7 +17,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::S,
     description: "A signal set by a signal coupling from the structure (position, velocity, gap \
                   h/e/tilt/overlap, section stress); out = the structure's value \
-                  (book: coupling.md#signals).",
+                  (book: theory/coupling.md#signals).",
     ports: &[PortSpec::signal_out("out", "the structure's value")],
     params: &[ParamSpec::real(
         "value0",

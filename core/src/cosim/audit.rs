@@ -1,4 +1,4 @@
-//! The energy audit of a coupling (book: coupling.md#energy-audit).
+//! The energy audit of a coupling (book: theory/coupling.md#energy-audit).
 
 use serde::Serialize;
 

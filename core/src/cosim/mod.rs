@@ -1,5 +1,5 @@
 //! Co-simulation: the fluid network and the finite-element structure in one run
-//! (book: coupling.md; Andersson (2022) Section 3, Fig. 6).
+//! (book: theory/coupling.md; Andersson (2022) Section 3, Fig. 6).
 //!
 //! The structure takes part in the network's step as a **Q-type participant**: it sits on the
 //! nodes of the network ports it is coupled to, after the C stage reads their waves `c` and

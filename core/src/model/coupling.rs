@@ -1,5 +1,5 @@
 //! `[[coupling]]` and `[cosim]`: the couplings of a network to a `[structure]`
-//! (book: coupling.md).
+//! (book: theory/coupling.md).
 //!
 //! ```toml
 //! [cosim]

@@ -79,7 +79,9 @@ impl Structure {
     }
     /// Moves the axial interval of a cavity [m] (e.g. to follow a moving liner).
     pub fn set_cavity_interval(&mut self, cavity: CavityId, interval_m: [f64; 2]) {
-        self.loads.cavities[cavity.0].interval_m = interval_m;
+        let c = &mut self.loads.cavities[cavity.0];
+        c.interval_m = interval_m;
+        c.split = None;
     }
     /// Volume change rate of a cavity caused by its loaded segments [m³/s]:
     /// `Σ v·n·A` over the segments inside the interval, with `n` the cavity's outward normal (into
@@ -87,20 +89,24 @@ impl Structure {
     /// cavity grows; the fluid side takes `q = −dV/dt` as the flow the structure pushes into it.
     pub fn cavity_volume_rate_m3_s(&self, cavity: CavityId) -> f64 {
         let c = &self.loads.cavities[cavity.0];
-        let mut rate = 0.0;
-        for (j, s) in c.load.segments.iter().enumerate() {
+        let rate_of = |j: usize| {
             if !c.inside[j] {
-                continue;
+                return 0.0;
             }
+            let s = &c.load.segments[j];
             let a = quad_area_vector(s.map(|n| self.nodes.pos[n as usize]));
             let mut v = [0.0; 3];
             for &n in s {
                 v = add(v, self.nodes.vel[n as usize]);
             }
             // Segment normal a points out of the solid, i.e. into the cavity: n_cavity = −a/|a|.
-            rate -= 0.25 * dot(v, a);
+            -0.25 * dot(v, a)
+        };
+        match &c.split {
+            // Segments that cannot move add nothing.
+            Some((moving, _)) => moving.iter().map(|&j| rate_of(j as usize)).sum(),
+            None => (0..c.load.segments.len()).map(rate_of).sum(),
         }
-        rate
     }
     /// Work done on the structure by a cavity's pressure since assembly [J]: `Σ F·v̄·Δt` of its
     /// segment forces, the work the coupling's energy audit compares with the network's.
@@ -163,19 +169,61 @@ impl Structure {
     }
 
     fn cavity_volume_of(&self, c: &Cavity) -> f64 {
-        let mut v = 0.0;
-        for s in &c.load.segments {
+        let volume = |s: &[u32; 4]| {
             let p = s.map(|n| self.nodes.pos[n as usize]);
-            v += clipped_quad_volume(p, c.origin, c.dir, c.interval_m);
+            clipped_quad_volume(p, c.origin, c.dir, c.interval_m)
+        };
+        match &c.split {
+            // The segments that cannot move keep their share.
+            Some((moving, fixed_volume)) => {
+                let mut v = *fixed_volume;
+                for &j in moving {
+                    v += volume(&c.load.segments[j as usize]);
+                }
+                v
+            }
+            None => c.load.segments.iter().map(volume).sum(),
         }
-        v
+    }
+
+    /// True when node `n` cannot move: on a fixed rigid part, or fixed in x, y and z.
+    fn node_is_static(&self, n: u32) -> bool {
+        let i = n as usize;
+        if self.nodes.fixed_mask[i] & 0b111 == 0b111 {
+            return true;
+        }
+        let part = &self.topo.parts[self.topo.node_part[i] as usize];
+        part.rigid.is_some_and(|r| self.rigid[r].fixed)
+    }
+
+    /// Builds every cavity's split into moving segments and the constant volume of the rest.
+    fn split_cavities(&mut self) {
+        for i in 0..self.loads.cavities.len() {
+            if self.loads.cavities[i].split.is_some() {
+                continue;
+            }
+            let c = &self.loads.cavities[i];
+            let mut moving = Vec::new();
+            let mut fixed_volume = 0.0;
+            for (j, s) in c.load.segments.iter().enumerate() {
+                if s.iter().all(|&n| self.node_is_static(n)) {
+                    let p = s.map(|n| self.nodes.pos[n as usize]);
+                    fixed_volume += clipped_quad_volume(p, c.origin, c.dir, c.interval_m);
+                } else {
+                    moving.push(j as u32);
+                }
+            }
+            self.loads.cavities[i].split = Some((moving, fixed_volume));
+        }
     }
 
     /// Starts a coupling exchange: remembers every cavity's volume and zeroes the reaction
     /// impulses of the prescribed node sets. [`Structure::volume_change_since_exchange_m3`] and
     /// [`Structure::reaction_impulse_since_exchange_n_s`] then accumulate over the steps that
-    /// follow. No allocation.
+    /// follow. No allocation after the first call (which sorts out the segments that cannot
+    /// move, so that later volumes sum only the others).
     pub fn begin_exchange(&mut self) {
+        self.split_cavities();
         for i in 0..self.loads.cavities.len() {
             let v = self.cavity_volume_of(&self.loads.cavities[i]);
             self.loads.cavities[i].exchange_volume_m3 = v;

@@ -79,6 +79,7 @@ pub(super) fn resolve(
             pressure_pa: c.initial_pressure_pa,
             inside: vec![false; n],
             exchange_volume_m3: 0.0,
+            split: None,
         });
     }
     Ok(ResolvedLoads {

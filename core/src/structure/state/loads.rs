@@ -54,6 +54,10 @@ pub struct Cavity {
     pub inside: Vec<bool>,
     /// Volume at the last [`Structure::begin_exchange`](super::super::Structure::begin_exchange) [m³].
     pub(crate) exchange_volume_m3: f64,
+    /// The segments that can move and the constant volume of those that cannot (all nodes on a
+    /// fixed rigid part or fixed in x, y and z), built at the first exchange; reset when the
+    /// interval changes.
+    pub(crate) split: Option<(Vec<u32>, f64)>,
 }
 
 impl Cavity {
