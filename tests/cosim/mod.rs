@@ -4,4 +4,7 @@
 
 mod common;
 mod errors;
+mod mechanical_coupling;
+mod multi_rate;
 mod rigid_oscillator;
+mod two_way_compliance;

@@ -1,7 +1,7 @@
 //! A rigid piston on a closed oil column, coupled through a cavity: the structure's rigid piston
 //! (mass m) closes a `cosim.cavity` of volume V0; a constant force balances the start pressure.
 //! Closed form: `m·ẍ = −(β·A²/V0)·x`, so `ω² = β·A²/(m·V0)` with `A` the piston face (the mesh's
-//! inscribed octagon, `2√2·r²`). Checked: the volume follows the piston (`V = V0 − A·Δx`, one step behind), the
+//! inscribed octagon, `2√2·r²`). Checked: the volume follows the piston (`V = V0 − A·Δx̄`, centred one step behind), the
 //! chamber's pressure follows its volume (`dp/dV = −β/V0`), the piston's motion obeys
 //! `ẍ = −ω²·x` to 0.1 %, the period from the upward crossings matches `2π/ω` to 0.2 %, and the
 //! coupling creates less than 0.05 % of the work through it.
@@ -25,10 +25,11 @@ fn rigid_piston_on_an_oil_column_oscillates_at_the_closed_form_frequency() {
     let v0 = v.iter().sum::<f64>() / v.len() as f64;
 
     // The chamber's volume follows the FE piston: the chamber of step n has the volume the
-    // structure reached at the end of step n − 1 (the TLM delay), V = V0 − A·(x − x0).
-    let worst = (0..x.len() - 1)
-        .map(|i| (v[i + 1] - v[0] + area * (x[i] - x[0])).abs())
-        .fold(0.0, f64::max);
+    // structure had at the time of its last load (the TLM delay), the mean of its volumes at the
+    // ends of steps n − 1 and n − 2: V = V0 − A·(½(x[n−1] + x[n−2]) − x0).
+    let worst = (1..x.len() - 1)
+        .map(|i| (v[i + 1] - v[0] + area * (0.5 * (x[i] + x[i - 1]) - x[0])).abs())
+        .fold((v[1] - v[0]).abs(), f64::max);
     assert!(worst < 1e-9 * v0, "|V − (V0 − A·Δx)| up to {worst:e} m³");
     // Its pressure follows its volume with the oil's bulk modulus.
     let beta = -slope(&v, &p) * v0;

@@ -5,7 +5,7 @@
 //! the wall port `W`, which a cavity coupling (`[[coupling]] kind = "cavity"`) binds to a
 //! structure cavity. The structure is the Q-type side of `W`: after the C stage it reads the wall
 //! wave `c_W` and `Zc`, loads the cavity's segments with `p = c_W + Zc·q`, advances, and returns
-//! the step-averaged wall flow `q_W = −ΔV/Δt` (book: coupling.md#cavity). With `N` ports
+//! the step-averaged wall flow `q_W = −ΔV̄/Δt` (book: coupling.md#cavity). With `N` ports
 //! (`W` included):
 //!
 //! ```text
@@ -15,7 +15,8 @@
 //! ```
 //!
 //! The volume follows the structure: integrating the wall flow gives back the structure cavity's
-//! volume change exactly (to round-off), so rigid motion and the elastic breathing of the walls
+//! volume change exactly (to round-off; the flow is centred on the structure's loads, so `V` is
+//! the mean of the cavity's volumes at the structure's last two steps), so rigid motion and the elastic breathing of the walls
 //! both enter `V` and `Zc`. `V_wall0` is the structure cavity's volume at the start; the coupling
 //! fills it in when the model is built. Unlike `hydraulic.piston`'s chambers, the displacement
 //! flow is not computed here from a velocity but comes through `W` from the structure. An

@@ -46,6 +46,12 @@ pub struct Coupler {
     exchange: Vec<Exchange>,
     /// Per coupling: the mechanical port's position at the last exchange [m].
     x_last: Vec<f64>,
+    /// Per power coupling: the cavity's volume [m³] or the port's position [m] one structure
+    /// step before the end of this exchange (taken before its last sub-step).
+    before_last: Vec<f64>,
+    /// The same one exchange earlier (at the start: the start value less one structure step of
+    /// the start rate).
+    before_last_prev: Vec<f64>,
     /// Audit index of each coupling (power couplings only).
     audit_of: Vec<Option<usize>>,
     audits: Vec<CouplingAudit>,
@@ -120,8 +126,29 @@ impl Coupler {
             }
             None => None,
         };
+        let dt_s = structure.time_step_s();
+        let before_last_prev: Vec<f64> = plan
+            .couplings
+            .iter()
+            .map(|c| match c {
+                Coupling::Cavity { cavity, .. } => {
+                    structure.cavity_volume_m3(*cavity)
+                        - structure.cavity_volume_rate_m3_s(*cavity) * dt_s
+                }
+                Coupling::Mechanical {
+                    nodes, axis, x0_m, ..
+                } => {
+                    mean_along(structure.positions(), nodes, *axis)
+                        - x0_m
+                        - mean_along(structure.velocities(), nodes, *axis) * dt_s
+                }
+                _ => 0.0,
+            })
+            .collect();
         let steps0 = structure.steps();
         Ok(Coupler {
+            before_last: before_last_prev.clone(),
+            before_last_prev,
             exchange: vec![Exchange::default(); plan.couplings.len()],
             x_last: vec![0.0; plan.couplings.len()],
             couplings: plan.couplings,
@@ -274,13 +301,37 @@ impl Coupler {
         }
     }
 
+    /// Remembers, before the last sub-step of an exchange, each cavity's volume and each
+    /// mechanical port's position.
+    fn record_before_last(&mut self) {
+        for (c, b) in self.couplings.iter().zip(&mut self.before_last) {
+            match c {
+                Coupling::Cavity { cavity, .. } => *b = self.structure.cavity_volume_m3(*cavity),
+                Coupling::Mechanical {
+                    nodes, axis, x0_m, ..
+                } => *b = mean_along(self.structure.positions(), nodes, *axis) - x0_m,
+                _ => {}
+            }
+        }
+    }
+
     /// Writes the step-averaged results of the exchange to the network's nodes.
+    ///
+    /// The rate handed to the network is centred on the structure's force: a sub-step's load
+    /// acts at the integer time between the half-step velocities before and after it, so its
+    /// work is `F·½(v₋ + v₊)·Δt_s`. Summed over the exchange, `½(v₋ + v₊)·Δt_s` telescopes to
+    /// `½·(ΔX + ΔX')` with `ΔX` the change over the exchange and `ΔX'` the change over the
+    /// window one structure step earlier. The network then receives the work the structure
+    /// did, to second order; the forward change `ΔX/Δt_n` alone loses `F²·Δt²/(2m)` every step
+    /// (a first-order damping of every coupled oscillation, `π·ω·Δt` of its energy a period).
     fn write_network(&mut self, nodes: &mut Nodes<'_>) {
         let dt = self.dt_network;
         for (i, (c, x)) in self.couplings.iter().zip(&self.exchange).enumerate() {
             match c {
                 Coupling::Cavity { wall, cavity, .. } => {
-                    let dv = self.structure.volume_change_since_exchange_m3(*cavity);
+                    let dv_forward = self.structure.volume_change_since_exchange_m3(*cavity);
+                    let dv = 0.5 * (dv_forward + self.before_last[i] - self.before_last_prev[i]);
+                    self.before_last_prev[i] = self.before_last[i];
                     let q = -dv / dt;
                     let p = (x.c + x.zc * q).max(0.0);
                     let n = &mut nodes[*wall];
@@ -299,7 +350,10 @@ impl Coupler {
                     ..
                 } => {
                     let xs = mean_along(self.structure.positions(), set, *axis) - x0_m;
-                    let v = (xs - self.x_last[i]) / dt;
+                    let dx = 0.5
+                        * (xs - self.x_last[i] + self.before_last[i] - self.before_last_prev[i]);
+                    self.before_last_prev[i] = self.before_last[i];
+                    let v = dx / dt;
                     self.x_last[i] = xs;
                     let n = &mut nodes[*port];
                     let f = x.c + x.zc * v;
@@ -334,7 +388,10 @@ impl Coupler {
         self.structure.begin_exchange();
         self.read_network(nodes);
         lap(&mut t, &mut self.coupling_wall);
-        for _ in 0..self.substeps {
+        for j in 0..self.substeps {
+            if j + 1 == self.substeps {
+                self.record_before_last();
+            }
             self.load_substep();
             lap(&mut t, &mut self.coupling_wall);
             self.structure.step()?;

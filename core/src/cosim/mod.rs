@@ -14,8 +14,10 @@
 //!            │ k × { p = max(c + Zc·q, 0) on each cavity, q = −dV/dt          │
 //!            │       F = c + Zc·v on each mechanical set, −F along its axis   │
 //!            │       structure step at Δt_n/k; structure files }              │
-//!            │ write q_W = −ΔV/Δt_n, p_W = c + Zc·q_W at each wall,           │
-//!            │       v = Δx/Δt_n, F = c + Zc·v at each mechanical port        │
+//!            │ write q_W = −ΔV̄/Δt_n, p_W = c + Zc·q_W at each wall,           │
+//!            │       v = Δx̄/Δt_n, F = c + Zc·v at each mechanical port        │
+//!            │       (Δ̄: centred on the loads, ½ of the change over the       │
+//!            │        exchange + ½ of it one structure step earlier)         │
 //!            └ write the structure signals (positions, velocities, gaps)  ────┘
 //! ```
 //!

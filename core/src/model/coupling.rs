@@ -411,6 +411,8 @@ impl Model {
                         .add_node_set_force(&set)
                         .map_err(|x| serr(s.clone(), x))?;
                     let x0_m = crate::cosim::mean_position(structure, &nodes, axis);
+                    // The structure is the port's Q side: the network leaves it unconnected.
+                    spec.bound_ports.push(port.get_ref().clone());
                     Pending::Mechanical {
                         name: name_or(port.get_ref()),
                         port: port.clone(),

@@ -390,6 +390,7 @@ impl Model {
                 })
                 .collect(),
             unbatched: false,
+            bound_ports: Vec::new(),
             drives: self
                 .file
                 .component

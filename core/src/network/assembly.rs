@@ -80,6 +80,10 @@ pub struct NetworkSpec {
     pub unbatched: bool,
     /// Parameters driven by signals.
     pub drives: Vec<DriveSpec>,
+    /// Ports `component.port` whose other side is outside the network (a co-simulation coupling
+    /// is their Q side): a required one may be left out of the connections and gets a node of
+    /// its own.
+    pub bound_ports: Vec<String>,
 }
 
 /// An assembly error with the place in the model it refers to.
@@ -815,7 +819,13 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
                     .collect()
             };
             let unconnected = ids.is_empty();
-            if unconnected && p.required && p.role != PortRole::SignalOut {
+            let bound = || {
+                spec.bound_ports.iter().any(|b| {
+                    b.split_once('.')
+                        .is_some_and(|(c, q)| c == spec.instances[i].name && q == p.name)
+                })
+            };
+            if unconnected && p.required && p.role != PortRole::SignalOut && !bound() {
                 return Err(AssemblyError::new(
                     format!(
                         "port `{}.{}` ({} {}) must be connected",

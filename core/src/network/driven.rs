@@ -247,6 +247,7 @@ mod tests {
             ],
             connections: Vec::new(),
             unbatched: false,
+            bound_ports: Vec::new(),
             drives: vec![DriveSpec {
                 component: "follow".into(),
                 param: "k".into(),
@@ -289,6 +290,7 @@ mod tests {
             instances: vec![instance("a", "test.follow"), instance("b", "test.clock")],
             connections: Vec::new(),
             unbatched: false,
+            bound_ports: Vec::new(),
             drives: vec![DriveSpec {
                 component: "a".into(),
                 param: "k".into(),

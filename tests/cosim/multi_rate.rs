@@ -1,0 +1,94 @@
+//! Multi-rate stepping: the elastic tube of `two_way_compliance` run with one and with four
+//! structure sub-steps per network step. The network step is set at or below the structure's
+//! stable step so that `k = 1` is allowed; the structure's step is then `Δt_n` or `Δt_n/4`.
+//! Sub-stepping only refines the structure's time integration (the exchange with the network
+//! stays once per network step), so the two runs must agree within 0.5 % in the quasi-static
+//! pressure rise `dp/dD` (each also within 2 % of the Lamé closed form, see
+//! `two_way_compliance`) and in the period of the dynamic part: the breathing of the tube and
+//! the oil (about 87 kHz) that the rod's start excites, seen in `p` less its linear fit in time.
+
+use super::common::{column, run, slope, upward_crossings};
+use super::two_way_compliance::pressure_rise;
+
+const MODEL: &str = include_str!("two_way_compliance.toml");
+/// Network step [s]: below the tube's stable step.
+const DT_NETWORK: f64 = 2e-7;
+
+/// The model with the network step `DT_NETWORK` and `k` structure sub-steps.
+fn with_substeps(k: u32) -> String {
+    let from = "time_step_s = 1e-6\nstop_time_s = 1e-3\nrecord_interval_s = 1e-6\n";
+    assert_eq!(MODEL.matches(from).count(), 1);
+    MODEL.replace(
+        from,
+        &format!(
+            "time_step_s = {DT_NETWORK:e}\nstop_time_s = 1e-3\nrecord_interval_s = {DT_NETWORK:e}\n\n\
+             [cosim]\nstructure_substeps = {k}\n"
+        ),
+    )
+}
+
+#[test]
+fn one_and_four_structure_substeps_agree() {
+    let mut rates = Vec::new();
+    let mut periods = Vec::new();
+    for k in [1, 4] {
+        let (built, report) = run(&with_substeps(k));
+        assert_eq!(report.substeps, k);
+        let (measured, closed, _) = pressure_rise(&built.simulation);
+        let a = &report.audits[0];
+        eprintln!(
+            "multi_rate: k = {k}, structure step {:.3e} s (stable {:.3e} s): dp/dD = {measured:.6e} Pa/m³, \
+             closed form {closed:.6e} ({:+.3} %), coupling residual {:.3e} relative",
+            report.structure_time_step_s,
+            report.structure_stable_step_s,
+            100.0 * (measured / closed - 1.0),
+            a.residual_relative
+        );
+        assert!((measured / closed - 1.0).abs() < 0.02);
+        rates.push(measured);
+        // The tube's breathing about the ramp: p less its linear fit in time.
+        let sim = &built.simulation;
+        let t = column(sim, "time_s");
+        let p = column(sim, "column.p");
+        let from = t.iter().position(|&s| s >= 1e-4).unwrap();
+        let (t, p) = (&t[from..], &p[from..]);
+        let b = slope(t, p);
+        let (mt, mp) = (
+            t.iter().sum::<f64>() / t.len() as f64,
+            p.iter().sum::<f64>() / p.len() as f64,
+        );
+        let r: Vec<f64> = t
+            .iter()
+            .zip(p)
+            .map(|(t, p)| p - mp - b * (t - mt))
+            .collect();
+        let rms = (r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64).sqrt();
+        let up = upward_crossings(t, &r, 0.0);
+        let period = (up[up.len() - 1] - up[0]) / (up.len() - 1) as f64;
+        eprintln!(
+            "multi_rate: k = {k}: breathing rms {rms:.5e} Pa, period {period:.5e} s ({} crossings)",
+            up.len()
+        );
+        assert!(up.len() > 20, "{} crossings of the breathing", up.len());
+        periods.push(period);
+    }
+    let d = rates[1] / rates[0] - 1.0;
+    eprintln!("multi_rate: k = 4 against k = 1: {:+.4} %", 100.0 * d);
+    assert!(
+        d.abs() < 5e-3,
+        "dp/dD with k = 1 {:e}, with k = 4 {:e}",
+        rates[0],
+        rates[1]
+    );
+    let dp = periods[1] / periods[0] - 1.0;
+    eprintln!(
+        "multi_rate: breathing period, k = 4 against k = 1: {:+.4} %",
+        100.0 * dp
+    );
+    assert!(
+        dp.abs() < 5e-3,
+        "breathing period with k = 1 {:e} s, with k = 4 {:e} s",
+        periods[0],
+        periods[1]
+    );
+}
