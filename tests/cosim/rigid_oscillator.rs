@@ -1,9 +1,10 @@
 //! A rigid piston on a closed oil column, coupled through a cavity: the structure's rigid piston
 //! (mass m) closes a `cosim.cavity` of volume V0; a constant force balances the start pressure.
 //! Closed form: `m·ẍ = −(β·A²/V0)·x`, so `ω² = β·A²/(m·V0)` with `A` the piston face (the mesh's
-//! inscribed octagon, `2√2·r²`). Checked: the volume follows the piston (`V = V0 − A·Δx̄`, centred one step behind), the
-//! chamber's pressure follows its volume (`dp/dV = −β/V0`), the piston's motion obeys
-//! `ẍ = −ω²·x` to 0.1 %, the period from the upward crossings matches `2π/ω` to 0.2 %, and the
+//! inscribed octagon, `2√2·r²`). Checked: the volume follows the piston (`V = V0 − A·Δx̄`,
+//! centred, one step behind), the chamber's pressure follows its volume (`dp/dV = −β/V0`), the
+//! piston's motion obeys `ẍ = −ω²·x` to 0.1 %, the period from the upward crossings matches
+//! `2π/ω` to 0.2 %, the amplitude keeps to 0.05 % from the first cycle to the last, and the
 //! coupling creates less than 0.05 % of the work through it.
 
 use super::common::{column, run, slope, upward_crossings};
@@ -54,6 +55,28 @@ fn rigid_piston_on_an_oil_column_oscillates_at_the_closed_form_frequency() {
     assert!(
         (period / expected - 1.0).abs() < 2e-3,
         "period {period:e} s, closed form {expected:e} s"
+    );
+
+    // No damping: the amplitude of the last full cycle is that of the first (a coupling that
+    // handed the network the forward volume change would lose π·ω·Δt of the energy a period,
+    // 0.37 % of the amplitude a cycle here).
+    let amplitude = |a: f64, b: f64| {
+        let (i, j) = (
+            t.iter().position(|&s| s >= a).unwrap(),
+            t.iter().position(|&s| s >= b).unwrap(),
+        );
+        let (hi, lo) = x[i..j]
+            .iter()
+            .fold((f64::MIN, f64::MAX), |(h, l), &x| (h.max(x), l.min(x)));
+        0.5 * (hi - lo)
+    };
+    let (first, last) = (
+        amplitude(up[0], up[1]),
+        amplitude(up[up.len() - 2], up[up.len() - 1]),
+    );
+    assert!(
+        (last / first - 1.0).abs() < 5e-4,
+        "amplitude {first:e} m in the first cycle, {last:e} m in the last"
     );
 
     // The coupling's energy audit.
