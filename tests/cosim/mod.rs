@@ -1,7 +1,10 @@
-//! Co-simulation of the network and the structure (book: coupling.md): closed forms for cavity
+//! Co-simulation of the network and the structure (book: theory/coupling.md): closed forms for cavity
 //! and mechanical couplings, the energy audit of every coupling, multi-rate stepping, and the
 //! located errors of bad `[[coupling]]` input.
 
 mod common;
 mod errors;
+mod mechanical_coupling;
+mod multi_rate;
 mod rigid_oscillator;
+mod two_way_compliance;
