@@ -34,7 +34,8 @@ impl Structure {
     pub fn steps(&self) -> u64 {
         self.clock.steps
     }
-    /// Sets the time step [s]; refused above the stable step.
+    /// Sets the time step [s] of the steps to come; refused above the stable step. The clock
+    /// counts time from here as `t_now + (steps since)·dt` (see [`Clock`]).
     pub fn set_time_step_s(&mut self, dt: f64) -> Result<(), StructureError> {
         if !(dt > 0.0) || dt > self.clock.stable_step_s * (1.0 + 1e-12) {
             return Err(StructureError::UnstableTimeStep {
@@ -43,7 +44,7 @@ impl Structure {
                 limit: self.clock.stable_limit.clone(),
             });
         }
-        self.clock.dt = dt;
+        self.clock.set_dt(dt);
         Ok(())
     }
     /// Number of nodes.

@@ -176,7 +176,7 @@ impl Structure {
         self.apply_prescribed_velocities(); //      prescribed-velocity nodes
         self.update_rigid_bodies(); //              Newton–Euler
         self.accumulate_work(); //                  external, contact and discrete work
-        self.clock.advance(); //                   t += Δt
+        self.clock.advance(); //                   t = t_e + (n − n_e)·Δt
         self.check_energy()
     }
 

@@ -2,16 +2,25 @@
 
 /// Time, time step and step count of a structure.
 ///
-/// The time is the sum of the steps taken, `t = Σ Δt` (`steps · Δt` while the step is unchanged,
-/// up to round-off), advanced once at the end of every [`Structure::step`](super::super::Structure::step).
+/// The time is counted in steps, not summed: `t = t_e + (n − n_e)·Δt`, with `n` the steps taken
+/// and the epoch `(t_e, n_e)` the time and step count at which the step `Δt` was last set (at
+/// assembly `(0, 0)`, so `t = n·Δt` while the step is unchanged, exactly as the product rounds,
+/// without the round-off a running sum `Σ Δt` accumulates). Changing the step
+/// ([`Structure::set_time_step_s`](super::super::Structure::set_time_step_s)) starts a new epoch
+/// at the current time. The time is advanced once at the end of every
+/// [`Structure::step`](super::super::Structure::step).
 #[derive(Clone, Debug)]
 pub struct Clock {
+    /// `epoch_time + (steps − epoch_steps)·dt`, kept up to date by [`Clock::advance`].
     pub(crate) time: f64,
     pub(crate) dt: f64,
     /// The step of the previous step (0 before the first): the element kernel's strain increment
     /// uses it.
     pub(crate) dt_prev: f64,
     pub(crate) steps: u64,
+    /// Time [s] and step count at which `dt` was last set.
+    epoch_time: f64,
+    epoch_steps: u64,
     /// The stable step [s] and what limits it.
     pub(crate) stable_step_s: f64,
     pub(crate) stable_limit: String,
@@ -24,17 +33,27 @@ impl Clock {
             dt,
             dt_prev: 0.0,
             steps: 0,
+            epoch_time: 0.0,
+            epoch_steps: 0,
             stable_step_s,
             stable_limit,
         }
     }
 
-    /// Ends a step: `t += Δt`, one more step.
+    /// Sets the step `Δt` of the steps to come and starts a new epoch at the current time and
+    /// step count. `dt_prev` is untouched: the next step still sees the step of the last one.
+    pub(crate) fn set_dt(&mut self, dt: f64) {
+        self.epoch_time = self.time;
+        self.epoch_steps = self.steps;
+        self.dt = dt;
+    }
+
+    /// Ends a step: one more step, `t = t_e + (n − n_e)·Δt`.
     #[inline]
     pub(crate) fn advance(&mut self) {
-        self.time += self.dt;
         self.dt_prev = self.dt;
         self.steps += 1;
+        self.time = self.epoch_time + (self.steps - self.epoch_steps) as f64 * self.dt;
     }
 
     /// Simulation time [s].
@@ -56,5 +75,38 @@ impl Clock {
     /// What limits the stable step (an element, a mode, a contact, mass scaling).
     pub fn stable_limit(&self) -> &str {
         &self.stable_limit
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Clock;
+
+    #[test]
+    fn time_is_steps_times_dt_and_restarts_at_a_step_change() {
+        let dt = 1e-7;
+        let mut c = Clock::new(dt, 2e-7, String::new());
+        let mut sum = 0.0;
+        for _ in 0..1000 {
+            c.advance();
+            sum += dt;
+        }
+        assert_eq!(c.time_s(), 1000.0 * dt);
+        assert_ne!(
+            sum,
+            1000.0 * dt,
+            "the running sum drifts (else the test proves nothing)"
+        );
+        assert_eq!(c.dt_prev, dt);
+        let t0 = c.time_s();
+        c.set_dt(0.5 * dt);
+        assert_eq!(c.time_s(), t0);
+        assert_eq!(c.dt_prev, dt, "dt_prev is the step of the last step taken");
+        for _ in 0..10 {
+            c.advance();
+        }
+        assert_eq!(c.time_s(), t0 + 10.0 * (0.5 * dt));
+        assert_eq!(c.dt_prev, 0.5 * dt);
+        assert_eq!(c.steps(), 1010);
     }
 }
