@@ -236,8 +236,9 @@ fn gap_signals(source: &str, registry: &Registry) -> [f64; 4] {
         .structure
         .build_with(std::path::Path::new("."), registry)
         .unwrap_or_else(|e| panic!("{e}"));
+    let seal = s.gap_id("seal").unwrap();
     s.update_gaps().unwrap();
-    s.gap_signals(0)
+    s.gap_signals(seal)
 }
 
 #[test]

@@ -88,13 +88,16 @@ fn lame_pressure_opens_fitted_gap() {
     });
     b.add_gap(GapSpec::cylinder_fit("seal", "liner.inner", "piston.outer"));
     let mut s = b.build().unwrap();
+    let seal = s.gap_id("seal").unwrap();
+    assert_eq!(seal.index(), 0);
+    assert!(s.gap_id("no-such-gap").is_err());
     s.update_gaps().unwrap();
-    let g0 = s.gap_signals(0);
+    let g0 = s.gap_signals(seal);
     while s.time_s() < 1.5e-4 {
         s.step().unwrap();
     }
     s.update_gaps().unwrap();
-    let g1 = s.gap_signals(s.gap_index("seal").unwrap());
+    let g1 = s.gap_signals(seal);
     let exact = p * a / e * ((bo * bo + a * a) / (bo * bo - a * a) + nu);
     let dh = g1[0] - g0[0];
     eprintln!(

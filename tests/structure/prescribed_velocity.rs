@@ -36,14 +36,16 @@ fn driven_bar(through_hook: bool) -> Structure {
     let mut s = b.build().unwrap();
     if through_hook {
         let nodes = s.node_set("bar.zmin").unwrap().to_vec();
-        for n in nodes {
-            s.add_prescribed_velocity(
-                n as usize,
-                0b100,
-                [0.0, 0.0, V],
-                TimeFunction::Constant(1.0),
-            )
-            .unwrap();
+        for (i, n) in nodes.into_iter().enumerate() {
+            let id = s
+                .add_prescribed_velocity(
+                    n as usize,
+                    0b100,
+                    [0.0, 0.0, V],
+                    TimeFunction::Constant(1.0),
+                )
+                .unwrap();
+            assert_eq!(id.index(), i, "handles in call order");
         }
     }
     s

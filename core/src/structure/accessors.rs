@@ -11,6 +11,19 @@ use super::rigid::RigidBody;
 use super::solver::Structure;
 use super::state::{Clock, PartInfo, Prescribed};
 
+/// Handle of a prescribed nodal velocity ([`Structure::add_prescribed_velocity`]); it belongs to
+/// the structure that issued it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PrescribedVelocityId(usize);
+
+impl PrescribedVelocityId {
+    /// Position among the structure's prescribed nodal velocities (those of the model's
+    /// `Velocity` constraints first, then those added in call order).
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
 impl Structure {
     /// The clock: time, step, step count, stable step.
     pub fn clock(&self) -> &Clock {
@@ -122,14 +135,15 @@ impl Structure {
         }
     }
     /// Prescribes the velocity of one node of a deformable part in `dofs` to `velocity·scale(t)`
-    /// (setup-time call; it allocates). Mechanical coupling ports use this.
+    /// (setup-time call; it allocates). Mechanical coupling ports use this. Errors: a node out of
+    /// range, a node of a rigid part.
     pub fn add_prescribed_velocity(
         &mut self,
         node: usize,
         dofs: super::model::DofMask,
         velocity_m_s: [f64; 3],
         scale: TimeFunction,
-    ) -> Result<(), StructureError> {
+    ) -> Result<PrescribedVelocityId, StructureError> {
         if node >= self.nodes.pos.len() {
             return Err(StructureError::invalid(
                 "prescribed velocity",
@@ -145,6 +159,7 @@ impl Structure {
             )));
         }
         let s = scale.at(self.clock.time);
+        let id = PrescribedVelocityId(self.loads.prescribed.len());
         self.loads.functions.push(scale);
         self.loads.prescribed.push(Prescribed {
             node: node as u32,
@@ -163,7 +178,7 @@ impl Structure {
             self.compute_kinetic_energy_now();
             self.energy.initial_energy = self.energy.ke_part.iter().sum();
         }
-        Ok(())
+        Ok(id)
     }
     /// Rigid bodies.
     pub fn rigid_bodies(&self) -> &[RigidBody] {

@@ -11,7 +11,7 @@
 //!
 //! [`super::Structure::update_gaps`] evaluates every gap of a model (no allocation: the point
 //! buffers are preallocated at build); [`super::Structure::gap_signals`] returns
-//! `[h, e, tilt, overlap]` for the coupling; [`super::Structure::run_with`] records them to
+//! `[h, e, tilt, overlap]` of a [`GapId`] for the coupling; [`super::Structure::run_with`] records them to
 //! `structure/gaps.csv`.
 
 use nalgebra::{Matrix3, Matrix5, Vector3, Vector5};
@@ -386,6 +386,17 @@ impl GapSpec {
     }
 }
 
+/// Handle of a sealing gap ([`Structure::gap_id`]); it belongs to the structure that issued it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct GapId(usize);
+
+impl GapId {
+    /// Position in [`Structure::gaps`].
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
 /// A built gap: resolved node lists, preallocated point buffers, last signals.
 pub struct Gap {
     /// Name.
@@ -478,18 +489,20 @@ impl Structure {
         &self.gaps
     }
 
-    /// Index of a gap by name.
-    pub fn gap_index(&self, name: &str) -> Result<usize, StructureError> {
+    /// The gap called `name`; an unknown name is an error listing the gaps. Resolve it once at
+    /// setup; [`Self::gap_signals`] takes the handle.
+    pub fn gap_id(&self, name: &str) -> Result<GapId, StructureError> {
         self.gaps
             .iter()
             .position(|g| g.name == name)
+            .map(GapId)
             .ok_or_else(|| {
                 StructureError::unknown("gap", name, self.gaps.iter().map(|g| g.name.as_str()))
             })
     }
 
-    /// Last signals `[h_m, e_m, tilt_rad, overlap_m]` of gap `index` (from [`Self::update_gaps`]).
-    pub fn gap_signals(&self, index: usize) -> [f64; 4] {
-        self.gaps[index].signals
+    /// Last signals `[h_m, e_m, tilt_rad, overlap_m]` of a gap (from [`Self::update_gaps`]).
+    pub fn gap_signals(&self, gap: GapId) -> [f64; 4] {
+        self.gaps[gap.0].signals
     }
 }

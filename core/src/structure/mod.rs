@@ -39,7 +39,7 @@
 //! [`Structure::volume_change_since_exchange_m3`], [`Structure::cavity_volume_rate_m3_s`],
 //! [`Structure::set_node_set_force`], [`Structure::set_node_set_velocity`] and
 //! [`Structure::node_set_reaction_force`], per-contact-node pressure, sliding speed and wear in
-//! [`contact::ContactSideState`], and the gap signals [`Structure::gap_signals`].
+//! [`contact::ContactSideState`], and the gap signals [`Structure::gap_signals`] of a [`GapId`].
 
 // Kernels index several fixed-size arrays with one index (clearer than zips), and `!(x > 0.0)`
 // deliberately rejects NaN as well as non-positive values; `%` is kept where the
@@ -77,12 +77,14 @@ pub mod state;
 pub mod table;
 pub mod wear;
 
+pub use accessors::PrescribedVelocityId;
 pub use contact::{ContactBatch, ContactIntegration, ContactLaw, ContactSideState, PenaltyLaw};
 pub use coupling::{CavityId, ForceSetId, VelocitySetId};
 pub use energy::{EnergyReport, PartEnergy};
 pub use error::StructureError;
 pub use gap::{
-    fit_cylinder, Cylinder, CylinderFitGap, Gap, GapBatch, GapParametriser, GapSpec, GAP_SIGNALS,
+    fit_cylinder, Cylinder, CylinderFitGap, Gap, GapBatch, GapId, GapParametriser, GapSpec,
+    GAP_SIGNALS,
 };
 pub use input::StructureSection;
 pub use mesh::Mesh;
