@@ -11,6 +11,19 @@ use super::rigid::RigidBody;
 use super::solver::Structure;
 use super::state::{Clock, PartInfo, Prescribed};
 
+/// Handle of a prescribed nodal velocity ([`Structure::add_prescribed_velocity`]); it belongs to
+/// the structure that issued it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PrescribedVelocityId(usize);
+
+impl PrescribedVelocityId {
+    /// Position among the structure's prescribed nodal velocities (those of the model's
+    /// `Velocity` constraints first, then those added in call order).
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
 impl Structure {
     /// The clock: time, step, step count, stable step.
     pub fn clock(&self) -> &Clock {
@@ -34,7 +47,8 @@ impl Structure {
     pub fn steps(&self) -> u64 {
         self.clock.steps
     }
-    /// Sets the time step [s]; refused above the stable step.
+    /// Sets the time step [s] of the steps to come; refused above the stable step. The clock
+    /// counts time from here as `t_now + (steps since)·dt` (see [`Clock`]).
     pub fn set_time_step_s(&mut self, dt: f64) -> Result<(), StructureError> {
         if !(dt > 0.0) || dt > self.clock.stable_step_s * (1.0 + 1e-12) {
             return Err(StructureError::UnstableTimeStep {
@@ -43,7 +57,7 @@ impl Structure {
                 limit: self.clock.stable_limit.clone(),
             });
         }
-        self.clock.dt = dt;
+        self.clock.set_dt(dt);
         Ok(())
     }
     /// Number of nodes.
@@ -121,14 +135,15 @@ impl Structure {
         }
     }
     /// Prescribes the velocity of one node of a deformable part in `dofs` to `velocity·scale(t)`
-    /// (setup-time call; it allocates). Mechanical coupling ports use this.
+    /// (setup-time call; it allocates). Mechanical coupling ports use this. Errors: a node out of
+    /// range, a node of a rigid part.
     pub fn add_prescribed_velocity(
         &mut self,
         node: usize,
         dofs: super::model::DofMask,
         velocity_m_s: [f64; 3],
         scale: TimeFunction,
-    ) -> Result<(), StructureError> {
+    ) -> Result<PrescribedVelocityId, StructureError> {
         if node >= self.nodes.pos.len() {
             return Err(StructureError::invalid(
                 "prescribed velocity",
@@ -144,6 +159,7 @@ impl Structure {
             )));
         }
         let s = scale.at(self.clock.time);
+        let id = PrescribedVelocityId(self.loads.prescribed.len());
         self.loads.functions.push(scale);
         self.loads.prescribed.push(Prescribed {
             node: node as u32,
@@ -162,7 +178,7 @@ impl Structure {
             self.compute_kinetic_energy_now();
             self.energy.initial_energy = self.energy.ke_part.iter().sum();
         }
-        Ok(())
+        Ok(id)
     }
     /// Rigid bodies.
     pub fn rigid_bodies(&self) -> &[RigidBody] {
