@@ -18,8 +18,8 @@ fn coupled() -> BuiltModel {
     let mut built = model.build(&registry).expect("builds");
     let plan = built.coupling.take().expect("coupled");
     let structure = built.structure.take().expect("structure");
-    let coupler = Coupler::new(structure, plan, built.simulation.network.dt, None, None)
-        .expect("couples");
+    let coupler =
+        Coupler::new(structure, plan, built.simulation.network.dt, None, None).expect("couples");
     built.simulation.add_hook(Box::new(coupler));
     built
 }

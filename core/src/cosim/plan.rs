@@ -1,7 +1,7 @@
 //! What a model's couplings resolve to: handles into the network and the structure.
 
 use crate::network::{HydraulicPort, MechanicalPort, SignalPort};
-use crate::structure::{CavityId, ForceSetId, SectionSelection, Structure, VelocitySetId};
+use crate::structure::{CavityId, ForceSetId, GapId, SectionSelection, Structure, VelocitySetId};
 
 /// One coupling between the network and the structure, resolved.
 #[derive(Clone, Debug)]
@@ -126,8 +126,8 @@ pub enum SignalSource {
     },
     /// A fitted sealing-gap value.
     Gap {
-        /// Gap index ([`Structure::gap_index`]).
-        gap: usize,
+        /// The gap ([`Structure::gap_id`]).
+        gap: GapId,
         /// Which value.
         quantity: GapQuantity,
     },

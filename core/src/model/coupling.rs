@@ -487,7 +487,7 @@ impl Model {
         let gap = |quantity| -> Result<SignalSource, ModelError> {
             let g = self.need(e, &e.gap, "gap")?;
             let index = structure
-                .gap_index(g.get_ref())
+                .gap_id(g.get_ref())
                 .map_err(|x| serr(span(g), x))?;
             Ok(SignalSource::Gap {
                 gap: index,
