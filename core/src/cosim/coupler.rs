@@ -329,7 +329,7 @@ impl Coupler {
         for (i, (c, x)) in self.couplings.iter().zip(&self.exchange).enumerate() {
             match c {
                 Coupling::Cavity { wall, cavity, .. } => {
-                    let dv_forward = self.structure.volume_change_since_exchange_m3(*cavity);
+                    let dv_forward = self.structure.end_exchange_volume_change_m3(*cavity);
                     let dv = 0.5 * (dv_forward + self.before_last[i] - self.before_last_prev[i]);
                     self.before_last_prev[i] = self.before_last[i];
                     let q = -dv / dt;

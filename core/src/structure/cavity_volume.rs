@@ -38,12 +38,21 @@ fn triangle_volume(t: [[f64; 3]; 3], o: [f64; 3], d: [f64; 3], interval: [f64; 2
     let mut poly = [[0.0; 3]; MAX_VERTICES];
     poly[..3].copy_from_slice(&t);
     let mut n = 3;
-    // Keep s ≥ s_min, then s ≤ s_max (Sutherland–Hodgman; keeps the vertex order).
-    n = clip(&mut poly, n, |x| axial(x) - interval[0]);
-    if n < 3 {
+    let s = t.map(axial);
+    let inside = |x: f64| x >= interval[0] && x <= interval[1];
+    if s.iter().all(|&x| x < interval[0]) || s.iter().all(|&x| x > interval[1]) {
+        // Wholly outside the slab.
         return 0.0;
     }
-    n = clip(&mut poly, n, |x| interval[1] - axial(x));
+    if !s.iter().all(|&x| inside(x)) {
+        // Straddles a plane: keep s ≥ s_min, then s ≤ s_max (Sutherland–Hodgman; keeps the
+        // vertex order). A triangle wholly inside skips it (clipping would keep it as it is).
+        n = clip(&mut poly, n, |x| axial(x) - interval[0]);
+        if n < 3 {
+            return 0.0;
+        }
+        n = clip(&mut poly, n, |x| interval[1] - axial(x));
+    }
     let mut v = 0.0;
     for k in 1..n.saturating_sub(1) {
         let (q0, q1, q2) = (poly[0], poly[k], poly[k + 1]);

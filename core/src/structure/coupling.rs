@@ -82,6 +82,7 @@ impl Structure {
         let c = &mut self.loads.cavities[cavity.0];
         c.interval_m = interval_m;
         c.split = None;
+        c.end_volume = None;
     }
     /// Volume change rate of a cavity caused by its loaded segments [m³/s]:
     /// `Σ v·n·A` over the segments inside the interval, with `n` the cavity's outward normal (into
@@ -224,8 +225,13 @@ impl Structure {
     /// move, so that later volumes sum only the others).
     pub fn begin_exchange(&mut self) {
         self.split_cavities();
+        let steps = self.clock.steps;
         for i in 0..self.loads.cavities.len() {
-            let v = self.cavity_volume_of(&self.loads.cavities[i]);
+            let c = &self.loads.cavities[i];
+            let v = match c.end_volume {
+                Some((at, v)) if at == steps => v,
+                _ => self.cavity_volume_of(c),
+            };
             self.loads.cavities[i].exchange_volume_m3 = v;
         }
         for cv in &mut self.loads.coupled_velocities {
@@ -239,6 +245,17 @@ impl Structure {
     pub fn volume_change_since_exchange_m3(&self, cavity: CavityId) -> f64 {
         let c = &self.loads.cavities[cavity.0];
         self.cavity_volume_of(c) - c.exchange_volume_m3
+    }
+
+    /// [`Structure::volume_change_since_exchange_m3`] at the end of an exchange, remembering the
+    /// volume so that the next [`Structure::begin_exchange`] need not compute it again (when no
+    /// step is taken in between).
+    pub fn end_exchange_volume_change_m3(&mut self, cavity: CavityId) -> f64 {
+        let c = &self.loads.cavities[cavity.0];
+        let v = self.cavity_volume_of(c);
+        let dv = v - c.exchange_volume_m3;
+        self.loads.cavities[cavity.0].end_volume = Some((self.clock.steps, v));
+        dv
     }
 
     // ------------------------------------------------------------------ node-set forces

@@ -80,6 +80,7 @@ pub(super) fn resolve(
             inside: vec![false; n],
             exchange_volume_m3: 0.0,
             split: None,
+            end_volume: None,
         });
     }
     Ok(ResolvedLoads {

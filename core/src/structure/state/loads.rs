@@ -58,6 +58,10 @@ pub struct Cavity {
     /// fixed rigid part or fixed in x, y and z), built at the first exchange; reset when the
     /// interval changes.
     pub(crate) split: Option<(Vec<u32>, f64)>,
+    /// The volume [m³] at the end of the last exchange and the step count it was taken at
+    /// ([`Structure::end_exchange_volume_change_m3`](super::super::Structure::end_exchange_volume_change_m3)),
+    /// reused by the next `begin_exchange` when nothing has stepped since.
+    pub(crate) end_volume: Option<(u64, f64)>,
 }
 
 impl Cavity {
