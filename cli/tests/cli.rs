@@ -558,4 +558,17 @@ fn a_coupled_model_writes_network_structure_and_coupling_results() {
     // The structure ran to the network's stop time.
     let end = s["structure"]["end_time_s"].as_f64().unwrap();
     assert!((end - 3e-3).abs() < 1e-9, "structure end time {end}");
+
+    // `check` reports the coupled model as such.
+    let out = percussim().args(["check", model]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("coupled") && stdout.contains("2 couplings"),
+        "{stdout}"
+    );
 }

@@ -8,7 +8,24 @@ use crate::diagnostics::model_report;
 pub fn check(path: &Path) -> miette::Result<()> {
     let model = super::load_model(Some(path))?;
     let registry = crate::plugins::registry(Some(&model))?;
-    let built = model.build(&registry).map_err(model_report)?;
+    let mut built = model.build(&registry).map_err(model_report)?;
+    if let (Some(plan), Some(structure)) = (built.coupling.take(), built.structure.take()) {
+        let n = plan.couplings.len();
+        let coupler = super::cosim::couple(&built, &model, structure, plan, None)?;
+        let s = coupler.structure();
+        println!(
+            "{}: ok — coupled: {} network components, Δt = {:e} s, stop time {} s; structure of {} elements, {} sub-steps of {:e} s (stable {:e} s); {n} couplings",
+            path.display(),
+            built.simulation.network.instances.len(),
+            built.simulation.network.dt,
+            built.stop_time_s,
+            s.element_count(),
+            coupler.substeps(),
+            s.time_step_s(),
+            s.stable_time_step_s(),
+        );
+        return Ok(());
+    }
     if let Some(structure) = &built.structure {
         println!(
             "{}: ok — structure, Δt = {:e} s, end time {} s",

@@ -19,29 +19,46 @@ pub fn attach(built: &mut BuiltModel, model: &Model, out: &Path) -> miette::Resu
     };
     let mut settings = section.get_ref().run_settings();
     settings.end_time_s = built.stop_time_s;
-    let coupler = Coupler::new(
+    let coupler = couple(built, model, structure, plan, Some((&settings, out)))?;
+    built.simulation.add_hook(Box::new(coupler));
+    Ok(())
+}
+
+/// The coupler of a built coupled model's `structure` and `plan` (with `output`, its files).
+pub fn couple(
+    built: &BuiltModel,
+    model: &Model,
+    structure: percussim_core::structure::Structure,
+    plan: percussim_core::cosim::CouplingPlan,
+    output: Option<(&percussim_core::structure::RunSettings, &Path)>,
+) -> miette::Result<Coupler> {
+    let section = model
+        .file
+        .structure
+        .as_ref()
+        .ok_or_else(|| miette!("a coupled model without a structure"))?
+        .get_ref();
+    // Rigid parts only: the structure was built at the network's step.
+    let requested = section.time_step_s.or_else(|| {
+        section
+            .part
+            .iter()
+            .all(|p| p.rigid)
+            .then_some(built.simulation.network.dt)
+    });
+    Coupler::new(
         structure,
         plan,
         built.simulation.network.dt,
-        section.get_ref().time_step_s.or_else(|| {
-            // Rigid parts only: the structure was built at the network's step.
-            section
-                .get_ref()
-                .part
-                .iter()
-                .all(|p| p.rigid)
-                .then_some(built.simulation.network.dt)
-        }),
-        Some((&settings, out)),
+        requested,
+        output,
     )
     .map_err(|e| {
         miette!(
             help = "see [cosim] structure_substeps and [structure] time_step_s",
             "cannot couple the structure: {e}"
         )
-    })?;
-    built.simulation.add_hook(Box::new(coupler));
-    Ok(())
+    })
 }
 
 /// The coupler's report after a run, if the model was coupled.
