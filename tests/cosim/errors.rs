@@ -131,3 +131,34 @@ fn couplings_need_both_sides() {
     let no_structure = MODEL[..MODEL.find("[structure]").unwrap()].to_string();
     located_error(&no_structure, "kind = \"cavity\"", "needs both a network");
 }
+
+#[test]
+fn a_coupling_that_goes_unstable_stops_the_run_and_keeps_the_results() {
+    // β = 1e12 Pa makes the chamber's impedance, which the tube's bore nodes feel as a damper
+    // Zc·A², far too stiff for the structure's explicit step: the run must stop with the time and
+    // the coupling or the structure's part and element, not run on with garbage.
+    let source = include_str!("two_way_compliance.toml").replace("beta = 2e10", "beta = 1e12");
+    let mut built = couple(&parse(&source)).expect("couples");
+    let stop = built.stop_time_s;
+    let e = built
+        .simulation
+        .run(stop, &mut |_| {})
+        .err()
+        .expect("the run stops");
+    let text = e.to_string();
+    assert!(
+        text.contains("structure coupling") && text.contains("failed at t ="),
+        "{text}"
+    );
+    assert!(
+        text.contains("went unstable") || text.contains("energy blow-up"),
+        "{text}"
+    );
+    assert!(
+        built.simulation.time < stop,
+        "stopped at {}",
+        built.simulation.time
+    );
+    // What was computed is kept.
+    assert!(built.simulation.recorder.recording.rows() > 1);
+}

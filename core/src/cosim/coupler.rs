@@ -413,6 +413,38 @@ impl Coupler {
     }
 }
 
+/// Exchanges between two stability checks of the couplings.
+const STABILITY_CHECK_EVERY: u64 = 64;
+
+/// A coupling whose residual exceeds this share of the work through it has gone unstable (a
+/// sound coupling stays below 1e-3).
+const UNSTABLE_RESIDUAL: f64 = 0.5;
+
+impl Coupler {
+    /// Fails when a coupling creates energy out of proportion to the work through it: the
+    /// structure's step is too long for the chamber's or port's impedance `Zc`, which the
+    /// structure feels as a damper `Zc·A²` integrated explicitly (book: theory/coupling.md#multi-rate).
+    fn check_stability(&self, time: f64) -> Result<(), String> {
+        for (i, c) in self.couplings.iter().enumerate() {
+            let Some(a) = self.audit_of[i] else { continue };
+            let audit = &self.audits[a];
+            let residual = audit.network_out_j - (self.structure_work(c) - self.work0[a]);
+            let unstable = !residual.is_finite()
+                || (residual.abs() > 1e-9
+                    && residual.abs() > UNSTABLE_RESIDUAL * audit.throughput_j);
+            if unstable {
+                return Err(format!(
+                    "coupling `{}` went unstable by t = {time:.6e} s: it created {residual:.3e} J against {:.3e} J of work through it; the structure's step {:.3e} s is too long for the network side's impedance — use more structure sub-steps ([cosim] structure_substeps) or a shorter network step",
+                    c.name(),
+                    audit.throughput_j,
+                    self.structure.time_step_s()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl ExchangeHook for Coupler {
     fn name(&self) -> &str {
         "structure coupling"
@@ -424,7 +456,11 @@ impl ExchangeHook for Coupler {
                 "the structure failed at t = {:.6e} s (network step ending at {time:.6e} s): {e}",
                 self.structure.time_s()
             )
-        })
+        })?;
+        if self.exchanges.is_multiple_of(STABILITY_CHECK_EVERY) {
+            self.check_stability(time)?;
+        }
+        Ok(())
     }
 
     fn finalize(&mut self, _time: f64, _nodes: &NodesRef<'_>) -> Result<(), String> {
