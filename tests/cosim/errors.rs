@@ -143,8 +143,7 @@ fn a_coupling_that_goes_unstable_stops_the_run_and_keeps_the_results() {
     let e = built
         .simulation
         .run(stop, &mut |_| {})
-        .err()
-        .expect("the run stops");
+        .expect_err("the run stops");
     let text = e.to_string();
     assert!(
         text.contains("structure coupling") && text.contains("failed at t ="),
