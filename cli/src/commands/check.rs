@@ -9,7 +9,10 @@ pub fn check(path: &Path) -> miette::Result<()> {
     let model = super::load_model(Some(path))?;
     let registry = crate::plugins::registry(Some(&model))?;
     let mut built = model.build(&registry).map_err(model_report)?;
-    if let (Some(plan), Some(structure)) = (built.coupling.take(), built.structure.take()) {
+    if let Some(plan) = built.coupling.take() {
+        let Some(structure) = built.structure.take() else {
+            return Err(miette::miette!("a coupled model without a structure"));
+        };
         let n = plan.couplings.len();
         let coupler = super::cosim::couple(&built, &model, structure, plan, None)?;
         let s = coupler.structure();
