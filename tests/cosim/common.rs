@@ -20,19 +20,11 @@ pub fn couple(model: &Model) -> Result<BuiltModel, String> {
     let mut built = build(model).map_err(|e| e.to_string())?;
     let plan = built.coupling.take().expect("a coupled model");
     let structure = built.structure.take().expect("a structure");
-    let section = model.file.structure.as_ref().unwrap().get_ref();
-    let requested = section.time_step_s.or_else(|| {
-        section
-            .part
-            .iter()
-            .all(|p| p.rigid)
-            .then_some(built.simulation.network.dt)
-    });
     let coupler = Coupler::new(
         structure,
         plan,
         built.simulation.network.dt,
-        requested,
+        model.structure_time_step_s(),
         None,
     )?;
     built.simulation.add_hook(Box::new(coupler));

@@ -32,25 +32,11 @@ pub fn couple(
     plan: percussim_core::cosim::CouplingPlan,
     output: Option<(&percussim_core::structure::RunSettings, &Path)>,
 ) -> miette::Result<Coupler> {
-    let section = model
-        .file
-        .structure
-        .as_ref()
-        .ok_or_else(|| miette!("a coupled model without a structure"))?
-        .get_ref();
-    // Rigid parts only: the structure was built at the network's step.
-    let requested = section.time_step_s.or_else(|| {
-        section
-            .part
-            .iter()
-            .all(|p| p.rigid)
-            .then_some(built.simulation.network.dt)
-    });
     Coupler::new(
         structure,
         plan,
         built.simulation.network.dt,
-        requested,
+        model.structure_time_step_s(),
         output,
     )
     .map_err(|e| {

@@ -408,6 +408,24 @@ impl Model {
         }
     }
 
+    /// The structure's step the model asks for: `[structure] time_step_s`, or, for a coupled
+    /// model whose structure has rigid parts only (no stable step of its own), the network's
+    /// step. `None`: the structure's stable step.
+    pub fn structure_time_step_s(&self) -> Option<f64> {
+        let section = self.file.structure.as_ref()?.get_ref();
+        section.time_step_s.or_else(|| {
+            let rigid_only = section.part.iter().all(|p| p.rigid);
+            if rigid_only && !self.file.component.is_empty() {
+                self.file
+                    .simulation
+                    .as_ref()
+                    .map(|s| *s.time_step_s.get_ref())
+            } else {
+                None
+            }
+        })
+    }
+
     /// Validates and assembles the model, resolves what to record and initialises the simulation.
     pub fn build(&self, registry: &Registry) -> Result<BuiltModel, ModelError> {
         let mut structure = match &self.file.structure {
@@ -419,16 +437,7 @@ impl Model {
                 // A coupled structure of rigid parts only has no stable step of its own: it
                 // steps at the network's step unless the model says otherwise.
                 let mut section_used = section.get_ref().clone();
-                if !self.file.component.is_empty()
-                    && section_used.time_step_s.is_none()
-                    && section_used.part.iter().all(|p| p.rigid)
-                {
-                    section_used.time_step_s = self
-                        .file
-                        .simulation
-                        .as_ref()
-                        .map(|s| *s.time_step_s.get_ref());
-                }
+                section_used.time_step_s = self.structure_time_step_s();
                 Some(section_used.build_with(base, registry).map_err(|e| {
                     self.err(Some(section.span()), format!("[structure]: {e}"), None)
                 })?)
