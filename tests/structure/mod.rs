@@ -13,6 +13,7 @@ mod coupling;
 mod discrete_damper;
 mod discrete_mass;
 mod discrete_spring;
+mod discrete_stop;
 mod energy;
 mod friction;
 mod gap_fit;

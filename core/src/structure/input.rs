@@ -50,8 +50,8 @@ use super::mesh::Mesh;
 use super::mesher;
 use super::model::{
     parse_dofs, CavitySpec, ConstraintSpec, ContactSpec, DiscreteSpec, HourglassForm,
-    IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, StructureBuilder,
-    TimeFunction,
+    IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, StopDamping, StopSpec,
+    StructureBuilder, TimeFunction,
 };
 use super::oil_film::{OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
 use super::output::{HistorySpec, RunSettings};
@@ -271,6 +271,16 @@ pub enum MeshToml {
         /// Elements along z.
         axial_divisions: usize,
     },
+    /// Stepped solid shaft along z (O-grid at the smallest radius, a ring per larger radius):
+    /// pistons with stems and collars, spools.
+    Shaft {
+        /// Sections from z = 0 upwards.
+        sections: Vec<ShaftSectionToml>,
+        /// Elements across the central square (4× this around).
+        core_divisions: usize,
+        /// Rings between the square and the smallest radius.
+        radial_divisions: usize,
+    },
     /// Tube along z.
     Tube {
         /// Inner radius [m].
@@ -294,6 +304,18 @@ pub enum MeshToml {
         #[serde(default)]
         volume: Option<String>,
     },
+}
+
+/// One section of a `kind = "shaft"` mesh.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShaftSectionToml {
+    /// Radius [m].
+    pub radius_m: f64,
+    /// Length [m].
+    pub length_m: f64,
+    /// Elements along z.
+    pub axial_divisions: usize,
 }
 
 /// `[[structure.part]]`.
@@ -516,6 +538,28 @@ pub enum DiscreteToml {
         #[serde(default)]
         direction: Option<[f64; 3]>,
     },
+    /// One-sided spring–damper along `direction` after `travel_m` of free travel: an end stop,
+    /// a cushion, or a hard impact given by its coefficient of restitution.
+    Stop {
+        /// The node set the stop acts on.
+        node_set_a: String,
+        /// The other side (default: ground).
+        #[serde(default)]
+        node_set_b: Option<String>,
+        /// Direction of the motion of a that closes the stop.
+        direction: [f64; 3],
+        /// Free travel before it engages [m] (default 0: engaged by any motion along direction).
+        #[serde(default)]
+        travel_m: f64,
+        /// Stiffness [N/m].
+        stiffness_n_m: f64,
+        /// Damping while engaged [N·s/m] (or give `restitution`).
+        #[serde(default)]
+        damping_n_s_m: Option<f64>,
+        /// Coefficient of restitution of an impact on the stop, 0–1 (instead of damping).
+        #[serde(default)]
+        restitution: Option<f64>,
+    },
     /// Point mass shared by the nodes of a set.
     Mass {
         /// Node set.
@@ -663,6 +707,22 @@ impl MeshToml {
                 *core_divisions,
                 *radial_divisions,
                 *axial_divisions,
+            ),
+            MeshToml::Shaft {
+                sections,
+                core_divisions,
+                radial_divisions,
+            } => mesher::shaft(
+                &sections
+                    .iter()
+                    .map(|s| mesher::ShaftSection {
+                        radius_m: s.radius_m,
+                        length_m: s.length_m,
+                        axial_divisions: s.axial_divisions,
+                    })
+                    .collect::<Vec<_>>(),
+                *core_divisions,
+                *radial_divisions,
             ),
             MeshToml::Tube {
                 inner_radius_m,
@@ -1031,6 +1091,34 @@ impl StructureSection {
                         stiffness_n_m: 0.0,
                         damping_n_s_m: *damping_n_s_m,
                         direction: *direction,
+                    });
+                }
+                DiscreteToml::Stop {
+                    node_set_a,
+                    node_set_b,
+                    direction,
+                    travel_m,
+                    stiffness_n_m,
+                    damping_n_s_m,
+                    restitution,
+                } => {
+                    let damping = match (damping_n_s_m, restitution) {
+                        (Some(_), Some(_)) => {
+                            return Err(StructureError::invalid(
+                                format!("stop on '{node_set_a}'"),
+                                "give damping_n_s_m or restitution, not both",
+                            ))
+                        }
+                        (_, Some(e)) => StopDamping::Restitution(*e),
+                        (c, None) => StopDamping::Viscous(c.unwrap_or(0.0)),
+                    };
+                    b.add_stop(StopSpec {
+                        node_set_a: node_set_a.clone(),
+                        node_set_b: node_set_b.clone(),
+                        direction: *direction,
+                        travel_m: *travel_m,
+                        stiffness_n_m: *stiffness_n_m,
+                        damping,
                     });
                 }
                 DiscreteToml::Mass { node_set, mass_kg } => {

@@ -1,8 +1,8 @@
-//! Parametric hexahedral meshers: blocks, solid cylinders (O-grid) and tubes, so hammer parts need
-//! no external mesher. Cylinders and tubes have their axis along +z from z = 0 to z = length.
+//! Parametric hexahedral meshers: blocks, solid cylinders (O-grid), stepped shafts and tubes, so
+//! hammer parts need no external mesher. Cylinders and tubes have their axis along +z from z = 0 to z = length.
 //!
 //! Named sets (segment set and node set of the same name): block `xmin xmax ymin ymax zmin zmax`;
-//! cylinder `outer zmin zmax`; tube `outer inner zmin zmax`; every mesh has the node set `all`.
+//! cylinder `outer zmin zmax`; shaft `outer zmin zmax steps`; tube `outer inner zmin zmax`; every mesh has the node set `all`.
 
 use super::error::StructureError;
 use super::mesh::Mesh;
@@ -71,6 +71,24 @@ pub fn cylinder(
         "cylinder divisions",
         &[core_divisions, radial_divisions, axial_divisions],
     )?;
+    let (pts, quads, _) = o_grid(radius_m, core_divisions, radial_divisions);
+    let mut m = extrude(&pts, &quads, length_m, axial_divisions);
+    let tol = 1e-6 * radius_m;
+    m.add_face_sets_where("outer", |c, nrm| {
+        nrm[2].abs() < 0.5 && (c[0].hypot(c[1])) > 0.9 * radius_m - tol
+    });
+    add_end_sets(&mut m);
+    m.add_all_node_set();
+    Ok(m)
+}
+
+/// The 2D O-grid of a disc of `radius_m`: points, quads, and the outer ring's points in
+/// counter-clockwise order (`4·core_divisions` of them, the first at −135°).
+fn o_grid(
+    radius_m: f64,
+    core_divisions: usize,
+    radial_divisions: usize,
+) -> (Vec<[f64; 2]>, Vec<[u32; 4]>, Vec<u32>) {
     let n = core_divisions;
     let a = 0.55 * radius_m;
     // 2D O-grid: the core square with a mild bulge so the ring elements stay well shaped.
@@ -138,12 +156,141 @@ pub fn cylinder(
         }
         prev = cur;
     }
-    let mut m = extrude(&pts, &quads, length_m, axial_divisions);
-    let tol = 1e-6 * radius_m;
-    m.add_face_sets_where("outer", |c, nrm| {
-        nrm[2].abs() < 0.5 && (c[0].hypot(c[1])) > 0.9 * radius_m - tol
+    (pts, quads, prev)
+}
+
+/// One section of a [`shaft`]: a cylinder of `radius_m`, `length_m` long, `axial_divisions`
+/// elements along z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShaftSection {
+    /// Radius [m].
+    pub radius_m: f64,
+    /// Length [m].
+    pub length_m: f64,
+    /// Elements along z.
+    pub axial_divisions: usize,
+}
+
+/// A stepped solid shaft along +z — a piston with its stems and collar, a spool with its lands:
+/// `sections` stacked from z = 0 upwards, each a solid cylinder of its own radius.
+///
+/// The cross-section is the O-grid of [`cylinder`] at the smallest radius (`core_divisions`,
+/// `radial_divisions`), with one more ring of elements for every larger radius, present only in
+/// the sections that reach it, so the mesh is conforming across every shoulder. Surface nodes
+/// lie on the circles at the same angles as [`cylinder`]'s (a regular `4·core_divisions`-gon;
+/// with `core_divisions` even they coincide with a [`tube`] of `4·core_divisions` divisions).
+///
+/// Named sets: `outer` (the radial faces), `zmin`, `zmax` (the end faces), `steps` (the
+/// shoulder faces between sections, facing up or down) and `all`.
+pub fn shaft(
+    sections: &[ShaftSection],
+    core_divisions: usize,
+    radial_divisions: usize,
+) -> Result<Mesh, StructureError> {
+    if sections.is_empty() || sections.len() > 1000 {
+        return Err(StructureError::invalid(
+            "shaft sections",
+            format!("need 1 to 1000 sections, got {}", sections.len()),
+        ));
+    }
+    for (i, s) in sections.iter().enumerate() {
+        check_positive(
+            &format!("shaft section {} radius_m/length_m", i + 1),
+            &[s.radius_m, s.length_m],
+        )?;
+        check_divisions(
+            &format!("shaft section {} axial_divisions", i + 1),
+            &[s.axial_divisions],
+        )?;
+    }
+    check_divisions("shaft divisions", &[core_divisions, radial_divisions])?;
+    // Distinct radii, smallest first: level 0 is the O-grid, level k the ring out to radii[k].
+    let mut radii: Vec<f64> = sections.iter().map(|s| s.radius_m).collect();
+    radii.sort_by(f64::total_cmp);
+    radii.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+    let level_of = |r: f64| {
+        radii
+            .iter()
+            .position(|&x| (x - r).abs() <= 1e-9 * x)
+            .unwrap_or(0)
+    };
+    let (mut pts, mut quads, ring) = o_grid(radii[0], core_divisions, radial_divisions);
+    let mut quad_level = vec![0usize; quads.len()];
+    let m4 = ring.len();
+    let mut prev = ring;
+    for (level, &r) in radii.iter().enumerate().skip(1) {
+        let mut cur = Vec::with_capacity(m4);
+        for k in 0..m4 {
+            let theta =
+                (-0.75 * std::f64::consts::PI) + 2.0 * std::f64::consts::PI * k as f64 / m4 as f64;
+            pts.push([r * theta.cos(), r * theta.sin()]);
+            cur.push((pts.len() - 1) as u32);
+        }
+        for k in 0..m4 {
+            let k1 = (k + 1) % m4;
+            quads.push([prev[k], prev[k1], cur[k1], cur[k]]);
+            quad_level.push(level);
+        }
+        prev = cur;
+    }
+    // Counter-clockwise quads (as `extrude`), so bottom-then-top gives positive hex volumes.
+    for q in &mut quads {
+        let p = |i: usize| pts[q[i] as usize];
+        let area: f64 = (0..4)
+            .map(|i| {
+                let (a, b) = (p(i), p((i + 1) % 4));
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum();
+        if area < 0.0 {
+            *q = [q[0], q[3], q[2], q[1]];
+        }
+    }
+    // Axial planes and the level of each section; nodes are made on first use, so a plane
+    // holds only the points of the elements beside it.
+    let mut plane_z = vec![0.0];
+    let mut layers: Vec<(usize, usize)> = Vec::new(); // (lower plane, section level)
+    for s in sections {
+        let z0 = *plane_z.last().unwrap_or(&0.0);
+        let level = level_of(s.radius_m);
+        for k in 1..=s.axial_divisions {
+            layers.push((plane_z.len() - 1, level));
+            plane_z.push(z0 + s.length_m * k as f64 / s.axial_divisions as f64);
+        }
+    }
+    let np = pts.len();
+    let mut id = vec![u32::MAX; np * plane_z.len()];
+    let mut m = Mesh::default();
+    let mut node = |m: &mut Mesh, plane: usize, pt: u32| -> u32 {
+        let slot = &mut id[plane * np + pt as usize];
+        if *slot == u32::MAX {
+            let p = pts[pt as usize];
+            m.nodes.push([p[0], p[1], plane_z[plane]]);
+            *slot = (m.nodes.len() - 1) as u32;
+        }
+        *slot
+    };
+    for &(plane, level) in &layers {
+        for (q, &ql) in quads.iter().zip(&quad_level) {
+            if ql > level {
+                continue;
+            }
+            let mut conn = [0u32; 8];
+            for i in 0..4 {
+                conn[i] = node(&mut m, plane, q[i]);
+                conn[i + 4] = node(&mut m, plane + 1, q[i]);
+            }
+            m.elements.push(conn);
+        }
+    }
+    let length = *plane_z.last().unwrap_or(&0.0);
+    let tol = 1e-9 * length;
+    m.add_face_sets_where("outer", |_, n| n[2].abs() < 0.5);
+    m.add_face_sets_where("zmin", |c, n| n[2] < -0.99 && c[2] < tol);
+    m.add_face_sets_where("zmax", |c, n| n[2] > 0.99 && c[2] > length - tol);
+    m.add_face_sets_where("steps", |c, n| {
+        n[2].abs() > 0.99 && c[2] >= tol && c[2] <= length - tol
     });
-    add_end_sets(&mut m);
     m.add_all_node_set();
     Ok(m)
 }
@@ -267,5 +414,148 @@ fn check_divisions(what: &str, v: &[usize]) -> Result<(), StructureError> {
             what,
             format!("divisions must be between 1 and 100000, got {v:?}"),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::structure::mesh::{dot, quad_area_vector};
+
+    /// Area of the regular `m`-gon inscribed in a circle of radius `r`.
+    fn polygon_area(r: f64, m: usize) -> f64 {
+        0.5 * m as f64 * r * r * (2.0 * std::f64::consts::PI / m as f64).sin()
+    }
+
+    /// Volume enclosed by a set of outward segments (planar quads): Σ (c·a)/3.
+    fn enclosed_volume(m: &Mesh, segments: &[[u32; 4]]) -> f64 {
+        segments
+            .iter()
+            .map(|s| {
+                let p = m.segment_points(s);
+                let c = [0, 1, 2].map(|k| 0.25 * (p[0][k] + p[1][k] + p[2][k] + p[3][k]));
+                dot(c, quad_area_vector(p)) / 3.0
+            })
+            .sum()
+    }
+
+    /// A piston-like shaft (stem, collar, stem): its volume is the sections' polygon prisms,
+    /// its shoulders have the polygon-annulus areas, facing down below the collar and up above
+    /// it, and every node is used by an element.
+    #[test]
+    fn stepped_shaft_has_the_sections_volume_and_shoulder_areas() {
+        let sections = [
+            ShaftSection {
+                radius_m: 0.0325,
+                length_m: 0.13,
+                axial_divisions: 5,
+            },
+            ShaftSection {
+                radius_m: 0.0342,
+                length_m: 0.125,
+                axial_divisions: 4,
+            },
+            ShaftSection {
+                radius_m: 0.0308,
+                length_m: 0.13,
+                axial_divisions: 5,
+            },
+        ];
+        let m = shaft(&sections, 4, 2).unwrap();
+        let m4 = 16;
+        let expected: f64 = sections
+            .iter()
+            .map(|s| s.length_m * polygon_area(s.radius_m, m4))
+            .sum();
+        let all: Vec<[u32; 4]> = m.exterior_faces().into_iter().map(|f| f.0).collect();
+        let v = enclosed_volume(&m, &all);
+        assert!((v - expected).abs() < 1e-12 * expected, "{v} vs {expected}");
+        let steps = &m.segment_set("steps").unwrap().segments;
+        let (mut down, mut up) = (0.0, 0.0);
+        for s in steps {
+            let a = quad_area_vector(m.segment_points(s));
+            if a[2] < 0.0 {
+                down -= a[2];
+            } else {
+                up += a[2];
+            }
+        }
+        let a_b = polygon_area(0.0342, m4) - polygon_area(0.0325, m4);
+        let a_a = polygon_area(0.0342, m4) - polygon_area(0.0308, m4);
+        assert!((down - a_b).abs() < 1e-12 * a_b, "{down} vs {a_b}");
+        assert!((up - a_a).abs() < 1e-12 * a_a, "{up} vs {a_a}");
+        let zmin: f64 = m
+            .segment_set("zmin")
+            .unwrap()
+            .segments
+            .iter()
+            .map(|s| -quad_area_vector(m.segment_points(s))[2])
+            .sum();
+        assert!((zmin - polygon_area(0.0325, m4)).abs() < 1e-12);
+        let mut used = vec![false; m.nodes.len()];
+        for e in &m.elements {
+            for &n in e {
+                used[n as usize] = true;
+            }
+        }
+        assert!(used.iter().all(|&u| u), "orphan nodes");
+        // Elements: 5·(16 core + 2·16 rings + 2 shoulder rings·16) + 4·(… + 1 ring) …
+        let per_layer = |rings: usize| 16 + 2 * 16 + rings * 16;
+        assert_eq!(
+            m.elements.len(),
+            5 * per_layer(1) + 4 * per_layer(2) + 5 * per_layer(0)
+        );
+    }
+
+    /// The refactored O-grid keeps the cylinder mesh as it was: a one-section shaft is the
+    /// cylinder, node for node.
+    #[test]
+    fn one_section_shaft_is_the_cylinder() {
+        let c = cylinder(0.02, 0.05, 2, 1, 2).unwrap();
+        let s = shaft(
+            &[ShaftSection {
+                radius_m: 0.02,
+                length_m: 0.05,
+                axial_divisions: 2,
+            }],
+            2,
+            1,
+        )
+        .unwrap();
+        assert_eq!(c.elements.len(), s.elements.len());
+        let mut a = c.nodes.clone();
+        let mut b = s.nodes.clone();
+        let key = |p: &[f64; 3]| (p[2], p[0], p[1]);
+        a.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+        b.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+        for (x, y) in a.iter().zip(&b) {
+            for k in 0..3 {
+                assert!((x[k] - y[k]).abs() < 1e-15, "{x:?} vs {y:?}");
+            }
+        }
+    }
+
+    /// Bad sections are refused with the section's number.
+    #[test]
+    fn bad_shaft_sections_are_refused() {
+        let e = shaft(
+            &[
+                ShaftSection {
+                    radius_m: 0.02,
+                    length_m: 0.05,
+                    axial_divisions: 2,
+                },
+                ShaftSection {
+                    radius_m: -0.01,
+                    length_m: 0.05,
+                    axial_divisions: 2,
+                },
+            ],
+            2,
+            1,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("section 2"), "{e}");
+        assert!(shaft(&[], 2, 1).is_err());
     }
 }

@@ -298,6 +298,40 @@ pub struct DiscreteSpec {
     pub direction: Option<[f64; 3]>,
 }
 
+/// How a [`StopSpec`] dissipates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopDamping {
+    /// Viscous damping while engaged [N·s/m].
+    Viscous(f64),
+    /// Coefficient of restitution `e` of an impact on the stop (0 ≤ e ≤ 1): the damping of the
+    /// engaged linear spring–damper that rebounds with `v_after = −e·v_before`,
+    /// `c = 2ζ·sqrt(k·m)`, `ζ = −ln e / sqrt(π² + ln² e)`, with `m` the mass the stop moves (the
+    /// rigid body's mass when `node_set_a` lies in one rigid part, else the set's nodal mass;
+    /// the reduced mass against `node_set_b`). Book: theory/fe.md#end-stops.
+    Restitution(f64),
+}
+
+/// A one-sided spring–damper (an end stop, a cushion, a hard impact) along `direction`: node set
+/// a moving by `s = (u_a − u_b)·n` relative to b (or to the ground) travels `travel_m` freely;
+/// beyond it, with penetration `δ = s − travel_m > 0`, the force on a is
+/// `F = −(k·δ + c·(v_a − v_b)·n)·n` (the law of `mechanical.mass`'s soft end stops, no clamp).
+/// Stiffness and damping are shared evenly by the nodes of a, as [`DiscreteSpec`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopSpec {
+    /// The node set the stop acts on.
+    pub node_set_a: String,
+    /// The other side, or `None` for ground.
+    pub node_set_b: Option<String>,
+    /// Direction of the motion of a that closes the stop (normalised when built).
+    pub direction: [f64; 3],
+    /// Free travel before the stop engages [m] (≥ 0).
+    pub travel_m: f64,
+    /// Total stiffness [N/m].
+    pub stiffness_n_m: f64,
+    /// Damping or restitution.
+    pub damping: StopDamping,
+}
+
 /// A contact between two segment sets.
 pub struct ContactSpec {
     /// Contact name.
@@ -412,6 +446,7 @@ pub struct StructureBuilder {
     pub(crate) loads: Vec<LoadSpec>,
     pub(crate) cavities: Vec<CavitySpec>,
     pub(crate) discretes: Vec<DiscreteSpec>,
+    pub(crate) stops: Vec<StopSpec>,
     pub(crate) masses: Vec<(String, f64)>,
     pub(crate) gaps: Vec<GapSpec>,
 }
@@ -528,6 +563,12 @@ impl StructureBuilder {
     /// Adds a discrete spring–damper.
     pub fn add_discrete(&mut self, d: DiscreteSpec) -> &mut Self {
         self.discretes.push(d);
+        self
+    }
+
+    /// Adds a one-sided spring–damper (an end stop).
+    pub fn add_stop(&mut self, d: StopSpec) -> &mut Self {
+        self.stops.push(d);
         self
     }
 

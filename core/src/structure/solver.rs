@@ -357,7 +357,8 @@ impl Structure {
         }
     }
 
-    /// Phase 3: linear springs and dampers `F = k·P·Δu + c·P·Δv` (P: projector on the direction).
+    /// Phase 3: linear springs and dampers `F = k·P·Δu + c·P·Δv` (P: projector on the direction);
+    /// one-sided stops `F = −(k·δ + c·(v_a − v_b)·n)·n` while engaged (δ > 0).
     fn calc_discrete_elements(&mut self) {
         for d in &mut self.discretes {
             let (a, b) = (d.a as usize, d.b);
@@ -382,6 +383,25 @@ impl Structure {
             let va = self.nodes.vel[a];
             let du = [ub[0] - ua[0], ub[1] - ua[1], ub[2] - ua[2]];
             let dv = [vb[0] - va[0], vb[1] - va[1], vb[2] - va[2]];
+            if let (Some(travel), Some(n)) = (d.stop_travel, d.dir) {
+                // One-sided: δ = (u_a − u_b)·n − travel; engaged, F_a = −(k·δ + c·(v_a − v_b)·n)·n.
+                let penetration = -dot(du, n) - travel;
+                let f = if penetration > 0.0 {
+                    scale(n, -(d.k * penetration - d.c * dot(dv, n)))
+                } else {
+                    [0.0; 3]
+                };
+                d.force = f;
+                for k in 0..3 {
+                    self.nodes.force[a][k] += f[k];
+                }
+                if b != GROUND {
+                    for k in 0..3 {
+                        self.nodes.force[b as usize][k] -= f[k];
+                    }
+                }
+                continue;
+            }
             let mut f = [
                 d.k * du[0] + d.c * dv[0],
                 d.k * du[1] + d.c * dv[1],

@@ -36,7 +36,7 @@ impl StructureBuilder {
         let mut vel = rigid_bodies::initial_velocities(b, &topo, &m); // v0 + ω × (x − x_c)
         let cons = constraints::apply(b, &topo, &mut vel)?; //   fixed, symmetry, velocity
         let loads = loads::resolve(b, &topo)?; //                pressures, node forces, cavities
-        let discretes = discrete::assemble(b, &topo, &m, &step)?; // springs, dampers (vs Δt)
+        let discretes = discrete::assemble(b, &topo, &m, &rigid, &step)?; // springs, stops (vs Δt)
         let specs = std::mem::take(&mut b.contacts);
         let contacts = contacts::assemble(specs, &topo, &m, &rigid, &cons)?; // penalty contacts
         let warning = contacts::limit_time_step(&contacts, &b.params, &topo, &m, &mut step)?;

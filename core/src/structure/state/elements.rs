@@ -15,7 +15,7 @@ pub(crate) struct ElementData {
 /// Node index standing for the ground (a discrete element with one end fixed in space).
 pub(crate) const GROUND: u32 = u32::MAX;
 
-/// A linear spring–damper between two nodes, or a node and the ground.
+/// A linear spring–damper between two nodes, or a node and the ground; or a one-sided stop.
 pub(crate) struct Discrete {
     pub a: u32,
     pub b: u32,
@@ -25,6 +25,8 @@ pub(crate) struct Discrete {
     pub dir: Option<[f64; 3]>,
     pub ref_a: [f64; 3],
     pub ref_b: [f64; 3],
+    /// A one-sided stop: the free travel along `dir` before it engages [m].
+    pub stop_travel: Option<f64>,
     /// Force on `a` in the last step [N].
     pub force: [f64; 3],
 }
