@@ -6,5 +6,6 @@ mod common;
 mod errors;
 mod mechanical_coupling;
 mod multi_rate;
+mod rigid_equivalence;
 mod rigid_oscillator;
 mod two_way_compliance;

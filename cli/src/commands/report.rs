@@ -62,6 +62,9 @@ pub fn hammer_table(s: &HammerSummary, a: &EnergyAudit) -> String {
     row("supplied", a.supply_J);
     row("returned to tank", a.returned_to_tank_J);
     row("impacts", a.impacts_J);
+    if a.to_structure_J != 0.0 {
+        row("to the structure", a.to_structure_J);
+    }
     row("losses", a.losses_total_J);
     row("stored (change)", a.stored_change_J);
     row("residual", a.residual_J);

@@ -90,6 +90,11 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
             "flow from the structure into the chamber",
         ),
         VariableSpec::new("q_in", "m^3/s", "net flow into the chamber through P1"),
+        VariableSpec::new(
+            "power_coupled",
+            "W",
+            "power leaving the network into the structure, −p_W·q_W (energy audit)",
+        ),
     ],
 };
 
@@ -157,6 +162,7 @@ impl Component for Cavity {
             "V" => 1,
             "q_wall" => 2,
             "q_in" => 3,
+            "power_coupled" => 4,
             _ => return None,
         }))
     }
@@ -166,6 +172,7 @@ impl Component for Cavity {
             0 => self.chamber.pressure(),
             1 => self.v,
             2 => nodes[self.wall].q,
+            4 => -nodes[self.wall].p * nodes[self.wall].q,
             _ => self.chamber.ports()[..self.n_external]
                 .iter()
                 .map(|&p| nodes[p].q)

@@ -4,7 +4,8 @@
 //! Components take part through the names of their recordable variables (the library's
 //! convention): `power` — power delivered into the network [W] (sources positive, a tank
 //! negative when oil returns to it); `power_loss` — dissipated power [W]; `energy` — stored energy
-//! [J]; `energy_loss` — cumulative dissipated energy [J] (impacts, stops).
+//! [J]; `energy_loss` — cumulative dissipated energy [J] (impacts, stops); `power_coupled` —
+//! power leaving the network into a coupled structure [W] (`cosim.cavity`'s wall).
 
 use std::collections::BTreeMap;
 
@@ -19,6 +20,7 @@ enum TermKind {
     PowerLoss,
     Energy,
     EnergyLoss,
+    Coupled,
 }
 
 #[derive(Clone, Debug)]
@@ -44,13 +46,16 @@ pub struct EnergyAudit {
     pub other_sources_J: f64,
     /// Energy delivered in impacts [J] (cumulative `energy_loss` of the impact component).
     pub impacts_J: f64,
+    /// Energy that left the network into a coupled structure [J] (co-simulation: the work of
+    /// the chambers' pressure on the structure's walls; the impacts then happen there).
+    pub to_structure_J: f64,
     /// Dissipated energy per component [J].
     pub losses_J: BTreeMap<String, f64>,
     /// Sum of `losses_J` [J].
     pub losses_total_J: f64,
     /// Change of stored energy (oil compression, gas, kinetic and potential) [J].
     pub stored_change_J: f64,
-    /// `supply − returned − impacts − losses − stored + other sources` [J].
+    /// `supply − returned − impacts − to_structure − losses − stored + other sources` [J].
     pub residual_J: f64,
     /// `residual / supply`.
     pub residual_relative: f64,
@@ -77,6 +82,7 @@ impl EnergyAuditObserver {
                     "power_loss" => TermKind::PowerLoss,
                     "energy" => TermKind::Energy,
                     "energy_loss" => TermKind::EnergyLoss,
+                    "power_coupled" => TermKind::Coupled,
                     _ => continue,
                 };
                 let Some(bound) = network.bind_variable(m, &v.name) else {
@@ -108,6 +114,7 @@ impl EnergyAuditObserver {
                 TermKind::Power if t.component == self.supply_component => a.supply_J += t.integral,
                 TermKind::Power if t.integral < 0.0 => a.returned_to_tank_J -= t.integral,
                 TermKind::Power => a.other_sources_J += t.integral,
+                TermKind::Coupled => a.to_structure_J += t.integral,
                 TermKind::PowerLoss => {
                     *a.losses_J.entry(t.component.clone()).or_default() += t.integral
                 }
@@ -124,6 +131,7 @@ impl EnergyAuditObserver {
         a.residual_J = a.supply_J + a.other_sources_J
             - a.returned_to_tank_J
             - a.impacts_J
+            - a.to_structure_J
             - a.losses_total_J
             - a.stored_change_J;
         a.residual_relative = a.residual_J / a.supply_J;
@@ -139,7 +147,7 @@ impl Observer for EnergyAuditObserver {
             let v = read_probe(network, &t.probe);
             match t.kind {
                 // Trapezoidal rule over the step.
-                TermKind::Power | TermKind::PowerLoss => {
+                TermKind::Power | TermKind::PowerLoss | TermKind::Coupled => {
                     if t.last.is_finite() {
                         t.integral += 0.5 * (t.last + v) * dt;
                     }

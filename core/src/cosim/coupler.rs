@@ -303,9 +303,13 @@ impl Coupler {
 
     /// Remembers, before the last sub-step of an exchange, each cavity's volume and each
     /// mechanical port's position.
-    fn record_before_last(&mut self) {
+    fn record_before_last(&mut self, first_substep: bool) {
         for (c, b) in self.couplings.iter().zip(&mut self.before_last) {
             match c {
+                // With one sub-step the volume before it is the exchange's start volume.
+                Coupling::Cavity { cavity, .. } if first_substep => {
+                    *b = self.structure.cavity_exchange_volume_m3(*cavity)
+                }
                 Coupling::Cavity { cavity, .. } => *b = self.structure.cavity_volume_m3(*cavity),
                 Coupling::Mechanical {
                     nodes, axis, x0_m, ..
@@ -390,7 +394,7 @@ impl Coupler {
         lap(&mut t, &mut self.coupling_wall);
         for j in 0..self.substeps {
             if j + 1 == self.substeps {
-                self.record_before_last();
+                self.record_before_last(j == 0);
             }
             self.load_substep();
             lap(&mut t, &mut self.coupling_wall);

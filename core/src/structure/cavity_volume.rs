@@ -29,8 +29,33 @@ pub(crate) fn clipped_quad_volume(
     dir: [f64; 3],
     interval: [f64; 2],
 ) -> f64 {
+    // The axial coordinates decide first: most of a cavity's segments lie wholly outside its
+    // interval (nothing to add) or wholly inside (the two triangles unclipped); only those
+    // crossing an end of the interval are clipped.
+    let s = p.map(|x| dot(sub(x, origin), dir));
+    if s.iter().all(|&x| x < interval[0]) || s.iter().all(|&x| x > interval[1]) {
+        return 0.0;
+    }
+    if s.iter().all(|&x| x >= interval[0] && x <= interval[1]) {
+        return whole_triangle_volume([p[0], p[1], p[2]], origin, dir)
+            + whole_triangle_volume([p[0], p[2], p[3]], origin, dir);
+    }
     triangle_volume([p[0], p[1], p[2]], origin, dir, interval)
         + triangle_volume([p[0], p[2], p[3]], origin, dir, interval)
+}
+
+/// `−½ x⊥(centroid)·(area vector)` of a triangle wholly inside the interval.
+#[inline]
+fn whole_triangle_volume(t: [[f64; 3]; 3], o: [f64; 3], d: [f64; 3]) -> f64 {
+    let a = cross(sub(t[1], t[0]), sub(t[2], t[0])); // twice the area vector
+    let c = [
+        (t[0][0] + t[1][0] + t[2][0]) / 3.0 - o[0],
+        (t[0][1] + t[1][1] + t[2][1]) / 3.0 - o[1],
+        (t[0][2] + t[1][2] + t[2][2]) / 3.0 - o[2],
+    ];
+    let s = dot(c, d);
+    let perp = [c[0] - s * d[0], c[1] - s * d[1], c[2] - s * d[2]];
+    -0.25 * dot(perp, a)
 }
 
 fn triangle_volume(t: [[f64; 3]; 3], o: [f64; 3], d: [f64; 3], interval: [f64; 2]) -> f64 {

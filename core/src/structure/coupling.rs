@@ -239,6 +239,11 @@ impl Structure {
         }
     }
 
+    /// The cavity's volume remembered by the last [`Structure::begin_exchange`] [m³].
+    pub fn cavity_exchange_volume_m3(&self, cavity: CavityId) -> f64 {
+        self.loads.cavities[cavity.0].exchange_volume_m3
+    }
+
     /// Change of [`Structure::cavity_volume_m3`] since the last [`Structure::begin_exchange`]
     /// (or since assembly) [m³]: positive when the cavity grew. Over a network step `Δt_n` the
     /// step-averaged flow the structure pushes into the fluid volume is `q = −ΔV/Δt_n`.

@@ -343,6 +343,13 @@ pub struct PartToml {
     /// Rigid part fixed in space.
     #[serde(default)]
     pub rigid_fixed: bool,
+    /// Rigid part guided: translations held at zero velocity, e.g. `"xy"` (a piston in its
+    /// liner moves along z only).
+    #[serde(default)]
+    pub rigid_held_translations: Option<String>,
+    /// Rigid part guided: rotations held at zero, e.g. `"xyz"`.
+    #[serde(default)]
+    pub rigid_held_rotations: Option<String>,
     /// Rigid-body mass [kg] (default: from the elements).
     #[serde(default)]
     pub rigid_mass_kg: Option<f64>,
@@ -821,6 +828,26 @@ impl StructureSection {
                 rigid: p.rigid,
                 rigid_constraint: if p.rigid_fixed {
                     RigidConstraint::Fixed
+                } else if p.rigid_held_translations.is_some() || p.rigid_held_rotations.is_some() {
+                    if !p.rigid {
+                        return Err(StructureError::invalid(
+                            format!("part '{}'", p.name),
+                            "rigid_held_translations / rigid_held_rotations need rigid = true",
+                        ));
+                    }
+                    let held = |s: &Option<String>| -> Result<[bool; 3], StructureError> {
+                        match s {
+                            None => Ok([false; 3]),
+                            Some(s) => {
+                                let d = parse_dofs(s)?;
+                                Ok([d & 1 != 0, d & 2 != 0, d & 4 != 0])
+                            }
+                        }
+                    };
+                    RigidConstraint::Guided {
+                        translations: held(&p.rigid_held_translations)?,
+                        rotations: held(&p.rigid_held_rotations)?,
+                    }
                 } else {
                     RigidConstraint::Free
                 },

@@ -2,10 +2,10 @@
 //! hammer parts need no external mesher. Cylinders and tubes have their axis along +z from z = 0 to z = length.
 //!
 //! Named sets (segment set and node set of the same name): block `xmin xmax ymin ymax zmin zmax`;
-//! cylinder `outer zmin zmax`; shaft `outer zmin zmax steps`; tube `outer inner zmin zmax`; every mesh has the node set `all`.
+//! cylinder `outer zmin zmax`; shaft `outer zmin zmax steps` (and the node set `axis`); tube `outer inner zmin zmax`; every mesh has the node set `all`.
 
 use super::error::StructureError;
-use super::mesh::Mesh;
+use super::mesh::{Mesh, NodeSet};
 
 /// A rectangular block `[0, size]` with `divisions` hexes per direction.
 pub fn block(size_m: [f64; 3], divisions: [usize; 3]) -> Result<Mesh, StructureError> {
@@ -181,7 +181,8 @@ pub struct ShaftSection {
 /// with `core_divisions` even they coincide with a [`tube`] of `4·core_divisions` divisions).
 ///
 /// Named sets: `outer` (the radial faces), `zmin`, `zmax` (the end faces), `steps` (the
-/// shoulder faces between sections, facing up or down) and `all`.
+/// shoulder faces between sections, facing up or down), `all`, and with an even
+/// `core_divisions` the node set `axis` (the nodes on the axis, one per axial plane).
 pub fn shaft(
     sections: &[ShaftSection],
     core_divisions: usize,
@@ -292,6 +293,20 @@ pub fn shaft(
         n[2].abs() > 0.99 && c[2] >= tol && c[2] <= length - tol
     });
     m.add_all_node_set();
+    // The nodes on the axis (one per plane; with an even `core_divisions` the O-grid has them):
+    // where a load or a stop on a guided rigid shaft needs one point, not every node.
+    let axis: Vec<u32> = (0..m.nodes.len() as u32)
+        .filter(|&i| {
+            let p = m.nodes[i as usize];
+            p[0].hypot(p[1]) <= 1e-9 * radii[0]
+        })
+        .collect();
+    if !axis.is_empty() {
+        m.node_sets.push(NodeSet {
+            name: "axis".into(),
+            nodes: axis,
+        });
+    }
     Ok(m)
 }
 
@@ -499,6 +514,8 @@ mod tests {
             }
         }
         assert!(used.iter().all(|&u| u), "orphan nodes");
+        // One axis node per plane: 5 + 4 + 5 layers → 15 planes.
+        assert_eq!(m.node_set("axis").unwrap().nodes.len(), 15);
         // Elements: 5·(16 core + 2·16 rings + 2 shoulder rings·16) + 4·(… + 1 ring) …
         let per_layer = |rings: usize| 16 + 2 * 16 + rings * 16;
         assert_eq!(

@@ -105,6 +105,16 @@ pub enum RigidConstraint {
     Free,
     /// Fixed in space (a rigid wall or anvil).
     Fixed,
+    /// Guided: the marked translations and rotations (global x, y, z) held at zero velocity,
+    /// the rest free (LS-DYNA `*MAT_RIGID` CON1/CON2): a piston guided by its liner moves along
+    /// its axis only. A rotation held about one or two axes is exact when they are principal
+    /// axes of the body.
+    Guided {
+        /// Held translations along x, y, z.
+        translations: [bool; 3],
+        /// Held rotations about x, y, z.
+        rotations: [bool; 3],
+    },
 }
 
 /// Options of one part.

@@ -36,6 +36,10 @@ pub struct RigidBody {
     pub body_coords: Vec<Vector3<f64>>,
     /// Held fixed in space.
     pub fixed: bool,
+    /// Translations held at zero velocity (global x, y, z).
+    pub held_translations: [bool; 3],
+    /// Rotations held at zero angular velocity (global x, y, z).
+    pub held_rotations: [bool; 3],
 }
 
 impl RigidBody {
@@ -87,6 +91,15 @@ impl RigidBody {
         let v_old = self.velocity_m_s;
         self.velocity_m_s += f * (dt / self.mass_kg);
         self.angular_momentum += m * dt;
+        for k in 0..3 {
+            // A guided body's reactions cancel the resultants along its held directions.
+            if self.held_translations[k] {
+                self.velocity_m_s[k] = 0.0;
+            }
+            if self.held_rotations[k] {
+                self.angular_momentum[k] = 0.0;
+            }
+        }
         let w = self.omega_for(&self.rotation);
         self.rotation = Rotation3::new(w * dt) * self.rotation;
         self.rotation.renormalize();

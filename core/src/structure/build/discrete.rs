@@ -22,7 +22,8 @@ struct Elements<'a> {
 /// One element per node of set a (to the matching node of set b, its single node, or the
 /// ground), with the set's stiffness and damping shared evenly. Refused when its stable step
 /// `TSSFAC·2/(a + sqrt(a² + ω²))` is below `dt`, with `ω² = k (1/m_a + 1/m_b)` and
-/// `a = c (1/m_a + 1/m_b)/2` (nodal masses: conservative for nodes of a rigid body).
+/// `a = c (1/m_a + 1/m_b)/2`, with nodal masses, or for nodes of a rigid body the body's mass
+/// shared by the set's nodes on it (its translation; a free body's rotation is not checked).
 pub(super) fn assemble(
     b: &StructureBuilder,
     topo: &Topology,
@@ -45,6 +46,7 @@ pub(super) fn assemble(
             b,
             topo,
             masses,
+            rigid,
             step,
             &mut discretes,
         )?;
@@ -86,6 +88,7 @@ pub(super) fn assemble(
             b,
             topo,
             masses,
+            rigid,
             step,
             &mut discretes,
         )?;
@@ -150,10 +153,11 @@ fn push_elements(
     builder: &StructureBuilder,
     topo: &Topology,
     masses: &Masses,
+    rigid: &[RigidBody],
     step: &TimeStep,
     discretes: &mut Vec<Discrete>,
 ) -> Result<(), StructureError> {
-    let (mass, tssfac, dt) = (&masses.nodal, builder.params.tssfac, step.dt);
+    let (tssfac, dt) = (builder.params.tssfac, step.dt);
     let pos0 = &topo.pos0;
     let a = topo.node_set(d.node_set_a)?;
     let b: Option<&Vec<u32>> = match d.node_set_b {
@@ -190,6 +194,20 @@ fn push_elements(
         }
         None => None,
     };
+    // 1/m of a node for the step check: a rigid body's mass shared by the set's nodes on it.
+    let inverse_mass = |n: u32, set: &[u32]| -> f64 {
+        match rigid.iter().find(|r| r.nodes.contains(&(n as usize))) {
+            Some(r) if r.fixed => 0.0,
+            Some(r) => {
+                let on_body = set
+                    .iter()
+                    .filter(|&&m| r.nodes.contains(&(m as usize)))
+                    .count();
+                on_body as f64 / r.mass_kg
+            }
+            None => 1.0 / masses.nodal[n as usize],
+        }
+    };
     let k = d.stiffness_n_m / a.len() as f64;
     let c = d.damping_n_s_m / a.len() as f64;
     if !(k >= 0.0 && c >= 0.0) {
@@ -202,11 +220,10 @@ fn push_elements(
         let nb = b
             .map(|b| if b.len() == 1 { b[0] } else { b[i] })
             .unwrap_or(GROUND);
-        let inv_m = 1.0 / mass[na as usize]
-            + if nb == GROUND {
-                0.0
-            } else {
-                1.0 / mass[nb as usize]
+        let inv_m = inverse_mass(na, a)
+            + match b {
+                Some(b) if nb != GROUND => inverse_mass(nb, b),
+                _ => 0.0,
             };
         if k > 0.0 || c > 0.0 {
             // Central difference with linear damping: Δt ≤ (2/ω)(sqrt(1+ξ²) − ξ)

@@ -61,7 +61,27 @@ pub(super) fn assemble(
             angular_velocity_rad_s: w0,
             body_coords: p_nodes.iter().map(|p| Vector3::from(*p) - com).collect(),
             fixed: pd.options.rigid_constraint == RigidConstraint::Fixed,
+            held_translations: [false; 3],
+            held_rotations: [false; 3],
         };
+        let mut body = body;
+        if let RigidConstraint::Guided {
+            translations,
+            rotations,
+        } = pd.options.rigid_constraint
+        {
+            body.held_translations = translations;
+            body.held_rotations = rotations;
+            for k in 0..3 {
+                if translations[k] {
+                    body.velocity_m_s[k] = 0.0;
+                }
+                if rotations[k] {
+                    body.angular_momentum[k] = 0.0;
+                }
+            }
+            body.angular_velocity_rad_s = body.inertia_body_inv * body.angular_momentum;
+        }
         topo.parts[pi].rigid = Some(rigid.len());
         rigid.push(body);
     }
@@ -88,9 +108,26 @@ pub(super) fn initial_velocities(
         }
         com /= mt;
         let fixed = pd.options.rigid && pd.options.rigid_constraint == RigidConstraint::Fixed;
+        let (mut v0, mut w) = (Vector3::from(pd.options.initial_velocity_m_s), w);
+        if let (
+            true,
+            RigidConstraint::Guided {
+                translations,
+                rotations,
+            },
+        ) = (pd.options.rigid, pd.options.rigid_constraint)
+        {
+            for k in 0..3 {
+                if translations[k] {
+                    v0[k] = 0.0;
+                }
+                if rotations[k] {
+                    w[k] = 0.0;
+                }
+            }
+        }
         for i in r {
-            let v = Vector3::from(pd.options.initial_velocity_m_s)
-                + w.cross(&(Vector3::from(pos0[i]) - com));
+            let v = v0 + w.cross(&(Vector3::from(pos0[i]) - com));
             vel[i] = if fixed { [0.0; 3] } else { [v.x, v.y, v.z] };
         }
     }
