@@ -5,6 +5,10 @@
 //! of one network step; `coupled network step` is one network step with the coupler (reading the
 //! chamber, the k steps with the cavity load, the volume change, the signal). Their difference is
 //! the coupling's overhead; the target is at most 5 % of the structure's time.
+//!
+//! `ref200_cosim`: the rigid co-simulated REF-200 (`models/ref200-rigid.toml`) against the
+//! network-only REF-200 (`models/ref200.toml`), side by side in the same run, each over the first
+//! 0.05 s (the target: at most 2× the network-only wall time).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use percussim_core::cosim::Coupler;
@@ -51,5 +55,59 @@ fn bench_cosim(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_cosim);
+const REF200: &str = include_str!("../../models/ref200.toml");
+const REF200_RIGID: &str = include_str!("../../models/ref200-rigid.toml");
+/// Simulated time of one `ref200_cosim` sample [s].
+const REF200_SPAN_S: f64 = 0.05;
+
+fn bench_ref200_cosim(c: &mut Criterion) {
+    let registry = percussim_components::builtin_registry();
+    let network = Model::parse(REF200, "ref200.toml").expect("parses");
+    let rigid = Model::parse(REF200_RIGID, "ref200-rigid.toml").expect("parses");
+    let mut group = c.benchmark_group("ref200_cosim");
+    group.sample_size(10);
+    group.bench_function("network only, 0.05 s", |b| {
+        b.iter_batched(
+            || network.build(&registry).expect("builds"),
+            |mut built| {
+                built
+                    .simulation
+                    .run_until(REF200_SPAN_S, &mut |_| {})
+                    .expect("runs");
+                built
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    group.bench_function("rigid FE piston and spool, 0.05 s", |b| {
+        b.iter_batched(
+            || {
+                let mut built = rigid.build(&registry).expect("builds");
+                let plan = built.coupling.take().expect("coupled");
+                let structure = built.structure.take().expect("structure");
+                let coupler = Coupler::new(
+                    structure,
+                    plan,
+                    built.simulation.network.dt,
+                    rigid.structure_time_step_s(),
+                    None,
+                )
+                .expect("couples");
+                built.simulation.add_hook(Box::new(coupler));
+                built
+            },
+            |mut built| {
+                built
+                    .simulation
+                    .run_until(REF200_SPAN_S, &mut |_| {})
+                    .expect("runs");
+                built
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_cosim, bench_ref200_cosim);
 criterion_main!(benches);
