@@ -8,4 +8,5 @@ mod mechanical_coupling;
 mod multi_rate;
 mod rigid_equivalence;
 mod rigid_oscillator;
+mod stress_wave;
 mod two_way_compliance;
