@@ -47,6 +47,10 @@ const PINNED_FILES: &[&str] = &[
     "structure/energy.csv",
 ];
 
+/// Models too long for the suite run their first part only (`--stop-time`): the elastic
+/// co-simulated REF-200 takes minutes for its 0.4 s.
+const SLICES: &[(&str, f64)] = &[("ref200-elastic", 2e-3)];
+
 /// Flattens a JSON value to `path = text` lines, skipping volatile keys.
 fn flatten(value: &Value, path: &str, out: &mut Vec<String>) {
     match value {
@@ -69,14 +73,18 @@ fn flatten(value: &Value, path: &str, out: &mut Vec<String>) {
 
 fn run_model(model: &Path, out: &Path) -> (Value, Vec<String>) {
     let _ = std::fs::remove_dir_all(out);
-    let o = Command::new(env!("CARGO_BIN_EXE_percussim"))
+    let stem = model.file_stem().unwrap_or_default().to_string_lossy();
+    let mut command = Command::new(env!("CARGO_BIN_EXE_percussim"));
+    command
         .arg("run")
         .arg(model)
         .arg("--out")
         .arg(out)
-        .args(["--no-plots", "--quiet"])
-        .output()
-        .expect("percussim runs");
+        .args(["--no-plots", "--quiet"]);
+    if let Some((_, stop)) = SLICES.iter().find(|(s, _)| *s == stem) {
+        command.args(["--stop-time", &stop.to_string()]);
+    }
+    let o = command.output().expect("percussim runs");
     assert!(
         o.status.success(),
         "{} failed: {}",

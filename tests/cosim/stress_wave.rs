@@ -24,6 +24,12 @@ const RHO: f64 = 7850.0;
 /// The model started just before a blow: the piston 0.5 mm up, moving down at `v0`, recorded at
 /// every network step for 0.6 ms.
 fn just_before_impact(v0: f64) -> String {
+    with_network_step(v0, None)
+}
+
+/// [`just_before_impact`] with the network step `dt` and the structure sub-steps `k`, recorded
+/// every `dt` (`None`: the model's 1 µs and its default sub-steps, recorded every 1 µs).
+fn with_network_step(v0: f64, dt_k: Option<(f64, u32)>) -> String {
     let rear = "  { radius_m = 0.031222906424080, length_m = 0.128381778097453, axial_divisions = 13 },  # rear stem Ø61.6\n] }\n";
     let run = "stop_time_s = 0.4\nrecord_interval_s = 2e-6";
     assert_eq!(
@@ -39,7 +45,72 @@ fn just_before_impact(v0: f64) -> String {
                 "{rear}offset_m = [0.0, 0.0, 0.0005]\ninitial_velocity_m_s = [0.0, 0.0, {v0}]\n"
             ),
         )
-        .replace(run, "stop_time_s = 6e-4\nrecord_interval_s = 1e-6")
+        .replace(
+            run,
+            &match dt_k {
+                None => "stop_time_s = 6e-4\nrecord_interval_s = 1e-6".to_string(),
+                Some((dt, _)) => format!("stop_time_s = 6e-4\nrecord_interval_s = {dt:e}"),
+            },
+        )
+        .replace(
+            "time_step_s = 1e-6\n",
+            &match dt_k {
+                None => "time_step_s = 1e-6\n".to_string(),
+                Some((dt, _)) => format!("time_step_s = {dt:e}\n"),
+            },
+        )
+        + &match dt_k {
+            None => String::new(),
+            Some((_, k)) => format!("\n[cosim]\nstructure_substeps = {k}\n"),
+        }
+}
+
+/// One blow's Eq. 19 energy [J] and pulse length at half the peak [s].
+fn blow(source: String) -> (f64, f64, f64) {
+    let model = Model::parse(source, "ref200-elastic.toml").unwrap_or_else(|e| panic!("{e}"));
+    let mut built = couple(&model).unwrap_or_else(|e| panic!("{e}"));
+    let stop = built.stop_time_s;
+    built
+        .simulation
+        .run_until(stop, &mut |_| {})
+        .unwrap_or_else(|e| panic!("{e}"));
+    let sim = &built.simulation;
+    let (t, sigma) = (column(sim, "time_s"), column(sim, "gauge.value"));
+    let x = column(sim, "x_piston.value");
+    let hit = x
+        .iter()
+        .position(|&x| x <= 1e-6)
+        .expect("the piston reaches the tool");
+    let energy = impact_energy_from_stress(&t, &sigma, &[t[hit]], A, E, RHO)[0];
+    let peak = sigma.iter().fold(0.0f64, |m, &s| m.min(s));
+    let above: Vec<usize> = (0..sigma.len())
+        .filter(|&i| sigma[i] < 0.5 * peak)
+        .collect();
+    (energy, t[*above.last().unwrap()] - t[above[0]], t[hit])
+}
+
+/// Multi-rate on the elastic model (issue: verification 4, one blow): the structure at its
+/// 2e-7 s step with one sub-step per network step (network at 2e-7 s) and with four (network
+/// at 8e-7 s) gives the same blow: Eq. 19 energy and pulse length within 0.5 %.
+#[test]
+fn one_and_four_substeps_give_the_same_blow() {
+    let (e1, d1, t1) = blow(with_network_step(-8.7, Some((2e-7, 1))));
+    let (e4, d4, t4) = blow(with_network_step(-8.7, Some((8e-7, 4))));
+    eprintln!(
+        "stress wave multi-rate: k = 1: {e1:.3} J, pulse {:.2} µs, hit at {:.2} µs; k = 4: {e4:.3} J \
+         ({:+.3} %), pulse {:.2} µs ({:+.3} %), hit at {:.2} µs",
+        d1 * 1e6,
+        t1 * 1e6,
+        100.0 * (e4 / e1 - 1.0),
+        d4 * 1e6,
+        100.0 * (d4 / d1 - 1.0),
+        t4 * 1e6
+    );
+    assert!((e4 / e1 - 1.0).abs() < 5e-3);
+    assert!(
+        (d4 / d1 - 1.0).abs() < 5e-3 + 1.6e-6 / d1,
+        "sampled at 0.8 µs"
+    );
 }
 
 #[test]
