@@ -308,11 +308,12 @@ impl Structure {
             l.load
                 .apply(&self.nodes.pos, &mut self.nodes.force, p, None);
         }
+        let pos = &self.nodes.pos;
         for c in &mut self.loads.cavities {
-            for (j, s) in c.load.segments.iter().enumerate() {
+            let inside = |s: &[u32; 4]| {
                 let mut cen = [0.0; 3];
                 for &n in s {
-                    cen = add(cen, self.nodes.pos[n as usize]);
+                    cen = add(cen, pos[n as usize]);
                 }
                 let sax = dot(
                     [
@@ -322,14 +323,27 @@ impl Structure {
                     ],
                     c.dir,
                 );
-                c.inside[j] = sax >= c.interval_m[0] && sax <= c.interval_m[1];
+                sax >= c.interval_m[0] && sax <= c.interval_m[1]
+            };
+            match &c.split {
+                // Segments that cannot move neither enter nor leave the cavity, and their
+                // forces act on nodes that do not move: only the others are loaded.
+                Some((moving, _)) => {
+                    for &j in moving {
+                        let j = j as usize;
+                        c.inside[j] = inside(&c.load.segments[j]);
+                        let p = if c.inside[j] { c.pressure_pa } else { 0.0 };
+                        c.load.apply_one(j, pos, &mut self.nodes.force, p);
+                    }
+                }
+                None => {
+                    for j in 0..c.load.segments.len() {
+                        c.inside[j] = inside(&c.load.segments[j]);
+                    }
+                    c.load
+                        .apply(pos, &mut self.nodes.force, c.pressure_pa, Some(&c.inside));
+                }
             }
-            c.load.apply(
-                &self.nodes.pos,
-                &mut self.nodes.force,
-                c.pressure_pa,
-                Some(&c.inside),
-            );
         }
     }
 

@@ -129,23 +129,30 @@ impl SegmentLoad {
         p: f64,
         inside: Option<&[bool]>,
     ) {
-        for (j, s) in self.segments.iter().enumerate() {
+        for j in 0..self.segments.len() {
             let loaded = match inside {
                 Some(m) => m[j],
                 None => true,
             };
-            if !loaded || p == 0.0 {
-                self.seg_force[j] = [0.0; 3];
-                continue;
-            }
-            let a = quad_area_vector(s.map(|n| pos[n as usize]));
-            let f = scale(a, -p);
-            self.seg_force[j] = f;
-            for &n in s {
-                let fi = &mut force[n as usize];
-                for k in 0..3 {
-                    fi[k] += 0.25 * f[k];
-                }
+            self.apply_one(j, pos, force, if loaded { p } else { 0.0 });
+        }
+    }
+
+    /// [`SegmentLoad::apply`] for segment `j` alone.
+    #[inline]
+    pub fn apply_one(&mut self, j: usize, pos: &[[f64; 3]], force: &mut [[f64; 3]], p: f64) {
+        if p == 0.0 {
+            self.seg_force[j] = [0.0; 3];
+            return;
+        }
+        let s = self.segments[j];
+        let a = quad_area_vector(s.map(|n| pos[n as usize]));
+        let f = scale(a, -p);
+        self.seg_force[j] = f;
+        for &n in &s {
+            let fi = &mut force[n as usize];
+            for k in 0..3 {
+                fi[k] += 0.25 * f[k];
             }
         }
     }
