@@ -5,6 +5,7 @@
 //! [`link`] once (the CLI and the tests do) so the linker keeps this crate's registrations, then
 //! build the registry with [`percussim_core::registry::Registry::with_builtins`].
 
+pub mod bench_models;
 pub mod cosim;
 pub mod hydraulic;
 pub mod mechanical;

@@ -6,3 +6,4 @@ mod mechanical;
 mod model_errors;
 mod scheduler;
 mod signal;
+mod tlm_chain;
