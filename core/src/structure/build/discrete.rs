@@ -195,16 +195,22 @@ fn push_elements(
         None => None,
     };
     // 1/m of a node for the step check: a rigid body's mass shared by the set's nodes on it.
-    let inverse_mass = |n: u32, set: &[u32]| -> f64 {
-        match rigid.iter().find(|r| r.nodes.contains(&(n as usize))) {
-            Some(r) if r.fixed => 0.0,
-            Some(r) => {
-                let on_body = set
-                    .iter()
-                    .filter(|&&m| r.nodes.contains(&(m as usize)))
-                    .count();
-                on_body as f64 / r.mass_kg
+    let body_of = |n: u32| rigid.iter().position(|r| r.nodes.contains(&(n as usize)));
+    let count_on_bodies = |set: &[u32]| {
+        let mut count = vec![0usize; rigid.len()];
+        for &n in set {
+            if let Some(r) = body_of(n) {
+                count[r] += 1;
             }
+        }
+        count
+    };
+    let on_body_a = count_on_bodies(a);
+    let on_body_b = b.map(|b| count_on_bodies(b)).unwrap_or_default();
+    let inverse_mass = |n: u32, on_body: &[usize]| -> f64 {
+        match body_of(n) {
+            Some(r) if rigid[r].fixed => 0.0,
+            Some(r) => on_body[r] as f64 / rigid[r].mass_kg,
             None => 1.0 / masses.nodal[n as usize],
         }
     };
@@ -220,10 +226,11 @@ fn push_elements(
         let nb = b
             .map(|b| if b.len() == 1 { b[0] } else { b[i] })
             .unwrap_or(GROUND);
-        let inv_m = inverse_mass(na, a)
-            + match b {
-                Some(b) if nb != GROUND => inverse_mass(nb, b),
-                _ => 0.0,
+        let inv_m = inverse_mass(na, &on_body_a)
+            + if nb != GROUND {
+                inverse_mass(nb, &on_body_b)
+            } else {
+                0.0
             };
         if k > 0.0 || c > 0.0 {
             // Central difference with linear damping: Δt ≤ (2/ω)(sqrt(1+ξ²) − ξ)
