@@ -5,10 +5,9 @@
 //! through it; the network's own energy audit closes once the work into the structure is counted.
 
 use percussim_core::analysis::{hammer_results, HammerSummary};
-use percussim_core::cosim::Coupler;
 use percussim_core::model::Model;
 
-use super::common::couple;
+use super::common::run;
 
 const RIGID: &str = include_str!("../../models/ref200-rigid.toml");
 const NETWORK: &str = include_str!("../../models/ref200.toml");
@@ -28,14 +27,7 @@ fn network_only() -> HammerSummary {
 
 #[test]
 fn rigid_fe_piston_and_spool_reproduce_the_network_model() {
-    let model = Model::parse(RIGID, "ref200-rigid.toml").unwrap_or_else(|e| panic!("{e}"));
-    let mut built = couple(&model).unwrap_or_else(|e| panic!("{e}"));
-    let stop = built.stop_time_s;
-    built
-        .simulation
-        .run_until(stop, &mut |_| {})
-        .unwrap_or_else(|e| panic!("{e}"));
-    let report = built.simulation.hook::<Coupler>().unwrap().report();
+    let (built, report) = run(RIGID);
     let coupled = hammer_results(&built.simulation).unwrap();
     let (c, n) = (&coupled.summary, network_only());
     let rel = |a: f64, b: f64| a / b - 1.0;

@@ -8,9 +8,8 @@
 //! the incident pulse alone.
 
 use percussim_core::analysis::hammer::impact_energy_from_stress;
-use percussim_core::model::Model;
 
-use super::common::{column, couple};
+use super::common::{column, run};
 
 const MODEL: &str = include_str!("../../models/ref200-elastic.toml");
 /// The piston's mass [kg] and length [m] (0.13 + 0.125 + 0.128382).
@@ -65,64 +64,25 @@ fn with_network_step(v0: f64, dt_k: Option<(f64, u32)>) -> String {
         }
 }
 
-/// One blow's Eq. 19 energy [J] and pulse length at half the peak [s].
-fn blow(source: String) -> (f64, f64, f64) {
-    let model = Model::parse(source, "ref200-elastic.toml").unwrap_or_else(|e| panic!("{e}"));
-    let mut built = couple(&model).unwrap_or_else(|e| panic!("{e}"));
-    let stop = built.stop_time_s;
-    built
-        .simulation
-        .run_until(stop, &mut |_| {})
-        .unwrap_or_else(|e| panic!("{e}"));
-    let sim = &built.simulation;
-    let (t, sigma) = (column(sim, "time_s"), column(sim, "gauge.value"));
-    let x = column(sim, "x_piston.value");
-    let hit = x
-        .iter()
-        .position(|&x| x <= 1e-6)
-        .expect("the piston reaches the tool");
-    let energy = impact_energy_from_stress(&t, &sigma, &[t[hit]], A, E, RHO)[0];
-    let peak = sigma.iter().fold(0.0f64, |m, &s| m.min(s));
-    let above: Vec<usize> = (0..sigma.len())
-        .filter(|&i| sigma[i] < 0.5 * peak)
-        .collect();
-    (energy, t[*above.last().unwrap()] - t[above[0]], t[hit])
+/// What one blow gives at the gauge.
+struct Blow {
+    /// Piston speed just before contact [m/s].
+    v_impact: f64,
+    /// Eq. 19 energy [J].
+    energy: f64,
+    /// Duration of the compression above half its peak [s].
+    duration: f64,
+    /// Peak compression [Pa] (negative).
+    peak: f64,
+    /// Time of contact [s].
+    hit: f64,
+    /// The couplings' energy audits.
+    audits: Vec<percussim_core::cosim::CouplingAudit>,
 }
 
-/// Multi-rate on the elastic model (issue: verification 4, one blow): the structure at its
-/// 2e-7 s step with one sub-step per network step (network at 2e-7 s) and with four (network
-/// at 8e-7 s) gives the same blow: Eq. 19 energy and pulse length within 0.5 %.
-#[test]
-fn one_and_four_substeps_give_the_same_blow() {
-    let (e1, d1, t1) = blow(with_network_step(-8.7, Some((2e-7, 1))));
-    let (e4, d4, t4) = blow(with_network_step(-8.7, Some((8e-7, 4))));
-    eprintln!(
-        "stress wave multi-rate: k = 1: {e1:.3} J, pulse {:.2} µs, hit at {:.2} µs; k = 4: {e4:.3} J \
-         ({:+.3} %), pulse {:.2} µs ({:+.3} %), hit at {:.2} µs",
-        d1 * 1e6,
-        t1 * 1e6,
-        100.0 * (e4 / e1 - 1.0),
-        d4 * 1e6,
-        100.0 * (d4 / d1 - 1.0),
-        t4 * 1e6
-    );
-    assert!((e4 / e1 - 1.0).abs() < 5e-3);
-    assert!(
-        (d4 / d1 - 1.0).abs() < 5e-3 + 1.6e-6 / d1,
-        "sampled at 0.8 µs"
-    );
-}
-
-#[test]
-fn the_tool_gauge_sees_the_pistons_kinetic_energy_in_a_pulse_two_piston_lengths_long() {
-    let model = Model::parse(just_before_impact(-8.7), "ref200-elastic.toml")
-        .unwrap_or_else(|e| panic!("{e}"));
-    let mut built = couple(&model).unwrap_or_else(|e| panic!("{e}"));
-    let stop = built.stop_time_s;
-    built
-        .simulation
-        .run_until(stop, &mut |_| {})
-        .unwrap_or_else(|e| panic!("{e}"));
+/// Runs a model of one blow and measures it at the gauge.
+fn blow(source: &str) -> Blow {
+    let (built, report) = run(source);
     let sim = &built.simulation;
     let (t, sigma) = (column(sim, "time_s"), column(sim, "gauge.value"));
     let (x, v) = (column(sim, "x_piston.value"), column(sim, "v_piston.value"));
@@ -131,10 +91,7 @@ fn the_tool_gauge_sees_the_pistons_kinetic_energy_in_a_pulse_two_piston_lengths_
         .iter()
         .position(|&x| x <= 1e-6)
         .expect("the piston reaches the tool");
-    let v_impact = -v[hit - 1];
-    let kinetic = 0.5 * M * v_impact * v_impact;
     let energy = impact_energy_from_stress(&t, &sigma, &[t[hit]], A, E, RHO)[0];
-    // Pulse length at half the peak compression.
     let peak = sigma.iter().fold(0.0f64, |m, &s| m.min(s));
     let above: Vec<usize> = (0..sigma.len())
         .filter(|&i| sigma[i] < 0.5 * peak)
@@ -144,31 +101,71 @@ fn the_tool_gauge_sees_the_pistons_kinetic_energy_in_a_pulse_two_piston_lengths_
         (first..=last).all(|i| sigma[i] < 0.0),
         "one compressive pulse"
     );
-    let duration = t[last] - t[first];
+    Blow {
+        v_impact: -v[hit - 1],
+        energy,
+        duration: t[last] - t[first],
+        peak,
+        hit: t[hit],
+        audits: report.audits,
+    }
+}
+
+/// Multi-rate on the elastic model (issue: verification 4, one blow): the structure at its
+/// 2e-7 s step with one sub-step per network step (network at 2e-7 s) and with four (network
+/// at 8e-7 s) gives the same blow: Eq. 19 energy and pulse length within 0.5 %.
+#[test]
+fn one_and_four_substeps_give_the_same_blow() {
+    let one = blow(&with_network_step(-8.7, Some((2e-7, 1))));
+    let four = blow(&with_network_step(-8.7, Some((8e-7, 4))));
+    eprintln!(
+        "stress wave multi-rate: k = 1: {:.3} J, pulse {:.2} µs, hit at {:.2} µs; k = 4: {:.3} J \
+         ({:+.3} %), pulse {:.2} µs ({:+.3} %), hit at {:.2} µs",
+        one.energy,
+        one.duration * 1e6,
+        one.hit * 1e6,
+        four.energy,
+        100.0 * (four.energy / one.energy - 1.0),
+        four.duration * 1e6,
+        100.0 * (four.duration / one.duration - 1.0),
+        four.hit * 1e6
+    );
+    assert!((four.energy / one.energy - 1.0).abs() < 5e-3);
+    // Sampled every 0.8 µs: the half-peak crossings are known to two samples.
+    assert!((four.duration / one.duration - 1.0).abs() < 5e-3 + 1.6e-6 / one.duration);
+}
+
+#[test]
+fn the_tool_gauge_sees_the_pistons_kinetic_energy_in_a_pulse_two_piston_lengths_long() {
+    let b = blow(&just_before_impact(-8.7));
+    let kinetic = 0.5 * M * b.v_impact * b.v_impact;
     let c0 = (E / RHO).sqrt();
     let expected = 2.0 * L_P / c0;
-    let audits = &sim_report(&built).audits;
     eprintln!(
-        "stress wave: v = {v_impact:.4} m/s, ½mv² = {kinetic:.2} J, Eq. 19 {energy:.2} J ({:+.2} %); \
+        "stress wave: v = {:.4} m/s, ½mv² = {kinetic:.2} J, Eq. 19 {:.2} J ({:+.2} %); \
          peak {:.1} MPa (ρ·c0·v/2 = {:.1} MPa); pulse {:.1} µs vs 2L_p/c0 = {:.1} µs ({:+.2} %)",
-        100.0 * (energy / kinetic - 1.0),
-        -peak / 1e6,
-        RHO * c0 * v_impact / 2.0 / 1e6,
-        duration * 1e6,
+        b.v_impact,
+        b.energy,
+        100.0 * (b.energy / kinetic - 1.0),
+        -b.peak / 1e6,
+        RHO * c0 * b.v_impact / 2.0 / 1e6,
+        b.duration * 1e6,
         expected * 1e6,
-        100.0 * (duration / expected - 1.0)
+        100.0 * (b.duration / expected - 1.0)
     );
     assert!(
-        (energy / kinetic - 1.0).abs() < 0.03,
-        "{energy} J vs {kinetic} J"
+        (b.energy / kinetic - 1.0).abs() < 0.03,
+        "{} J vs {kinetic} J",
+        b.energy
     );
     assert!(
-        (duration / expected - 1.0).abs() < 0.05,
-        "{duration} s vs {expected} s"
+        (b.duration / expected - 1.0).abs() < 0.05,
+        "{} s vs {expected} s",
+        b.duration
     );
     // Equal impedances: the peak is ρ·c0·v/2 (within the piston's steps' ±5 % of impedance).
-    assert!((-peak / (RHO * c0 * v_impact / 2.0) - 1.0).abs() < 0.1);
-    for a in audits {
+    assert!((-b.peak / (RHO * c0 * b.v_impact / 2.0) - 1.0).abs() < 0.1);
+    for a in &b.audits {
         eprintln!(
             "stress wave: coupling {:<16} residual {:.2e} relative of {:.3e} J",
             a.name, a.residual_relative, a.throughput_j
@@ -180,12 +177,4 @@ fn the_tool_gauge_sees_the_pistons_kinetic_energy_in_a_pulse_two_piston_lengths_
             a.residual_relative
         );
     }
-}
-
-fn sim_report(built: &percussim_core::model::BuiltModel) -> percussim_core::cosim::CouplerReport {
-    built
-        .simulation
-        .hook::<percussim_core::cosim::Coupler>()
-        .expect("coupled")
-        .report()
 }
