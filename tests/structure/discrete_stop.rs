@@ -14,6 +14,16 @@ struct Wrapper {
 
 /// A 10 kg rigid puck (rigid_mass_kg) with one stop written in TOML as `stop`.
 fn puck(v0: f64, gravity: f64, stop: &str) -> percussim_core::structure::Structure {
+    try_puck(v0, gravity, stop, "").unwrap()
+}
+
+/// [`puck`] with more part keys (`part_extra`), as the build's result.
+fn try_puck(
+    v0: f64,
+    gravity: f64,
+    stop: &str,
+    part_extra: &str,
+) -> Result<percussim_core::structure::Structure, String> {
     let text = format!(
         r#"
 [structure]
@@ -34,13 +44,16 @@ mesh = {{ kind = "shaft", sections = [{{ radius_m = 0.03, length_m = 0.02, axial
 rigid = true
 rigid_mass_kg = 10.0
 initial_velocity_m_s = [0.0, 0.0, {v0}]
+{part_extra}
 
 [[structure.discrete]]
 {stop}
 "#
     );
-    let w: Wrapper = toml::from_str(&text).unwrap();
-    w.structure.build(std::path::Path::new(".")).unwrap()
+    let w: Wrapper = toml::from_str(&text).map_err(|e| e.to_string())?;
+    w.structure
+        .build(std::path::Path::new("."))
+        .map_err(|e| e.to_string())
 }
 
 fn z(s: &percussim_core::structure::Structure) -> f64 {
@@ -134,4 +147,27 @@ fn body_rests_on_a_stop_at_the_static_penetration() {
     let sag = z0 - z(&s);
     assert!(rel(sag, 10.0 * 9.81 / k) < 1e-6, "{sag}");
     assert!(vz(&s).abs() < 1e-9);
+}
+
+/// Bad stops and guides are refused with what is wrong and where.
+#[test]
+fn bad_stops_and_guides_are_refused_clearly() {
+    let stop = |extra: &str| {
+        format!(
+            "kind = \"stop\"\nnode_set_a = \"puck.all\"\ndirection = [0.0, 0.0, -1.0]\n\
+             stiffness_n_m = 1e9\n{extra}"
+        )
+    };
+    let err = |s: &str, part: &str| try_puck(0.0, 0.0, s, part).err().expect("refused");
+    let e = err(&stop("restitution = 1.5"), "");
+    assert!(e.contains("puck.all") && e.contains("[0, 1]"), "{e}");
+    let e = err(&stop("restitution = 0.1\ndamping_n_s_m = 3.0"), "");
+    assert!(e.contains("not both"), "{e}");
+    let e = err(&stop("travel_m = -1e-3"), "");
+    assert!(e.contains("travel_m"), "{e}");
+    let e = err(&stop(""), "rigid_held_rotations = \"xq\"");
+    assert!(
+        e.contains("part 'puck' rigid_held_rotations") && e.contains("'xq'"),
+        "{e}"
+    );
 }

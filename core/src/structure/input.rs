@@ -835,18 +835,24 @@ impl StructureSection {
                             "rigid_held_translations / rigid_held_rotations need rigid = true",
                         ));
                     }
-                    let held = |s: &Option<String>| -> Result<[bool; 3], StructureError> {
-                        match s {
-                            None => Ok([false; 3]),
-                            Some(s) => {
-                                let d = parse_dofs(s)?;
-                                Ok([d & 1 != 0, d & 2 != 0, d & 4 != 0])
+                    let held =
+                        |s: &Option<String>, key: &str| -> Result<[bool; 3], StructureError> {
+                            match s {
+                                None => Ok([false; 3]),
+                                Some(s) => {
+                                    let d = parse_dofs(s).map_err(|_| {
+                                        StructureError::invalid(
+                                            format!("part '{}' {key}", p.name),
+                                            format!("'{s}': use letters x, y, z (e.g. \"xy\")"),
+                                        )
+                                    })?;
+                                    Ok([d & 1 != 0, d & 2 != 0, d & 4 != 0])
+                                }
                             }
-                        }
-                    };
+                        };
                     RigidConstraint::Guided {
-                        translations: held(&p.rigid_held_translations)?,
-                        rotations: held(&p.rigid_held_rotations)?,
+                        translations: held(&p.rigid_held_translations, "rigid_held_translations")?,
+                        rotations: held(&p.rigid_held_rotations, "rigid_held_rotations")?,
                     }
                 } else {
                     RigidConstraint::Free
