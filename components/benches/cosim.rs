@@ -20,11 +20,24 @@ fn coupled() -> BuiltModel {
     let registry = percussim_components::builtin_registry();
     let model = Model::parse(MODEL, "cosim_tube.toml").expect("parses");
     let mut built = model.build(&registry).expect("builds");
-    let plan = built.coupling.take().expect("coupled");
-    let structure = built.structure.take().expect("structure");
-    let coupler =
-        Coupler::new(structure, plan, built.simulation.network.dt, None, None).expect("couples");
+    with_coupler(&mut built, &model);
+    built
+}
+
+/// Adds the model's coupler to a built coupled model.
+fn with_coupler(built: &mut BuiltModel, model: &Model) {
+    let coupler = Coupler::of_model(built, model, None)
+        .expect("couples")
+        .expect("a coupled model");
     built.simulation.add_hook(Box::new(coupler));
+}
+
+/// Runs a built model over the first `REF200_SPAN_S`.
+fn run_span(mut built: BuiltModel) -> BuiltModel {
+    built
+        .simulation
+        .run_until(REF200_SPAN_S, &mut |_| {})
+        .expect("runs");
     built
 }
 
@@ -69,13 +82,7 @@ fn bench_ref200_cosim(c: &mut Criterion) {
     group.bench_function("network only, 0.05 s", |b| {
         b.iter_batched(
             || network.build(&registry).expect("builds"),
-            |mut built| {
-                built
-                    .simulation
-                    .run_until(REF200_SPAN_S, &mut |_| {})
-                    .expect("runs");
-                built
-            },
+            run_span,
             criterion::BatchSize::LargeInput,
         )
     });
@@ -83,26 +90,10 @@ fn bench_ref200_cosim(c: &mut Criterion) {
         b.iter_batched(
             || {
                 let mut built = rigid.build(&registry).expect("builds");
-                let plan = built.coupling.take().expect("coupled");
-                let structure = built.structure.take().expect("structure");
-                let coupler = Coupler::new(
-                    structure,
-                    plan,
-                    built.simulation.network.dt,
-                    rigid.structure_time_step_s(),
-                    None,
-                )
-                .expect("couples");
-                built.simulation.add_hook(Box::new(coupler));
+                with_coupler(&mut built, &rigid);
                 built
             },
-            |mut built| {
-                built
-                    .simulation
-                    .run_until(REF200_SPAN_S, &mut |_| {})
-                    .expect("runs");
-                built
-            },
+            run_span,
             criterion::BatchSize::LargeInput,
         )
     });

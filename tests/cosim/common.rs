@@ -18,15 +18,7 @@ pub fn build(model: &Model) -> Result<BuiltModel, ModelError> {
 /// Builds and couples; the coupler's error as text.
 pub fn couple(model: &Model) -> Result<BuiltModel, String> {
     let mut built = build(model).map_err(|e| e.to_string())?;
-    let plan = built.coupling.take().expect("a coupled model");
-    let structure = built.structure.take().expect("a structure");
-    let coupler = Coupler::new(
-        structure,
-        plan,
-        built.simulation.network.dt,
-        model.structure_time_step_s(),
-        None,
-    )?;
+    let coupler = Coupler::of_model(&mut built, model, None)?.expect("a coupled model");
     built.simulation.add_hook(Box::new(coupler));
     Ok(built)
 }

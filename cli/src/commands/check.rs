@@ -9,12 +9,8 @@ pub fn check(path: &Path) -> miette::Result<()> {
     let model = super::load_model(Some(path))?;
     let registry = crate::plugins::registry(Some(&model))?;
     let mut built = model.build(&registry).map_err(model_report)?;
-    if let Some(plan) = built.coupling.take() {
-        let Some(structure) = built.structure.take() else {
-            return Err(miette::miette!("a coupled model without a structure"));
-        };
-        let n = plan.couplings.len();
-        let coupler = super::cosim::couple(&built, &model, structure, plan, None)?;
+    let n = built.coupling.as_ref().map_or(0, |p| p.couplings.len());
+    if let Some(coupler) = super::cosim::couple(&mut built, &model, None)? {
         let s = coupler.structure();
         println!(
             "{}: ok — coupled: {} network components, Δt = {:e} s, stop time {} s; structure of {} elements, {} sub-steps of {:e} s (stable {:e} s); {n} couplings",

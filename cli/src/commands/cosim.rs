@@ -11,35 +11,25 @@ use serde_json::json;
 /// Couples the built structure to the built network of a coupled model (its `[[coupling]]`s):
 /// the structure's files go to `out/structure/`. Does nothing for other models.
 pub fn attach(built: &mut BuiltModel, model: &Model, out: &Path) -> miette::Result<()> {
-    let Some(plan) = built.coupling.take() else {
-        return Ok(());
-    };
-    let (Some(structure), Some(section)) = (built.structure.take(), &model.file.structure) else {
-        return Err(miette!("a coupled model without a structure"));
-    };
-    let mut settings = section.get_ref().run_settings();
-    settings.end_time_s = built.stop_time_s;
-    let coupler = couple(built, model, structure, plan, Some((&settings, out)))?;
-    built.simulation.add_hook(Box::new(coupler));
+    let settings = model.file.structure.as_ref().map(|section| {
+        let mut settings = section.get_ref().run_settings();
+        settings.end_time_s = built.stop_time_s;
+        settings
+    });
+    let output = settings.as_ref().map(|s| (s, out));
+    if let Some(coupler) = couple(built, model, output)? {
+        built.simulation.add_hook(Box::new(coupler));
+    }
     Ok(())
 }
 
-/// The coupler of a built coupled model's `structure` and `plan` (with `output`, its files).
+/// The coupler of a built coupled model (with `output`, its files); `None` for other models.
 pub fn couple(
-    built: &BuiltModel,
+    built: &mut BuiltModel,
     model: &Model,
-    structure: percussim_core::structure::Structure,
-    plan: percussim_core::cosim::CouplingPlan,
     output: Option<(&percussim_core::structure::RunSettings, &Path)>,
-) -> miette::Result<Coupler> {
-    Coupler::new(
-        structure,
-        plan,
-        built.simulation.network.dt,
-        model.structure_time_step_s(),
-        output,
-    )
-    .map_err(|e| {
+) -> miette::Result<Option<Coupler>> {
+    Coupler::of_model(built, model, output).map_err(|e| {
         miette!(
             help = "see [cosim] structure_substeps and [structure] time_step_s",
             "cannot couple the structure: {e}"

@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use super::audit::{CouplingAudit, CouplingKind};
 use super::plan::{mean_along, Coupling, CouplingPlan};
+use crate::model::{BuiltModel, Model};
 use crate::network::{ExchangeHook, Nodes, NodesRef};
 use crate::structure::{RunSettings, Structure, StructureError, StructureSummary, StructureWriter};
 
@@ -73,6 +74,32 @@ pub struct Coupler {
 }
 
 impl Coupler {
+    /// The coupler of a built coupled model: takes the structure and the coupling plan out of
+    /// `built` and couples them at the network's step, with the structure step the model asks
+    /// for ([`Model::structure_time_step_s`]); `output` as in [`Coupler::new`]. `None` for a
+    /// model without `[[coupling]]`s. The caller adds it to the simulation as a hook.
+    pub fn of_model(
+        built: &mut BuiltModel,
+        model: &Model,
+        output: Option<(&RunSettings, &Path)>,
+    ) -> Result<Option<Self>, String> {
+        let Some(plan) = built.coupling.take() else {
+            return Ok(None);
+        };
+        let structure = built
+            .structure
+            .take()
+            .ok_or("a coupled model without a structure")?;
+        Coupler::new(
+            structure,
+            plan,
+            built.simulation.network.dt,
+            model.structure_time_step_s(),
+            output,
+        )
+        .map(Some)
+    }
+
     /// Couples `structure` to a network of step `dt_network_s` by `plan`: chooses the sub-steps,
     /// sets the structure's step to `Δt_n/k`, and (with `output`) opens the structure's files in
     /// `output.1/structure/` with the run settings `output.0` (their end time is the network's

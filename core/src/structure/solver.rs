@@ -397,33 +397,28 @@ impl Structure {
             let va = self.nodes.vel[a];
             let du = [ub[0] - ua[0], ub[1] - ua[1], ub[2] - ua[2]];
             let dv = [vb[0] - va[0], vb[1] - va[1], vb[2] - va[2]];
-            if let (Some(travel), Some(n)) = (d.stop_travel, d.dir) {
+            let f = match (d.stop_travel, d.dir) {
                 // One-sided: δ = (u_a − u_b)·n − travel; engaged, F_a = −(k·δ + c·(v_a − v_b)·n)·n.
-                let penetration = -dot(du, n) - travel;
-                let f = if penetration > 0.0 {
-                    scale(n, -(d.k * penetration - d.c * dot(dv, n)))
-                } else {
-                    [0.0; 3]
-                };
-                d.force = f;
-                for k in 0..3 {
-                    self.nodes.force[a][k] += f[k];
-                }
-                if b != GROUND {
-                    for k in 0..3 {
-                        self.nodes.force[b as usize][k] -= f[k];
+                (Some(travel), Some(n)) => {
+                    let penetration = -dot(du, n) - travel;
+                    if penetration > 0.0 {
+                        scale(n, -(d.k * penetration - d.c * dot(dv, n)))
+                    } else {
+                        [0.0; 3]
                     }
                 }
-                continue;
-            }
-            let mut f = [
-                d.k * du[0] + d.c * dv[0],
-                d.k * du[1] + d.c * dv[1],
-                d.k * du[2] + d.c * dv[2],
-            ];
-            if let Some(n) = d.dir {
-                f = scale(n, dot(f, n));
-            }
+                (_, dir) => {
+                    let f = [
+                        d.k * du[0] + d.c * dv[0],
+                        d.k * du[1] + d.c * dv[1],
+                        d.k * du[2] + d.c * dv[2],
+                    ];
+                    match dir {
+                        Some(n) => scale(n, dot(f, n)),
+                        None => f,
+                    }
+                }
+            };
             d.force = f;
             for k in 0..3 {
                 self.nodes.force[a][k] += f[k];
