@@ -1,11 +1,18 @@
 //! `hydraulic.turbulent_orifice` (Q): a sharp-edged orifice.
 //!
 //! `q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4)` (book: theory/orifices-and-valves.md#laminar-region; turbulent for |Δp| ≫ p_cr,
-//! laminar near zero), solved in closed form against the TLM port equations and refined by Newton
-//! (book: theory/orifices-and-valves.md#turbulent-orifice), with the pressure floor.
+//! laminar near zero), solved against the TLM port equations in closed form in its turbulent and
+//! laminar regions and by Newton, warm-started by extrapolation, between them
+//! (book: theory/orifices-and-valves.md#solving-the-smooth-law), with the pressure floor.
+//!
+//! Hopsan parity: Hopsan's `HydraulicTurbulentOrifice` has the plain square root and no laminar
+//! region; for `p_cr ≪ Δp` (e.g. `p_cr = 1e-3 Pa` and Δp ≥ 10 Pa) this is its law and its closed
+//! form to round-off.
 
 use percussim_core::network::*;
-use percussim_core::physics::hydraulics::{solve_two_port, turbulent_coefficient, turbulent_flow};
+use percussim_core::physics::hydraulics::{
+    solve_two_port, turbulent_coefficient, turbulent_flow, FlowWarmStart,
+};
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
@@ -14,7 +21,8 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     kind: ComponentKind::Q,
     description:
         "Sharp-edged orifice q = Cq·A·sqrt(2/ρ)·Δp/(Δp²+p_cr²)^(1/4), closed-form TLM solution \
-                  refined by Newton (book: theory/orifices-and-valves.md#turbulent-orifice), pressure floor at 0 Pa.",
+                  in the turbulent and laminar regions, Newton between \
+                  (book: theory/orifices-and-valves.md#solving-the-smooth-law), pressure floor at 0 Pa.",
     ports: &[
         PortSpec::power("P1", Domain::Hydraulic, "inlet (positive flow 1 → 2)"),
         PortSpec::power("P2", Domain::Hydraulic, "outlet"),
@@ -40,7 +48,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         p2: setup.hydraulic("P2")?,
         ks: turbulent_coefficient(setup.real("Cq")?, setup.real("A")?, setup.real("rho")?),
         p_cr: setup.real("p_cr")?,
-        q: 0.0,
+        warm_start: FlowWarmStart::default(),
     }))
 }
 
@@ -49,8 +57,8 @@ struct TurbulentOrifice {
     p2: HydraulicPort,
     ks: f64,
     p_cr: f64,
-    /// Flow of the previous step [m³/s], the Newton warm start.
-    q: f64,
+    /// The Newton solve's warm start, from the last two steps' flows.
+    warm_start: FlowWarmStart,
 }
 
 impl Component for TurbulentOrifice {
@@ -59,10 +67,11 @@ impl Component for TurbulentOrifice {
         Ok(())
     }
     fn step(&mut self, ctx: &mut StepContext<'_>) {
-        let (ks, p_cr, guess) = (self.ks, self.p_cr, self.q);
-        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
+        let (ks, p_cr, guess) = (self.ks, self.p_cr, self.warm_start.guess());
+        let q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
             turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess)
         });
+        self.warm_start.push(q);
     }
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {

@@ -7,7 +7,9 @@
 //! (`q = 0`, `p = c` on both sides).
 
 use percussim_core::network::*;
-use percussim_core::physics::hydraulics::{solve_two_port, turbulent_coefficient, turbulent_flow};
+use percussim_core::physics::hydraulics::{
+    solve_two_port, turbulent_coefficient, turbulent_flow, FlowWarmStart,
+};
 use percussim_core::registry::ComponentRegistration;
 
 /// Metadata.
@@ -45,7 +47,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         area: setup.real("A")?,
         k: turbulent_coefficient(setup.real("Cq")?, 1.0, setup.real("rho")?),
         p_cr: setup.real("p_cr")?,
-        q: 0.0,
+        warm_start: FlowWarmStart::default(),
     }))
 }
 
@@ -57,8 +59,8 @@ struct VariableOrifice {
     /// Cq·sqrt(2/ρ): Ks per unit area.
     k: f64,
     p_cr: f64,
-    /// Last step's flow (warm start of the Newton solve).
-    q: f64,
+    /// The Newton solve's warm start, from the last two steps' flows.
+    warm_start: FlowWarmStart,
 }
 
 impl Component for VariableOrifice {
@@ -71,10 +73,11 @@ impl Component for VariableOrifice {
             // max() also maps NaN to 0.
             self.area = ctx.nodes[s].max(0.0);
         }
-        let (ks, p_cr, guess) = (self.k * self.area, self.p_cr, self.q);
-        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
+        let (ks, p_cr, guess) = (self.k * self.area, self.p_cr, self.warm_start.guess());
+        let q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
             turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess)
         });
+        self.warm_start.push(q);
     }
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {

@@ -27,15 +27,29 @@ fn smooth_sqrt_derivative(dp: f64, p_cr: f64) -> f64 {
 }
 
 /// Flow from port 1 to port 2 of a sharp-edged orifice with flow coefficient `ks`
-/// (`q = Ks·Δp/(Δp²+p_cr²)^(1/4)`) between TLM ports `(c1, Zc1)` and `(c2, Zc2)`.
+/// (`q = Ks·Δp/(Δp²+p_cr²)^(1/4)`) between TLM ports `(c1, Zc1)` and `(c2, Zc2)`
+/// (book: theory/orifices-and-valves.md#solving-the-smooth-law).
 ///
-/// With `Δp = Δc − Zs·q`, `Zs = Zc1+Zc2`, the residual `f(q) = q − Ks·g(Δc − Zs·q)` is convex and
-/// increasing in `q` (g is concave for Δp > 0), so Newton converges monotonically from any point
-/// above the root, and lands above it from any point below. Without a warm start it starts from
-/// the smaller of two closed forms that bound the root from above: the turbulent TLM solution
-/// `q = Ks·(sqrt(Δc + Zs²Ks²/4) − Ks·Zs/2)` (book: theory/orifices-and-valves.md#turbulent-orifice; `g ≤ sqrt`) and the laminar one
+/// With `Δp = Δc − Zs·q`, `Zs = Zc1+Zc2`, write `u = sqrt(Δp)`. The plain square-root law has the
+/// closed-form root `u_t = Δc/(sqrt(Δc + (Ks·Zs)²/4) + Ks·Zs/2)`, `q_t = Ks·u_t` (Hopsan's turbulent
+/// orifice). Where `ε = p_cr²/(4·u_t⁴) ≤ 2.5e-9` (Δp ≥ 1e4·p_cr) the smooth law is `sqrt` times
+/// `1 − ε + O(ε²)`, and the root is that closed form with its first-order correction,
+/// `q = Ks·(u_t − p_cr²/(2·u_t²·(2·u_t + Ks·Zs)))`, exact to round-off (the neglected terms are of
+/// order ε² ≤ 1e-17).
+///
+/// Deep in the laminar region, where `Δp ≤ 1e-4·p_cr`, the law is `Kl·Δp·(1 − Δp²/(4·p_cr²))` to
+/// round-off (`Kl = Ks/sqrt(p_cr)`), and the root is the laminar closed form
+/// `x_l = Δc/(1 + Kl·Zs)`, `q = Kl·x_l` with its first-order correction
+/// `q = Kl·x_l·(1 − x_l²/(4·p_cr²·(1 + Kl·Zs)))`.
+///
+/// Between the two it solves by Newton. The residual `f(q) = q − Ks·g(Δc − Zs·q)` is
+/// convex and increasing in `q` (g is concave for Δp > 0), so Newton converges monotonically from
+/// any point above the root and lands above it from any point below. Without a warm start it
+/// starts from the smaller of two upper bounds: `q_t` (`g ≤ sqrt`) and the laminar closed form
 /// `q = Kl·Δc/(1 + Kl·Zs)`, `Kl = Ks/sqrt(p_cr)` (`g ≤ Δp/sqrt(p_cr)`). `guess` (the previous
-/// step's flow) warm-starts the iteration when it lies in `(0, Δc/Zs)`.
+/// step's flow) warm-starts the iteration when it lies in `(0, Δc/Zs)`. It stops when the
+/// remaining error, estimated from the step and a bound of the law's curvature, is below 1e-15
+/// relative.
 #[inline]
 pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64, guess: f64) -> f64 {
     let dc = c1 - c2;
@@ -53,32 +67,89 @@ pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64, 
         return sign * ks * smooth_sqrt(dc, p_cr);
     }
     let kz = ks * zs;
+    let a2 = p_cr * p_cr;
+    // u_t = sqrt(Δp) of the plain square-root law's root, without the cancellation of
+    // sqrt(Δc + kz²/4) − kz/2. Δp_t ≤ Δc, so the closed form can only hold when a² ≤ 1e-8·Δc².
+    let plain_u = || dc / ((dc + 0.25 * kz * kz).sqrt() + 0.5 * kz);
+    let mut cold_start = None;
+    if a2 <= 1e-8 * dc * dc {
+        let u = plain_u();
+        let u2 = u * u;
+        if a2 <= 1e-8 * u2 * u2 {
+            return sign * ks * (u - a2 / (2.0 * u2 * (2.0 * u + kz)));
+        }
+        cold_start = Some(ks * u);
+    }
+    // Deep in the laminar region (Δp ≤ 1e-4·p_cr) the law is `Kl·Δp·(1 − Δp²/(4a²) + …)`,
+    // Kl = Ks/sqrt(p_cr). Its linear root `x_l = Δc/(1 + Kl·Zs)` (the laminar orifice's closed
+    // form) bounds Δp from above, and with the first-order correction the root is
+    // `q = Kl·x_l·(1 − x_l²/(4a²·(1 + Kl·Zs)))`, exact to round-off where x_l² ≤ 1e-8·a².
+    let kl = ks / p_cr.sqrt();
+    let laminar_x = dc / (1.0 + kl * zs);
+    if laminar_x * laminar_x <= 1e-8 * a2 {
+        return sign
+            * kl
+            * laminar_x
+            * (1.0 - laminar_x * laminar_x / (4.0 * a2 * (1.0 + kl * zs)));
+    }
     // Δp ≥ 0 bounds the root by Δc/Zs; Newton iterates stay in [0, Δc/Zs].
     let q_max = dc / zs;
     let g = sign * guess;
     let mut q = if g > 0.0 && g < q_max {
         g
     } else {
-        let q_turbulent = ks * ((dc + 0.25 * kz * kz).sqrt() - 0.5 * kz);
-        let kl = ks / p_cr.sqrt();
-        q_turbulent.min(kl * dc / (1.0 + kl * zs))
+        let q_turbulent = cold_start.unwrap_or_else(|| ks * plain_u());
+        q_turbulent.min(kl * laminar_x)
     };
     for _ in 0..40 {
         let dp = dc - zs * q;
-        let s = dp * dp + p_cr * p_cr;
+        let s = dp * dp + a2;
         let r = s.sqrt().sqrt();
         let f = q - ks * dp / r;
         // f'(q) = 1 + Ks·Zs·g'(Δp), g'(x) = (x²/2 + a²)/(x²+a²)^(5/4)
-        let df = 1.0 + kz * (0.5 * dp * dp + p_cr * p_cr) / (s * r);
+        let df = 1.0 + kz * (0.5 * dp * dp + a2) / (s * r);
         let next = (q - f / df).clamp(0.0, q_max);
         let step = (next - q).abs();
         q = next;
-        // Quadratic convergence: after a step of 1e-8·q the error is of order 1e-16·q.
-        if step <= 1e-8 * q {
+        if step == 0.0 {
+            break;
+        }
+        // Newton's error after a step δ is about max|f''|/(2f')·δ² over the step, with
+        // f'' = Ks·Zs²·g''(Δp) and |g''(x)| = x·(x²/4 + 3a²/2)/(x²+a²)^(9/4) ≤ 0.48/max(x, a)^1.5,
+        // which for every x ≥ Δp/2 is ≤ 2.3·r/s (r, s at Δp). Stop once the step is small
+        // (≤ 1e-8·q, moving Δp by at most half) and that error is below 1e-15·q: a small step
+        // alone stopped up to 2e-10 early in the laminar region behind stiff ports.
+        if step <= 1e-8 * q
+            && zs * step <= 0.5 * dp
+            && 1.15 * kz * zs * r * step * step <= 1e-15 * q * df * s
+        {
             break;
         }
     }
     sign * q
+}
+
+/// The warm start of an iterative flow solve: the linear extrapolation `2·q_n − q_(n−1)` of the
+/// last two steps' flows. In a smooth transient its error is second order in the step, so the
+/// Newton solve of [`turbulent_flow`] mostly lands on the root in one step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FlowWarmStart {
+    last: f64,
+    before: f64,
+}
+
+impl FlowWarmStart {
+    /// The guess for this step's flow.
+    #[inline]
+    pub fn guess(&self) -> f64 {
+        2.0 * self.last - self.before
+    }
+    /// Records this step's flow.
+    #[inline]
+    pub fn push(&mut self, q: f64) {
+        self.before = self.last;
+        self.last = q;
+    }
 }
 
 /// Flow from port 1 to port 2 of a laminar restriction `q = Kc·Δp` (book: theory/orifices-and-valves.md#laminar-orifice):
@@ -238,6 +309,76 @@ mod tests {
                 "q = {q}, law = {law}"
             );
         }
+    }
+
+    /// The orifice law solved by Newton from the turbulent upper bound until the step stops
+    /// shrinking: the iterative solution without any closed-form shortcut or warm start.
+    fn turbulent_flow_by_newton(ks: f64, p_cr: f64, dc: f64, zs: f64) -> f64 {
+        let (sign, dc) = (dc.signum(), dc.abs());
+        let kz = ks * zs;
+        let mut q = ks * dc / ((dc + 0.25 * kz * kz).sqrt() + 0.5 * kz);
+        for _ in 0..200 {
+            let dp = dc - zs * q;
+            let next =
+                q - (q - ks * smooth_sqrt(dp, p_cr)) / (1.0 + kz * smooth_sqrt_slope(dp, p_cr));
+            if next >= q {
+                break; // monotone from above: no further decrease means converged
+            }
+            q = next;
+        }
+        sign * q
+    }
+
+    #[test]
+    fn turbulent_flow_agrees_with_the_iterative_solution_over_the_whole_pressure_range() {
+        // Δc from far inside the laminar region (1e-6·p_cr) through the switch to fully
+        // turbulent (1e12·p_cr), both signs, with a stiff and a soft port impedance, for the
+        // REF-200 transition pressure and the negligible one of the benchmark chain; cold and
+        // warm (previous flow ±30 %) starts.
+        let ks = turbulent_coefficient(0.67, 1e-5, 870.0);
+        // Worst relative difference where the closed form holds (Δp_t ≥ 1e4·p_cr) and elsewhere.
+        let (mut worst_closed, mut worst_newton): (f64, f64) = (0.0, 0.0);
+        let (mut closed_cases, mut laminar_cases) = (0, 0);
+        for &p_cr in &[1e4, 1e-3] {
+            for &zs in &[1e8, 1e10, 1e12, 1e14] {
+                let kz = ks * zs;
+                for k in 0..=180 {
+                    let dc = (p_cr * 10f64.powf(-6.0 + k as f64 * 0.1)).min(1e9);
+                    let u_t = dc / ((dc + 0.25 * kz * kz).sqrt() + 0.5 * kz);
+                    let kl = ks / p_cr.sqrt();
+                    let laminar = (dc / (1.0 + kl * zs)).powi(2) <= 1e-8 * p_cr * p_cr;
+                    let closed = laminar || p_cr * p_cr <= 1e-8 * u_t.powi(4);
+                    closed_cases += usize::from(closed);
+                    laminar_cases += usize::from(laminar);
+                    for &sign in &[1.0, -1.0] {
+                        let reference = turbulent_flow_by_newton(ks, p_cr, sign * dc, zs);
+                        for &start in &[0.0, 0.7, 1.3] {
+                            let (z1, z2, guess) = (zs / 2.0, zs / 2.0, start * reference);
+                            let q = turbulent_flow(ks, p_cr, sign * dc, z1, 0.0, z2, guess);
+                            let e = (q - reference).abs() / reference.abs();
+                            let worst = if closed {
+                                &mut worst_closed
+                            } else {
+                                &mut worst_newton
+                            };
+                            *worst = worst.max(e);
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "worst relative difference: closed forms {worst_closed:e} ({closed_cases} cases, \
+             {laminar_cases} laminar), Newton {worst_newton:e}"
+        );
+        assert!(worst_closed <= 1e-12, "closed form: {worst_closed:e}");
+        assert!(worst_newton <= 1e-12, "Newton: {worst_newton:e}");
+        // The sweep reaches well into the closed form's range.
+        assert!(closed_cases > 200, "{closed_cases} closed-form cases");
+        assert!(
+            laminar_cases > 100,
+            "{laminar_cases} laminar closed-form cases"
+        );
     }
 
     #[test]

@@ -6,7 +6,9 @@
 //! plugin and a built-in doing exactly the same arithmetic: the difference is the ABI's cost.
 
 use percussim_core::network::*;
-use percussim_core::physics::hydraulics::{solve_two_port, turbulent_coefficient, turbulent_flow};
+use percussim_core::physics::hydraulics::{
+    solve_two_port, turbulent_coefficient, turbulent_flow, FlowWarmStart,
+};
 use percussim_core::registry::ComponentRegistration;
 
 static INFO: StaticComponentInfo = StaticComponentInfo {
@@ -40,7 +42,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         p2: setup.hydraulic("P2")?,
         ks: turbulent_coefficient(setup.real("Cq")?, setup.real("A")?, setup.real("rho")?),
         p_cr: setup.real("p_cr")?,
-        q: 0.0,
+        warm_start: FlowWarmStart::default(),
     }))
 }
 
@@ -49,8 +51,8 @@ struct TurbulentOrifice {
     p2: HydraulicPort,
     ks: f64,
     p_cr: f64,
-    /// Flow of the previous step [m³/s], the Newton warm start.
-    q: f64,
+    /// The Newton solve's warm start, from the last two steps' flows.
+    warm_start: FlowWarmStart,
 }
 
 impl Component for TurbulentOrifice {
@@ -59,10 +61,11 @@ impl Component for TurbulentOrifice {
         Ok(())
     }
     fn step(&mut self, ctx: &mut StepContext<'_>) {
-        let (ks, p_cr, guess) = (self.ks, self.p_cr, self.q);
-        self.q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
+        let (ks, p_cr, guess) = (self.ks, self.p_cr, self.warm_start.guess());
+        let q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
             turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess)
         });
+        self.warm_start.push(q);
     }
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
