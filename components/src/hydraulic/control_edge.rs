@@ -20,7 +20,7 @@ use std::f64::consts::PI;
 
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
-    orifice_with_leakage_flow, solve_two_port, turbulent_coefficient,
+    orifice_with_leakage_flow_from, solve_two_port, turbulent_coefficient, WarmStart,
 };
 use percussim_core::physics::sealing_gap::narrow_annulus_conductance;
 use percussim_core::registry::ComponentRegistration;
@@ -90,6 +90,8 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         area: 0.0,
         kl: 0.0,
         l_gap: 0.0,
+        warm_q: WarmStart::default(),
+        warm_dp: WarmStart::default(),
     }))
 }
 
@@ -115,6 +117,9 @@ struct ControlEdge {
     area: f64,
     kl: f64,
     l_gap: f64,
+    /// Warm starts of the flow and the pressure drop, from the last two steps.
+    warm_q: WarmStart,
+    warm_dp: WarmStart,
 }
 
 impl Component for ControlEdge {
@@ -141,9 +146,13 @@ impl Component for ControlEdge {
             0.0
         };
         let (ks, kl, p_cr) = (self.k * self.area, self.kl, self.p_cr);
-        solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
-            orifice_with_leakage_flow(ks, p_cr, kl, c1, zc1, c2, zc2)
+        let (q_guess, dp_guess) = (self.warm_q.guess(), self.warm_dp.guess());
+        let q = solve_two_port(ctx.nodes, self.p1, self.p2, |c1, zc1, c2, zc2| {
+            orifice_with_leakage_flow_from(ks, p_cr, kl, [c1, zc1, c2, zc2], q_guess, dp_guess)
         });
+        self.warm_q.push(q);
+        self.warm_dp
+            .push(ctx.nodes[self.p1].p - ctx.nodes[self.p2].p);
     }
 
     fn bind_variable(&self, name: &str) -> Option<VariableId> {

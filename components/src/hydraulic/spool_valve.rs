@@ -23,7 +23,7 @@
 //! ```
 //!
 //! by damped Newton (the Jacobian's determinant is positive since F′ > 0), warm-started from the
-//! previous step. Pressure floor: a port whose pressure would be negative gets `c = Zc = 0` and
+//! linear extrapolation of the last two steps' pressure drops. Pressure floor: a port whose pressure would be negative gets `c = Zc = 0` and
 //! the system is solved again (Hopsan's cavitation handling).
 
 use std::f64::consts::PI;
@@ -93,6 +93,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         q_pa: 0.0,
         q_at: 0.0,
         dp: [0.0, 0.0],
+        dp_before: [0.0, 0.0],
     }))
 }
 
@@ -116,8 +117,10 @@ struct SpoolValve {
     y: f64,
     q_pa: f64,
     q_at: f64,
-    /// Pressure drops (P → A, A → T) of the previous step: the Newton warm start.
+    /// Pressure drops (P → A, A → T) of the previous step and of the one before: their linear
+    /// extrapolation is the Newton warm start.
     dp: [f64; 2],
+    dp_before: [f64; 2],
 }
 
 /// One path's flow law `F(Δp) = Ks·g(Δp) + Kl·Δp` and its slope.
@@ -241,7 +244,11 @@ impl Component for SpoolValve {
             ];
             (dp, q_pa, q_at, q, p)
         };
-        let (mut dp, mut q_pa, mut q_at, mut q, mut p) = solve(&c, &zc, self.dp);
+        let start = [
+            2.0 * self.dp[0] - self.dp_before[0],
+            2.0 * self.dp[1] - self.dp_before[1],
+        ];
+        let (mut dp, mut q_pa, mut q_at, mut q, mut p) = solve(&c, &zc, start);
         if p.iter().any(|&x| x < 0.0) {
             // Pressure floor: cavitating ports get c = Zc = 0, then both paths again.
             for k in 0..3 {
@@ -252,6 +259,7 @@ impl Component for SpoolValve {
             }
             (dp, q_pa, q_at, q, p) = solve(&c, &zc, dp);
         }
+        self.dp_before = self.dp;
         self.dp = dp;
         for (k, port) in [self.p, self.a, self.t].into_iter().enumerate() {
             let n = &mut nodes[port];

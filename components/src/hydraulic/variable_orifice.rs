@@ -8,7 +8,7 @@
 
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
-    solve_two_port, turbulent_coefficient, turbulent_flow, FlowWarmStart,
+    solve_two_port, turbulent_coefficient, turbulent_flow, WarmStart,
 };
 use percussim_core::registry::ComponentRegistration;
 
@@ -47,7 +47,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         area: setup.real("A")?,
         k: turbulent_coefficient(setup.real("Cq")?, 1.0, setup.real("rho")?),
         p_cr: setup.real("p_cr")?,
-        warm_start: FlowWarmStart::default(),
+        warm_start: WarmStart::default(),
     }))
 }
 
@@ -60,7 +60,7 @@ struct VariableOrifice {
     k: f64,
     p_cr: f64,
     /// The Newton solve's warm start, from the last two steps' flows.
-    warm_start: FlowWarmStart,
+    warm_start: WarmStart,
 }
 
 impl Component for VariableOrifice {

@@ -129,26 +129,27 @@ pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64, 
     sign * q
 }
 
-/// The warm start of an iterative flow solve: the linear extrapolation `2·q_n − q_(n−1)` of the
-/// last two steps' flows. In a smooth transient its error is second order in the step, so the
-/// Newton solve of [`turbulent_flow`] mostly lands on the root in one step.
+/// The warm start of an iterative solve (a flow, a pressure drop): the linear extrapolation
+/// `2·x_n − x_(n−1)` of the last two steps' solutions. In a smooth transient its error is second
+/// order in the step, so the Newton solve of [`turbulent_flow`] mostly lands on the root in one
+/// step.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct FlowWarmStart {
+pub struct WarmStart {
     last: f64,
     before: f64,
 }
 
-impl FlowWarmStart {
-    /// The guess for this step's flow.
+impl WarmStart {
+    /// The guess for this step's solution.
     #[inline]
     pub fn guess(&self) -> f64 {
         2.0 * self.last - self.before
     }
-    /// Records this step's flow.
+    /// Records this step's solution.
     #[inline]
-    pub fn push(&mut self, q: f64) {
+    pub fn push(&mut self, x: f64) {
         self.before = self.last;
-        self.last = q;
+        self.last = x;
     }
 }
 
@@ -215,6 +216,19 @@ pub fn dissipated_power(nodes: &Nodes, port1: HydraulicPort, port2: HydraulicPor
 /// For `Δc < 0` the law is applied to `−Δc` and the flow negated.
 #[inline]
 pub fn solve_pressure_drop_law(dc: f64, zs: f64, law: impl Fn(f64) -> (f64, f64)) -> f64 {
+    solve_pressure_drop_law_from(dc, zs, f64::NAN, law)
+}
+
+/// [`solve_pressure_drop_law`] from the start `|Δp| = start` (e.g. a [`WarmStart`] of the
+/// previous steps' pressure drops) when it lies in `(0, |Δc|)`; otherwise from the linearised law
+/// at Δc, `Δp = Δc/(1 + Zs·q(Δc)/Δc)`.
+#[inline]
+pub fn solve_pressure_drop_law_from(
+    dc: f64,
+    zs: f64,
+    start: f64,
+    law: impl Fn(f64) -> (f64, f64),
+) -> f64 {
     if dc == 0.0 {
         return 0.0;
     }
@@ -224,9 +238,13 @@ pub fn solve_pressure_drop_law(dc: f64, zs: f64, law: impl Fn(f64) -> (f64, f64)
         return sign * law(dc).0;
     }
     let (mut lo, mut hi) = (0.0_f64, dc);
-    // First guess: the linearised law at Δc, Δp = Δc/(1 + Zs·q(Δc)/Δc).
-    let (q_hi, _) = law(dc);
-    let mut dp = dc / (1.0 + zs * q_hi / dc);
+    let start = start.abs();
+    let mut dp = if start > 0.0 && start < dc {
+        start
+    } else {
+        let (q_hi, _) = law(dc);
+        dc / (1.0 + zs * q_hi / dc)
+    };
     for _ in 0..60 {
         let (q, dq) = law(dp);
         let r = dp + zs * q - dc;
@@ -267,14 +285,31 @@ pub fn orifice_with_leakage_flow(
     c2: f64,
     zc2: f64,
 ) -> f64 {
+    orifice_with_leakage_flow_from(ks, p_cr, kl, [c1, zc1, c2, zc2], f64::NAN, f64::NAN)
+}
+
+/// [`orifice_with_leakage_flow`] between the ports `[c1, Zc1, c2, Zc2]`, warm-started with a
+/// guess of the flow (used when the leakage is zero) and of the pressure drop (used by the
+/// parallel law's solve); NaN guesses start cold.
+#[inline]
+pub fn orifice_with_leakage_flow_from(
+    ks: f64,
+    p_cr: f64,
+    kl: f64,
+    ports: [f64; 4],
+    q_guess: f64,
+    dp_guess: f64,
+) -> f64 {
+    let [c1, zc1, c2, zc2] = ports;
     let (ks, kl) = (ks.max(0.0), kl.max(0.0));
     if ks == 0.0 {
         return laminar_flow(kl, c1, zc1, c2, zc2);
     }
     if kl == 0.0 {
-        return turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, 0.0);
+        let guess = if q_guess.is_nan() { 0.0 } else { q_guess };
+        return turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, guess);
     }
-    solve_pressure_drop_law(c1 - c2, zc1 + zc2, |dp| {
+    solve_pressure_drop_law_from(c1 - c2, zc1 + zc2, dp_guess, |dp| {
         (
             ks * smooth_sqrt(dp, p_cr) + kl * dp,
             ks * smooth_sqrt_derivative(dp, p_cr) + kl,

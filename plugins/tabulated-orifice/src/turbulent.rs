@@ -7,7 +7,7 @@
 
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
-    solve_two_port, turbulent_coefficient, turbulent_flow, FlowWarmStart,
+    solve_two_port, turbulent_coefficient, turbulent_flow, WarmStart,
 };
 use percussim_core::registry::ComponentRegistration;
 
@@ -42,7 +42,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         p2: setup.hydraulic("P2")?,
         ks: turbulent_coefficient(setup.real("Cq")?, setup.real("A")?, setup.real("rho")?),
         p_cr: setup.real("p_cr")?,
-        warm_start: FlowWarmStart::default(),
+        warm_start: WarmStart::default(),
     }))
 }
 
@@ -52,7 +52,7 @@ struct TurbulentOrifice {
     ks: f64,
     p_cr: f64,
     /// The Newton solve's warm start, from the last two steps' flows.
-    warm_start: FlowWarmStart,
+    warm_start: WarmStart,
 }
 
 impl Component for TurbulentOrifice {
