@@ -98,16 +98,19 @@ fn instability_names_time_and_components_and_keeps_results() {
         SimulationError::Unstable {
             time, components, ..
         } => {
-            assert!(*time > 2e-3 && *time <= 2e-3 + 65e-5, "found at {time}");
+            // The breaker's wave turns NaN in the first step past 2 ms (step 201), and that
+            // is the step reported (it was up to 64 steps late when the check ran every 64).
+            assert!((time - 2.01e-3).abs() < 1e-12, "found at {time}");
             assert!(components.contains("[orifice.P2, bad.P1]"), "{components}");
         }
         other => panic!("expected instability, got {other}"),
     }
+    // Rows t = 0 … 2.00 ms: every step before the failing one.
     let rows = sim.recorder.recording.rows();
-    assert!((200..=266).contains(&rows), "rows kept: {rows}");
+    assert_eq!(rows, 201, "rows kept");
     let q = sim.recorder.recording.column(1);
     assert!(
-        q[..200].iter().all(|v| v.is_finite()),
+        q.iter().all(|v| v.is_finite()),
         "rows before the failure are finite"
     );
 }
@@ -169,4 +172,46 @@ fn step_order_is_s_then_c_then_q() {
     let ks = 0.65 * 1e-5 * (2.0_f64 / 870.0).sqrt();
     let expected = ks * 2e5 / (4e10_f64 + 1e8).sqrt().sqrt();
     assert!((q / expected - 1.0).abs() < 1e-12, "{q} vs {expected}");
+}
+
+/// The end state is always recorded: with a record interval longer than the run, the recording
+/// holds t = 0 and the last step (the final values were the t = 0 ones).
+#[test]
+fn the_last_step_is_recorded_whatever_the_record_interval() {
+    let registry = percussim_components::builtin_registry();
+    let src = r#"
+        [simulation]
+        time_step_s = 1e-5
+        stop_time_s = 3.3e-3
+        record_interval_s = 1.0
+        [[component]]
+        name = "source"
+        type = "hydraulic.pressure_source"
+        parameters = { p = 1e7 }
+        [[component]]
+        name = "orifice"
+        type = "hydraulic.turbulent_orifice"
+        [[component]]
+        name = "volume"
+        type = "hydraulic.volume"
+        [network]
+        connections = [["source.P1", "orifice.P1"], ["orifice.P2", "volume.P1"]]
+        [record]
+        variables = ["volume.p"]
+    "#;
+    let mut built = Model::parse(src.to_string(), "t.toml")
+        .unwrap()
+        .build(&registry)
+        .unwrap();
+    built
+        .simulation
+        .run(built.stop_time_s, &mut |_| {})
+        .unwrap();
+    let rec = &built.simulation.recorder.recording;
+    assert_eq!(rec.rows(), 2, "t = 0 and the end");
+    let time = rec.column(0);
+    assert_eq!(time[0], 0.0);
+    assert!((time[1] - 3.3e-3).abs() < 1e-12, "last row at {}", time[1]);
+    let p_end = rec.column(1)[1];
+    assert!(p_end > 1e6, "the volume has filled: p = {p_end} Pa");
 }

@@ -134,6 +134,30 @@ impl NodeStore {
         self.signal.push(0.0);
         SignalPort((self.signal.len() - 1) as u32)
     }
+    /// True when every node value is finite: one pass of sums, cheap enough for every step.
+    pub fn all_finite(&self) -> bool {
+        // A sum is finite only if every term is (NaN and ±∞ propagate; ∞ − ∞ is NaN). Four
+        // lanes keep the adds independent. A finite sum that overflowed is rechecked value by
+        // value.
+        let mut lanes = [0.0_f64; 4];
+        for n in &self.hydraulic {
+            lanes[0] += n.p;
+            lanes[1] += n.q;
+            lanes[2] += n.c;
+            lanes[3] += n.zc;
+        }
+        for n in &self.mechanical {
+            lanes[0] += n.f + n.x;
+            lanes[1] += n.v;
+            lanes[2] += n.c;
+            lanes[3] += n.zc;
+        }
+        for (k, s) in self.signal.iter().enumerate() {
+            lanes[k % 4] += s;
+        }
+        (lanes[0] + lanes[1] + lanes[2] + lanes[3]).is_finite() || self.first_non_finite().is_none()
+    }
+
     /// Index of the first node holding a non-finite value, with its domain name.
     pub fn first_non_finite(&self) -> Option<(&'static str, usize)> {
         if let Some(i) = self.hydraulic.iter().position(|n| {

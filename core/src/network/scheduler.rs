@@ -184,7 +184,8 @@ pub struct Simulation {
     pub steps: u64,
     /// The recorder.
     pub recorder: Recorder,
-    /// Check node values for NaN every this many steps.
+    /// Check node values for NaN every this many steps (1, the default: the reported time is
+    /// the first step with a non-finite value).
     pub check_every: u64,
     /// Observers called every step.
     pub observers: Vec<Box<dyn Observer>>,
@@ -195,6 +196,8 @@ pub struct Simulation {
     /// Wall time per stage so far.
     pub stage_times: StageTimes,
     finalized: bool,
+    /// The step whose state the recorder holds last.
+    last_recorded_step: Option<u64>,
 }
 
 /// Steps every stepper of a stage in order; `ctx.current` names the running instance (its
@@ -233,12 +236,13 @@ impl Simulation {
             time: 0.0,
             steps: 0,
             recorder,
-            check_every: 64,
+            check_every: 1,
             observers: Vec::new(),
             hooks: Vec::new(),
             timing_every: 256,
             stage_times: StageTimes::default(),
             finalized: false,
+            last_recorded_step: None,
         }
     }
 
@@ -285,6 +289,7 @@ impl Simulation {
             });
         }
         self.recorder.record(self.time, &self.network);
+        self.last_recorded_step = Some(self.steps);
         for o in &mut self.observers {
             o.observe(self.time, &self.network);
         }
@@ -364,6 +369,7 @@ impl Simulation {
         clock.lap(&mut self.stage_times.checks);
         if self.steps.is_multiple_of(self.recorder.every) {
             self.recorder.record(time, &self.network);
+            self.last_recorded_step = Some(self.steps);
         }
         clock.lap(&mut self.stage_times.record);
         if timed {
@@ -374,7 +380,7 @@ impl Simulation {
     }
     /// Fails with the nodes and their components when any node value is not finite.
     pub fn check_finite(&self) -> Result<(), SimulationError> {
-        if self.network.nodes.first_non_finite().is_none() {
+        if self.network.nodes.all_finite() {
             return Ok(());
         }
         let nodes = &self.network.nodes;
@@ -467,12 +473,17 @@ impl Simulation {
 
     /// Ends the run: calls `finalize` of every component (stage order) and then of every hook,
     /// once — later calls do nothing. All are called even when one fails; the first error is
-    /// returned.
+    /// returned. Records the last step first when the record interval skipped it.
     pub fn finalize(&mut self) -> Result<(), SimulationError> {
         if self.finalized {
             return Ok(());
         }
         self.finalized = true;
+        // The last step is always recorded, so that the final values are the end state's.
+        if self.last_recorded_step.is_some_and(|s| s != self.steps) {
+            self.recorder.record(self.time, &self.network);
+            self.last_recorded_step = Some(self.steps);
+        }
         let time = self.time;
         let net = &mut self.network;
         let mut first_error: Option<(ComponentKind, usize, String)> = None;
