@@ -211,7 +211,9 @@ fn the_last_step_is_recorded_whatever_the_record_interval() {
     assert_eq!(rec.rows(), 2, "t = 0 and the end");
     let time = rec.column(0);
     assert_eq!(time[0], 0.0);
-    assert!((time[1] - 3.3e-3).abs() < 1e-12, "last row at {}", time[1]);
+    // The time is counted in decimal steps: 330 steps of 1e-5 s are 3.3e-3 s exactly (the
+    // product 330·1e-5 rounds to 0.0033000000000000004).
+    assert_eq!(time[1], 3.3e-3, "last row at {}", time[1]);
     let p_end = rec.column(1)[1];
     assert!(p_end > 1e6, "the volume has filled: p = {p_end} Pa");
 }

@@ -2,20 +2,21 @@
 //!
 //! One step ([`Simulation::step`], book: theory/tlm.md) is a list of stages:
 //!
-//! 1. `t += Δt`;
+//! 1. `t = n·Δt` (counted, book: theory/tlm.md#time);
 //! 2. **S**: the signal blocks in topological order;
 //! 3. **C**: every C-type component (new `c`, `Zc` at its nodes);
 //! 4. exchange hooks, [`ExchangeHook::after_c`] (a coupling partner reads `c`, `Zc`);
 //! 5. **Q**: every Q-type component (new `p`, `q` / `F`, `v`);
 //! 6. exchange hooks, [`ExchangeHook::after_q`];
-//! 7. checks: failures reported by components, observers, the periodic finiteness check;
-//! 8. **record**: every k-th step.
+//! 7. checks: failures reported by components, observers, the finiteness check of every node;
+//! 8. **record**: every k-th step (and the last one, at [`Simulation::finalize`]).
 //!
 //! Each stage runs its [`Stepper`]s in order: a single component, a component with internal
 //! steps (`substeps`), or a batch of plugin instances stepped in one call. At the end of a run
 //! [`Simulation::finalize`] calls every component's and hook's `finalize` once.
 //! [`StageTimes`] counts the wall time of each stage (sampled).
 
+use crate::physics::step_time::StepTime;
 use std::time::{Duration, Instant};
 
 use super::assembly::{stage_index, Network, Stage, Stepper};
@@ -198,6 +199,8 @@ pub struct Simulation {
     finalized: bool,
     /// The step whose state the recorder holds last.
     last_recorded_step: Option<u64>,
+    /// The times of the steps.
+    clock: StepTime,
 }
 
 /// Steps every stepper of a stage in order; `ctx.current` names the running instance (its
@@ -231,6 +234,7 @@ fn run_stage(stage: &mut Stage, ctx: &mut StepContext<'_>) {
 impl Simulation {
     /// A simulation of `network` recording with `recorder`.
     pub fn new(network: Network, recorder: Recorder) -> Self {
+        let clock = StepTime::new(network.dt);
         Simulation {
             network,
             time: 0.0,
@@ -243,6 +247,7 @@ impl Simulation {
             stage_times: StageTimes::default(),
             finalized: false,
             last_recorded_step: None,
+            clock,
         }
     }
 
@@ -325,7 +330,11 @@ impl Simulation {
     #[inline]
     pub fn step(&mut self) -> Result<(), SimulationError> {
         self.steps += 1;
-        self.time = self.steps as f64 * self.network.dt;
+        // Counted, not summed, and decimal where the step is (book: theory/tlm.md#time).
+        if self.clock.dt() != self.network.dt {
+            self.clock = StepTime::new(self.network.dt);
+        }
+        self.time = self.clock.at(self.steps);
         let timed = self.timing_every != 0 && self.steps.is_multiple_of(self.timing_every);
         let mut clock = StageClock::start(timed);
         let net = &mut self.network;

@@ -4,3 +4,4 @@
 pub mod chamber;
 pub mod hydraulics;
 pub mod sealing_gap;
+pub mod step_time;

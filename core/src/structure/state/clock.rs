@@ -1,11 +1,14 @@
 //! The structure's clock.
 
+use crate::physics::step_time::StepTime;
+
 /// Time, time step and step count of a structure.
 ///
 /// The time is counted in steps, not summed: `t = t_e + (n − n_e)·Δt`, with `n` the steps taken
 /// and the epoch `(t_e, n_e)` the time and step count at which the step `Δt` was last set (at
-/// assembly `(0, 0)`, so `t = n·Δt` while the step is unchanged, exactly as the product rounds,
-/// without the round-off a running sum `Σ Δt` accumulates). Changing the step
+/// assembly `(0, 0)`, so `t = n·Δt` while the step is unchanged, without the round-off a running
+/// sum `Σ Δt` accumulates; computed as `n/R` when `1/Δt` is an integer `R`, so that decimal steps
+/// give decimal times, [`StepTime`]). Changing the step
 /// ([`Structure::set_time_step_s`](super::super::Structure::set_time_step_s)) starts a new epoch
 /// at the current time. The time is advanced once at the end of every
 /// [`Structure::step`](super::super::Structure::step).
@@ -21,6 +24,8 @@ pub struct Clock {
     /// Time [s] and step count at which `dt` was last set.
     epoch_time: f64,
     epoch_steps: u64,
+    /// The times of the steps at `dt` since the epoch.
+    step_time: StepTime,
     /// The stable step [s] and what limits it.
     pub(crate) stable_step_s: f64,
     pub(crate) stable_limit: String,
@@ -35,6 +40,7 @@ impl Clock {
             steps: 0,
             epoch_time: 0.0,
             epoch_steps: 0,
+            step_time: StepTime::new(dt),
             stable_step_s,
             stable_limit,
         }
@@ -46,6 +52,7 @@ impl Clock {
         self.epoch_time = self.time;
         self.epoch_steps = self.steps;
         self.dt = dt;
+        self.step_time = StepTime::new(dt);
     }
 
     /// Ends a step: one more step, `t = t_e + (n − n_e)·Δt`.
@@ -53,7 +60,8 @@ impl Clock {
     pub(crate) fn advance(&mut self) {
         self.dt_prev = self.dt;
         self.steps += 1;
-        self.time = self.epoch_time + (self.steps - self.epoch_steps) as f64 * self.dt;
+        let since_epoch = self.step_time.at(self.steps - self.epoch_steps);
+        self.time = self.epoch_time + since_epoch;
     }
 
     /// Simulation time [s].
