@@ -17,6 +17,9 @@ use std::f64::consts::PI;
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
+/// The longest delay in steps a line may have (its two ring buffers hold one value per step).
+pub const MAX_DELAY_STEPS: usize = 1 << 24;
+
 /// Metadata.
 pub static INFO: StaticComponentInfo = StaticComponentInfo {
     type_name: "hydraulic.line",
@@ -67,6 +70,14 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let area = 0.25 * PI * d * d;
     let t_exact = l / a;
     let steps = ((t_exact / setup.dt).round() as usize).max(1);
+    if steps > MAX_DELAY_STEPS {
+        // The ring buffers hold a value per step of the delay: refuse before allocating them.
+        return Err(format!(
+            "the delay T = L/a = {t_exact:.4e} s is {steps} steps of {:.4e} s, more than the \
+             {MAX_DELAY_STEPS} a line may hold (shorten L or raise beta/rho)",
+            setup.dt
+        ));
+    }
     let p0 = setup.real("p0")?;
     Ok(Box::new(Line {
         p1: setup.hydraulic("P1")?,

@@ -67,6 +67,19 @@ impl<'a> Reader<'a> {
             })
             .collect()
     }
+    /// A count read from the file, checked against what the rest of the file can hold: each
+    /// counted item takes at least `lines_each` of the lines left. Never trusted for an
+    /// allocation before this check.
+    fn count(&self, v: i64, lines_each: usize, what: &str) -> Result<usize, StructureError> {
+        let left = self.lines.len() - self.at;
+        let n = usize::try_from(v).map_err(|_| self.err(format!("negative {what} count {v}")))?;
+        if n.saturating_mul(lines_each) > left {
+            return Err(self.err(format!(
+                "{what} count {n} is more than the file holds ({left} lines left, {lines_each} per item)"
+            )));
+        }
+        Ok(n)
+    }
     fn expect(&mut self, tag: &str) -> Result<(), StructureError> {
         let l = self.next()?;
         if l != tag {
@@ -176,13 +189,14 @@ pub fn parse_msh(text: &str, path: &Path) -> Result<GmshFile, StructureError> {
             "$Nodes" => {
                 let h: Vec<i64> = r.nums("node header")?;
                 need(&r, &h, 4, "$Nodes header")?;
-                for _ in 0..h[0] {
+                for _ in 0..r.count(h[0], 1, "node block")? {
                     let b: Vec<i64> = r.nums("node block header")?;
                     need(&r, &b, 4, "node block header")?;
                     if b[2] != 0 {
                         return Err(r.err("parametric node coordinates are not supported"));
                     }
-                    let n = b[3] as usize;
+                    // A tag line and a coordinate line per node.
+                    let n = r.count(b[3], 2, "node block's node")?;
                     let mut tags = Vec::with_capacity(n);
                     for _ in 0..n {
                         let t: Vec<i64> = r.nums("node tag")?;
@@ -202,10 +216,11 @@ pub fn parse_msh(text: &str, path: &Path) -> Result<GmshFile, StructureError> {
             "$Elements" => {
                 let h: Vec<i64> = r.nums("element header")?;
                 need(&r, &h, 4, "$Elements header")?;
-                for _ in 0..h[0] {
+                for _ in 0..r.count(h[0], 1, "element block")? {
                     let b: Vec<i64> = r.nums("element block header")?;
                     need(&r, &b, 4, "element block header")?;
-                    let (dim, ent, ty, n) = (b[0] as i32, b[1], b[2], b[3] as usize);
+                    let n = r.count(b[3], 1, "element block's element")?;
+                    let (dim, ent, ty) = (b[0] as i32, b[1], b[2]);
                     let nn = match ty {
                         5 => 8,
                         4 => 4,
@@ -405,5 +420,49 @@ impl GmshFile {
         }
         m.add_all_node_set();
         Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
+
+    fn parse_err(text: &str) -> String {
+        parse_msh(text, Path::new("m.msh"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn counts_the_file_cannot_hold_are_located_errors_not_allocations() {
+        // A header that claims 10^12 nodes in a block (once: an allocation of 8 TB, an abort).
+        let e = parse_err(&format!(
+            "{HEAD}$Nodes\n1 1000000000000 1 1000000000000\n3 1 0 1000000000000\n1\n0 0 0\n$EndNodes\n"
+        ));
+        assert!(
+            e.starts_with(
+                "m.msh: line 6: node block's node count 1000000000000 is more than the file holds"
+            ),
+            "{e}"
+        );
+        let e = parse_err(&format!("{HEAD}$Nodes\n1 1 1 1\n3 1 0 -1\n$EndNodes\n"));
+        assert!(
+            e.contains("line 6: negative node block's node count -1"),
+            "{e}"
+        );
+        let e = parse_err(&format!(
+            "{HEAD}$Nodes\n1000000000000 1 1 1\n3 1 0 1\n1\n0 0 0\n$EndNodes\n"
+        ));
+        assert!(e.contains("line 5: node block count 1000000000000"), "{e}");
+        let e = parse_err(&format!(
+            "{HEAD}$Nodes\n1 1 1 1\n3 1 0 1\n1\n0 0 0\n$EndNodes\n$Elements\n1 1 1 1\n3 1 5 99999999999\n$EndElements\n"
+        ));
+        assert!(
+            e.contains("line 12: element block's element count 99999999999"),
+            "{e}"
+        );
     }
 }

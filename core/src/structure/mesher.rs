@@ -7,11 +7,16 @@
 use super::error::StructureError;
 use super::mesh::{Mesh, NodeSet};
 
+/// The most hexahedra one generated mesh may have: larger divisions are refused before anything
+/// is allocated (ten million one-point hexahedra already take gigabytes and hours to step).
+pub const MAX_MESH_ELEMENTS: u128 = 10_000_000;
+
 /// A rectangular block `[0, size]` with `divisions` hexes per direction.
 pub fn block(size_m: [f64; 3], divisions: [usize; 3]) -> Result<Mesh, StructureError> {
     check_positive("block size_m", &size_m)?;
     check_divisions("block divisions", &divisions)?;
     let [nx, ny, nz] = divisions;
+    check_size("block divisions", nx as u128 * ny as u128 * nz as u128)?;
     let id = |i: usize, j: usize, k: usize| ((k * (ny + 1) + j) * (nx + 1) + i) as u32;
     let mut m = Mesh::default();
     for k in 0..=nz {
@@ -70,6 +75,11 @@ pub fn cylinder(
     check_divisions(
         "cylinder divisions",
         &[core_divisions, radial_divisions, axial_divisions],
+    )?;
+    let (n, r) = (core_divisions as u128, radial_divisions as u128);
+    check_size(
+        "cylinder divisions",
+        (n * n + 4 * n * r) * axial_divisions as u128,
     )?;
     let (pts, quads, _) = o_grid(radius_m, core_divisions, radial_divisions);
     let mut m = extrude(&pts, &quads, length_m, axial_divisions);
@@ -205,6 +215,11 @@ pub fn shaft(
         )?;
     }
     check_divisions("shaft divisions", &[core_divisions, radial_divisions])?;
+    // Upper bound: every section at the full cross-section (one ring per further section).
+    let (n, r) = (core_divisions as u128, radial_divisions as u128);
+    let rings = sections.len() as u128 - 1;
+    let axial: u128 = sections.iter().map(|s| s.axial_divisions as u128).sum();
+    check_size("shaft divisions", (n * n + 4 * n * (r + rings)) * axial)?;
     // Distinct radii, smallest first: level 0 is the O-grid, level k the ring out to radii[k].
     let mut radii: Vec<f64> = sections.iter().map(|s| s.radius_m).collect();
     radii.sort_by(f64::total_cmp);
@@ -341,6 +356,10 @@ pub fn tube(
         ));
     }
     let (nt, nr) = (circumferential_divisions, radial_divisions);
+    check_size(
+        "tube divisions",
+        nt as u128 * nr as u128 * axial_divisions as u128,
+    )?;
     let mut pts = Vec::new();
     for j in 0..=nr {
         let r = inner_radius_m + (outer_radius_m - inner_radius_m) * j as f64 / nr as f64;
@@ -428,6 +447,20 @@ fn check_divisions(what: &str, v: &[usize]) -> Result<(), StructureError> {
         Err(StructureError::invalid(
             what,
             format!("divisions must be between 1 and 100000, got {v:?}"),
+        ))
+    }
+}
+
+/// Refuses a mesh of more than [`MAX_MESH_ELEMENTS`] hexahedra (before it is made).
+fn check_size(what: &str, elements: u128) -> Result<(), StructureError> {
+    if elements <= MAX_MESH_ELEMENTS {
+        Ok(())
+    } else {
+        Err(StructureError::invalid(
+            what,
+            format!(
+                "they make {elements} elements, more than the {MAX_MESH_ELEMENTS} one mesh may have"
+            ),
         ))
     }
 }
@@ -574,5 +607,26 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("section 2"), "{e}");
         assert!(shaft(&[], 2, 1).is_err());
+    }
+
+    #[test]
+    fn divisions_too_many_elements_are_refused_before_meshing() {
+        let e = block([0.1; 3], [100_000; 3]).unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "block divisions: they make 1000000000000000 elements, more than the 10000000"
+            ),
+            "{e}"
+        );
+        assert!(cylinder(0.1, 1.0, 1000, 1000, 1000).is_err());
+        assert!(tube(0.1, 0.2, 1.0, 1000, 1000, 1000).is_err());
+        let s = ShaftSection {
+            radius_m: 0.01,
+            length_m: 0.1,
+            axial_divisions: 100_000,
+        };
+        assert!(shaft(&[s], 100, 100).is_err());
+        // The limit itself is allowed (counted, not meshed here).
+        assert!(check_size("x", MAX_MESH_ELEMENTS).is_ok());
     }
 }

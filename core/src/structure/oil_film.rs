@@ -28,6 +28,9 @@ use super::contact::{ContactBatch, ContactLaw};
 use super::error::StructureError;
 use super::table::Table2;
 
+/// The most gap points a generated squeeze-film table may have (`gap_points`).
+pub const MAX_GAP_POINTS: usize = 100_000;
+
 /// What the film does while the surfaces separate (ġ > 0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Separation {
@@ -244,11 +247,15 @@ impl SqueezeFilm {
             && self.min_gap_m > 0.0
             && self.max_gap_m > self.min_gap_m
             && self.max_rate_m_s > 0.0
-            && self.gap_points >= 2;
+            && (2..=MAX_GAP_POINTS).contains(&self.gap_points);
         if !ok {
             return Err(StructureError::invalid(
                 "squeeze film",
-                "need μ, l, h, min_gap, max_rate > 0, max_gap > min_gap, gap_points ≥ 2",
+                format!(
+                    "need μ, l, h, min_gap, max_rate > 0, max_gap > min_gap, \
+                     gap_points from 2 to {MAX_GAP_POINTS} (got {})",
+                    self.gap_points
+                ),
             ));
         }
         let mut hi = self.max_gap_m;

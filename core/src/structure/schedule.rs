@@ -4,6 +4,10 @@ use std::ops::Range;
 
 use super::error::StructureError;
 
+/// The most threads a structure may ask for (`[structure] threads`): more are refused before
+/// any is started.
+pub(crate) const MAX_THREADS: usize = 1024;
+
 /// The element schedule and the thread pool of a structure (`None`: serial).
 pub(crate) struct Execution {
     pub schedule: ElementSchedule,
@@ -18,6 +22,12 @@ impl Execution {
         nn: usize,
         threads: usize,
     ) -> Result<Self, StructureError> {
+        if threads > MAX_THREADS {
+            return Err(StructureError::invalid(
+                "threads",
+                format!("{threads} threads asked for; at most {MAX_THREADS}"),
+            ));
+        }
         let schedule = ElementSchedule::new(conn, deformable_ranges, nn);
         let threads = threads.max(1);
         let pool = if threads > 1 {
