@@ -340,3 +340,39 @@ fn model_plugins_section_and_env_path() {
         "{line}"
     );
 }
+
+#[test]
+fn a_truncated_plugin_is_a_short_error_not_a_crash() {
+    use std::os::unix::process::ExitStatusExt;
+    let full = std::fs::read(plugin("tabulated-orifice")).unwrap();
+    let dir = temp_dir("truncated");
+    let model = dir.join("model.toml");
+    std::fs::write(&model, TABULATED).unwrap();
+    // Once: SIGBUS inside dlopen, no message.
+    for kib in [4, 384, 600] {
+        assert!(
+            full.len() > kib * 1024,
+            "the plugin is {} bytes",
+            full.len()
+        );
+        let lib = dir.join(format!("libcut{kib}k.so"));
+        std::fs::write(&lib, &full[..kib * 1024]).unwrap();
+        let out = percussim()
+            .arg("check")
+            .arg("--plugin")
+            .arg(&lib)
+            .arg(&model)
+            .output()
+            .unwrap();
+        let (_, stderr) = text(&out);
+        eprintln!("{kib} KiB: {stderr}");
+        assert_eq!(out.status.signal(), None, "{kib} KiB: killed by a signal");
+        assert_eq!(out.status.code(), Some(1), "{kib} KiB: {stderr}");
+        assert!(
+            stderr.contains(&format!("cannot load `{}`", lib.display())),
+            "{stderr}"
+        );
+        assert!(stderr.contains("truncated or damaged"), "{stderr}");
+        assert!(stderr.len() < 600, "short: {stderr}");
+    }
+}

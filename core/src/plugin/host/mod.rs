@@ -2,6 +2,7 @@
 //! (component types in [`components`], law types in [`laws`]).
 
 mod components;
+mod elf;
 mod laws;
 
 use std::path::{Path, PathBuf};
@@ -111,6 +112,11 @@ fn open(path: &Path) -> Result<(PluginRootRef, String), PluginError> {
         message: e.to_string(),
     })?;
     let file = canonical.display().to_string();
+    // A truncated library would be mapped past its end and die of SIGBUS inside `dlopen`.
+    elf::check_elf_file(&canonical).map_err(|message| PluginError::NotLoadable {
+        file: file.clone(),
+        message,
+    })?;
     // SAFETY: loading a library runs its initialisers; plugins are trusted code by design.
     let library =
         unsafe { libloading::Library::new(&canonical) }.map_err(|e| PluginError::NotLoadable {
