@@ -2,6 +2,7 @@
 
 mod commands;
 mod diagnostics;
+mod interrupt;
 mod plots;
 mod plugins;
 
@@ -108,6 +109,13 @@ fn main() -> ExitCode {
     }));
     let cli = Cli::parse();
     plugins::set_args(cli.plugins.clone());
+    if matches!(cli.command, Command::Run { .. } | Command::Sweep { .. }) {
+        // Ctrl-C and SIGTERM stop a run at its next step and keep what it recorded.
+        if let Err(report) = interrupt::install() {
+            eprintln!("{report:?}");
+            return ExitCode::FAILURE;
+        }
+    }
     let result = match cli.command {
         Command::Run {
             model,
@@ -147,11 +155,13 @@ fn main() -> ExitCode {
         Command::Check { model } => commands::check::check(&model),
         Command::Components { format } => commands::components::components(format),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(report) => {
-            eprintln!("{report:?}");
-            ExitCode::FAILURE
-        }
+    if let Err(report) = &result {
+        eprintln!("{report:?}");
+    }
+    match (interrupt::exit_code(), result) {
+        // Stopped by a signal: 128 + its number, whatever else happened.
+        (Some(code), _) => ExitCode::from(code),
+        (None, Ok(())) => ExitCode::SUCCESS,
+        (None, Err(_)) => ExitCode::FAILURE,
     }
 }

@@ -190,3 +190,234 @@ connections = [
         "{err}"
     );
 }
+
+// --- item 4: Ctrl-C and SIGTERM keep what was recorded ---
+
+/// A small network model that would run for a very long time (1e9 steps).
+const LONG: &str = r#"
+[simulation]
+time_step_s = 1e-6
+stop_time_s = 1000.0
+record_interval_s = 1e-3
+
+[[component]]
+name = "supply"
+type = "hydraulic.pressure_source"
+parameters = { p = 100e5 }
+
+[[component]]
+name = "orifice"
+type = "hydraulic.turbulent_orifice"
+parameters = { A = 1e-6 }
+
+[[component]]
+name = "chamber"
+type = "hydraulic.volume"
+parameters = { V = 1e-4, p0 = 1e5 }
+
+[network]
+connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
+
+[record]
+variables = ["chamber.p", "orifice.q"]
+"#;
+
+/// Starts `cmd`, waits until `ready` says the run is under way, sends `signals` (`INT`,
+/// `TERM`) 50 ms apart and waits for the end (at most a minute). Returns its output.
+fn interrupt(mut cmd: Command, ready: impl Fn() -> bool, signals: &[&str]) -> Output {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !ready() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("ended before it was interrupted: {status}");
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "never got ready");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The step loop is under way shortly after the folder appears.
+    std::thread::sleep(Duration::from_millis(300));
+    for sig in signals {
+        let kill = Command::new("kill")
+            .arg(format!("-{sig}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let sent = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if sent.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("did not stop within a minute of the signal");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn summary(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Rows of a CSV below its header.
+fn data_rows(path: &Path) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().count() - 1
+}
+
+fn assert_exit(o: &Output, code: i32) {
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(o.status.signal(), None, "killed: {}", stderr(o));
+    assert_eq!(o.status.code(), Some(code), "{}", stderr(o));
+}
+
+fn interrupted_run(name: &str, signals: &[&str]) -> (Output, PathBuf) {
+    let dir = temp_dir(name);
+    let model = dir.join("long.toml");
+    std::fs::write(&model, LONG).unwrap();
+    let out = dir.join("out");
+    let mut cmd = percussim();
+    cmd.arg("run").arg(&model).arg("--out").arg(&out);
+    let o = interrupt(cmd, || out.is_dir(), signals);
+    (o, out)
+}
+
+fn assert_interrupted_network_run(o: &Output, out: &Path, signal: &str) {
+    let err = stderr(o);
+    assert!(
+        err.contains(&format!("interrupted by {signal} at t = ")),
+        "{err}"
+    );
+    let s = summary(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    assert_eq!(s["interrupted_by"], signal, "{s}");
+    let t = s["end_time_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1000.0, "{s}");
+    let rows = data_rows(&out.join("timeseries.csv"));
+    eprintln!("{signal}: t = {t} s, {rows} rows");
+    // A row every ms from t = 0.
+    assert!(
+        rows >= 2 && rows.abs_diff((t / 1e-3) as usize + 1) <= 1,
+        "{rows} rows to {t} s"
+    );
+    assert!(
+        s["final_values"]["chamber.p"].as_f64().unwrap() > 1e5,
+        "{s}"
+    );
+}
+
+#[test]
+fn ctrl_c_stops_a_run_and_writes_what_it_recorded() {
+    let (o, out) = interrupted_run("sigint", &["INT"]);
+    assert_exit(&o, 130);
+    assert_interrupted_network_run(&o, &out, "SIGINT");
+}
+
+#[test]
+fn sigterm_stops_a_run_with_exit_code_143() {
+    let (o, out) = interrupted_run("sigterm", &["TERM"]);
+    assert_exit(&o, 143);
+    assert_interrupted_network_run(&o, &out, "SIGTERM");
+}
+
+#[test]
+fn a_second_ctrl_c_exits_at_once_with_130() {
+    let (o, _) = interrupted_run("sigint2", &["INT", "INT"]);
+    assert_exit(&o, 130);
+}
+
+#[test]
+fn sigterm_stops_a_structure_run_and_keeps_its_files() {
+    let dir = temp_dir("structure-sigterm");
+    let model = dir.join("block.toml");
+    std::fs::write(
+        &model,
+        format!(
+            "{}\n[[structure.part]]\nname = \"block\"\nmaterial = \"steel\"\n\
+             mesh = {{ kind = \"block\", size_m = [0.01, 0.01, 0.01], divisions = [2, 2, 2] }}\n\
+             initial_velocity_m_s = [0.0, 0.0, 1.0]\n\n\
+             [[structure.history]]\nkind = \"part\"\nname = \"block\"\npart = \"block\"\n",
+            STEEL.replace(
+                "end_time_s = 1e-5",
+                "end_time_s = 100.0\nhistory_interval_s = 1e-5"
+            )
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut cmd = percussim();
+    cmd.arg("run").arg(&model).arg("--out").arg(&out);
+    let structure = out.join("structure");
+    let o = interrupt(cmd, || structure.is_dir(), &["TERM"]);
+    assert_exit(&o, 143);
+    let err = stderr(&o);
+    assert!(err.contains("interrupted by SIGTERM at t = "), "{err}");
+    let s = summary(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    let t = s["end_time_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 100.0, "{s}");
+    assert!(data_rows(&structure.join("history.csv")) >= 2);
+    assert!(structure.join("structure.pvd").is_file());
+}
+
+#[test]
+fn ctrl_c_stops_a_sweep_from_starting_cases_and_it_reports() {
+    let dir = temp_dir("sweep-sigint");
+    let model = dir.join("long.toml");
+    std::fs::write(&model, LONG).unwrap();
+    let out = dir.join("sweep");
+    let mut cmd = percussim();
+    cmd.arg("sweep")
+        .arg(&model)
+        .args([
+            "--grid",
+            "supply.p=100e5,50e5,20e5",
+            "--jobs",
+            "1",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&out);
+    let started = || {
+        std::fs::read_dir(&out).is_ok_and(|mut d| {
+            d.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().starts_with("case_000")))
+        })
+    };
+    let o = interrupt(cmd, started, &["INT"]);
+    assert_exit(&o, 130);
+    let err = stderr(&o);
+    assert!(
+        err.contains(
+            "sweep interrupted by SIGINT: 0 of 3 cases completed, 1 interrupted, 2 not run"
+        ),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let status: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap())
+        .collect();
+    assert_eq!(status, ["interrupted", "not run", "not run"], "{csv}");
+    let case = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("case_000")
+        })
+        .unwrap();
+    assert_eq!(summary(&case.join("summary.json"))["status"], "interrupted");
+    assert!(data_rows(&case.join("timeseries.csv")) >= 2);
+}

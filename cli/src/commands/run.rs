@@ -80,6 +80,17 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     let (built, result, hammer) = (&done.built, &done.result, &done.hammer);
     let sim = &built.simulation;
     let rec = &sim.recorder.recording;
+    if result.is_ok() && interrupted(sim, built.stop_time_s) {
+        // No plots: the user asked to stop; `percussim plot DIR` draws them from what was kept.
+        eprintln!(
+            "interrupted by {} at t = {} s (of {} s): the results so far are in {}",
+            crate::interrupt::signal_name().unwrap_or("a signal"),
+            sim.time,
+            built.stop_time_s,
+            out.display()
+        );
+        return Ok(());
+    }
     if !args.no_plots {
         // A plot that cannot be drawn does not make the run fail: its results are written.
         match super::plot::write_plots(&out) {
@@ -164,6 +175,12 @@ fn stage_json(stages: &StageTimes) -> serde_json::Value {
     serde_json::Value::Object(map)
 }
 
+/// True when a signal stopped the simulation before `stop_time_s`.
+pub fn interrupted(sim: &percussim_core::network::Simulation, stop_time_s: f64) -> bool {
+    // The last step ends within Δt·1e-9 of the stop time; one step short is Δt short.
+    sim.stop_requested() && sim.time < stop_time_s - 0.5 * sim.network.dt
+}
+
 /// A finished (or stopped) run whose `timeseries.csv` and `summary.json` are written.
 pub struct Executed {
     /// The simulation as it ended.
@@ -195,6 +212,8 @@ pub fn execute(
     super::cosim::attach(&mut built, model, out)?;
 
     let stop = built.stop_time_s;
+    // Ctrl-C and SIGTERM end the run before its next step (crate::interrupt).
+    built.simulation.set_stop_flag(crate::interrupt::flag());
     let bar = if show_progress {
         let bar = ProgressBar::new(1000);
         bar.set_style(
@@ -227,6 +246,7 @@ pub fn execute(
         .map(|(n, v)| (n.clone(), json!(v)))
         .collect();
     let (status, error, wall) = match &result {
+        Ok(stats) if interrupted(sim, stop) => ("interrupted", None, stats.wall_time_s),
         Ok(stats) => ("completed", None, stats.wall_time_s),
         Err(e) => ("failed", Some(e.to_string()), f64::NAN),
     };
@@ -244,6 +264,12 @@ pub fn execute(
         "components": sim.network.instances.len(),
         "final_values": final_values,
     });
+    if let (Some(obj), "interrupted") = (summary.as_object_mut(), status) {
+        obj.insert(
+            "interrupted_by".into(),
+            json!(crate::interrupt::signal_name()),
+        );
+    }
     if let Some(h) = &hammer {
         // The hammer quantities sit at the top level of summary.json, the audit beside them.
         if let (Some(obj), Ok(serde_json::Value::Object(hs))) =

@@ -44,14 +44,29 @@ pub fn run_structure(
         ProgressBar::hidden()
     };
     let start = std::time::Instant::now();
-    // `run_with` reports the fraction of the run done.
-    let result = structure.run_with(&settings, out, &mut |fraction| {
-        bar.set_position((fraction * 1000.0) as u64);
-        bar.set_message(format!("t = {:.3e} s", fraction * end));
-    });
+    // `run_with_stop` reports the fraction of the run done; Ctrl-C and SIGTERM end it before
+    // its next step (crate::interrupt).
+    let stop = crate::interrupt::flag();
+    let result = structure.run_with_stop(
+        &settings,
+        out,
+        &mut |fraction| {
+            bar.set_position((fraction * 1000.0) as u64);
+            bar.set_message(format!("t = {:.3e} s", fraction * end));
+        },
+        Some(&stop),
+    );
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
+    let stopped = |s: &percussim_core::structure::StructureSummary| {
+        crate::interrupt::requested() && s.end_time_s < end - 0.5 * s.time_step_s
+    };
     let (status, error, structure_summary) = match &result {
+        Ok(s) if stopped(s) => (
+            "interrupted",
+            None,
+            serde_json::to_value(s).unwrap_or_default(),
+        ),
         Ok(s) => (
             "completed",
             None,
@@ -59,16 +74,34 @@ pub fn run_structure(
         ),
         Err(e) => ("failed", Some(e.to_string()), serde_json::Value::Null),
     };
-    let summary = json!({
+    let mut summary = json!({
         "model": model_name,
         "status": status,
         "error": error,
         "wall_time_s": wall,
         "structure": structure_summary,
     });
+    if let (Some(obj), Ok(s)) = (summary.as_object_mut(), &result) {
+        obj.insert("end_time_s".into(), json!(s.end_time_s));
+        if status == "interrupted" {
+            obj.insert(
+                "interrupted_by".into(),
+                json!(crate::interrupt::signal_name()),
+            );
+        }
+    }
     // Written whether or not the run finished: nothing is lost.
     write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
     match result {
+        Ok(s) if stopped(&s) => {
+            eprintln!(
+                "interrupted by {} at t = {:.6e} s (of {end:.6e} s): the results so far are in {}",
+                crate::interrupt::signal_name().unwrap_or("a signal"),
+                s.end_time_s,
+                out.display()
+            );
+            Ok(())
+        }
         Ok(s) => {
             if !quiet {
                 println!(

@@ -247,6 +247,31 @@ impl CaseValues {
     }
 }
 
+/// How a case ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CaseStatus {
+    /// Ran to its stop time.
+    Completed,
+    /// Did not build, or its simulation stopped with an error.
+    Failed,
+    /// Stopped part way by Ctrl-C or SIGTERM (its results so far are in its folder).
+    Interrupted,
+    /// Not started: the sweep was interrupted first.
+    NotRun,
+}
+
+impl CaseStatus {
+    /// The name in the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            CaseStatus::Completed => "completed",
+            CaseStatus::Failed => "failed",
+            CaseStatus::Interrupted => "interrupted",
+            CaseStatus::NotRun => "not run",
+        }
+    }
+}
+
 /// How one case ended.
 #[derive(Clone, Debug)]
 pub struct CaseResult {
@@ -254,7 +279,9 @@ pub struct CaseResult {
     pub dir: String,
     /// Value index per axis.
     pub combo: Vec<usize>,
-    /// `None` when completed; the failure otherwise.
+    /// Completed, failed, interrupted or not run.
+    pub status: CaseStatus,
+    /// `None` when completed; why not otherwise.
     pub error: Option<String>,
     /// Summary values (NaN where absent).
     pub values: CaseValues,
@@ -267,7 +294,7 @@ pub struct CaseResult {
 fn study_cases(cases: &[CaseResult]) -> Vec<Option<StudyCase>> {
     cases
         .iter()
-        .map(|c| (c.error.is_none() && c.hammer).then(|| c.values.study()))
+        .map(|c| (c.status == CaseStatus::Completed && c.hammer).then(|| c.values.study()))
         .collect()
 }
 
@@ -354,11 +381,23 @@ fn run_case(
         CaseResult {
             dir: dir.clone(),
             combo: combo.to_vec(),
+            status: CaseStatus::Failed,
             error: Some(error),
             values: CaseValues::missing(),
             hammer: false,
         }
     };
+    if crate::interrupt::requested() {
+        // Interrupted before this case started: nothing of it is written.
+        return CaseResult {
+            dir: dir.clone(),
+            combo: combo.to_vec(),
+            status: CaseStatus::NotRun,
+            error: Some("not run: the sweep was interrupted".into()),
+            values: CaseValues::missing(),
+            hammer: false,
+        };
+    }
     for (a, &j) in axes.iter().zip(combo) {
         if let Err(e) = model.set_parameter(&format!("{}={}", a.target, a.values[j].0)) {
             return fail(one_line(&model_report(e)));
@@ -374,7 +413,10 @@ fn run_case(
         obj.insert("sweep".into(), sweep_info);
     }
     let _ = write_json(&out.join("summary.json"), &summary);
-    if plots {
+    let sim = &executed.built.simulation;
+    let stopped =
+        executed.result.is_ok() && super::run::interrupted(sim, executed.built.stop_time_s);
+    if plots && !stopped {
         // Plots are a convenience: a case whose plots fail is still a completed case.
         let _ = super::plot::write_plots(&out);
     }
@@ -382,12 +424,21 @@ fn run_case(
         .result
         .as_ref()
         .map_or(f64::NAN, |stats| stats.wall_time_s);
+    let (status, error) = match &executed.result {
+        Ok(_) if stopped => (
+            CaseStatus::Interrupted,
+            Some(format!("interrupted at t = {} s", sim.time)),
+        ),
+        Ok(_) => (CaseStatus::Completed, None),
+        Err(e) => (CaseStatus::Failed, Some(e.to_string())),
+    };
     CaseResult {
         dir,
         combo: combo.to_vec(),
         values: CaseValues::from_run(executed.hammer.as_ref(), wall_time_s),
         hammer: executed.hammer.is_some(),
-        error: executed.result.err().map(|e| e.to_string()),
+        status,
+        error,
     }
 }
 
@@ -459,7 +510,7 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
                     &args.out,
                     !args.no_plots,
                 );
-                if let Some(e) = &r.error {
+                if let (CaseStatus::Failed, Some(e)) = (r.status, &r.error) {
                     bar.println(format!("{}: failed: {e}", r.dir));
                 }
                 bar.inc(1);
@@ -487,15 +538,31 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         }
     }
 
-    let failed = results.iter().filter(|c| c.error.is_some()).count();
+    let failed = results
+        .iter()
+        .filter(|c| c.status == CaseStatus::Failed)
+        .count();
     if !args.quiet {
         print!("{md}");
         println!("\nresults: {}", args.out.display());
     }
     if failed > 0 && !args.quiet && bar.is_hidden() {
-        for c in results.iter().filter(|c| c.error.is_some()) {
+        for c in results.iter().filter(|c| c.status == CaseStatus::Failed) {
             eprintln!("{}: failed: {}", c.dir, c.error.as_deref().unwrap_or(""));
         }
+    }
+    if crate::interrupt::requested() {
+        let count = |s: CaseStatus| results.iter().filter(|c| c.status == s).count();
+        eprintln!(
+            "sweep interrupted by {}: {} of {total} cases completed, {} interrupted, {} not run; \
+             the results so far are in {}",
+            crate::interrupt::signal_name().unwrap_or("a signal"),
+            count(CaseStatus::Completed),
+            count(CaseStatus::Interrupted),
+            count(CaseStatus::NotRun),
+            args.out.display()
+        );
+        return Ok(());
     }
     if failed == total {
         return Err(miette!(
@@ -550,16 +617,7 @@ fn write_csv(
     w.write_record(&header)?;
     for (i, (c, n)) in cases.iter().zip(norm).enumerate() {
         let v = &c.values;
-        let mut row: Vec<String> = vec![
-            i.to_string(),
-            c.dir.clone(),
-            if c.error.is_some() {
-                "failed"
-            } else {
-                "completed"
-            }
-            .into(),
-        ];
+        let mut row: Vec<String> = vec![i.to_string(), c.dir.clone(), c.status.name().into()];
         row.extend(axes.iter().zip(&c.combo).map(|(a, &j)| num(a.values[j].1)));
         let nz = |f: fn(&Normalised) -> f64| n.as_ref().map_or(String::new(), |n| num(f(n)));
         row.extend([
@@ -606,7 +664,7 @@ fn markdown(
     jobs: usize,
     wall_s: f64,
 ) -> String {
-    let failed = cases.iter().filter(|c| c.error.is_some()).count();
+    let count = |s: CaseStatus| cases.iter().filter(|c| c.status == s).count();
     let mut s = format!("# Parameter study: {model_name}\n\n");
     s += &format!(
         "{} cases ({}), {} failed; {jobs} parallel jobs, {wall_s:.1} s wall.\n",
@@ -615,8 +673,14 @@ fn markdown(
             .map(|a| format!("{} × {}", a.values.len(), a.target))
             .collect::<Vec<_>>()
             .join(", "),
-        failed
+        count(CaseStatus::Failed)
     );
+    let (stopped, not_run) = (count(CaseStatus::Interrupted), count(CaseStatus::NotRun));
+    if stopped + not_run > 0 {
+        s += &format!(
+            "The sweep was interrupted: {stopped} cases stopped part way, {not_run} not run.\n"
+        );
+    }
     match reference {
         Some(0) => {
             s += "Norm columns: the value over case 0's (Andersson (2022) Eq. 23–24: Norm P = P_n / P_ref).\n"
@@ -647,8 +711,9 @@ fn markdown(
         let nz =
             |f: fn(&Normalised) -> f64| n.as_ref().map_or("–".to_string(), |n| cell(f(n), 3));
         let status = match &c.error {
-            None => "completed".to_string(),
-            Some(e) => format!("failed: {}", e.replace('|', "\\|")),
+            None => c.status.name().to_string(),
+            Some(e) if c.status == CaseStatus::NotRun => e.replace('|', "\\|"),
+            Some(e) => format!("{}: {}", c.status.name(), e.replace('|', "\\|")),
         };
         s += &format!(
             " {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {status} |\n",
@@ -688,8 +753,8 @@ fn draw_power_bars(
         .enumerate()
         .map(|(i, c)| {
             let mut label = format!("case {i}");
-            if c.error.is_some() {
-                label.push_str(" (failed)");
+            if c.status != CaseStatus::Completed {
+                label.push_str(&format!(" ({})", c.status.name()));
             }
             for (a, &j) in axes.iter().zip(&c.combo) {
                 label.push_str(&format!("\n{} = {}", a.target, a.values[j].0));
@@ -795,6 +860,11 @@ mod tests {
         let case = |p_in: f64, p_out: f64, error: Option<&str>| CaseResult {
             dir: String::new(),
             combo: vec![],
+            status: if error.is_some() {
+                CaseStatus::Failed
+            } else {
+                CaseStatus::Completed
+            },
             error: error.map(String::from),
             values: CaseValues {
                 power_in_w: p_in,

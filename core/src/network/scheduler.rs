@@ -16,6 +16,8 @@
 //! [`Simulation::finalize`] calls every component's and hook's `finalize` once.
 //! [`StageTimes`] counts the wall time of each stage (sampled).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::assembly::{stage_index, Network, Stage, Stepper};
@@ -195,6 +197,8 @@ pub struct Simulation {
     /// Wall time per stage so far.
     pub stage_times: StageTimes,
     finalized: bool,
+    /// Set from outside (a signal handler) to stop [`Simulation::run_until`] at the next step.
+    stop: Option<Arc<AtomicBool>>,
 }
 
 /// Steps every stepper of a stage in order; `ctx.current` names the running instance (its
@@ -239,6 +243,7 @@ impl Simulation {
             timing_every: 256,
             stage_times: StageTimes::default(),
             finalized: false,
+            stop: None,
         }
     }
 
@@ -418,7 +423,24 @@ impl Simulation {
         })
     }
 
-    /// Runs until `stop_time`, calling `progress(time)` about every 1 % of the run.
+    /// Lets `flag` stop the run: once it is true, [`Simulation::run_until`] returns before its
+    /// next step, `Ok` with the steps taken so far (everything recorded up to then is kept).
+    /// A Ctrl-C handler sets it; [`Simulation::stop_requested`] tells such a run from a
+    /// finished one.
+    pub fn set_stop_flag(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
+    /// True once the flag of [`Simulation::set_stop_flag`] is set.
+    #[inline]
+    pub fn stop_requested(&self) -> bool {
+        self.stop
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// Runs until `stop_time`, calling `progress(time)` about every 1 % of the run; a stop flag
+    /// ([`Simulation::set_stop_flag`]) ends it early, before the next step.
     ///
     /// On error the recording holds every row up to the failing step. It does not finalize:
     /// a run may be continued with another call; [`Simulation::run`] finalizes.
@@ -433,6 +455,9 @@ impl Simulation {
         let chunk = (total.saturating_sub(first) / 100).max(1);
         let mut result = Ok(());
         while self.steps < total {
+            if self.stop_requested() {
+                break;
+            }
             if let Err(e) = self.step() {
                 result = Err(e);
                 break;

@@ -9,6 +9,7 @@ mod vtu;
 mod writer;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::energy::EnergyReport;
 use super::error::StructureError;
@@ -131,6 +132,19 @@ impl Structure {
         out_dir: &Path,
         progress: &mut dyn FnMut(f64),
     ) -> Result<StructureSummary, StructureError> {
+        self.run_with_stop(settings, out_dir, progress, None)
+    }
+
+    /// [`Structure::run_with`] that `stop` can end early: once it is true the run stops before
+    /// its next step, its files are completed as at the end of a run, and the summary (`Ok`)
+    /// tells the time reached. A Ctrl-C handler sets it.
+    pub fn run_with_stop(
+        &mut self,
+        settings: &RunSettings,
+        out_dir: &Path,
+        progress: &mut dyn FnMut(f64),
+        stop: Option<&AtomicBool>,
+    ) -> Result<StructureSummary, StructureError> {
         let mut writer = StructureWriter::create(self, settings, out_dir)?;
         let total_steps = writer.total_steps();
         let start = std::time::Instant::now();
@@ -139,6 +153,9 @@ impl Structure {
         writer.write_start(self, result.is_ok())?;
         let mut k = 0u64;
         while result.is_ok() && k < total_steps {
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                break;
+            }
             if let Err(e) = self.step() {
                 result = Err(e);
                 break;
