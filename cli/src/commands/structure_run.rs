@@ -25,7 +25,9 @@ pub fn run_structure(
     let Some(mut structure) = built.structure else {
         return Err(miette!("{model_name} has no [structure] table"));
     };
-    std::fs::create_dir_all(out).into_diagnostic()?;
+    // One run at a time in a folder; an earlier run's outputs go before this one writes.
+    let lock = crate::outdir::lock(out)?;
+    crate::outdir::clean(out, &lock);
     let Some(section) = model.file.structure.as_ref() else {
         return Err(miette!("{model_name} has no [structure] table"));
     };
@@ -81,14 +83,12 @@ pub fn run_structure(
         "wall_time_s": wall,
         "structure": structure_summary,
     });
-    if let (Some(obj), Ok(s)) = (summary.as_object_mut(), &result) {
-        obj.insert("end_time_s".into(), json!(s.end_time_s));
-        if status == "interrupted" {
-            obj.insert(
-                "interrupted_by".into(),
-                json!(crate::interrupt::signal_name()),
-            );
-        }
+    // The time reached is the structure's `end_time_s`.
+    if let (Some(obj), "interrupted") = (summary.as_object_mut(), status) {
+        obj.insert(
+            "interrupted_by".into(),
+            json!(crate::interrupt::signal_name()),
+        );
     }
     // Written whether or not the run finished: nothing is lost.
     write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
