@@ -3,6 +3,7 @@
 mod commands;
 mod diagnostics;
 mod interrupt;
+mod outdir;
 mod plots;
 mod plugins;
 

@@ -169,12 +169,38 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("cannot draw {}: {e}", path.display())
 }
 
-/// Draws a figure of stacked panels into a PNG.
+/// Draws into a temporary PNG beside `path` and renames it to `path` once complete: a reader
+/// never sees half a picture, and a picture that fails leaves the old one.
+fn draw_atomically(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    // The extension stays: the bitmap backend picks the format by it.
+    let tmp = tempfile::Builder::new()
+        .prefix(percussim_core::results::TEMP_PREFIX)
+        .suffix(".png")
+        .tempfile_in(dir)
+        .map_err(|e| plot_err(path, e))?;
+    draw(tmp.path())?;
+    tmp.persist(path).map_err(|e| plot_err(path, e.error))?;
+    Ok(())
+}
+
+/// Draws a figure of stacked panels into a PNG (atomically: a temporary file renamed into place).
 pub fn draw_figure(path: &Path, fig: &Figure) -> Result<(), String> {
     ensure_font()?;
+    draw_atomically(path, |tmp| draw_figure_into(tmp, path, fig))
+}
+
+/// [`draw_figure`] into the file `tmp`; errors name `path`.
+fn draw_figure_into(tmp: &Path, path: &Path, fig: &Figure) -> Result<(), String> {
     let n = fig.panels.len().max(1);
     let height = (60 + 260 * n).max(480) as u32;
-    let root = BitMapBackend::new(path, (1200, height)).into_drawing_area();
+    let root = BitMapBackend::new(tmp, (1200, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let root = root
         .titled(&fig.title, (FAMILY, 26).into_font())
@@ -292,10 +318,12 @@ pub struct BarChart {
     pub series: Vec<(String, Vec<Option<f64>>)>,
 }
 
-/// Draws grouped bars into a PNG, each bar labelled with its value.
+/// Draws grouped bars into a PNG, each bar labelled with its value (atomically).
 pub fn draw_bars(path: &Path, chart_spec: &BarChart) -> Result<(), String> {
     ensure_font()?;
-    draw_bars_inner(path, chart_spec).map_err(|e| plot_err(path, e))
+    draw_atomically(path, |tmp| {
+        draw_bars_inner(tmp, chart_spec).map_err(|e| plot_err(path, e))
+    })
 }
 
 fn draw_bars_inner(path: &Path, spec: &BarChart) -> Result<(), Box<dyn std::error::Error>> {

@@ -363,7 +363,8 @@ fn sigterm_stops_a_structure_run_and_keeps_its_files() {
     assert!(err.contains("interrupted by SIGTERM at t = "), "{err}");
     let s = summary(&out.join("summary.json"));
     assert_eq!(s["status"], "interrupted", "{s}");
-    let t = s["end_time_s"].as_f64().unwrap();
+    assert_eq!(s["interrupted_by"], "SIGTERM", "{s}");
+    let t = s["structure"]["end_time_s"].as_f64().unwrap();
     assert!(t > 0.0 && t < 100.0, "{s}");
     assert!(data_rows(&structure.join("history.csv")) >= 2);
     assert!(structure.join("structure.pvd").is_file());
@@ -420,4 +421,233 @@ fn ctrl_c_stops_a_sweep_from_starting_cases_and_it_reports() {
         .unwrap();
     assert_eq!(summary(&case.join("summary.json"))["status"], "interrupted");
     assert!(data_rows(&case.join("timeseries.csv")) >= 2);
+}
+
+// --- item 5: one run per results folder, files renamed into place, no stale outputs ---
+
+/// A small network model that runs in a moment.
+const SHORT: &str = r#"
+[simulation]
+time_step_s = 1e-6
+stop_time_s = 2e-3
+record_interval_s = 1e-4
+
+[[component]]
+name = "supply"
+type = "hydraulic.pressure_source"
+parameters = { p = 100e5 }
+
+[[component]]
+name = "orifice"
+type = "hydraulic.turbulent_orifice"
+parameters = { A = 1e-6 }
+
+[[component]]
+name = "chamber"
+type = "hydraulic.volume"
+parameters = { V = 1e-4, p0 = 1e5 }
+
+[network]
+connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
+
+[record]
+variables = ["chamber.p", "orifice.q"]
+"#;
+
+/// Every file under `dir`, relative to it.
+fn files_under(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused_naming_the_other_process() {
+    use std::process::Stdio;
+    let dir = temp_dir("busy");
+    let long = dir.join("long.toml");
+    std::fs::write(&long, LONG).unwrap();
+    let short = dir.join("short.toml");
+    std::fs::write(&short, SHORT).unwrap();
+    let out = dir.join("out");
+    let mut first = percussim()
+        .arg("run")
+        .arg(&long)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = first.id().to_string();
+    let lock = out.join(".percussim.lock");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&lock).unwrap_or_default() != pid {
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "the first run never took the lock"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    for args in [&["run"][..], &["sweep", "--grid", "supply.p=1e6,2e6"][..]] {
+        let second = percussim()
+            .args(args)
+            .arg(&short)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_clean_failure(&second);
+        let err = stderr(&second);
+        assert!(
+            err.contains(&format!(
+                "{} is in use by another percussim run (process {pid})",
+                out.display()
+            )),
+            "{err}"
+        );
+    }
+    let _ = Command::new("kill").args(["-INT", &pid]).status();
+    let status = first.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    // The first run's results are whole: every row has its three columns.
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(csv.lines().count() > 2);
+    assert!(csv.lines().all(|l| l.split(',').count() == 3), "mixed rows");
+    assert_eq!(summary(&out.join("summary.json"))["status"], "interrupted");
+    // Free again: a run into it works.
+    let third = percussim()
+        .args(["run", "--no-plots"])
+        .arg(&short)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(third.status.success(), "{}", stderr(&third));
+}
+
+#[test]
+fn a_rerun_removes_the_earlier_runs_stale_outputs_but_nothing_else() {
+    let dir = temp_dir("stale");
+    let model = dir.join("short.toml");
+    std::fs::write(&model, SHORT).unwrap();
+    let out = dir.join("out");
+    let run = || {
+        let o = percussim()
+            .args(["run", "--quiet"])
+            .arg(&model)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run();
+    assert!(out.join("plots/timeseries.png").is_file());
+    // What an earlier hammer run, a structure run and a sweep into the folder left, a temporary
+    // file of a killed run, and the user's own files.
+    let plant = |rel: &str, text: &str| {
+        let p = out.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, text).unwrap();
+    };
+    plant("plots/piston.png", "stale");
+    plant("structure/frame_00007.vtu", "stale");
+    plant("structure/history.csv", "stale");
+    plant(
+        "case_003_p=1e6/summary.json",
+        r#"{"model": "m", "status": "completed"}"#,
+    );
+    plant("case_003_p=1e6/timeseries.csv", "stale");
+    plant("sweep.md", "stale");
+    plant(".percussim-tmp-abc123.csv", "half");
+    plant("plots/mine.png", "mine");
+    plant("notes.txt", "mine");
+    plant("structure/my_notes.txt", "mine");
+    run();
+    assert_eq!(
+        files_under(&out),
+        [
+            ".percussim.lock",
+            "notes.txt",
+            "plots/mine.png",
+            "plots/timeseries.png",
+            "structure/my_notes.txt",
+            "summary.json",
+            "timeseries.csv",
+        ]
+    );
+}
+
+#[test]
+fn a_folder_no_run_has_used_keeps_its_files() {
+    let dir = temp_dir("foreign");
+    let model = dir.join("short.toml");
+    std::fs::write(&model, SHORT).unwrap();
+    let out = dir.join("mine");
+    std::fs::create_dir_all(out.join("structure")).unwrap();
+    std::fs::write(out.join("sweep.md"), "my notes").unwrap();
+    std::fs::write(out.join("structure/history.csv"), "my data").unwrap();
+    let o = percussim()
+        .args(["run", "--quiet", "--no-plots"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.md")).unwrap(),
+        "my notes"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("structure/history.csv")).unwrap(),
+        "my data"
+    );
+}
+
+#[test]
+fn a_smaller_sweep_into_the_same_folder_leaves_no_stale_case() {
+    let dir = temp_dir("sweep-stale");
+    let model = dir.join("short.toml");
+    std::fs::write(&model, SHORT).unwrap();
+    let out = dir.join("sweep");
+    let sweep = |values: &str| {
+        let o = percussim()
+            .args(["sweep", "--quiet", "--no-plots", "--grid"])
+            .arg(format!("supply.p={values}"))
+            .arg(&model)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut cases: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("case_"))
+            .collect();
+        cases.sort();
+        cases
+    };
+    assert_eq!(sweep("1e6,2e6,3e6").len(), 3);
+    assert_eq!(sweep("4e6,5e6"), ["case_000_p=4e6", "case_001_p=5e6"]);
+    // Every file was renamed into place: no temporary file is left.
+    let left: Vec<String> = files_under(&out)
+        .into_iter()
+        .filter(|f| f.contains(".percussim-tmp-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }

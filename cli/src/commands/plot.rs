@@ -24,6 +24,15 @@ pub struct PlotReport {
     pub notes: Vec<String>,
 }
 
+/// Every file a plot pass may write into `plots/` (a re-run removes the ones it did not write).
+pub const PLOT_FILES: &[&str] = &[
+    "piston.png",
+    "spool.png",
+    "pressures.png",
+    "supply_flow.png",
+    "timeseries.png",
+];
+
 /// Without impacts, the plots show this much of the end of the run [s].
 const TAIL_S: f64 = 0.15;
 /// Impact intervals shown.
@@ -33,6 +42,12 @@ const MAX_GENERIC_PANELS: usize = 12;
 
 /// `percussim plot DIR`.
 pub fn plot(dir: &Path) -> miette::Result<()> {
+    // Not while a run writes into the folder (a missing folder is reported below).
+    let _lock = if dir.is_dir() {
+        Some(crate::outdir::lock(dir)?)
+    } else {
+        None
+    };
     let report = write_plots(dir).map_err(|e| miette::miette!("{e}"))?;
     for note in &report.notes {
         eprintln!("note: {note}");
@@ -66,10 +81,19 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
     std::fs::create_dir_all(&plots)
         .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
     let model = summary["model"].as_str().unwrap_or("model").to_string();
-    match summary.get("analysis").filter(|a| a.is_object()) {
+    let report = match summary.get("analysis").filter(|a| a.is_object()) {
         Some(analysis) => hammer_plots(&plots, &model, &summary, analysis, &rec),
         None => generic_plots(&plots, &model, &rec),
+    }?;
+    // Plots of ours this pass did not draw are an earlier run's: they would mislead.
+    for name in PLOT_FILES {
+        let path = plots.join(name);
+        if !report.files.contains(&path) && path.is_file() {
+            std::fs::remove_file(&path)
+                .map_err(|e| format!("cannot remove the stale {}: {e}", path.display()))?;
+        }
     }
+    Ok(report)
 }
 
 /// The time window shown: the last [`CYCLES`] impact intervals (with a small margin), or the last
@@ -358,6 +382,14 @@ fn generic_plots(plots: &Path, model: &str, rec: &Recording) -> Result<PlotRepor
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plot_files_lists_every_figure() {
+        for (file, _, _) in hammer_figures() {
+            assert!(PLOT_FILES.contains(&file), "{file}");
+        }
+        assert_eq!(PLOT_FILES.len(), hammer_figures().len() + 1);
+    }
 
     #[test]
     fn window_takes_the_last_three_intervals_or_the_tail() {

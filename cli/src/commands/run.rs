@@ -191,6 +191,8 @@ pub struct Executed {
     pub hammer: Option<HammerResults>,
     /// What was written to `summary.json`.
     pub summary: serde_json::Value,
+    /// The results folder's lock, held while the caller adds to the folder (plots).
+    pub _lock: crate::outdir::OutputLock,
 }
 
 /// Builds and runs a prepared model and writes `out/timeseries.csv` and `out/summary.json`
@@ -205,9 +207,9 @@ pub fn execute(
     notes: impl FnOnce(&[String]),
 ) -> miette::Result<Executed> {
     let mut built = model.build(registry).map_err(model_report)?;
-    std::fs::create_dir_all(out)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    // One run at a time in a folder; an earlier run's outputs go before this one writes.
+    let lock = crate::outdir::lock(out)?;
+    crate::outdir::clean(out, &lock);
     notes(&built.notes);
     super::cosim::attach(&mut built, model, out)?;
 
@@ -298,5 +300,6 @@ pub fn execute(
         result,
         hammer,
         summary,
+        _lock: lock,
     })
 }

@@ -11,7 +11,7 @@
 //! The tables are filled from the typed results [`super::run::execute`] returns (the hammer
 //! summary and energy audit), not by reading `summary.json` back.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -20,7 +20,7 @@ use miette::{miette, Context, IntoDiagnostic};
 use percussim_core::analysis::{self, HammerResults, Normalised, StudyCase};
 use percussim_core::model::Model;
 use percussim_core::registry::Registry;
-use percussim_core::results::write_json;
+use percussim_core::results::{write_atomically, write_json, AtomicFile};
 use rayon::prelude::*;
 
 use crate::diagnostics::model_report;
@@ -471,9 +471,9 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
-    std::fs::create_dir_all(&args.out)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot create {}", args.out.display()))?;
+    // One sweep at a time in a folder; an earlier sweep's tables and cases go first.
+    let lock = crate::outdir::lock(&args.out)?;
+    crate::outdir::clean(&args.out, &lock);
 
     let combos = cartesian(&axes);
     let total = combos.len();
@@ -528,9 +528,8 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;
     let md = markdown(&model_name, &axes, &results, &norm, reference, jobs, wall);
     let md_path = args.out.join("sweep.md");
-    std::fs::write(&md_path, &md)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot write {}", md_path.display()))?;
+    write_atomically(&md_path, |f| f.write_all(md.as_bytes()))
+        .map_err(|e| miette!("cannot write {e}"))?;
     let png = args.out.join("sweep_power.png");
     if let Some(r) = reference {
         if let Err(e) = draw_power_bars(&png, &axes, &results, &norm, r) {
@@ -588,7 +587,7 @@ fn write_csv(
     cases: &[CaseResult],
     norm: &[Option<Normalised>],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let mut w = csv::Writer::from_path(path)?;
+    let mut w = csv::Writer::from_writer(AtomicFile::create(path)?);
     let mut header: Vec<String> = vec!["case".into(), "dir".into(), "status".into()];
     header.extend(axes.iter().map(|a| a.target.clone()));
     header.extend(
@@ -642,7 +641,7 @@ fn write_csv(
         ]);
         w.write_record(&row)?;
     }
-    w.flush()?;
+    w.into_inner().map_err(|e| e.into_error())?.commit()?;
     Ok(())
 }
 

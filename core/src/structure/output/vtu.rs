@@ -1,6 +1,7 @@
 //! ParaView VTU frames of the current state, and the nodal wear fields they carry.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 
 use super::super::element::von_mises;
@@ -108,6 +109,9 @@ impl Structure {
             let _ = writeln!(s, "{p}");
         }
         s.push_str("</DataArray>\n</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
-        io(path, std::fs::write(path, s))
+        io(
+            path,
+            crate::results::write_atomically(path, |f| f.write_all(s.as_bytes())),
+        )
     }
 }

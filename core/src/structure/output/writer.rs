@@ -2,9 +2,10 @@
 //! whoever steps it (the run driver, a network scheduler, an FMU, an MPI rank) shows it.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
+
+use crate::results::{write_atomically, AtomicFile};
 
 use super::super::error::StructureError;
 use super::super::solver::Structure;
@@ -12,23 +13,24 @@ use super::history::Channel;
 use super::report::{energy_row, format_energy_report};
 use super::{io, RunSettings};
 
-/// A CSV file being written.
+/// A CSV file being written, under a temporary name until [`Csv::commit`] renames it into place.
 struct Csv {
     path: PathBuf,
-    file: BufWriter<File>,
+    file: AtomicFile,
 }
 
 impl Csv {
     fn create(path: PathBuf, header: &str) -> Result<Self, StructureError> {
-        let mut file = BufWriter::new(io(&path, File::create(&path))?);
+        let mut file = io(&path, AtomicFile::create(&path))?;
         io(&path, file.write_all(header.as_bytes()))?;
         Ok(Csv { path, file })
     }
     fn write(&mut self, row: &str) -> Result<(), StructureError> {
         io(&self.path, self.file.write_all(row.as_bytes()))
     }
-    fn flush(&mut self) -> Result<(), StructureError> {
-        io(&self.path, self.file.flush())
+    fn commit(self) -> Result<(), StructureError> {
+        let path = self.path;
+        io(&path, self.file.commit())
     }
 }
 
@@ -284,13 +286,13 @@ impl StructureWriter {
     /// the warnings raised while recording.
     pub fn finish(mut self, s: &Structure) -> Result<WrittenFiles, StructureError> {
         self.write_frame(s)?;
-        self.history.flush()?;
-        self.energy.flush()?;
-        for (_, csv) in &mut self.wear {
-            csv.flush()?;
+        self.history.commit()?;
+        self.energy.commit()?;
+        for (_, csv) in self.wear {
+            csv.commit()?;
         }
-        if let Some(csv) = &mut self.gaps {
-            csv.flush()?;
+        if let Some(csv) = self.gaps {
+            csv.commit()?;
         }
         let pvd_path = self.dir.join("structure.pvd");
         let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
@@ -298,13 +300,18 @@ impl StructureWriter {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{f}\"/>");
         }
         pvd.push_str("</Collection>\n</VTKFile>\n");
-        io(&pvd_path, std::fs::write(&pvd_path, pvd))?;
+        io(
+            &pvd_path,
+            write_atomically(&pvd_path, |f| f.write_all(pvd.as_bytes())),
+        )?;
         self.files.push(PathBuf::from("structure/structure.pvd"));
         let report = s.energy_report();
         let rep_path = self.dir.join("energy_report.txt");
         io(
             &rep_path,
-            std::fs::write(&rep_path, format_energy_report(&report)),
+            write_atomically(&rep_path, |f| {
+                f.write_all(format_energy_report(&report).as_bytes())
+            }),
         )?;
         self.files
             .push(PathBuf::from("structure/energy_report.txt"));
