@@ -1,7 +1,8 @@
 //! The registry the commands use: built-ins plus plugins from `PERCUSSIM_PLUGIN_PATH`,
 //! `--plugin` and the model's `[plugins] paths`, in that order.
 
-use std::path::PathBuf;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use miette::miette;
@@ -49,15 +50,33 @@ fn report(error: &PluginError) -> miette::Report {
     miette!("{error}")
 }
 
-/// The built-in registry plus every plugin named for this run (for `model`, when given).
+/// True when `path` names a library already loaded (by its canonical path: the same file named
+/// twice, or through a symbolic link, is loaded once). A path that cannot be resolved is new: the
+/// loader reports it.
+fn seen_before(loaded: &mut HashSet<PathBuf>, path: &Path) -> bool {
+    match std::fs::canonicalize(path) {
+        Ok(canonical) => !loaded.insert(canonical),
+        Err(_) => false,
+    }
+}
+
+/// The built-in registry plus every plugin named for this run (for `model`, when given); a
+/// library named more than once is loaded once.
 pub fn registry(model: Option<&Model>) -> miette::Result<Registry> {
     let mut registry = percussim_components::builtin_registry();
+    let mut loaded = HashSet::new();
     let from_env = plugins_from_env().map_err(|e| report(&e))?;
     for path in from_env.iter().chain(&args().plugins) {
+        if seen_before(&mut loaded, path) {
+            continue;
+        }
         registry.load_plugin(path).map_err(|e| report(&e))?;
     }
     if let Some(model) = model {
         for (i, path) in model.plugin_paths().iter().enumerate() {
+            if seen_before(&mut loaded, path) {
+                continue;
+            }
             if let Err(e) = registry.load_plugin(path) {
                 let _ = report(&e);
                 return Err(model_report(model.plugin_error(i, &e)));

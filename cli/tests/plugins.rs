@@ -376,3 +376,31 @@ fn a_truncated_plugin_is_a_short_error_not_a_crash() {
         assert!(stderr.len() < 600, "short: {stderr}");
     }
 }
+
+#[test]
+fn the_same_plugin_named_twice_is_loaded_once() {
+    let lib = plugin("tabulated-orifice");
+    let dir = temp_dir("twice");
+    let link = dir.join("liblink.so");
+    std::os::unix::fs::symlink(&lib, &link).unwrap();
+    let model = dir.join("model.toml");
+    // Once more from the model file (through a symbolic link), and once from the command line twice.
+    std::fs::write(
+        &model,
+        format!("[plugins]\npaths = [\"liblink.so\"]\n{TABULATED}"),
+    )
+    .unwrap();
+    let out = percussim()
+        .arg("check")
+        .arg("--plugin")
+        .arg(&lib)
+        .arg("--plugin")
+        .arg(&lib)
+        .arg(&model)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = text(&out);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("clashes"), "{stderr}");
+    assert!(stdout.contains("ok"), "{stdout}");
+}

@@ -651,3 +651,174 @@ fn a_smaller_sweep_into_the_same_folder_leaves_no_stale_case() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+// --- item 11: messages ---
+
+/// Two signal blocks, `a` and `b`, feeding each other (`b` of type `b_type`).
+fn signal_loop(b_type: &str) -> String {
+    format!(
+        r#"
+[simulation]
+time_step_s = 1e-6
+stop_time_s = 1e-3
+
+[[component]]
+name = "a"
+type = "signal.gain"
+
+[[component]]
+name = "b"
+type = "{b_type}"
+
+[[component]]
+name = "after"
+type = "signal.gain"
+
+[network]
+connections = [["a.out", "b.in"], ["b.out", "a.in"], ["b.out", "after.in"]]
+"#
+    )
+}
+
+#[test]
+fn the_advice_for_a_signal_loop_accounts_for_what_is_in_it() {
+    let dir = temp_dir("signal-loop");
+    let o = check(&dir, "filtered.toml", &signal_loop("signal.low_pass"));
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(
+        err.contains("algebraic loop among signal blocks: a → b → a")
+            || err.contains("algebraic loop among signal blocks: b → a → b"),
+        "{err}"
+    );
+    assert!(err.contains("waiting on it: after"), "{err}");
+    assert!(
+        err.contains("the low-pass `b` in the loop does not break it"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("break the loop with a dynamic block such as signal.low_pass"),
+        "{err}"
+    );
+    assert!(
+        err.contains("close the feedback through the network"),
+        "{err}"
+    );
+
+    let o = check(&dir, "gains.toml", &signal_loop("signal.gain"));
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(err.contains("no signal block breaks a loop"), "{err}");
+}
+
+#[test]
+fn a_value_of_the_wrong_kind_says_what_was_expected_where() {
+    let dir = temp_dir("wrong-kind");
+    let o = check(
+        &dir,
+        "bool.toml",
+        &SHORT.replace("parameters = { p = 100e5 }", "parameters = { p = true }"),
+    );
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(
+        err.contains("bool.toml:10:20: invalid type: boolean `true`, expected a number, a list of numbers or a text"),
+        "{err}"
+    );
+    assert!(!err.contains("untagged"), "{err}");
+    let o = check(
+        &dir,
+        "list.toml",
+        &SHORT.replace(
+            "parameters = { p = 100e5 }",
+            "parameters = { p = [1, \"2\"] }",
+        ),
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains("list.toml:10:24: invalid type: string \"2\", expected a number (a list parameter holds numbers only)"),
+        "{err}"
+    );
+    // A string for a structure load's number.
+    let o = check(
+        &dir,
+        "load.toml",
+        &format!(
+            "{STEEL}\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
+             mesh = {{ kind = \"block\", size_m = [0.01, 0.01, 0.1], divisions = [1, 1, 2] }}\n\n\
+             [[structure.load]]\nkind = \"pressure\"\nsegment_set = \"rod.zmax\"\npressure_pa = \"1e6\"\n"
+        ),
+    );
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(
+        err.contains("invalid type: string \"1e6\", expected a number or a table [[t_s, value], ...] of numbers"),
+        "{err}"
+    );
+    assert!(err.contains("load.toml:"), "{err}");
+    assert!(!err.contains("untagged"), "{err}");
+}
+
+#[test]
+fn an_io_error_names_its_file() {
+    let dir = temp_dir("io-error");
+    let model = dir.join("short.toml");
+    std::fs::write(&model, SHORT).unwrap();
+    let out = dir.join("out");
+    // summary.json cannot be written where a folder of that name stands (once: `Is a directory
+    // (os error 21)`, no file named).
+    std::fs::create_dir_all(out.join("summary.json")).unwrap();
+    let o = percussim()
+        .args(["run", "--no-plots"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!(
+            "cannot write {}",
+            out.join("summary.json").display()
+        )),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unknown_component_type_suggests_the_nearest() {
+    let dir = temp_dir("suggest");
+    for (written, near) in [
+        ("hydraulic.volum", "hydraulic.volume"),
+        ("volume", "hydraulic.volume"),
+        ("hydraulic.turbulent_orifise", "hydraulic.turbulent_orifice"),
+    ] {
+        let o = check(
+            &dir,
+            "m.toml",
+            &SHORT.replace(
+                "type = \"hydraulic.volume\"",
+                &format!("type = \"{written}\""),
+            ),
+        );
+        assert_clean_failure(&o);
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("unknown component type `{written}`")),
+            "{err}"
+        );
+        assert!(
+            err.contains(&format!("help: did you mean `{near}`? known types:")),
+            "{err}"
+        );
+    }
+    // Nothing near: the list alone.
+    let o = check(
+        &dir,
+        "m.toml",
+        &SHORT.replace("type = \"hydraulic.volume\"", "type = \"qqqqqqqq\""),
+    );
+    let err = stderr(&o);
+    assert!(err.contains("help: known types:"), "{err}");
+}

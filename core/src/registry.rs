@@ -348,4 +348,26 @@ impl Registry {
             .collect::<Vec<_>>()
             .join(", ")
     }
+
+    /// The component type whose name is nearest to `name` (a misspelling, a missing domain
+    /// prefix), if one is near enough to suggest.
+    pub fn closest_type(&self, name: &str) -> Option<&str> {
+        closest(name, self.components.keys().map(String::as_str))
+    }
+}
+
+/// The candidate nearest to `name` by edit distance — against the whole name and against the
+/// part after the domain (`volume` for `hydraulic.volume`) — when it is near enough (at least
+/// 60 % alike); the first of equals.
+pub fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut best: Option<(f64, &str)> = None;
+    for c in candidates {
+        let tail = c.rsplit_once('.').map_or(c, |(_, t)| t);
+        let score = strsim::normalized_damerau_levenshtein(name, c)
+            .max(strsim::normalized_damerau_levenshtein(name, tail));
+        if score >= 0.6 && best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, c));
+        }
+    }
+    best.map(|(_, c)| c)
 }

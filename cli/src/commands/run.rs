@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use miette::{miette, Context, IntoDiagnostic};
+use miette::miette;
 use percussim_core::analysis::HammerResults;
 use percussim_core::model::{BuiltModel, Model};
 use percussim_core::network::{RunStats, SimulationError, StageTimes};
@@ -238,9 +238,9 @@ pub fn execute(
     // Results are written whether or not the run finished: nothing is lost.
     let sim = &built.simulation;
     let rec = &sim.recorder.recording;
+    // The error names the file.
     write_timeseries_csv(&out.join("timeseries.csv"), rec)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot write {}", out.join("timeseries.csv").display()))?;
+        .map_err(|e| miette!("cannot write {e}"))?;
     let final_values: serde_json::Map<String, serde_json::Value> = rec
         .names
         .iter()
@@ -294,7 +294,8 @@ pub fn execute(
             serde_json::to_value(spec.get_ref()).unwrap_or_default(),
         );
     }
-    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+    // The error names the file.
+    write_json(&out.join("summary.json"), &summary).map_err(|e| miette!("cannot write {e}"))?;
     Ok(Executed {
         built,
         result,

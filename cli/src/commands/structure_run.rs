@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use miette::{miette, IntoDiagnostic};
+use miette::miette;
 use percussim_core::model::Model;
 use percussim_core::registry::Registry;
 use percussim_core::results::write_json;
@@ -91,7 +91,8 @@ pub fn run_structure(
         );
     }
     // Written whether or not the run finished: nothing is lost.
-    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+    // The error names the file.
+    write_json(&out.join("summary.json"), &summary).map_err(|e| miette!("cannot write {e}"))?;
     match result {
         Ok(s) if stopped(&s) => {
             eprintln!(

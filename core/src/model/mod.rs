@@ -60,9 +60,9 @@ pub struct SimulationSection {
     pub record_interval_s: Option<Spanned<f64>>,
 }
 
-/// A parameter value as written: a number, a list of numbers or a text.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+/// A parameter value as written: a number, a list of numbers or a text. Anything else is
+/// refused saying what was found and what was expected (at the value's line and column).
+#[derive(Clone, Debug)]
 pub enum ParamToml {
     /// A number (integers are accepted).
     Real(f64),
@@ -70,6 +70,66 @@ pub enum ParamToml {
     Array(Vec<f64>),
     /// A text (a file name, a part name).
     Text(String),
+}
+
+impl<'de> Deserialize<'de> for ParamToml {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(ParamVisitor)
+    }
+}
+
+/// Reads a [`ParamToml`] by what the value is.
+struct ParamVisitor;
+
+impl<'de> serde::de::Visitor<'de> for ParamVisitor {
+    type Value = ParamToml;
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a number, a list of numbers or a text")
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<ParamToml, E> {
+        Ok(ParamToml::Real(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<ParamToml, E> {
+        Ok(ParamToml::Real(v as f64))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<ParamToml, E> {
+        Ok(ParamToml::Real(v as f64))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<ParamToml, E> {
+        Ok(ParamToml::Text(v.to_string()))
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<ParamToml, A::Error> {
+        let mut values = Vec::new();
+        while let Some(ListNumber(v)) = seq.next_element()? {
+            values.push(v);
+        }
+        Ok(ParamToml::Array(values))
+    }
+}
+
+/// An entry of a list parameter: a number.
+struct ListNumber(f64);
+
+impl<'de> Deserialize<'de> for ListNumber {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = ListNumber;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number (a list parameter holds numbers only)")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<ListNumber, E> {
+                Ok(ListNumber(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<ListNumber, E> {
+                Ok(ListNumber(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<ListNumber, E> {
+                Ok(ListNumber(v as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// One `[[component]]`.

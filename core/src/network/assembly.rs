@@ -568,7 +568,13 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
                 format!("unknown component type `{}`", inst.type_name),
                 &inst.type_span,
             )
-            .help(format!("known types: {}", registry.type_names())));
+            .help(match registry.closest_type(&inst.type_name) {
+                Some(near) => format!(
+                    "did you mean `{near}`? known types: {}",
+                    registry.type_names()
+                ),
+                None => format!("known types: {}", registry.type_names()),
+            }));
         };
         if inst.substeps == 0 {
             return Err(AssemblyError::new(
@@ -1136,15 +1142,74 @@ fn sort_signal_blocks(
         }
     }
     if order.len() < n {
-        let names: Vec<&str> = (0..n)
-            .filter(|&k| indegree[k] > 0)
-            .map(|k| instances[s_instances[k]].name.as_str())
-            .collect();
-        return Err(AssemblyError::new(
-            format!("algebraic loop among signal blocks: {}", names.join(", ")),
-            &None,
-        )
-        .help("break the loop with a dynamic block such as signal.low_pass"));
+        let left: Vec<usize> = (0..n).filter(|&k| indegree[k] > 0).collect();
+        return Err(signal_loop_error(instances, &s_instances, &edges, &left));
     }
     Ok(order.into_iter().map(|k| s_instances[k]).collect())
+}
+
+/// The error of signal blocks that feed each other: one loop among the blocks `left` unsorted
+/// (`a → b → a`), the others waiting on it, and advice that fits what is in the loop.
+fn signal_loop_error(
+    instances: &[InstanceMeta],
+    s_instances: &[usize],
+    edges: &[Vec<usize>],
+    left: &[usize],
+) -> AssemblyError {
+    // Every unsorted block has an unsorted block feeding it: walking back from one, a block
+    // repeats, and the walk between its two visits is a loop.
+    let mut feeder = vec![None; edges.len()];
+    for &from in left {
+        for &to in &edges[from] {
+            if left.contains(&to) {
+                feeder[to] = Some(from);
+            }
+        }
+    }
+    let mut walk = vec![left[0]];
+    while let Some(prev) = feeder[walk[walk.len() - 1]] {
+        if let Some(at) = walk.iter().position(|&k| k == prev) {
+            walk.drain(..at);
+            break;
+        }
+        walk.push(prev);
+    }
+    walk.reverse();
+    let meta = |k: usize| &instances[s_instances[k]];
+    let mut cycle: Vec<&str> = walk.iter().map(|&k| meta(k).name.as_str()).collect();
+    cycle.push(cycle[0]);
+    let mut message = format!(
+        "algebraic loop among signal blocks: {} (each needs the other's output of the same step)",
+        cycle.join(" → ")
+    );
+    let waiting: Vec<&str> = left
+        .iter()
+        .filter(|k| !walk.contains(k))
+        .map(|&k| meta(k).name.as_str())
+        .collect();
+    if !waiting.is_empty() {
+        message += &format!("; waiting on it: {}", waiting.join(", "));
+    }
+    let filters: Vec<String> = walk
+        .iter()
+        .map(|&k| meta(k))
+        .filter(|m| m.info.type_name == "signal.low_pass")
+        .map(|m| format!("`{}`", m.name))
+        .collect();
+    let why = if filters.is_empty() {
+        "no signal block breaks a loop: every one, a signal.low_pass too, passes its input on \
+         within the step"
+            .to_string()
+    } else {
+        format!(
+            "the low-pass {} in the loop does not break it: a signal block, a filter too, passes \
+             its input on within the step",
+            filters.join(", ")
+        )
+    };
+    AssemblyError::new(message, &None).help(format!(
+        "{why}; close the feedback through the network instead (drive a component and read a \
+         sensor of its node back, e.g. mechanical.position_sensor: sensors see the last step's \
+         values)"
+    ))
 }

@@ -408,14 +408,47 @@ pub struct ContactToml {
     pub one_way: bool,
 }
 
-/// A time function: a number or `[[t_s, value], ...]`.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// A time function: a number or `[[t_s, value], ...]` (anything else is refused saying what
+/// was found and what was expected).
+#[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(untagged)]
 pub enum TimeFunctionToml {
     /// Constant.
     Constant(f64),
     /// Piecewise linear table.
     Table(Vec<[f64; 2]>),
+}
+
+impl<'de> Deserialize<'de> for TimeFunctionToml {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = TimeFunctionToml;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number or a table [[t_s, value], ...] of numbers")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<TimeFunctionToml, E> {
+                Ok(TimeFunctionToml::Constant(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<TimeFunctionToml, E> {
+                Ok(TimeFunctionToml::Constant(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<TimeFunctionToml, E> {
+                Ok(TimeFunctionToml::Constant(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<TimeFunctionToml, A::Error> {
+                let mut rows = Vec::new();
+                while let Some(row) = seq.next_element::<[f64; 2]>()? {
+                    rows.push(row);
+                }
+                Ok(TimeFunctionToml::Table(rows))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl TimeFunctionToml {
