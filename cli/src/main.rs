@@ -78,6 +78,9 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Run a grid of more than 100 000 cases (refused without it).
+        #[arg(long, short)]
+        yes: bool,
     },
     /// Parse, validate and assemble a model without running it.
     Check {
@@ -143,6 +146,7 @@ fn main() -> ExitCode {
             stop_time,
             no_plots,
             quiet,
+            yes,
         } => commands::sweep::sweep(commands::sweep::SweepArgs {
             model,
             grid,
@@ -152,6 +156,7 @@ fn main() -> ExitCode {
             stop_time,
             no_plots,
             quiet,
+            yes,
         }),
         Command::Check { model } => commands::check::check(&model),
         Command::Components { format } => commands::components::components(format),

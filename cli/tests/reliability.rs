@@ -225,11 +225,19 @@ variables = ["chamber.p", "orifice.q"]
 /// Starts `cmd`, waits until `ready` says the run is under way, sends `signals` (`INT`,
 /// `TERM`) 50 ms apart and waits for the end (at most a minute). Returns its output.
 fn interrupt(mut cmd: Command, ready: impl Fn() -> bool, signals: &[&str]) -> Output {
-    use std::process::Stdio;
+    use std::sync::atomic::{AtomicUsize, Ordering};
     use std::time::{Duration, Instant};
+    // Output into files: a pipe nobody reads while waiting could fill and block the child.
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let base = std::env::temp_dir().join(format!(
+        "percussim-reliability-{}-interrupt-{}",
+        std::process::id(),
+        CALLS.fetch_add(1, Ordering::Relaxed)
+    ));
+    let (out_path, err_path) = (base.with_extension("out"), base.with_extension("err"));
     let mut child = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stdout(std::fs::File::create(&out_path).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
         .spawn()
         .unwrap();
     let start = Instant::now();
@@ -262,7 +270,11 @@ fn interrupt(mut cmd: Command, ready: impl Fn() -> bool, signals: &[&str]) -> Ou
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    child.wait_with_output().unwrap()
+    Output {
+        status: child.wait().unwrap(),
+        stdout: std::fs::read(&out_path).unwrap(),
+        stderr: std::fs::read(&err_path).unwrap(),
+    }
 }
 
 fn summary(path: &Path) -> serde_json::Value {
@@ -821,4 +833,89 @@ fn an_unknown_component_type_suggests_the_nearest() {
     );
     let err = stderr(&o);
     assert!(err.contains("help: known types:"), "{err}");
+}
+
+// --- item 12: sweep sizes ---
+
+#[test]
+fn sweep_jobs_are_clamped_to_the_cases() {
+    let dir = temp_dir("jobs");
+    let model = dir.join("short.toml");
+    std::fs::write(&model, SHORT).unwrap();
+    let out = dir.join("sweep");
+    let o = percussim()
+        .args([
+            "sweep",
+            "--no-plots",
+            "--jobs",
+            "100000",
+            "--grid",
+            "supply.p=1e6,2e6",
+        ])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("--jobs 100000 lowered to 2 (the sweep has 2 cases"),
+        "{err}"
+    );
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(
+        md.contains("2 cases (2 × supply.p), 0 failed; 2 parallel jobs"),
+        "{md}"
+    );
+}
+
+/// `--grid component.parameter=` with `n` values `1·unit`, `2·unit`, ...
+fn grid_of(target: &str, n: usize, unit: &str) -> String {
+    let values: Vec<String> = (1..=n).map(|i| format!("{i}{unit}")).collect();
+    format!("{target}={}", values.join(","))
+}
+
+#[test]
+fn a_huge_sweep_needs_yes_and_a_large_one_is_announced() {
+    let dir = temp_dir("huge-grid");
+    let model = dir.join("short.toml");
+    std::fs::write(&model, SHORT).unwrap();
+    let out = dir.join("sweep");
+    let o = percussim()
+        .arg("sweep")
+        .arg("--grid")
+        .arg(grid_of("supply.p", 1000, "e3"))
+        .arg("--grid")
+        .arg(grid_of("orifice.A", 1000, "e-9"))
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(
+        err.contains("the grid has 1000000 cases (1000 × 1000), more than 100000: give --yes to run them all"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing was run");
+
+    // 101 × 100 cases: announced, then run (stopped here after its first case started).
+    let mut cmd = percussim();
+    cmd.arg("sweep")
+        .args(["--no-plots", "--jobs", "1", "--grid"])
+        .arg(grid_of("supply.p", 101, "e3"))
+        .arg("--grid")
+        .arg(grid_of("chamber.V", 100, "e-6"))
+        .arg(&model)
+        .arg("--out")
+        .arg(&out);
+    let o = interrupt(cmd, || out.is_dir(), &["INT"]);
+    assert_exit(&o, 130);
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: the grid has 10100 cases (101 × 100): this takes a while"),
+        "{err}"
+    );
 }

@@ -36,6 +36,63 @@ pub struct SweepArgs {
     pub stop_time: Option<f64>,
     pub no_plots: bool,
     pub quiet: bool,
+    /// Run a grid larger than [`ASK_ABOVE`] cases.
+    pub yes: bool,
+}
+
+/// Above this many cases a sweep says how many it is about to run.
+pub const WARN_ABOVE: u128 = 10_000;
+/// Above this many cases a sweep runs only with `--yes`.
+pub const ASK_ABOVE: u128 = 100_000;
+/// No sweep runs more cases than this (their tables alone would not fit in memory).
+pub const MAX_CASES: u128 = 1_000_000;
+/// No sweep runs more cases at once than this.
+pub const MAX_JOBS: usize = 256;
+
+/// The number of cases of `axes` (saturating), before any is made.
+pub fn case_count(axes: &[Axis]) -> u128 {
+    axes.iter()
+        .fold(1u128, |n, a| n.saturating_mul(a.values.len() as u128))
+}
+
+/// Checks the size of the grid: refused above [`MAX_CASES`], and above [`ASK_ABOVE`] without
+/// `yes`; `Ok(Some(warning))` above [`WARN_ABOVE`].
+pub fn check_grid_size(axes: &[Axis], yes: bool) -> Result<Option<String>, String> {
+    let n = case_count(axes);
+    let shape = axes
+        .iter()
+        .map(|a| a.values.len().to_string())
+        .collect::<Vec<_>>()
+        .join(" × ");
+    if n > MAX_CASES {
+        return Err(format!(
+            "the grid has {n} cases ({shape}); a sweep runs at most {MAX_CASES}: split it"
+        ));
+    }
+    if n > ASK_ABOVE && !yes {
+        return Err(format!(
+            "the grid has {n} cases ({shape}), more than {ASK_ABOVE}: give --yes to run them all"
+        ));
+    }
+    Ok((n > WARN_ABOVE).then(|| format!("the grid has {n} cases ({shape}): this takes a while")))
+}
+
+/// The cases run at once: `requested` (default: one per core), never more than the cases nor
+/// [`MAX_JOBS`]. Returns the count and a note when `requested` was lowered.
+pub fn job_count(
+    requested: Option<usize>,
+    cases: usize,
+) -> Result<(usize, Option<String>), String> {
+    let wanted = match requested {
+        Some(0) => return Err("--jobs must be at least 1".into()),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let jobs = wanted.min(cases.max(1)).min(MAX_JOBS);
+    let note = (requested.is_some() && jobs < wanted).then(|| {
+        format!("--jobs {wanted} lowered to {jobs} (the sweep has {cases} cases; at most {MAX_JOBS} run at once)")
+    });
+    Ok((jobs, note))
 }
 
 /// One `--grid component.parameter=v1,v2,...` axis.
@@ -445,6 +502,8 @@ fn run_case(
 /// `percussim sweep`.
 pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     let axes = parse_grid(&args.grid).map_err(|e| miette!("{e}"))?;
+    // Counted before a case is made: a huge grid is refused or announced.
+    let size_warning = check_grid_size(&axes, args.yes).map_err(|e| miette!("{e}"))?;
     let mut model = super::load_model(args.model.as_deref())?;
     for s in &args.set {
         model.set_parameter(s).map_err(model_report)?;
@@ -461,11 +520,16 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     }
     let registry = crate::plugins::registry(Some(&model))?;
     check_axes(&model, &axes, &registry)?;
-    let jobs = match args.jobs {
-        Some(0) => return Err(miette!("--jobs must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let cases = case_count(&axes) as usize;
+    let (jobs, jobs_note) = job_count(args.jobs, cases).map_err(|e| miette!("{e}"))?;
+    if !args.quiet {
+        if let Some(w) = &size_warning {
+            eprintln!("warning: {w}");
+        }
+        if let Some(n) = &jobs_note {
+            eprintln!("note: {n}");
+        }
+    }
     let model_name = args
         .model
         .as_ref()
@@ -819,6 +883,33 @@ mod tests {
         assert!(parse_grid(&[]).unwrap_err().contains("at least one"));
         let dup = parse_grid(&["a.p=1".into(), "a.p=2".into()]).unwrap_err();
         assert!(dup.contains("two --grid axes"), "{dup}");
+    }
+
+    #[test]
+    fn jobs_are_clamped_and_big_grids_announced_or_refused() {
+        assert_eq!(job_count(Some(100_000), 2).unwrap().0, 2);
+        assert!(job_count(Some(100_000), 2).unwrap().1.is_some());
+        assert_eq!(job_count(Some(100_000), 100_000).unwrap().0, MAX_JOBS);
+        assert_eq!(job_count(Some(2), 10).unwrap(), (2, None));
+        assert!(job_count(Some(0), 2).is_err());
+        let axis = |n: usize| Axis {
+            target: "s.p".into(),
+            values: (0..n).map(|i| (i.to_string(), i as f64)).collect(),
+        };
+        assert_eq!(check_grid_size(&[axis(100), axis(100)], false), Ok(None));
+        assert!(check_grid_size(&[axis(101), axis(100)], false)
+            .unwrap()
+            .is_some());
+        let e = check_grid_size(&[axis(1000), axis(1000)], false).unwrap_err();
+        assert!(
+            e.contains("1000000 cases (1000 × 1000)") && e.contains("--yes"),
+            "{e}"
+        );
+        assert!(check_grid_size(&[axis(1000), axis(1000)], true).is_ok());
+        assert!(check_grid_size(&[axis(1001), axis(1000)], true).is_err());
+        let huge = vec![axis(1000); 20];
+        assert_eq!(case_count(&huge), u128::MAX, "1000^20 saturates");
+        assert!(check_grid_size(&huge, true).is_err());
     }
 
     #[test]
