@@ -2,6 +2,8 @@
 
 mod commands;
 mod diagnostics;
+mod interrupt;
+mod outdir;
 mod plots;
 mod plugins;
 
@@ -76,6 +78,9 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Run a grid of more than 100 000 cases (refused without it).
+        #[arg(long, short)]
+        yes: bool,
     },
     /// Parse, validate and assemble a model without running it.
     Check {
@@ -108,6 +113,13 @@ fn main() -> ExitCode {
     }));
     let cli = Cli::parse();
     plugins::set_args(cli.plugins.clone());
+    if matches!(cli.command, Command::Run { .. } | Command::Sweep { .. }) {
+        // Ctrl-C and SIGTERM stop a run at its next step and keep what it recorded.
+        if let Err(report) = interrupt::install() {
+            eprintln!("{report:?}");
+            return ExitCode::FAILURE;
+        }
+    }
     let result = match cli.command {
         Command::Run {
             model,
@@ -134,6 +146,7 @@ fn main() -> ExitCode {
             stop_time,
             no_plots,
             quiet,
+            yes,
         } => commands::sweep::sweep(commands::sweep::SweepArgs {
             model,
             grid,
@@ -143,15 +156,18 @@ fn main() -> ExitCode {
             stop_time,
             no_plots,
             quiet,
+            yes,
         }),
         Command::Check { model } => commands::check::check(&model),
         Command::Components { format } => commands::components::components(format),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(report) => {
-            eprintln!("{report:?}");
-            ExitCode::FAILURE
-        }
+    if let Err(report) = &result {
+        eprintln!("{report:?}");
+    }
+    match (interrupt::exit_code(), result) {
+        // Stopped by a signal: 128 + its number, whatever else happened.
+        (Some(code), _) => ExitCode::from(code),
+        (None, Ok(())) => ExitCode::SUCCESS,
+        (None, Err(_)) => ExitCode::FAILURE,
     }
 }

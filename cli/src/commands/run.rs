@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use miette::{miette, Context, IntoDiagnostic};
+use miette::miette;
 use percussim_core::analysis::HammerResults;
 use percussim_core::model::{BuiltModel, Model};
 use percussim_core::network::{RunStats, SimulationError, StageTimes};
@@ -80,6 +80,17 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     let (built, result, hammer) = (&done.built, &done.result, &done.hammer);
     let sim = &built.simulation;
     let rec = &sim.recorder.recording;
+    if result.is_ok() && interrupted(sim, built.stop_time_s) {
+        // No plots: the user asked to stop; `percussim plot DIR` draws them from what was kept.
+        eprintln!(
+            "interrupted by {} at t = {} s (of {} s): the results so far are in {}",
+            crate::interrupt::signal_name().unwrap_or("a signal"),
+            sim.time,
+            built.stop_time_s,
+            out.display()
+        );
+        return Ok(());
+    }
     if !args.no_plots {
         // A plot that cannot be drawn does not make the run fail: its results are written.
         match super::plot::write_plots(&out) {
@@ -164,6 +175,12 @@ fn stage_json(stages: &StageTimes) -> serde_json::Value {
     serde_json::Value::Object(map)
 }
 
+/// True when a signal stopped the simulation before `stop_time_s`.
+pub fn interrupted(sim: &percussim_core::network::Simulation, stop_time_s: f64) -> bool {
+    // The last step ends within Δt·1e-9 of the stop time; one step short is Δt short.
+    sim.stop_requested() && sim.time < stop_time_s - 0.5 * sim.network.dt
+}
+
 /// A finished (or stopped) run whose `timeseries.csv` and `summary.json` are written.
 pub struct Executed {
     /// The simulation as it ended.
@@ -174,6 +191,8 @@ pub struct Executed {
     pub hammer: Option<HammerResults>,
     /// What was written to `summary.json`.
     pub summary: serde_json::Value,
+    /// The results folder's lock, held while the caller adds to the folder (plots).
+    pub _lock: crate::outdir::OutputLock,
 }
 
 /// Builds and runs a prepared model and writes `out/timeseries.csv` and `out/summary.json`
@@ -188,13 +207,15 @@ pub fn execute(
     notes: impl FnOnce(&[String]),
 ) -> miette::Result<Executed> {
     let mut built = model.build(registry).map_err(model_report)?;
-    std::fs::create_dir_all(out)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    // One run at a time in a folder; an earlier run's outputs go before this one writes.
+    let lock = crate::outdir::lock(out)?;
+    crate::outdir::clean(out, &lock);
     notes(&built.notes);
     super::cosim::attach(&mut built, model, out)?;
 
     let stop = built.stop_time_s;
+    // Ctrl-C and SIGTERM end the run before its next step (crate::interrupt).
+    built.simulation.set_stop_flag(crate::interrupt::flag());
     let bar = if show_progress {
         let bar = ProgressBar::new(1000);
         bar.set_style(
@@ -217,9 +238,9 @@ pub fn execute(
     // Results are written whether or not the run finished: nothing is lost.
     let sim = &built.simulation;
     let rec = &sim.recorder.recording;
+    // The error names the file.
     write_timeseries_csv(&out.join("timeseries.csv"), rec)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot write {}", out.join("timeseries.csv").display()))?;
+        .map_err(|e| miette!("cannot write {e}"))?;
     let final_values: serde_json::Map<String, serde_json::Value> = rec
         .names
         .iter()
@@ -227,6 +248,7 @@ pub fn execute(
         .map(|(n, v)| (n.clone(), json!(v)))
         .collect();
     let (status, error, wall) = match &result {
+        Ok(stats) if interrupted(sim, stop) => ("interrupted", None, stats.wall_time_s),
         Ok(stats) => ("completed", None, stats.wall_time_s),
         Err(e) => ("failed", Some(e.to_string()), f64::NAN),
     };
@@ -244,6 +266,12 @@ pub fn execute(
         "components": sim.network.instances.len(),
         "final_values": final_values,
     });
+    if let (Some(obj), "interrupted") = (summary.as_object_mut(), status) {
+        obj.insert(
+            "interrupted_by".into(),
+            json!(crate::interrupt::signal_name()),
+        );
+    }
     if let Some(h) = &hammer {
         // The hammer quantities sit at the top level of summary.json, the audit beside them.
         if let (Some(obj), Ok(serde_json::Value::Object(hs))) =
@@ -266,11 +294,13 @@ pub fn execute(
             serde_json::to_value(spec.get_ref()).unwrap_or_default(),
         );
     }
-    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+    // The error names the file.
+    write_json(&out.join("summary.json"), &summary).map_err(|e| miette!("cannot write {e}"))?;
     Ok(Executed {
         built,
         result,
         hammer,
         summary,
+        _lock: lock,
     })
 }

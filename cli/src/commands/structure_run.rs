@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use miette::{miette, IntoDiagnostic};
+use miette::miette;
 use percussim_core::model::Model;
 use percussim_core::registry::Registry;
 use percussim_core::results::write_json;
@@ -25,7 +25,9 @@ pub fn run_structure(
     let Some(mut structure) = built.structure else {
         return Err(miette!("{model_name} has no [structure] table"));
     };
-    std::fs::create_dir_all(out).into_diagnostic()?;
+    // One run at a time in a folder; an earlier run's outputs go before this one writes.
+    let lock = crate::outdir::lock(out)?;
+    crate::outdir::clean(out, &lock);
     let Some(section) = model.file.structure.as_ref() else {
         return Err(miette!("{model_name} has no [structure] table"));
     };
@@ -44,14 +46,29 @@ pub fn run_structure(
         ProgressBar::hidden()
     };
     let start = std::time::Instant::now();
-    // `run_with` reports the fraction of the run done.
-    let result = structure.run_with(&settings, out, &mut |fraction| {
-        bar.set_position((fraction * 1000.0) as u64);
-        bar.set_message(format!("t = {:.3e} s", fraction * end));
-    });
+    // `run_with_stop` reports the fraction of the run done; Ctrl-C and SIGTERM end it before
+    // its next step (crate::interrupt).
+    let stop = crate::interrupt::flag();
+    let result = structure.run_with_stop(
+        &settings,
+        out,
+        &mut |fraction| {
+            bar.set_position((fraction * 1000.0) as u64);
+            bar.set_message(format!("t = {:.3e} s", fraction * end));
+        },
+        Some(&stop),
+    );
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
+    let stopped = |s: &percussim_core::structure::StructureSummary| {
+        crate::interrupt::requested() && s.end_time_s < end - 0.5 * s.time_step_s
+    };
     let (status, error, structure_summary) = match &result {
+        Ok(s) if stopped(s) => (
+            "interrupted",
+            None,
+            serde_json::to_value(s).unwrap_or_default(),
+        ),
         Ok(s) => (
             "completed",
             None,
@@ -59,16 +76,33 @@ pub fn run_structure(
         ),
         Err(e) => ("failed", Some(e.to_string()), serde_json::Value::Null),
     };
-    let summary = json!({
+    let mut summary = json!({
         "model": model_name,
         "status": status,
         "error": error,
         "wall_time_s": wall,
         "structure": structure_summary,
     });
+    // The time reached is the structure's `end_time_s`.
+    if let (Some(obj), "interrupted") = (summary.as_object_mut(), status) {
+        obj.insert(
+            "interrupted_by".into(),
+            json!(crate::interrupt::signal_name()),
+        );
+    }
     // Written whether or not the run finished: nothing is lost.
-    write_json(&out.join("summary.json"), &summary).into_diagnostic()?;
+    // The error names the file.
+    write_json(&out.join("summary.json"), &summary).map_err(|e| miette!("cannot write {e}"))?;
     match result {
+        Ok(s) if stopped(&s) => {
+            eprintln!(
+                "interrupted by {} at t = {:.6e} s (of {end:.6e} s): the results so far are in {}",
+                crate::interrupt::signal_name().unwrap_or("a signal"),
+                s.end_time_s,
+                out.display()
+            );
+            Ok(())
+        }
         Ok(s) => {
             if !quiet {
                 println!(

@@ -11,7 +11,7 @@
 //! The tables are filled from the typed results [`super::run::execute`] returns (the hammer
 //! summary and energy audit), not by reading `summary.json` back.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -20,7 +20,7 @@ use miette::{miette, Context, IntoDiagnostic};
 use percussim_core::analysis::{self, HammerResults, Normalised, StudyCase};
 use percussim_core::model::Model;
 use percussim_core::registry::Registry;
-use percussim_core::results::write_json;
+use percussim_core::results::{write_atomically, write_json, AtomicFile};
 use rayon::prelude::*;
 
 use crate::diagnostics::model_report;
@@ -36,6 +36,63 @@ pub struct SweepArgs {
     pub stop_time: Option<f64>,
     pub no_plots: bool,
     pub quiet: bool,
+    /// Run a grid larger than [`ASK_ABOVE`] cases.
+    pub yes: bool,
+}
+
+/// Above this many cases a sweep says how many it is about to run.
+pub const WARN_ABOVE: u128 = 10_000;
+/// Above this many cases a sweep runs only with `--yes`.
+pub const ASK_ABOVE: u128 = 100_000;
+/// No sweep runs more cases than this (their tables alone would not fit in memory).
+pub const MAX_CASES: u128 = 1_000_000;
+/// No sweep runs more cases at once than this.
+pub const MAX_JOBS: usize = 256;
+
+/// The number of cases of `axes` (saturating), before any is made.
+pub fn case_count(axes: &[Axis]) -> u128 {
+    axes.iter()
+        .fold(1u128, |n, a| n.saturating_mul(a.values.len() as u128))
+}
+
+/// Checks the size of the grid: refused above [`MAX_CASES`], and above [`ASK_ABOVE`] without
+/// `yes`; `Ok(Some(warning))` above [`WARN_ABOVE`].
+pub fn check_grid_size(axes: &[Axis], yes: bool) -> Result<Option<String>, String> {
+    let n = case_count(axes);
+    let shape = axes
+        .iter()
+        .map(|a| a.values.len().to_string())
+        .collect::<Vec<_>>()
+        .join(" × ");
+    if n > MAX_CASES {
+        return Err(format!(
+            "the grid has {n} cases ({shape}); a sweep runs at most {MAX_CASES}: split it"
+        ));
+    }
+    if n > ASK_ABOVE && !yes {
+        return Err(format!(
+            "the grid has {n} cases ({shape}), more than {ASK_ABOVE}: give --yes to run them all"
+        ));
+    }
+    Ok((n > WARN_ABOVE).then(|| format!("the grid has {n} cases ({shape}): this takes a while")))
+}
+
+/// The cases run at once: `requested` (default: one per core), never more than the cases nor
+/// [`MAX_JOBS`]. Returns the count and a note when `requested` was lowered.
+pub fn job_count(
+    requested: Option<usize>,
+    cases: usize,
+) -> Result<(usize, Option<String>), String> {
+    let wanted = match requested {
+        Some(0) => return Err("--jobs must be at least 1".into()),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let jobs = wanted.min(cases.max(1)).min(MAX_JOBS);
+    let note = (requested.is_some() && jobs < wanted).then(|| {
+        format!("--jobs {wanted} lowered to {jobs} (the sweep has {cases} cases; at most {MAX_JOBS} run at once)")
+    });
+    Ok((jobs, note))
 }
 
 /// One `--grid component.parameter=v1,v2,...` axis.
@@ -247,6 +304,31 @@ impl CaseValues {
     }
 }
 
+/// How a case ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CaseStatus {
+    /// Ran to its stop time.
+    Completed,
+    /// Did not build, or its simulation stopped with an error.
+    Failed,
+    /// Stopped part way by Ctrl-C or SIGTERM (its results so far are in its folder).
+    Interrupted,
+    /// Not started: the sweep was interrupted first.
+    NotRun,
+}
+
+impl CaseStatus {
+    /// The name in the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            CaseStatus::Completed => "completed",
+            CaseStatus::Failed => "failed",
+            CaseStatus::Interrupted => "interrupted",
+            CaseStatus::NotRun => "not run",
+        }
+    }
+}
+
 /// How one case ended.
 #[derive(Clone, Debug)]
 pub struct CaseResult {
@@ -254,7 +336,9 @@ pub struct CaseResult {
     pub dir: String,
     /// Value index per axis.
     pub combo: Vec<usize>,
-    /// `None` when completed; the failure otherwise.
+    /// Completed, failed, interrupted or not run.
+    pub status: CaseStatus,
+    /// `None` when completed; why not otherwise.
     pub error: Option<String>,
     /// Summary values (NaN where absent).
     pub values: CaseValues,
@@ -267,7 +351,7 @@ pub struct CaseResult {
 fn study_cases(cases: &[CaseResult]) -> Vec<Option<StudyCase>> {
     cases
         .iter()
-        .map(|c| (c.error.is_none() && c.hammer).then(|| c.values.study()))
+        .map(|c| (c.status == CaseStatus::Completed && c.hammer).then(|| c.values.study()))
         .collect()
 }
 
@@ -354,11 +438,23 @@ fn run_case(
         CaseResult {
             dir: dir.clone(),
             combo: combo.to_vec(),
+            status: CaseStatus::Failed,
             error: Some(error),
             values: CaseValues::missing(),
             hammer: false,
         }
     };
+    if crate::interrupt::requested() {
+        // Interrupted before this case started: nothing of it is written.
+        return CaseResult {
+            dir: dir.clone(),
+            combo: combo.to_vec(),
+            status: CaseStatus::NotRun,
+            error: Some("not run: the sweep was interrupted".into()),
+            values: CaseValues::missing(),
+            hammer: false,
+        };
+    }
     for (a, &j) in axes.iter().zip(combo) {
         if let Err(e) = model.set_parameter(&format!("{}={}", a.target, a.values[j].0)) {
             return fail(one_line(&model_report(e)));
@@ -374,7 +470,10 @@ fn run_case(
         obj.insert("sweep".into(), sweep_info);
     }
     let _ = write_json(&out.join("summary.json"), &summary);
-    if plots {
+    let sim = &executed.built.simulation;
+    let stopped =
+        executed.result.is_ok() && super::run::interrupted(sim, executed.built.stop_time_s);
+    if plots && !stopped {
         // Plots are a convenience: a case whose plots fail is still a completed case.
         let _ = super::plot::write_plots(&out);
     }
@@ -382,18 +481,29 @@ fn run_case(
         .result
         .as_ref()
         .map_or(f64::NAN, |stats| stats.wall_time_s);
+    let (status, error) = match &executed.result {
+        Ok(_) if stopped => (
+            CaseStatus::Interrupted,
+            Some(format!("interrupted at t = {} s", sim.time)),
+        ),
+        Ok(_) => (CaseStatus::Completed, None),
+        Err(e) => (CaseStatus::Failed, Some(e.to_string())),
+    };
     CaseResult {
         dir,
         combo: combo.to_vec(),
         values: CaseValues::from_run(executed.hammer.as_ref(), wall_time_s),
         hammer: executed.hammer.is_some(),
-        error: executed.result.err().map(|e| e.to_string()),
+        status,
+        error,
     }
 }
 
 /// `percussim sweep`.
 pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     let axes = parse_grid(&args.grid).map_err(|e| miette!("{e}"))?;
+    // Counted before a case is made: a huge grid is refused or announced.
+    let size_warning = check_grid_size(&axes, args.yes).map_err(|e| miette!("{e}"))?;
     let mut model = super::load_model(args.model.as_deref())?;
     for s in &args.set {
         model.set_parameter(s).map_err(model_report)?;
@@ -410,19 +520,24 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     }
     let registry = crate::plugins::registry(Some(&model))?;
     check_axes(&model, &axes, &registry)?;
-    let jobs = match args.jobs {
-        Some(0) => return Err(miette!("--jobs must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let cases = case_count(&axes) as usize;
+    let (jobs, jobs_note) = job_count(args.jobs, cases).map_err(|e| miette!("{e}"))?;
+    if !args.quiet {
+        if let Some(w) = &size_warning {
+            eprintln!("warning: {w}");
+        }
+        if let Some(n) = &jobs_note {
+            eprintln!("note: {n}");
+        }
+    }
     let model_name = args
         .model
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
-    std::fs::create_dir_all(&args.out)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot create {}", args.out.display()))?;
+    // One sweep at a time in a folder; an earlier sweep's tables and cases go first.
+    let lock = crate::outdir::lock(&args.out)?;
+    crate::outdir::clean(&args.out, &lock);
 
     let combos = cartesian(&axes);
     let total = combos.len();
@@ -459,7 +574,7 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
                     &args.out,
                     !args.no_plots,
                 );
-                if let Some(e) = &r.error {
+                if let (CaseStatus::Failed, Some(e)) = (r.status, &r.error) {
                     bar.println(format!("{}: failed: {e}", r.dir));
                 }
                 bar.inc(1);
@@ -477,9 +592,8 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;
     let md = markdown(&model_name, &axes, &results, &norm, reference, jobs, wall);
     let md_path = args.out.join("sweep.md");
-    std::fs::write(&md_path, &md)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot write {}", md_path.display()))?;
+    write_atomically(&md_path, |f| f.write_all(md.as_bytes()))
+        .map_err(|e| miette!("cannot write {e}"))?;
     let png = args.out.join("sweep_power.png");
     if let Some(r) = reference {
         if let Err(e) = draw_power_bars(&png, &axes, &results, &norm, r) {
@@ -487,15 +601,31 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         }
     }
 
-    let failed = results.iter().filter(|c| c.error.is_some()).count();
+    let failed = results
+        .iter()
+        .filter(|c| c.status == CaseStatus::Failed)
+        .count();
     if !args.quiet {
         print!("{md}");
         println!("\nresults: {}", args.out.display());
     }
     if failed > 0 && !args.quiet && bar.is_hidden() {
-        for c in results.iter().filter(|c| c.error.is_some()) {
+        for c in results.iter().filter(|c| c.status == CaseStatus::Failed) {
             eprintln!("{}: failed: {}", c.dir, c.error.as_deref().unwrap_or(""));
         }
+    }
+    if crate::interrupt::requested() {
+        let count = |s: CaseStatus| results.iter().filter(|c| c.status == s).count();
+        eprintln!(
+            "sweep interrupted by {}: {} of {total} cases completed, {} interrupted, {} not run; \
+             the results so far are in {}",
+            crate::interrupt::signal_name().unwrap_or("a signal"),
+            count(CaseStatus::Completed),
+            count(CaseStatus::Interrupted),
+            count(CaseStatus::NotRun),
+            args.out.display()
+        );
+        return Ok(());
     }
     if failed == total {
         return Err(miette!(
@@ -521,7 +651,7 @@ fn write_csv(
     cases: &[CaseResult],
     norm: &[Option<Normalised>],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let mut w = csv::Writer::from_path(path)?;
+    let mut w = csv::Writer::from_writer(AtomicFile::create(path)?);
     let mut header: Vec<String> = vec!["case".into(), "dir".into(), "status".into()];
     header.extend(axes.iter().map(|a| a.target.clone()));
     header.extend(
@@ -550,16 +680,7 @@ fn write_csv(
     w.write_record(&header)?;
     for (i, (c, n)) in cases.iter().zip(norm).enumerate() {
         let v = &c.values;
-        let mut row: Vec<String> = vec![
-            i.to_string(),
-            c.dir.clone(),
-            if c.error.is_some() {
-                "failed"
-            } else {
-                "completed"
-            }
-            .into(),
-        ];
+        let mut row: Vec<String> = vec![i.to_string(), c.dir.clone(), c.status.name().into()];
         row.extend(axes.iter().zip(&c.combo).map(|(a, &j)| num(a.values[j].1)));
         let nz = |f: fn(&Normalised) -> f64| n.as_ref().map_or(String::new(), |n| num(f(n)));
         row.extend([
@@ -584,7 +705,7 @@ fn write_csv(
         ]);
         w.write_record(&row)?;
     }
-    w.flush()?;
+    w.into_inner().map_err(|e| e.into_error())?.commit()?;
     Ok(())
 }
 
@@ -606,7 +727,7 @@ fn markdown(
     jobs: usize,
     wall_s: f64,
 ) -> String {
-    let failed = cases.iter().filter(|c| c.error.is_some()).count();
+    let count = |s: CaseStatus| cases.iter().filter(|c| c.status == s).count();
     let mut s = format!("# Parameter study: {model_name}\n\n");
     s += &format!(
         "{} cases ({}), {} failed; {jobs} parallel jobs, {wall_s:.1} s wall.\n",
@@ -615,8 +736,14 @@ fn markdown(
             .map(|a| format!("{} × {}", a.values.len(), a.target))
             .collect::<Vec<_>>()
             .join(", "),
-        failed
+        count(CaseStatus::Failed)
     );
+    let (stopped, not_run) = (count(CaseStatus::Interrupted), count(CaseStatus::NotRun));
+    if stopped + not_run > 0 {
+        s += &format!(
+            "The sweep was interrupted: {stopped} cases stopped part way, {not_run} not run.\n"
+        );
+    }
     match reference {
         Some(0) => {
             s += "Norm columns: the value over case 0's (Andersson (2022) Eq. 23–24: Norm P = P_n / P_ref).\n"
@@ -647,8 +774,9 @@ fn markdown(
         let nz =
             |f: fn(&Normalised) -> f64| n.as_ref().map_or("–".to_string(), |n| cell(f(n), 3));
         let status = match &c.error {
-            None => "completed".to_string(),
-            Some(e) => format!("failed: {}", e.replace('|', "\\|")),
+            None => c.status.name().to_string(),
+            Some(e) if c.status == CaseStatus::NotRun => e.replace('|', "\\|"),
+            Some(e) => format!("{}: {}", c.status.name(), e.replace('|', "\\|")),
         };
         s += &format!(
             " {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {status} |\n",
@@ -688,8 +816,8 @@ fn draw_power_bars(
         .enumerate()
         .map(|(i, c)| {
             let mut label = format!("case {i}");
-            if c.error.is_some() {
-                label.push_str(" (failed)");
+            if c.status != CaseStatus::Completed {
+                label.push_str(&format!(" ({})", c.status.name()));
             }
             for (a, &j) in axes.iter().zip(&c.combo) {
                 label.push_str(&format!("\n{} = {}", a.target, a.values[j].0));
@@ -758,6 +886,33 @@ mod tests {
     }
 
     #[test]
+    fn jobs_are_clamped_and_big_grids_announced_or_refused() {
+        assert_eq!(job_count(Some(100_000), 2).unwrap().0, 2);
+        assert!(job_count(Some(100_000), 2).unwrap().1.is_some());
+        assert_eq!(job_count(Some(100_000), 100_000).unwrap().0, MAX_JOBS);
+        assert_eq!(job_count(Some(2), 10).unwrap(), (2, None));
+        assert!(job_count(Some(0), 2).is_err());
+        let axis = |n: usize| Axis {
+            target: "s.p".into(),
+            values: (0..n).map(|i| (i.to_string(), i as f64)).collect(),
+        };
+        assert_eq!(check_grid_size(&[axis(100), axis(100)], false), Ok(None));
+        assert!(check_grid_size(&[axis(101), axis(100)], false)
+            .unwrap()
+            .is_some());
+        let e = check_grid_size(&[axis(1000), axis(1000)], false).unwrap_err();
+        assert!(
+            e.contains("1000000 cases (1000 × 1000)") && e.contains("--yes"),
+            "{e}"
+        );
+        assert!(check_grid_size(&[axis(1000), axis(1000)], true).is_ok());
+        assert!(check_grid_size(&[axis(1001), axis(1000)], true).is_err());
+        let huge = vec![axis(1000); 20];
+        assert_eq!(case_count(&huge), u128::MAX, "1000^20 saturates");
+        assert!(check_grid_size(&huge, true).is_err());
+    }
+
+    #[test]
     fn cartesian_product_first_axis_slowest() {
         let axes = parse_grid(&["s.p=1,2".into(), "r.A=10,20,30".into()]).unwrap();
         let c = cartesian(&axes);
@@ -795,6 +950,11 @@ mod tests {
         let case = |p_in: f64, p_out: f64, error: Option<&str>| CaseResult {
             dir: String::new(),
             combo: vec![],
+            status: if error.is_some() {
+                CaseStatus::Failed
+            } else {
+                CaseStatus::Completed
+            },
             error: error.map(String::from),
             values: CaseValues {
                 power_in_w: p_in,
