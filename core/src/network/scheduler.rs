@@ -201,6 +201,8 @@ pub struct Simulation {
     finalized: bool,
     /// The step whose state the recorder holds last.
     last_recorded_step: Option<u64>,
+    /// The step that failed, if one did: its state is not whole, so it is not recorded.
+    failed_step: Option<u64>,
     /// The times of the steps.
     clock: StepTime,
     /// Set from outside (a signal handler) to stop [`Simulation::run_until`] at the next step.
@@ -251,6 +253,7 @@ impl Simulation {
             stage_times: StageTimes::default(),
             finalized: false,
             last_recorded_step: None,
+            failed_step: None,
             clock,
             stop: None,
         }
@@ -334,6 +337,16 @@ impl Simulation {
     /// Takes one step: the stages S, C, hooks after C, Q, hooks after Q, checks, record.
     #[inline]
     pub fn step(&mut self) -> Result<(), SimulationError> {
+        let result = self.step_stages();
+        if result.is_err() {
+            self.failed_step = Some(self.steps);
+        }
+        result
+    }
+
+    /// [`Simulation::step`] without the note of a failure.
+    #[inline(always)]
+    fn step_stages(&mut self) -> Result<(), SimulationError> {
         self.steps += 1;
         // Counted, not summed, and decimal where the step is (book: theory/tlm.md#time).
         if self.clock.dt() != self.network.dt {
@@ -513,8 +526,11 @@ impl Simulation {
             return Ok(());
         }
         self.finalized = true;
-        // The last step is always recorded, so that the final values are the end state's.
-        if self.last_recorded_step.is_some_and(|s| s != self.steps) {
+        // The last step is always recorded, so that the final values are the end state's —
+        // unless it failed midway.
+        if self.last_recorded_step.is_some_and(|s| s != self.steps)
+            && self.failed_step != Some(self.steps)
+        {
             self.recorder.record(self.time, &self.network);
             self.last_recorded_step = Some(self.steps);
         }
