@@ -454,7 +454,8 @@ fn hooks_run_after_c_and_after_q_with_the_step_time() {
     let log = log.lock().unwrap();
     assert_eq!(log.len(), 11, "{log:?}");
     for step in 0..5 {
-        let t = (step + 1) as f64 * 1e-6;
+        // Step times are counted in decimal steps: n/1e6 s.
+        let t = (step + 1) as f64 / 1e6;
         let (c_entry, q_entry) = (log[2 * step], log[2 * step + 1]);
         assert_eq!((c_entry.0, c_entry.1), ("C", t), "{log:?}");
         assert_eq!((q_entry.0, q_entry.1), ("Q", t), "{log:?}");
@@ -469,7 +470,7 @@ fn hooks_run_after_c_and_after_q_with_the_step_time() {
         }
     }
     assert_eq!(log[10].0, "finalize");
-    assert_eq!(log[10].1, 5.0 * 1e-6);
+    assert_eq!(log[10].1, 5e-6);
     // A second finalize does nothing.
     drop(log);
     built.simulation.finalize().unwrap();

@@ -99,10 +99,10 @@ mod tests {
             c.advance();
             sum += dt;
         }
-        assert_eq!(c.time_s(), 1000.0 * dt);
+        // Counted in decimal steps (1/Δt = 1e7 steps per second): exactly 1e-4 s.
+        assert_eq!(c.time_s(), 1e-4);
         assert_ne!(
-            sum,
-            1000.0 * dt,
+            sum, 1e-4,
             "the running sum drifts (else the test proves nothing)"
         );
         assert_eq!(c.dt_prev, dt);
@@ -113,7 +113,7 @@ mod tests {
         for _ in 0..10 {
             c.advance();
         }
-        assert_eq!(c.time_s(), t0 + 10.0 * (0.5 * dt));
+        assert_eq!(c.time_s(), t0 + 10.0 / 2e7);
         assert_eq!(c.dt_prev, 0.5 * dt);
         assert_eq!(c.steps(), 1010);
     }
