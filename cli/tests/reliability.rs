@@ -919,3 +919,34 @@ fn a_huge_sweep_needs_yes_and_a_large_one_is_announced() {
         "{err}"
     );
 }
+
+/// A stop time far beyond what could be recorded up front (1e9 s: 1e12 rows) starts and is
+/// stoppable; it used to abort at once with `memory allocation of … bytes failed` (exit 134).
+#[test]
+fn a_huge_stop_time_runs_and_stops_on_ctrl_c() {
+    let dir = temp_dir("huge-stop");
+    let model = dir.join("long.toml");
+    std::fs::write(&model, LONG).unwrap();
+    let out = dir.join("out");
+    let mut cmd = percussim();
+    cmd.arg("run")
+        .arg(&model)
+        .arg("--stop-time")
+        .arg("1e9")
+        .arg("--out")
+        .arg(&out);
+    let o = interrupt(cmd, || out.is_dir(), &["INT"]);
+    assert_exit(&o, 130);
+    let s = summary(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    assert!(s["end_time_s"].as_f64().unwrap() > 0.0, "{s}");
+    // `check` builds the same model, with the stop time in the file, without running it.
+    let huge = dir.join("huge.toml");
+    std::fs::write(
+        &huge,
+        LONG.replace("stop_time_s = 1000.0", "stop_time_s = 1e9"),
+    )
+    .unwrap();
+    let o = percussim().arg("check").arg(&huge).output().unwrap();
+    assert_exit(&o, 0);
+}

@@ -180,20 +180,26 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recorder for named probes, with room for `expected_rows` rows.
+    /// A recorder for named probes, with room for `expected_rows` rows — or for as many as
+    /// [`Recorder::RESERVE_LIMIT`] values, when that is less: a long run (a stop time of 1e9 s)
+    /// grows its recording as rows arrive instead of asking for all of it up front.
     pub fn new(names: Vec<String>, probes: Vec<Probe>, every: u64, expected_rows: usize) -> Self {
         let mut all = vec!["time_s".to_string()];
         all.extend(names);
         let width = all.len();
+        let reserved = width.saturating_mul(expected_rows).min(Self::RESERVE_LIMIT);
         Recorder {
             probes,
             every: every.max(1),
             recording: Recording {
                 names: all,
-                data: Vec::with_capacity(width * expected_rows),
+                data: Vec::with_capacity(reserved),
             },
         }
     }
+
+    /// The most values reserved up front (64 MiB).
+    pub const RESERVE_LIMIT: usize = 1 << 23;
     /// Appends one row at `time`.
     #[inline]
     pub fn record(&mut self, time: f64, network: &Network) {
