@@ -273,3 +273,31 @@ fn a_driving_signal_outside_the_range_stops_the_run() {
     let t = built.simulation.time;
     assert!((t - 0.5e-3).abs() < 2e-6, "stopped at t = {t}");
 }
+
+#[test]
+fn a_connection_of_three_ports_is_refused_where_it_stands() {
+    // The third port used to be dropped without a word.
+    let src = model(
+        "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+         [[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+         [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\n\
+         [network]\nconnections = [[\"s.P1\", \"o.P1\", \"v.P1\"], [\"o.P2\", \"v.P1\"]]\n",
+    );
+    let e = build_error(&src);
+    assert!(
+        e.message.contains("a connection joins two ports") && e.message.contains("has 3"),
+        "{e}"
+    );
+    let (line, _) = position_of(&src, "connections = ");
+    assert_eq!(e.line, Some(line), "{e}");
+}
+
+#[test]
+fn a_time_step_longer_than_the_run_is_refused() {
+    // It used to run one step past the stop time without a word.
+    let src = "[simulation]\ntime_step_s = 1e-3\nstop_time_s = 1e-4\n\
+               [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\n";
+    let e = build_error(src);
+    assert!(e.message.contains("longer than stop_time_s"), "{e}");
+    assert_eq!(e.line, Some(2), "{e}");
+}

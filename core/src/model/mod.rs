@@ -160,7 +160,27 @@ pub struct ComponentEntry {
 pub struct NetworkSection {
     /// Pairs `["comp.port", "comp.port"]`.
     #[serde(default)]
-    pub connections: Vec<Spanned<[Spanned<String>; 2]>>,
+    pub connections: Vec<Spanned<PortPair>>,
+}
+
+/// One connection: exactly two port names (a list of any other length is refused, with its
+/// location, rather than cut to two).
+#[derive(Clone, Debug)]
+pub struct PortPair(pub [Spanned<String>; 2]);
+
+impl<'de> Deserialize<'de> for PortPair {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let ports: Vec<Spanned<String>> = Vec::deserialize(deserializer)?;
+        let n = ports.len();
+        <[Spanned<String>; 2]>::try_from(ports)
+            .map(PortPair)
+            .map_err(|_| {
+                serde::de::Error::custom(format!(
+                    "a connection joins two ports, [\"a.P1\", \"b.P1\"]; this one has {n} \
+                 (a node joining more ports is several connections to one of them)"
+                ))
+            })
+    }
 }
 
 /// `[record]`: what to record.
@@ -440,7 +460,7 @@ impl Model {
                 .connections
                 .iter()
                 .map(|pair| {
-                    let [a, b] = pair.get_ref();
+                    let [a, b] = &pair.get_ref().0;
                     ConnectionSpec {
                         a: a.get_ref().clone(),
                         a_span: span(a.span()),
@@ -568,6 +588,16 @@ impl Model {
                 Some(sim.stop_time_s.span()),
                 "stop_time_s must be a non-negative number of seconds",
                 None,
+            ));
+        }
+        if stop > 0.0 && dt > stop {
+            return Err(self.err(
+                Some(sim.time_step_s.span()),
+                format!(
+                    "time_step_s = {dt:e} s is longer than stop_time_s = {stop:e} s: the run \
+                     would take one step past its end"
+                ),
+                Some("shorten the step or lengthen the run".into()),
             ));
         }
         let every = match &sim.record_interval_s {
