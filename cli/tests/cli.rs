@@ -1,5 +1,6 @@
 //! The command-line program as a user meets it: exit codes, messages, files written.
 
+mod common;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -14,33 +15,7 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-const GOOD: &str = r#"
-[simulation]
-time_step_s = 1e-6
-stop_time_s = 2e-3
-record_interval_s = 1e-4
-
-[[component]]
-name = "supply"
-type = "hydraulic.pressure_source"
-parameters = { p = 100e5 }
-
-[[component]]
-name = "orifice"
-type = "hydraulic.turbulent_orifice"
-parameters = { A = 1e-6 }
-
-[[component]]
-name = "chamber"
-type = "hydraulic.volume"
-parameters = { V = 1e-4, p0 = 1e5 }
-
-[network]
-connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
-
-[record]
-variables = ["chamber.p", "orifice.q"]
-"#;
+const GOOD: &str = common::SMALL_MODEL;
 
 #[test]
 fn run_writes_timeseries_and_summary() {

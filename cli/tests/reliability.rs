@@ -1,6 +1,7 @@
 //! Reliability (issue 13): inputs that once crashed the program or lost results, and the
 //! messages a user sees for them — each through the built binary, as a user meets it.
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -193,35 +194,6 @@ connections = [
 
 // --- item 4: Ctrl-C and SIGTERM keep what was recorded ---
 
-/// A small network model that would run for a very long time (1e9 steps).
-const LONG: &str = r#"
-[simulation]
-time_step_s = 1e-6
-stop_time_s = 1000.0
-record_interval_s = 1e-3
-
-[[component]]
-name = "supply"
-type = "hydraulic.pressure_source"
-parameters = { p = 100e5 }
-
-[[component]]
-name = "orifice"
-type = "hydraulic.turbulent_orifice"
-parameters = { A = 1e-6 }
-
-[[component]]
-name = "chamber"
-type = "hydraulic.volume"
-parameters = { V = 1e-4, p0 = 1e5 }
-
-[network]
-connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
-
-[record]
-variables = ["chamber.p", "orifice.q"]
-"#;
-
 /// Starts `cmd`, waits until `ready` says the run is under way, sends `signals` (`INT`,
 /// `TERM`) 50 ms apart and waits for the end (at most a minute). Returns its output.
 fn interrupt(mut cmd: Command, ready: impl Fn() -> bool, signals: &[&str]) -> Output {
@@ -295,7 +267,7 @@ fn assert_exit(o: &Output, code: i32) {
 fn interrupted_run(name: &str, signals: &[&str]) -> (Output, PathBuf) {
     let dir = temp_dir(name);
     let model = dir.join("long.toml");
-    std::fs::write(&model, LONG).unwrap();
+    std::fs::write(&model, common::long_model()).unwrap();
     let out = dir.join("out");
     let mut cmd = percussim();
     cmd.arg("run").arg(&model).arg("--out").arg(&out);
@@ -386,7 +358,7 @@ fn sigterm_stops_a_structure_run_and_keeps_its_files() {
 fn ctrl_c_stops_a_sweep_from_starting_cases_and_it_reports() {
     let dir = temp_dir("sweep-sigint");
     let model = dir.join("long.toml");
-    std::fs::write(&model, LONG).unwrap();
+    std::fs::write(&model, common::long_model()).unwrap();
     let out = dir.join("sweep");
     let mut cmd = percussim();
     cmd.arg("sweep")
@@ -438,33 +410,7 @@ fn ctrl_c_stops_a_sweep_from_starting_cases_and_it_reports() {
 // --- item 5: one run per results folder, files renamed into place, no stale outputs ---
 
 /// A small network model that runs in a moment.
-const SHORT: &str = r#"
-[simulation]
-time_step_s = 1e-6
-stop_time_s = 2e-3
-record_interval_s = 1e-4
-
-[[component]]
-name = "supply"
-type = "hydraulic.pressure_source"
-parameters = { p = 100e5 }
-
-[[component]]
-name = "orifice"
-type = "hydraulic.turbulent_orifice"
-parameters = { A = 1e-6 }
-
-[[component]]
-name = "chamber"
-type = "hydraulic.volume"
-parameters = { V = 1e-4, p0 = 1e5 }
-
-[network]
-connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
-
-[record]
-variables = ["chamber.p", "orifice.q"]
-"#;
+const SHORT: &str = common::SMALL_MODEL;
 
 /// Every file under `dir`, relative to it.
 fn files_under(dir: &Path) -> Vec<String> {
@@ -489,7 +435,7 @@ fn a_second_run_into_a_busy_folder_is_refused_naming_the_other_process() {
     use std::process::Stdio;
     let dir = temp_dir("busy");
     let long = dir.join("long.toml");
-    std::fs::write(&long, LONG).unwrap();
+    std::fs::write(&long, common::long_model()).unwrap();
     let short = dir.join("short.toml");
     std::fs::write(&short, SHORT).unwrap();
     let out = dir.join("out");
@@ -926,7 +872,7 @@ fn a_huge_sweep_needs_yes_and_a_large_one_is_announced() {
 fn a_huge_stop_time_runs_and_stops_on_ctrl_c() {
     let dir = temp_dir("huge-stop");
     let model = dir.join("long.toml");
-    std::fs::write(&model, LONG).unwrap();
+    std::fs::write(&model, common::long_model()).unwrap();
     let out = dir.join("out");
     let mut cmd = percussim();
     cmd.arg("run")
@@ -944,7 +890,7 @@ fn a_huge_stop_time_runs_and_stops_on_ctrl_c() {
     let huge = dir.join("huge.toml");
     std::fs::write(
         &huge,
-        LONG.replace("stop_time_s = 1000.0", "stop_time_s = 1e9"),
+        common::long_model().replace("stop_time_s = 1000.0", "stop_time_s = 1e9"),
     )
     .unwrap();
     let o = percussim().arg("check").arg(&huge).output().unwrap();
