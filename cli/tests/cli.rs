@@ -547,3 +547,50 @@ fn a_coupled_model_writes_network_structure_and_coupling_results() {
         "{stdout}"
     );
 }
+
+/// `components --format json` gives a parameter's default as the value itself (it was
+/// `{"Real": 6000000.0}`), null where the model must give it.
+#[test]
+fn components_json_defaults_are_plain_values() {
+    let o = Command::new(env!("CARGO_BIN_EXE_percussim"))
+        .args(["components", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let list: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let accumulator = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["type_name"] == "hydraulic.accumulator")
+        .expect("the accumulator is listed");
+    let p0 = accumulator["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "p0")
+        .unwrap();
+    assert_eq!(p0["default"], serde_json::json!(6e6), "{p0}");
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("\"Real\""));
+}
+
+/// A reader that stops early (`percussim components | head -1`) ends the listing quietly; it
+/// used to panic with "failed printing to stdout: Broken pipe". The JSON listing (66 kB) is
+/// longer than a pipe holds (64 KiB), so the writer meets the closed pipe.
+#[test]
+fn components_into_a_closed_pipe_ends_quietly() {
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_percussim"))
+        .args(["components", "--format", "json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.as_mut().unwrap().read_exact(&mut first).unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(o.status.success(), "{err}");
+}

@@ -6,13 +6,18 @@ use percussim_core::reference::{
 
 use percussim_core::network::ParamSpec;
 
+use std::fmt::Write as _;
+use std::io::Write as _;
+
 use crate::Format;
 
-/// Prints the component list.
+/// Prints the component list. A reader that stops early (`percussim components | head`) ends the
+/// listing quietly: a closed pipe is not an error.
 pub fn components(format: Format) -> miette::Result<()> {
     let registry = crate::plugins::registry(None)?;
+    let mut out = String::new();
     match format {
-        Format::Markdown => print!("{}", component_reference_markdown(&registry)),
+        Format::Markdown => out = component_reference_markdown(&registry),
         Format::Json => {
             let mut list: Vec<serde_json::Value> = registry
                 .iter()
@@ -31,23 +36,22 @@ pub fn components(format: Format) -> miette::Result<()> {
                     "origin": r.origin.to_string(),
                 })
             }));
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&list).unwrap_or_default()
-            );
+            out = serde_json::to_string_pretty(&list).unwrap_or_default() + "\n";
         }
         Format::Text => {
             for reg in registry.iter() {
                 let info = &reg.info;
-                println!(
+                let _ = writeln!(
+                    out,
                     "{} ({}-type, {})",
                     info.type_name,
                     info.kind.letter(),
                     reg.origin
                 );
-                println!("    {}", info.description);
+                let _ = writeln!(out, "    {}", info.description);
                 for p in info.ports.iter() {
-                    println!(
+                    let _ = writeln!(
+                        out,
                         "    port  {:<10} {:<10} {:<10} {}",
                         p.name,
                         p.domain.name(),
@@ -55,25 +59,35 @@ pub fn components(format: Format) -> miette::Result<()> {
                         p.description
                     );
                 }
-                print_params(&info.params);
-                println!();
+                print_params(&mut out, &info.params);
+                out.push('\n');
             }
             for reg in registry.laws() {
                 let info = reg.info;
-                println!("{} ({}, {})", info.type_name, info.kind, reg.origin);
-                println!("    {}", info.description);
-                print_params(info.params);
-                println!();
+                let _ = writeln!(out, "{} ({}, {})", info.type_name, info.kind, reg.origin);
+                let _ = writeln!(out, "    {}", info.description);
+                print_params(&mut out, info.params);
+                out.push('\n');
             }
         }
     }
-    Ok(())
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(out.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(miette::miette!("cannot write the component list: {e}"))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The parameter lines of a type.
-fn print_params(params: &[ParamSpec]) {
+fn print_params(out: &mut String, params: &[ParamSpec]) {
     for p in params {
-        println!(
+        let _ = writeln!(
+            out,
             "    param {:<10} {:<8} default {:<12} range {}  {}",
             p.name,
             p.unit,

@@ -209,8 +209,10 @@ impl PortSpec {
     }
 }
 
-/// What kind of value a parameter takes.
+/// What kind of value a parameter takes. Serialized as the default itself: a number, a text, or
+/// null when the model must give the value.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
 pub enum ParamDefault {
     /// A real number with this default.
     Real(f64),
