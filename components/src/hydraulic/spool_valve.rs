@@ -29,7 +29,9 @@
 use std::f64::consts::PI;
 
 use percussim_core::network::*;
-use percussim_core::physics::hydraulics::{smooth_sqrt, smooth_sqrt_slope, turbulent_coefficient};
+use percussim_core::physics::hydraulics::{
+    smooth_sqrt, smooth_sqrt_slope, turbulent_coefficient, WarmStart,
+};
 use percussim_core::physics::sealing_gap::narrow_annulus_conductance;
 use percussim_core::registry::ComponentRegistration;
 
@@ -92,8 +94,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         y: 0.0,
         q_pa: 0.0,
         q_at: 0.0,
-        dp: [0.0, 0.0],
-        dp_before: [0.0, 0.0],
+        warm_dp: [WarmStart::default(); 2],
     }))
 }
 
@@ -117,10 +118,8 @@ struct SpoolValve {
     y: f64,
     q_pa: f64,
     q_at: f64,
-    /// Pressure drops (P → A, A → T) of the previous step and of the one before: their linear
-    /// extrapolation is the Newton warm start.
-    dp: [f64; 2],
-    dp_before: [f64; 2],
+    /// Warm starts of the pressure drops P → A and A → T, from the last two steps.
+    warm_dp: [WarmStart; 2],
 }
 
 /// One path's flow law `F(Δp) = Ks·g(Δp) + Kl·Δp` and its slope.
@@ -244,10 +243,7 @@ impl Component for SpoolValve {
             ];
             (dp, q_pa, q_at, q, p)
         };
-        let start = [
-            2.0 * self.dp[0] - self.dp_before[0],
-            2.0 * self.dp[1] - self.dp_before[1],
-        ];
+        let start = [self.warm_dp[0].guess(), self.warm_dp[1].guess()];
         let (mut dp, mut q_pa, mut q_at, mut q, mut p) = solve(&c, &zc, start);
         if p.iter().any(|&x| x < 0.0) {
             // Pressure floor: cavitating ports get c = Zc = 0, then both paths again.
@@ -259,8 +255,8 @@ impl Component for SpoolValve {
             }
             (dp, q_pa, q_at, q, p) = solve(&c, &zc, dp);
         }
-        self.dp_before = self.dp;
-        self.dp = dp;
+        self.warm_dp[0].push(dp[0]);
+        self.warm_dp[1].push(dp[1]);
         for (k, port) in [self.p, self.a, self.t].into_iter().enumerate() {
             let n = &mut nodes[port];
             n.q = q[k];
