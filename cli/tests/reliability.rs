@@ -265,12 +265,21 @@ fn assert_exit(o: &Output, code: i32) {
 }
 
 fn interrupted_run(name: &str, signals: &[&str]) -> (Output, PathBuf) {
+    interrupted_run_with(name, &[], signals)
+}
+
+/// [`interrupted_run`] of the long model with more `run` options.
+fn interrupted_run_with(name: &str, options: &[&str], signals: &[&str]) -> (Output, PathBuf) {
     let dir = temp_dir(name);
     let model = dir.join("long.toml");
     std::fs::write(&model, common::long_model()).unwrap();
     let out = dir.join("out");
     let mut cmd = percussim();
-    cmd.arg("run").arg(&model).arg("--out").arg(&out);
+    cmd.arg("run")
+        .arg(&model)
+        .args(options)
+        .arg("--out")
+        .arg(&out);
     let o = interrupt(cmd, || out.is_dir(), signals);
     (o, out)
 }
@@ -870,24 +879,13 @@ fn a_huge_sweep_needs_yes_and_a_large_one_is_announced() {
 /// stoppable; it used to abort at once with `memory allocation of … bytes failed` (exit 134).
 #[test]
 fn a_huge_stop_time_runs_and_stops_on_ctrl_c() {
-    let dir = temp_dir("huge-stop");
-    let model = dir.join("long.toml");
-    std::fs::write(&model, common::long_model()).unwrap();
-    let out = dir.join("out");
-    let mut cmd = percussim();
-    cmd.arg("run")
-        .arg(&model)
-        .arg("--stop-time")
-        .arg("1e9")
-        .arg("--out")
-        .arg(&out);
-    let o = interrupt(cmd, || out.is_dir(), &["INT"]);
+    let (o, out) = interrupted_run_with("huge-stop", &["--stop-time", "1e9"], &["INT"]);
     assert_exit(&o, 130);
     let s = summary(&out.join("summary.json"));
     assert_eq!(s["status"], "interrupted", "{s}");
     assert!(s["end_time_s"].as_f64().unwrap() > 0.0, "{s}");
     // `check` builds the same model, with the stop time in the file, without running it.
-    let huge = dir.join("huge.toml");
+    let huge = out.with_file_name("huge.toml");
     std::fs::write(
         &huge,
         common::long_model().replace("stop_time_s = 1000.0", "stop_time_s = 1e9"),
