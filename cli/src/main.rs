@@ -28,7 +28,10 @@ enum Command {
     Run {
         /// Model file (TOML). Without it, the embedded reference model runs.
         model: Option<PathBuf>,
-        /// Override a parameter: `component.parameter=value` (repeatable).
+        /// Override a parameter: `component.parameter=value`, or a key of a table:
+        /// `simulation.time_step_s=1e-7`, `structure.threads=2`,
+        /// `structure.material.steel.youngs_modulus_pa=2e11` (an entry of a list of tables named
+        /// by its `name`) (repeatable).
         #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
         set: Vec<String>,
         /// Results folder (default: results/<model name>).
@@ -60,7 +63,8 @@ enum Command {
         /// cases are the cartesian product, the first axis varying slowest).
         #[arg(long = "grid", value_name = "COMP.PARAM=V1,V2,...")]
         grid: Vec<String>,
-        /// Override a parameter in every case: `component.parameter=value` (repeatable).
+        /// Override a parameter in every case: `component.parameter=value` or `table.key=value`,
+        /// as `run --set` (repeatable).
         #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
         set: Vec<String>,
         /// Sweep folder: one sub-folder per case, sweep.csv, sweep.md, sweep_power.png.
@@ -86,6 +90,9 @@ enum Command {
     Check {
         /// Model file (TOML).
         model: PathBuf,
+        /// Override a parameter as `run --set` does (repeatable).
+        #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
+        set: Vec<String>,
     },
     /// List every component type with its ports and parameters.
     Components {
@@ -158,7 +165,7 @@ fn main() -> ExitCode {
             quiet,
             yes,
         }),
-        Command::Check { model } => commands::check::check(&model),
+        Command::Check { model, set } => commands::check::check(&model, &set),
         Command::Components { format } => commands::components::components(format),
     };
     if let Err(report) = &result {

@@ -77,6 +77,107 @@ fn set_and_stop_time_override_the_model() {
     );
 }
 
+/// `--set` on the model's tables: the network's step, and the structure's parameters (a
+/// material of the list `[[structure.material]]` named by its `name`), each with the component
+/// overrides kept whatever the order.
+#[test]
+fn set_edits_the_simulation_and_structure_tables() {
+    let dir = temp_dir("settables");
+    let model = dir.join("m.toml");
+    std::fs::write(&model, GOOD).unwrap();
+    let out = dir.join("out");
+    let o = percussim()
+        .args(["run", "--quiet", "--set", "supply.p=50e5"])
+        .args(["--set", "simulation.time_step_s=2e-6"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["time_step_s"], 2e-6);
+    assert_eq!(summary["steps"], 1000);
+    let p = summary["final_values"]["chamber.p"].as_f64().unwrap();
+    assert!(p < 50e5, "the supply override survives the table edit: {p}");
+
+    // The bar impact with a softer rod material, 2 threads and a shorter end time.
+    let bar = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bar_impact.toml");
+    let text = std::fs::read_to_string(bar)
+        .unwrap()
+        .replace("material = \"steel\"\nmesh = { kind = \"block\", size_m = [0.01, 0.01, 0.3]",
+                 "material = \"soft\"\nmesh = { kind = \"block\", size_m = [0.01, 0.01, 0.3]")
+        + "\n[[structure.material]]\nname = \"soft\"\nyoungs_modulus_pa = 2.1e11\npoisson_ratio = 0.0\ndensity_kg_m3 = 7850.0\n";
+    let model = dir.join("bar.toml");
+    std::fs::write(&model, text).unwrap();
+    let run = |sets: &[&str], out: &std::path::Path| {
+        let mut c = percussim();
+        c.args(["run", "--quiet"]);
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        let o = c.arg(&model).arg("--out").arg(out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        s
+    };
+    let base = run(&["structure.end_time_s=2e-5"], &dir.join("b0"));
+    let soft = run(
+        &[
+            "structure.end_time_s=2e-5",
+            "structure.threads=2",
+            "structure.material.soft.youngs_modulus_pa=0.5e11",
+        ],
+        &dir.join("b1"),
+    );
+    let end = |s: &serde_json::Value| s["structure"]["end_time_s"].as_f64().unwrap();
+    assert_eq!(end(&base), 2e-5);
+    assert_eq!(end(&soft), 2e-5);
+    // A softer rod has a slower wave (c = sqrt(E/ρ)): the stable step grows with it only if the
+    // rod limits it, so compare the rod's energy instead: a softer rod takes less of the
+    // striker's energy in the same time (impedance mismatch).
+    let rod = |s: &serde_json::Value| {
+        s["structure"]["energy"]["parts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == "rod")
+            .map(|p| p["kinetic_j"].as_f64().unwrap() + p["internal_j"].as_f64().unwrap())
+            .unwrap()
+    };
+    assert!(
+        rod(&soft) < 0.95 * rod(&base),
+        "soft rod {} J vs {} J",
+        rod(&soft),
+        rod(&base)
+    );
+
+    // A wrong path names what is there.
+    let o = percussim()
+        .args(["check", "--set", "structure.material.brass.density_kg_m3=1"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no entry named `brass`") && err.contains("steel, soft"),
+        "{err}"
+    );
+    // An unknown key of the structure is refused at its line.
+    let o = percussim()
+        .args(["check", "--set", "structure.thread=2"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("thread"), "{err}");
+}
+
 #[test]
 fn bad_set_is_an_error() {
     let dir = temp_dir("badset");

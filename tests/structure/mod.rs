@@ -22,6 +22,7 @@ mod lame;
 mod mass_scaling;
 mod model_file;
 pub(crate) mod oil_film;
+mod output_times;
 mod patch;
 mod prescribed_velocity;
 mod resting_contact;

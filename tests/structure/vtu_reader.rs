@@ -77,7 +77,8 @@ fn vtk_reads_every_frame_with_the_solver_fields() {
             assert_eq!(a["values"].as_array().unwrap().len(), e * comps, "{name}");
         }
     }
-    // The last frame is the solver's final state: coordinates, displacement and velocity as held.
+    // The last frame is the solver's final state: reference coordinates plus displacement (what
+    // ParaView's "Warp By Vector" shows) are the positions held, velocity as held.
     let last = frames.last().unwrap();
     assert!((last["time"].as_f64().unwrap() - s.time_s()).abs() < 1e-15);
     let values = |v: &serde_json::Value| -> Vec<f64> {
@@ -94,23 +95,24 @@ fn vtk_reads_every_frame_with_the_solver_fields() {
     for i in 0..n {
         for k in 0..3 {
             let u = s.positions()[i][k] - s.initial_positions()[i][k];
+            let warped = coords[3 * i + k] + disp[3 * i + k];
             worst = worst
-                .max((coords[3 * i + k] - s.positions()[i][k]).abs() / 0.01)
+                .max((coords[3 * i + k] - s.initial_positions()[i][k]).abs() / 0.01)
+                .max((warped - s.positions()[i][k]).abs() / 0.01)
                 .max((disp[3 * i + k] - u).abs() / 1e-5)
                 .max((vel[3 * i + k] - s.velocities()[i][k]).abs() / 5.0);
         }
     }
     eprintln!("VTK vs solver state: worst scaled difference {worst:.2e}");
     assert!(worst < 1e-12, "{worst}");
-    // Stress: the tensor's zz of every element equals the solver's, von Mises is its invariant.
+    // Stress: the tensor's zz of every element equals the solver's at the frame's time, von Mises
+    // is its invariant.
     let stress = values(&last["cell_data"]["stress"]["values"]);
     let vm = values(&last["cell_data"]["von_mises"]["values"]);
-    let smax = s
-        .element_states()
-        .iter()
-        .fold(0.0f64, |m, st| m.max(st.stress[2].abs()));
+    let now = s.current_element_states();
+    let smax = now.iter().fold(0.0f64, |m, st| m.max(st.stress[2].abs()));
     assert!(smax > 1e6, "the impact loads the blocks: {smax}");
-    for (j, st) in s.element_states().iter().enumerate() {
+    for (j, st) in now.iter().enumerate() {
         let [xx, yy, zz, xy, yz, zx] = st.stress;
         assert!((stress[9 * j + 8] - zz).abs() <= 1e-12 * smax);
         let mises = (0.5 * ((xx - yy).powi(2) + (yy - zz).powi(2) + (zz - xx).powi(2))

@@ -5,8 +5,11 @@ use std::path::Path;
 use crate::diagnostics::model_report;
 
 /// Parses, validates and assembles a model; prints what it holds.
-pub fn check(path: &Path) -> miette::Result<()> {
-    let model = super::load_model(Some(path))?;
+pub fn check(path: &Path, set: &[String]) -> miette::Result<()> {
+    let mut model = super::load_model(Some(path))?;
+    for s in set {
+        model.set_parameter(s).map_err(model_report)?;
+    }
     let registry = crate::plugins::registry(Some(&model))?;
     let mut built = model.build(&registry).map_err(model_report)?;
     let n = built.coupling.as_ref().map_or(0, |p| p.couplings.len());

@@ -26,6 +26,7 @@
 
 mod coupling;
 mod error;
+mod overrides;
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -46,6 +47,16 @@ use crate::network::{
 };
 use crate::registry::Registry;
 use crate::structure::{Structure, StructureSection};
+
+/// The tables of a model file that `--set` can edit (besides components' parameters).
+pub const TABLES: [&str; 6] = [
+    "simulation",
+    "structure",
+    "cosim",
+    "analysis",
+    "record",
+    "model",
+];
 
 /// `[simulation]`: time step, stop time and recording interval.
 #[derive(Clone, Debug, Deserialize)]
@@ -265,6 +276,9 @@ pub struct Model {
     pub source: Arc<String>,
     /// The parsed content.
     pub file: ModelFile,
+    /// The `--set`s on components applied so far, in order (an edit of a table re-parses the
+    /// source and applies them again).
+    component_sets: Vec<String>,
 }
 
 /// A model built into a simulation, with what the run needs to know.
@@ -337,7 +351,12 @@ impl Model {
         let path = path.into();
         let file: ModelFile = toml::from_str(&source)
             .map_err(|e| ModelError::at(&path, &source, e.span(), e.message().to_string(), None))?;
-        Ok(Model { path, source, file })
+        Ok(Model {
+            path,
+            source,
+            file,
+            component_sets: Vec::new(),
+        })
     }
 
     /// Reads and parses a file.
@@ -361,7 +380,11 @@ impl Model {
     }
 
     /// Sets `component.parameter` to `value` (a number, `[a, b, ...]`, or a text in double
-    /// quotes, `"part_a"`), as `--set` does.
+    /// quotes, `"part_a"`), as `--set` does; or, when the first name is not a component but a
+    /// table of the file, a key of that table: `simulation.time_step_s=1e-7`,
+    /// `structure.threads=2`, `structure.material.steel.youngs_modulus_pa=2e11` (an entry of a
+    /// list of tables, `[[structure.material]]`, is named by its `name`). A table edit changes
+    /// the source text and parses it again, so its errors are reported at the edited line.
     pub fn set_parameter(&mut self, assignment: &str) -> Result<(), ModelError> {
         let bad = |m: String, h: Option<String>| {
             ModelError::plain(format!("--set {assignment}"), m).with_help(h)
@@ -371,10 +394,22 @@ impl Model {
         };
         let Some((comp, param)) = target.trim().split_once('.') else {
             return Err(bad(
-                format!("`{target}` is not `component.parameter`"),
+                format!("`{target}` is not `component.parameter` or `table.key`"),
                 None,
             ));
         };
+        let is_component = self.file.component.iter().any(|c| c.name.get_ref() == comp);
+        if !is_component && TABLES.contains(&comp) {
+            let edited = overrides::set_in_source(&self.source, target.trim(), value)
+                .map_err(|m| bad(m, None))?;
+            let mut model = Model::parse(edited, self.path.clone())
+                .map_err(|e| e.with_help(Some(format!("after --set {assignment}"))))?;
+            for s in &self.component_sets {
+                model.set_parameter(s)?;
+            }
+            *self = model;
+            return Ok(());
+        }
         let value = value.trim();
         let quoted = value.len() >= 2 && value.starts_with('"') && value.ends_with('"');
         let parsed = if value.starts_with('[') {
@@ -406,9 +441,14 @@ impl Model {
         else {
             return Err(bad(
                 format!("no component named `{comp}`"),
-                Some(format!("components: {}", names.join(", "))),
+                Some(format!(
+                    "components: {}; tables: {}",
+                    names.join(", "),
+                    TABLES.join(", ")
+                )),
             ));
         };
+        self.component_sets.push(assignment.to_string());
         let key = entry
             .parameters
             .keys()

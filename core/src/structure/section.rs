@@ -14,7 +14,7 @@ impl Structure {
         let mut num = 0.0;
         let mut den = 0.0;
         for (&e, &w) in section.elements.iter().zip(&section.weights) {
-            let s = &self.elements.state[e as usize].stress;
+            let s = &self.current_element_state(e as usize).stress;
             let sn = s[0] * n[0] * n[0]
                 + s[1] * n[1] * n[1]
                 + s[2] * n[2] * n[2]

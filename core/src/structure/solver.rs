@@ -14,9 +14,10 @@
 use rayon::prelude::*;
 
 use super::contact::{Contact, ContactNodes};
-use super::element::{calc_element_range, von_mises, ElementInputs, ElementState, NodeForces};
-#[cfg(test)]
-use super::element::{element_step, ElementNodes};
+use super::element::{
+    calc_element_range, element_step, von_mises, ElementInputs, ElementNodes, ElementState,
+    NodeForces,
+};
 use super::error::StructureError;
 use super::gap::Gap;
 use super::mesh::{add, dot, scale};
@@ -137,7 +138,6 @@ fn integrate_node_chunk(
     s
 }
 
-#[cfg(test)]
 #[inline(always)]
 fn gather(conn: &[u32; 8], pos: &[[f64; 3]], vel: &[[f64; 3]]) -> ElementNodes {
     let mut n = ElementNodes {
@@ -297,6 +297,45 @@ impl Structure {
             }
         }
         out
+    }
+
+    /// The state (stress, energies) of element `e` at the current time [`Structure::time_s`],
+    /// consistent with the current positions.
+    ///
+    /// The explicit step evaluates the elements at the start of a step, before it moves the
+    /// nodes, so the state kept in [`Structure::element_states`] belongs to the time one step
+    /// before the current one. This evaluates the element kernel on a copy at the current
+    /// positions and mid-step velocities, with the step just taken: exactly the update the next
+    /// step will make (to round-off; book: structure.md#output-times). Rigid parts' elements
+    /// and an element that has inverted return the kept state.
+    pub fn current_element_state(&self, e: usize) -> ElementState {
+        let kept = self.elements.state[e];
+        let part = self.topo.elem_part[e] as usize;
+        if self.topo.parts[part].rigid.is_some() || self.clock.steps == 0 {
+            return kept;
+        }
+        let n = gather(&self.topo.conn[e], &self.nodes.pos, &self.nodes.vel);
+        let (mut st, mut hg) = (kept, self.elements.hourglass[e]);
+        let mut force = [0.0; 24];
+        match element_step(
+            &n,
+            &mut st,
+            &mut hg,
+            &self.elements.len[e],
+            &self.topo.parts[part].params,
+            self.clock.dt_prev,
+            &mut force,
+        ) {
+            Ok(_) => st,
+            Err(_) => kept,
+        }
+    }
+
+    /// [`Structure::current_element_state`] of every element (allocates; for output frames).
+    pub fn current_element_states(&self) -> Vec<ElementState> {
+        (0..self.topo.conn.len())
+            .map(|e| self.current_element_state(e))
+            .collect()
     }
 
     /// Phase 2: pressure loads and cavities (cavity rule of Andersson (2022), Section 4.2.1: a segment is

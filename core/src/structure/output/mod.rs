@@ -108,9 +108,11 @@ pub struct PartSummary {
 }
 
 impl RunSettings {
-    /// Steps to `end_time_s` at the step `dt`: `⌈end_time_s/dt⌉`.
+    /// Steps to `end_time_s` at the step `dt`: `⌈end_time_s/dt⌉`, not counting a last step
+    /// of less than 1e-9·dt (round-off of `end_time_s/dt`). The last step is shortened so the
+    /// run ends at `end_time_s` exactly ([`Structure::run_with`]).
     pub fn total_steps(&self, dt: f64) -> u64 {
-        (self.end_time_s / dt).ceil() as u64
+        (self.end_time_s / dt - 1e-9).ceil().max(0.0) as u64
     }
 }
 
@@ -120,7 +122,8 @@ fn io<T>(path: &Path, r: std::io::Result<T>) -> Result<T, StructureError> {
 }
 
 impl Structure {
-    /// Runs to `settings.end_time_s`, writing into `out_dir/structure/` with a
+    /// Runs to `settings.end_time_s` (exactly: a last step that would pass it is shortened),
+    /// writing into `out_dir/structure/` with a
     /// [`StructureWriter`] (see there for the files) and evaluating the sealing gaps at every
     /// history row. On a failure (negative volume, energy blow-up, a failing gap parametriser)
     /// the files written so far are completed (PVD closed, CSV flushed, a final frame written)
@@ -156,7 +159,16 @@ impl Structure {
             if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                 break;
             }
-            if let Err(e) = self.step() {
+            // The last step ends at `end_time_s` exactly (shortened when the step does not
+            // divide the time); the step in use is restored after it.
+            let full_dt = (k + 1 == total_steps)
+                .then(|| self.clock.shorten_to_reach(settings.end_time_s))
+                .flatten();
+            let stepped = self.step();
+            if let Some(dt) = full_dt {
+                self.clock.restore_dt(dt);
+            }
+            if let Err(e) = stepped {
                 result = Err(e);
                 break;
             }

@@ -29,8 +29,16 @@ impl Structure {
         any.then_some((depth, dist))
     }
 
-    /// Writes the current state as a VTU file (ASCII): point data displacement, velocity,
-    /// contact_pressure (and wear_depth, sliding_distance with wear); cell data stress (9-component tensor), von_mises, part_id.
+    /// Writes the current state as a VTU file (ASCII).
+    ///
+    /// The points are the **reference (initial) coordinates** and the point array
+    /// `displacement` (the active vector) carries the motion, the convention of FE results in
+    /// ParaView: "Warp By Vector" on `displacement` at scale 1 shows the deformed shape, a larger
+    /// scale magnifies it (book: structure.md#viewing-results-in-paraview). Point data:
+    /// displacement, velocity (mid-step, t − Δt/2), contact_pressure (and wear_depth,
+    /// sliding_distance with wear); cell data, at the frame's time
+    /// ([`Structure::current_element_states`]): stress (9-component tensor), von_mises,
+    /// part_id.
     pub fn write_vtu(&self, path: &Path) -> Result<(), StructureError> {
         let mut s = String::with_capacity(256 * self.topo.conn.len() + 1024);
         let (nn, ne) = (self.nodes.pos.len(), self.topo.conn.len());
@@ -38,7 +46,7 @@ impl Structure {
             s,
             "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{nn}\" NumberOfCells=\"{ne}\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n"
         );
-        for p in &self.nodes.pos {
+        for p in &self.topo.pos0 {
             let _ = writeln!(s, "{:e} {:e} {:e}", p[0], p[1], p[2]);
         }
         s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
@@ -90,7 +98,8 @@ impl Structure {
         }
         s.push_str("</DataArray>\n</PointData>\n<CellData Tensors=\"stress\">\n");
         s.push_str("<DataArray type=\"Float64\" Name=\"stress\" NumberOfComponents=\"9\" format=\"ascii\">\n");
-        for e in &self.elements.state {
+        let states = self.current_element_states();
+        for e in &states {
             let t = e.stress;
             let _ = writeln!(
                 s,
@@ -101,7 +110,7 @@ impl Structure {
         s.push_str(
             "</DataArray>\n<DataArray type=\"Float64\" Name=\"von_mises\" format=\"ascii\">\n",
         );
-        for e in &self.elements.state {
+        for e in &states {
             let _ = writeln!(s, "{:e}", von_mises(&e.stress));
         }
         s.push_str("</DataArray>\n<DataArray type=\"Int32\" Name=\"part_id\" format=\"ascii\">\n");

@@ -29,6 +29,8 @@ pub struct Clock {
     /// The stable step [s] and what limits it.
     pub(crate) stable_step_s: f64,
     pub(crate) stable_limit: String,
+    /// The end time of a step shortened by [`Clock::shorten_to_reach`], until it is taken.
+    end_s: Option<f64>,
 }
 
 impl Clock {
@@ -43,6 +45,7 @@ impl Clock {
             step_time: StepTime::new(dt),
             stable_step_s,
             stable_limit,
+            end_s: None,
         }
     }
 
@@ -55,6 +58,27 @@ impl Clock {
         self.step_time = StepTime::new(dt);
     }
 
+    /// Sets the step so that the next step ends at `end_s` exactly, when `end_s` lies less than
+    /// a step ahead (by more than round-off): the last step of a run to a given end time. Returns
+    /// the step to restore with [`Clock::restore_dt`] after that step, `None` when the step
+    /// already ends there (to a relative 1e-9 of the step) or `end_s` is not ahead.
+    pub(crate) fn shorten_to_reach(&mut self, end_s: f64) -> Option<f64> {
+        let remaining = end_s - self.time;
+        if !(remaining > 0.0) || remaining >= self.dt * (1.0 - 1e-9) {
+            return None;
+        }
+        let full = self.dt;
+        self.set_dt(remaining);
+        self.end_s = Some(end_s);
+        Some(full)
+    }
+
+    /// Restores the step `dt` after a step shortened by [`Clock::shorten_to_reach`], starting a
+    /// new epoch at the end time reached.
+    pub(crate) fn restore_dt(&mut self, dt: f64) {
+        self.set_dt(dt);
+    }
+
     /// Ends a step: one more step, `t = t_e + (n − n_e)·Δt`.
     #[inline]
     pub(crate) fn advance(&mut self) {
@@ -62,6 +86,10 @@ impl Clock {
         self.steps += 1;
         let since_epoch = self.step_time.at(self.steps - self.epoch_steps);
         self.time = self.epoch_time + since_epoch;
+        if let Some(end) = self.end_s.take() {
+            // A step shortened to end at `end`: its time is `end`, not `t + (end − t)` ± 1 ulp.
+            self.time = end;
+        }
     }
 
     /// Simulation time [s].
