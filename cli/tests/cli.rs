@@ -592,7 +592,7 @@ fn bad_structure_model_names_the_table_and_line() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("bad.toml:1:1: [structure]: unknown material 'steel'"),
+        err.contains("bad.toml:6:12: [structure]: unknown material 'steel'"),
         "{err}"
     );
 }
@@ -699,4 +699,46 @@ fn components_into_a_closed_pipe_ends_quietly() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert!(o.status.success(), "{err}");
+}
+
+/// A semantic error in `[structure]` (a name that does not exist, a bad `dofs`) is reported at
+/// the line and column where the name is written, not at the table's first line.
+#[test]
+fn structure_errors_point_at_the_offending_line() {
+    let dir = temp_dir("structerr");
+    let bar = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bar_impact.toml");
+    let text = std::fs::read_to_string(bar).unwrap();
+    let line_of = |t: &str, needle: &str| t[..t.find(needle).unwrap()].matches('\n').count() + 1;
+    let cases = [
+        (
+            text.replace("surface_b = \"rod.zmin\"", "surface_b = \"rod.zmni\""),
+            "\"rod.zmni\"",
+            "unknown",
+        ),
+        (
+            text.clone()
+                + "\n[[structure.constraint]]\nkind = \"fixed\"\nnode_set = \"rod.zmax\"\ndofs = \"w\"\n",
+            "\"w\"",
+            "dofs",
+        ),
+    ];
+    for (i, (model_text, needle, what)) in cases.iter().enumerate() {
+        let model = dir.join(format!("m{i}.toml"));
+        std::fs::write(&model, model_text).unwrap();
+        let o = percussim().arg("check").arg(&model).output().unwrap();
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        let line = line_of(model_text, needle);
+        let col = model_text
+            .lines()
+            .nth(line - 1)
+            .unwrap()
+            .find(needle)
+            .unwrap()
+            + 1;
+        assert!(
+            err.contains(&format!("m{i}.toml:{line}:{col}")) && err.contains(what),
+            "case {i}: expected m{i}.toml:{line}:{col}:\n{err}"
+        );
+    }
 }

@@ -116,6 +116,7 @@ fn a_run_ends_at_its_end_time_exactly() {
         output_interval_s: None,
         history_interval_s: None,
         history: Vec::new(),
+        vtu: Default::default(),
     };
     let summary = s.run_with(&settings, out.path(), &mut |_| {}).unwrap();
     assert_eq!(s.time_s(), end);

@@ -4,15 +4,16 @@
 
 use std::process::Command;
 
+use percussim_core::structure::output::{VtuEncoding, VtuOptions};
 use percussim_core::structure::{
-    mesher, ContactSpec, IntegrationParameters, PartOptions, RunSettings, StructureBuilder,
+    mesher, ContactSpec, IntegrationParameters, PartOptions, RunSettings, Structure,
+    StructureBuilder,
 };
 
 use super::common::steel;
 
-#[test]
-fn vtk_reads_every_frame_with_the_solver_fields() {
-    // Two short steel blocks, the upper one moving down onto the lower: contact pressure, stress.
+/// Two short steel blocks, the upper one moving down onto the lower: contact pressure, stress.
+fn two_blocks() -> Structure {
     let mut b = StructureBuilder::new(IntegrationParameters::default());
     b.add_material(steel()).unwrap();
     let lower = mesher::block([0.01, 0.01, 0.01], [2, 2, 2]).unwrap();
@@ -31,14 +32,43 @@ fn vtk_reads_every_frame_with_the_solver_fields() {
     )
     .unwrap();
     b.add_contact(ContactSpec::penalty("touch", "upper.zmin", "lower.zmax"));
-    let mut s = b.build().unwrap();
-    let out = std::env::temp_dir().join(format!("percussim_vtk_{}", std::process::id()));
+    b.build().unwrap()
+}
+
+/// Every encoding (text, base64 binary, zlib-compressed binary) reads back in VTK as the solver's
+/// state; the binary forms are smaller than the text.
+#[test]
+fn vtk_reads_every_frame_with_the_solver_fields() {
+    let mut sizes = Vec::new();
+    for encoding in [
+        VtuEncoding::Ascii,
+        VtuEncoding::Binary,
+        VtuEncoding::Compressed,
+    ] {
+        sizes.push((encoding, check_encoding(encoding)));
+    }
+    eprintln!("last frame bytes: {sizes:?}");
+    let size = |e: VtuEncoding| sizes.iter().find(|(x, _)| *x == e).unwrap().1;
+    assert!(size(VtuEncoding::Binary) < size(VtuEncoding::Ascii));
+    assert!(size(VtuEncoding::Compressed) < size(VtuEncoding::Binary));
+}
+
+/// Runs the two blocks with frames in `encoding`, reads them with VTK and compares them with the
+/// solver; returns the size of the last frame.
+fn check_encoding(encoding: VtuEncoding) -> u64 {
+    let mut s = two_blocks();
+    let out =
+        std::env::temp_dir().join(format!("percussim_vtk_{}_{encoding:?}", std::process::id()));
     let end = 2e-6;
     let settings = RunSettings {
         end_time_s: end,
         output_interval_s: Some(0.5e-6),
         history_interval_s: None,
         history: Vec::new(),
+        vtu: VtuOptions {
+            encoding,
+            ..Default::default()
+        },
     };
     s.run_with(&settings, &out, &mut |_| {}).unwrap();
 
@@ -55,7 +85,11 @@ fn vtk_reads_every_frame_with_the_solver_fields() {
     );
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let frames = report["frames"].as_array().unwrap();
-    eprintln!("VTK {} read {} frames", report["vtk"], frames.len());
+    eprintln!(
+        "{encoding:?}: VTK {} read {} frames",
+        report["vtk"],
+        frames.len()
+    );
     assert!(frames.len() >= 5, "{} frames", frames.len());
     let (n, e) = (s.node_count(), s.element_count());
     for f in frames {
@@ -120,4 +154,69 @@ fn vtk_reads_every_frame_with_the_solver_fields() {
             .sqrt();
         assert!((vm[j] - mises).abs() <= 1e-9 * smax, "{} vs {mises}", vm[j]);
     }
+    let last_file = out
+        .join("structure")
+        .join(format!("frame_{:05}.vtu", frames.len() - 1));
+    let bytes = std::fs::metadata(last_file).unwrap().len();
+    let _ = std::fs::remove_dir_all(&out);
+    bytes
+}
+
+/// Frames carry only the fields asked for; frames off write no VTU and no PVD, and the
+/// element-cycle rate of the summary leaves the output time out.
+#[test]
+fn vtu_fields_are_selectable_and_frames_can_be_off() {
+    use percussim_core::structure::output::VtuField;
+    let mut s = two_blocks();
+    let out = std::env::temp_dir().join(format!("percussim_vtk_fields_{}", std::process::id()));
+    let mut settings = RunSettings {
+        end_time_s: 1e-6,
+        output_interval_s: Some(0.5e-6),
+        history_interval_s: None,
+        history: Vec::new(),
+        vtu: VtuOptions {
+            fields: vec![VtuField::Displacement, VtuField::VonMises],
+            ..Default::default()
+        },
+    };
+    s.run_with(&settings, &out, &mut |_| {}).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/structure/read_vtu.py");
+    let run = Command::new("python3")
+        .arg(script)
+        .arg(out.join("structure"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    for f in report["frames"].as_array().unwrap() {
+        let names =
+            |k: &str| -> Vec<String> { f[k].as_object().unwrap().keys().cloned().collect() };
+        assert_eq!(names("point_data"), ["displacement"]);
+        assert_eq!(names("cell_data"), ["von_mises"]);
+    }
+
+    let off = out.join("off");
+    settings.vtu.enabled = false;
+    let mut s = two_blocks();
+    let summary = s.run_with(&settings, &off, &mut |_| {}).unwrap();
+    let files: Vec<String> = std::fs::read_dir(off.join("structure"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        files
+            .iter()
+            .all(|f| !f.ends_with(".vtu") && !f.ends_with(".pvd")),
+        "{files:?}"
+    );
+    assert!(summary
+        .files
+        .iter()
+        .all(|f| f.extension().is_none_or(|e| e != "vtu" && e != "pvd")));
+    assert!(summary.output_wall_time_s > 0.0 && summary.output_wall_time_s < summary.wall_time_s);
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -559,7 +559,9 @@ impl Model {
                 let mut section_used = section.get_ref().clone();
                 section_used.time_step_s = self.structure_time_step_s();
                 Some(section_used.build_with(base, registry).map_err(|e| {
-                    self.err(Some(section.span()), format!("[structure]: {e}"), None)
+                    let message = format!("[structure]: {e}");
+                    let span = quoted_name_span(&self.source, section.span(), &message);
+                    self.err(Some(span), message, None)
                 })?)
             }
         };
@@ -770,5 +772,51 @@ impl Model {
             *structure = Spanned::new(span, section);
         }
         Ok(())
+    }
+}
+
+/// Where a structure error points: the first quoted name of `message` (`'piston.zmax'`, `'w'`)
+/// written as a TOML string (`"piston.zmax"`) from the start of the `[structure]` table `within`
+/// on (its sub-tables, `[[structure.contact]]`, follow it anywhere below), else the table. The structure's tables are checked after parsing, where their spans are gone; the
+/// names an error quotes are what the user wrote, so the text finds them again.
+fn quoted_name_span(source: &str, within: Range<usize>, message: &str) -> Range<usize> {
+    let section = &source[within.start..];
+    for quoted in message.split('\'').skip(1).step_by(2) {
+        if quoted.is_empty() {
+            continue;
+        }
+        for delimiter in ['"', '\''] {
+            let needle = format!("{delimiter}{quoted}{delimiter}");
+            if let Some(at) = section.find(&needle) {
+                let start = within.start + at;
+                return start..start + needle.len();
+            }
+        }
+    }
+    within
+}
+
+#[cfg(test)]
+mod span_tests {
+    use super::quoted_name_span;
+
+    #[test]
+    fn a_structure_error_points_at_the_name_it_quotes() {
+        let src = "[simulation]\nx = 1\n[structure]\na = \"piston.zmax\"\ndofs = \"w\"\n";
+        let within = src.find("[structure]").unwrap()..src.len();
+        let r = quoted_name_span(
+            src,
+            within.clone(),
+            "unknown segment set 'piston.zmax', known: a",
+        );
+        assert_eq!(&src[r], "\"piston.zmax\"");
+        let r = quoted_name_span(
+            src,
+            within.clone(),
+            "invalid dofs: 'w': use letters x, y, z",
+        );
+        assert_eq!(&src[r], "\"w\"");
+        let r = quoted_name_span(src, within.clone(), "invalid part 'nowhere' mesh");
+        assert_eq!(r, within, "a name the section does not write: the section");
     }
 }

@@ -344,7 +344,10 @@ impl Structure {
             if taken != 0 {
                 return Err(StructureError::invalid(
                     what(),
-                    format!("node {n} already has a fixed or prescribed degree of freedom there"),
+                    format!(
+                        "{} already has a fixed or prescribed degree of freedom there",
+                        self.topo.node_label(n)
+                    ),
                 ));
             }
         }

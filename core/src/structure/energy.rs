@@ -44,7 +44,7 @@ pub struct EnergyReport {
     pub total_j: f64,
     /// `total − initial − external work`.
     pub balance_error_j: f64,
-    /// Parts whose hourglass energy exceeds 10 % of their internal energy.
+    /// Parts whose hourglass energy matters ([`hourglass_warning`]).
     pub hourglass_warnings: Vec<String>,
 }
 
@@ -68,7 +68,9 @@ impl Structure {
         }
     }
 
-    /// Energies per part and totals, with hourglass warnings (> 10 % of internal energy).
+    /// Energies per part and totals, with hourglass warnings ([`hourglass_warning`]: against
+    /// the part's peak internal energy so far, seen at the calls of this function, and the
+    /// system's energy).
     pub fn energy_report(&self) -> EnergyReport {
         let mut r = EnergyReport {
             time_s: self.clock.time,
@@ -80,17 +82,11 @@ impl Structure {
                 ie += self.elements.state[e].internal_energy_j;
                 he += self.elements.state[e].hourglass_energy_j;
             }
-            if he > 0.1 * ie.abs()
-                && he > 1e-9 * (self.energy.initial_energy + self.energy.abs_work)
-                && he > 0.0
-            {
-                r.hourglass_warnings.push(format!(
-                    "part '{}': hourglass energy {:.4e} J is {:.1} % of its internal energy {:.4e} J (> 10 %)",
-                    p.name,
-                    he,
-                    100.0 * he / ie.abs().max(f64::MIN_POSITIVE),
-                    ie
-                ));
+            let peak = self.energy.peak_internal_part[pi].get().max(ie);
+            self.energy.peak_internal_part[pi].set(peak);
+            let system = self.energy.initial_energy + self.energy.abs_work;
+            if let Some(w) = hourglass_warning(&p.name, he, peak, system) {
+                r.hourglass_warnings.push(w);
             }
             r.parts.push(PartEnergy {
                 name: p.name.clone(),
@@ -138,5 +134,47 @@ impl Structure {
             r.kinetic_j + r.internal_j + r.hourglass_j + r.damping_j + r.contact_j + r.discrete_j;
         r.balance_error_j = r.total_j - self.energy.initial_energy - r.external_work_j;
         r
+    }
+}
+
+/// The hourglass warning of a part, when its hourglass energy `he` matters: above 10 % of the
+/// part's **peak** internal energy so far and above 1 % of the system's energy scale (initial
+/// energy plus the absolute external work). The peak, not the current internal energy: in an
+/// impact the internal energy falls back towards zero as the wave leaves a part, and the ratio
+/// to it would rise without the hourglass energy having grown. The 1 %: hourglass modes that
+/// hold a hundredth of the energy in play change no global result.
+pub fn hourglass_warning(
+    part: &str,
+    he: f64,
+    peak_internal_j: f64,
+    system_j: f64,
+) -> Option<String> {
+    (he > 0.1 * peak_internal_j.abs() && he > 0.01 * system_j && he > 0.0).then(|| {
+        format!(
+            "part '{part}': hourglass energy {he:.4e} J is {:.1} % of its peak internal energy {peak_internal_j:.4e} J (> 10 %) and {:.1} % of the system's energy {system_j:.4e} J (> 1 %)",
+            100.0 * he / peak_internal_j.abs().max(f64::MIN_POSITIVE),
+            100.0 * he / system_j.max(f64::MIN_POSITIVE),
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::hourglass_warning;
+
+    #[test]
+    fn hourglass_warning_needs_the_peak_and_the_system_share() {
+        // The case: 12 % of the internal energy at its minimum, 0.85 % of the total, the
+        // peak internal energy ten times the current one: no warning.
+        assert!(hourglass_warning("p", 0.85, 10.0 * 0.85 / 0.12, 100.0).is_none());
+        // 20 % of the peak, 5 % of the system: a warning naming both shares.
+        let w = hourglass_warning("p", 5.0, 25.0, 100.0).unwrap();
+        assert!(
+            w.contains("20.0 % of its peak") && w.contains("5.0 % of the system"),
+            "{w}"
+        );
+        // Above the peak share but negligible for the system.
+        assert!(hourglass_warning("p", 0.5, 2.0, 100.0).is_none());
+        assert!(hourglass_warning("p", 0.0, 0.0, 0.0).is_none());
     }
 }

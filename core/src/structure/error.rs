@@ -25,12 +25,15 @@ pub enum StructureError {
     },
     /// An element turned inside out: the run stops, files written so far are kept.
     #[error(
-        "negative volume in element {element} of part '{part}' at t = {time_s:.6e} s \
-         (V = {volume_m3:.3e} m³); the time step is too large or the mesh too distorted"
+        "negative volume in element {part_element} of part '{part}' (global index {element}) at \
+         t = {time_s:.6e} s (V = {volume_m3:.3e} m³); the time step is too large or the mesh too \
+         distorted"
     )]
     NegativeVolume {
         /// Global element index (0-based).
         element: usize,
+        /// The element's index within its part (0-based, in the order of the part's mesh).
+        part_element: usize,
         /// Name of the element's part.
         part: String,
         /// Simulation time [s].
@@ -42,7 +45,7 @@ pub enum StructureError {
     #[error(
         "energy blow-up at t = {time_s:.6e} s: kinetic energy {kinetic_j:.4e} J against a reference \
          of {reference_j:.4e} J; largest kinetic energy in part '{part}', largest von Mises stress in \
-         element {element}"
+         element {part_element} of part '{element_part}' (global index {element})"
     )]
     EnergyBlowUp {
         /// Simulation time [s].
@@ -53,8 +56,12 @@ pub enum StructureError {
         reference_j: f64,
         /// Part with the largest kinetic energy.
         part: String,
-        /// Element with the largest von Mises stress.
+        /// Element with the largest von Mises stress (global index).
         element: usize,
+        /// Its index within its part.
+        part_element: usize,
+        /// Its part.
+        element_part: String,
     },
     /// A contact law, wear law or gap parametriser returned an error (a plugin law's panic comes
     /// this way): the run stops, files written so far are kept.

@@ -54,7 +54,7 @@ use super::model::{
     StructureBuilder, TimeFunction,
 };
 use super::oil_film::{OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
-use super::output::{HistorySpec, RunSettings};
+use super::output::{HistorySpec, RunSettings, VtuEncoding, VtuField, VtuOptions};
 use super::solver::Structure;
 use super::table::Table2;
 use super::wear::{ArchardWear, WearLaw};
@@ -80,6 +80,10 @@ pub struct StructureSection {
     /// Interval between history rows [s]; default: every step.
     #[serde(default)]
     pub history_interval_s: Option<f64>,
+    /// VTU frames: `{ enabled = true, encoding = "binary", fields = [...] }` (defaults: on,
+    /// binary, every field).
+    #[serde(default)]
+    pub vtu: Option<VtuToml>,
     /// Gravity [m/s²].
     #[serde(default)]
     pub gravity_m_s2: [f64; 3],
@@ -116,6 +120,26 @@ pub struct StructureSection {
     /// Sealing gaps (cylinder fits, recorded to `structure/gaps.csv`).
     #[serde(default)]
     pub gap: Vec<GapToml>,
+}
+
+/// `[structure] vtu = { ... }`: what the VTU frames hold.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VtuToml {
+    /// Write frames (`false`: no VTU files and no PVD).
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// `"binary"` (default), `"compressed"` (zlib) or `"ascii"`.
+    #[serde(default)]
+    pub encoding: VtuEncoding,
+    /// Fields to write (default all): `displacement`, `velocity`, `contact_pressure`, `wear`,
+    /// `stress`, `von_mises`, `part_id`.
+    #[serde(default)]
+    pub fields: Option<Vec<VtuField>>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// `[[structure.gap]]`: a sealing gap between two regions.
@@ -1236,6 +1260,14 @@ impl StructureSection {
             output_interval_s: self.output_interval_s,
             history_interval_s: self.history_interval_s,
             history,
+            vtu: match &self.vtu {
+                None => VtuOptions::default(),
+                Some(v) => VtuOptions {
+                    enabled: v.enabled,
+                    encoding: v.encoding,
+                    fields: v.fields.clone().unwrap_or_else(|| VtuField::ALL.to_vec()),
+                },
+            },
         }
     }
 }

@@ -252,11 +252,11 @@ impl Structure {
             })(),
         };
         if let Err((e, v)) = res {
+            let part = &self.topo.parts[self.topo.elem_part[e] as usize];
             return Err(StructureError::NegativeVolume {
                 element: e,
-                part: self.topo.parts[self.topo.elem_part[e] as usize]
-                    .name
-                    .clone(),
+                part_element: e - part.elements.start,
+                part: part.name.clone(),
                 time_s: self.clock.time,
                 volume_m3: v,
             });
@@ -659,7 +659,11 @@ impl Structure {
                         .unwrap_or(std::cmp::Ordering::Equal)
                 })
                 .unwrap_or(0);
+            let ep =
+                &self.topo.parts[self.topo.elem_part.get(element).copied().unwrap_or(0) as usize];
             return Err(StructureError::EnergyBlowUp {
+                part_element: element.saturating_sub(ep.elements.start),
+                element_part: ep.name.clone(),
                 time_s: self.clock.time,
                 kinetic_j: ke,
                 reference_j: reference,

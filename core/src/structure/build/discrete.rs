@@ -252,7 +252,7 @@ fn push_elements(
                 return Err(StructureError::UnstableTimeStep {
                     requested_s: dt,
                     stable_s: ds,
-                    limit: format!("{what} on '{}' (node {na})", d.node_set_a),
+                    limit: format!("{what} on '{}' ({})", d.node_set_a, topo.node_label(na)),
                 });
             }
         }

@@ -38,6 +38,7 @@ pub(super) fn lump(b: &StructureBuilder, topo: &mut Topology) -> Result<Masses, 
         if !(v > 0.0) {
             return Err(StructureError::NegativeVolume {
                 element: e,
+                part_element: e - part.elements.start,
                 part: part.name.clone(),
                 time_s: 0.0,
                 volume_m3: v,

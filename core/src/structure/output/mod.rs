@@ -16,6 +16,7 @@ use super::error::StructureError;
 use super::solver::Structure;
 
 pub use report::format_energy_report;
+pub use vtu::{VtuEncoding, VtuField, VtuOptions};
 pub use writer::{Recorded, StructureWriter, WrittenFiles};
 
 /// One history channel: what to record.
@@ -61,6 +62,8 @@ pub struct RunSettings {
     pub history_interval_s: Option<f64>,
     /// History channels.
     pub history: Vec<HistorySpec>,
+    /// VTU frames: on or off, encoding, fields.
+    pub vtu: VtuOptions,
 }
 
 /// What a run did, serialisable into the results summary.
@@ -88,7 +91,10 @@ pub struct StructureSummary {
     pub files: Vec<PathBuf>,
     /// Wall-clock time [s].
     pub wall_time_s: f64,
-    /// Element cycles per wall-clock second.
+    /// Wall-clock time spent writing outputs (frames, rows, reports) [s].
+    pub output_wall_time_s: f64,
+    /// Deformable-element cycles per wall-clock second of the steps alone (output time not
+    /// counted).
     pub element_cycles_per_s: f64,
 }
 
@@ -148,12 +154,16 @@ impl Structure {
         progress: &mut dyn FnMut(f64),
         stop: Option<&AtomicBool>,
     ) -> Result<StructureSummary, StructureError> {
+        let start = std::time::Instant::now();
+        let mut output_s = 0.0;
+        let timed = |acc: &mut f64, t: std::time::Instant| *acc += t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
         let mut writer = StructureWriter::create(self, settings, out_dir)?;
         let total_steps = writer.total_steps();
-        let start = std::time::Instant::now();
         let elem0 = self.clock.steps;
         let mut result = self.update_gaps();
         writer.write_start(self, result.is_ok())?;
+        timed(&mut output_s, t);
         let mut k = 0u64;
         while result.is_ok() && k < total_steps {
             if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
@@ -180,7 +190,9 @@ impl Structure {
                 Ok(())
             };
             let gaps_ok = gaps.is_ok();
+            let t = std::time::Instant::now();
             let done = writer.record_step(self, gaps_ok)?;
+            timed(&mut output_s, t);
             if let Err(e) = gaps {
                 result = Err(e);
                 break;
@@ -189,15 +201,22 @@ impl Structure {
                 progress(k as f64 / total_steps as f64);
             }
         }
+        let t = std::time::Instant::now();
         let written = writer.finish(self)?;
+        timed(&mut output_s, t);
         self.warnings.extend(written.warnings);
         result?;
         let wall = start.elapsed().as_secs_f64();
-        Ok(self.summary(written.files, wall, elem0))
+        let mut summary = self.summary(written.files, wall, elem0);
+        summary.output_wall_time_s = output_s;
+        summary.element_cycles_per_s =
+            summary.element_cycles_per_s * wall / (wall - output_s).max(1e-9);
+        Ok(summary)
     }
 
     /// The summary of a run that started at step `steps0` and took `wall_s` seconds, with the
-    /// files a [`StructureWriter`] wrote.
+    /// files a [`StructureWriter`] wrote (element cycles per second of all of `wall_s`, output
+    /// time unknown here: `output_wall_time_s` 0).
     pub fn summary(&self, files: Vec<PathBuf>, wall_s: f64, steps0: u64) -> StructureSummary {
         let deformable: usize = self
             .topo
@@ -229,6 +248,7 @@ impl Structure {
             warnings: self.warnings.clone(),
             files,
             wall_time_s: wall_s,
+            output_wall_time_s: 0.0,
             element_cycles_per_s: (self.clock.steps - steps0) as f64 * deformable as f64
                 / wall_s.max(1e-9),
         }

@@ -11,7 +11,7 @@ use super::super::error::StructureError;
 use super::super::solver::Structure;
 use super::history::Channel;
 use super::report::{energy_row, format_energy_report};
-use super::{io, RunSettings};
+use super::{io, RunSettings, VtuOptions};
 
 /// A CSV file being written, under a temporary name until [`Csv::commit`] renames it into place.
 struct Csv {
@@ -77,6 +77,7 @@ pub struct StructureWriter {
     wear: Vec<(usize, Csv)>,
     gaps: Option<Csv>,
     frames: Vec<(f64, String)>,
+    vtu: VtuOptions,
     files: Vec<PathBuf>,
     row: String,
     /// Step count at `open`.
@@ -168,6 +169,7 @@ impl StructureWriter {
             wear,
             gaps,
             frames: Vec::new(),
+            vtu: settings.vtu.clone(),
             files,
             row: String::new(),
             steps0: s.clock.steps,
@@ -274,26 +276,18 @@ impl StructureWriter {
     }
 
     fn write_frame(&mut self, s: &Structure) -> Result<(), StructureError> {
+        if !self.vtu.enabled {
+            return Ok(());
+        }
         let name = format!("frame_{:05}.vtu", self.frames.len());
-        s.write_vtu(&self.dir.join(&name))?;
+        s.write_vtu_with(&self.dir.join(&name), &self.vtu)?;
         self.files.push(PathBuf::from("structure").join(&name));
         self.frames.push((s.clock.time, name));
         Ok(())
     }
 
-    /// Writes the final frame (also after a failure: the state that failed), flushes the CSV
-    /// files, writes `structure.pvd` and `energy_report.txt`, and returns the files written and
-    /// the warnings raised while recording.
-    pub fn finish(mut self, s: &Structure) -> Result<WrittenFiles, StructureError> {
-        self.write_frame(s)?;
-        self.history.commit()?;
-        self.energy.commit()?;
-        for (_, csv) in self.wear {
-            csv.commit()?;
-        }
-        if let Some(csv) = self.gaps {
-            csv.commit()?;
-        }
+    /// `structure.pvd`: the frames with their times.
+    fn write_pvd(&mut self) -> Result<(), StructureError> {
         let pvd_path = self.dir.join("structure.pvd");
         let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, f) in &self.frames {
@@ -305,6 +299,25 @@ impl StructureWriter {
             write_atomically(&pvd_path, |f| f.write_all(pvd.as_bytes())),
         )?;
         self.files.push(PathBuf::from("structure/structure.pvd"));
+        Ok(())
+    }
+
+    /// Writes the final frame (also after a failure: the state that failed), flushes the CSV
+    /// files, writes `structure.pvd` (with frames on) and `energy_report.txt`, and returns the files written and
+    /// the warnings raised while recording.
+    pub fn finish(mut self, s: &Structure) -> Result<WrittenFiles, StructureError> {
+        self.write_frame(s)?;
+        if self.vtu.enabled {
+            self.write_pvd()?;
+        }
+        self.history.commit()?;
+        self.energy.commit()?;
+        for (_, csv) in self.wear {
+            csv.commit()?;
+        }
+        if let Some(csv) = self.gaps {
+            csv.commit()?;
+        }
         let report = s.energy_report();
         let rep_path = self.dir.join("energy_report.txt");
         io(

@@ -1,5 +1,7 @@
 //! The energy ledger: what the step accumulates for the energy balance.
 
+use std::cell::Cell;
+
 /// Kinetic energy per part and the running work and dissipation sums [J].
 pub(crate) struct EnergyLedger {
     /// Kinetic energy per part at the last step.
@@ -14,6 +16,9 @@ pub(crate) struct EnergyLedger {
     pub abs_work: f64,
     /// Kinetic energy of the initial state.
     pub initial_energy: f64,
+    /// Peak internal energy per part seen by the energy reports (the hourglass warning's
+    /// reference; updated by `energy_report(&self)`, hence a `Cell`).
+    pub peak_internal_part: Vec<Cell<f64>>,
 }
 
 impl EnergyLedger {
@@ -26,6 +31,7 @@ impl EnergyLedger {
             discrete_energy: 0.0,
             abs_work: 0.0,
             initial_energy: 0.0,
+            peak_internal_part: vec![Cell::new(0.0); parts],
         }
     }
 }

@@ -63,6 +63,22 @@ impl Topology {
     pub fn segment_set(&self, name: &str) -> Result<&Vec<[u32; 4]>, StructureError> {
         lookup(&self.segment_sets, name, "segment set")
     }
+    /// A node as a user finds it: `node 17 of part 'tool' (global index 1041)`, the part-local
+    /// id counted from 0 in the part's mesh (a Gmsh mesh: in the order of its nodes).
+    pub fn node_label(&self, n: u32) -> String {
+        let n = n as usize;
+        match self.node_part.get(n) {
+            Some(&p) => {
+                let part = &self.parts[p as usize];
+                format!(
+                    "node {} of part '{}' (global index {n})",
+                    n - part.nodes.start,
+                    part.name
+                )
+            }
+            None => format!("node {n} (out of range)"),
+        }
+    }
     /// Whether node `n` belongs to a rigid part.
     pub fn is_rigid_node(&self, n: u32) -> bool {
         self.parts[self.node_part[n as usize] as usize]
