@@ -31,6 +31,7 @@ mod soft_contact;
 mod stable_step;
 mod symmetry;
 mod two_way_contact;
+mod user_sets;
 mod vtu_reader;
 pub(crate) mod wear;
 mod writer;

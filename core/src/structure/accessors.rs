@@ -98,6 +98,10 @@ impl Structure {
     pub fn segment_set(&self, name: &str) -> Result<&[[u32; 4]], StructureError> {
         self.topo.segment_set(name).map(|v| v.as_slice())
     }
+    /// The elements of the user-defined element set `name` (global indices).
+    pub fn element_set(&self, name: &str) -> Result<&[u32], StructureError> {
+        super::state::lookup(&self.topo.element_sets, name, "element set").map(|v| v.as_slice())
+    }
     /// Current node positions [m].
     pub fn positions(&self) -> &[[f64; 3]] {
         &self.nodes.pos

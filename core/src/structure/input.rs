@@ -50,8 +50,8 @@ use super::mesh::Mesh;
 use super::mesher;
 use super::model::{
     parse_dofs, CavitySpec, ConstraintSpec, ContactSpec, DiscreteSpec, HourglassForm,
-    IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, StopDamping, StopSpec,
-    StructureBuilder, TimeFunction,
+    IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, SetKind, SetSelector,
+    SetSpec, StopDamping, StopSpec, StructureBuilder, TimeFunction,
 };
 use super::oil_film::{OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
 use super::output::{HistorySpec, RunSettings, VtuEncoding, VtuField, VtuOptions};
@@ -120,6 +120,126 @@ pub struct StructureSection {
     /// Sealing gaps (cylinder fits, recorded to `structure/gaps.csv`).
     #[serde(default)]
     pub gap: Vec<GapToml>,
+    /// User-defined node, segment and element sets.
+    #[serde(default)]
+    pub set: Vec<SetToml>,
+}
+
+/// `[[structure.set]]`: a named set, picked by exactly one of `ids`, `box`, `plane`, `surface`
+/// or `intersection`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SetToml {
+    /// Set name.
+    pub name: String,
+    /// `"nodes"` (default), `"segments"` or `"elements"`.
+    #[serde(default)]
+    pub kind: SetKind,
+    /// The part (required with `ids` and `surface`; restricts `box` and `plane`).
+    #[serde(default)]
+    pub part: Option<String>,
+    /// Part-local node or element ids.
+    #[serde(default)]
+    pub ids: Option<Vec<u32>>,
+    /// `{ min_m = [x, y, z], max_m = [x, y, z] }`.
+    #[serde(default, rename = "box")]
+    pub in_box: Option<SetBoxToml>,
+    /// `{ point_m = [..], normal = [..], tolerance_m = .. }`.
+    #[serde(default)]
+    pub plane: Option<SetPlaneToml>,
+    /// `true`: the part's whole exterior surface.
+    #[serde(default)]
+    pub surface: bool,
+    /// Names of two or more sets of the same kind.
+    #[serde(default)]
+    pub intersection: Option<Vec<String>>,
+}
+
+/// The box of a [`SetToml`].
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SetBoxToml {
+    /// Lower corner [m].
+    pub min_m: [f64; 3],
+    /// Upper corner [m].
+    pub max_m: [f64; 3],
+}
+
+/// The plane of a [`SetToml`].
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SetPlaneToml {
+    /// A point of the plane [m].
+    pub point_m: [f64; 3],
+    /// The plane's normal.
+    pub normal: [f64; 3],
+    /// Distance tolerance [m] (default 1e-9).
+    #[serde(default = "plane_tolerance")]
+    pub tolerance_m: f64,
+}
+
+fn plane_tolerance() -> f64 {
+    1e-9
+}
+
+impl SetToml {
+    /// The set as the builder takes it; exactly one selector must be given.
+    pub fn spec(&self) -> Result<SetSpec, StructureError> {
+        let what = || format!("set '{}'", self.name);
+        let given = [
+            self.ids.is_some(),
+            self.in_box.is_some(),
+            self.plane.is_some(),
+            self.surface,
+            self.intersection.is_some(),
+        ]
+        .iter()
+        .filter(|x| **x)
+        .count();
+        if given != 1 {
+            return Err(StructureError::invalid(
+                what(),
+                format!(
+                    "give exactly one of ids, box, plane, surface = true, intersection ({given} given)"
+                ),
+            ));
+        }
+        let need_part = || {
+            self.part
+                .clone()
+                .ok_or_else(|| StructureError::invalid(what(), "needs `part`"))
+        };
+        let select = if let Some(ids) = &self.ids {
+            SetSelector::Ids {
+                part: need_part()?,
+                ids: ids.clone(),
+            }
+        } else if let Some(b) = &self.in_box {
+            SetSelector::Box {
+                part: self.part.clone(),
+                min_m: b.min_m,
+                max_m: b.max_m,
+            }
+        } else if let Some(p) = &self.plane {
+            SetSelector::Plane {
+                part: self.part.clone(),
+                point_m: p.point_m,
+                normal: p.normal,
+                tolerance_m: p.tolerance_m,
+            }
+        } else if self.surface {
+            SetSelector::Surface { part: need_part()? }
+        } else {
+            SetSelector::Intersection {
+                sets: self.intersection.clone().unwrap_or_default(),
+            }
+        };
+        Ok(SetSpec {
+            name: self.name.clone(),
+            kind: self.kind,
+            select,
+        })
+    }
 }
 
 /// `[structure] vtu = { ... }`: what the VTU frames hold.
@@ -1061,6 +1181,9 @@ impl StructureSection {
                 integration,
                 wear,
             });
+        }
+        for set in &self.set {
+            b.add_set(set.spec()?);
         }
         for g in &self.gap {
             let what = |k: &str| format!("gap '{}' {k}", g.name);

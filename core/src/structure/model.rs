@@ -442,6 +442,74 @@ pub(crate) struct PartDef {
     pub options: PartOptions,
 }
 
+/// What a user-defined set holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SetKind {
+    /// Nodes (constraints, node forces, masses, discrete elements).
+    #[default]
+    Nodes,
+    /// Exterior element faces, outward (contacts, pressure loads, cavities, gaps); its nodes
+    /// form a node set of the same name.
+    Segments,
+    /// Elements (history outputs).
+    Elements,
+}
+
+/// How a user-defined set picks its members (initial configuration).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SetSelector {
+    /// Part-local ids, counted from 0 in the part's mesh (nodes or elements).
+    Ids {
+        /// Part name.
+        part: String,
+        /// Ids within the part.
+        ids: Vec<u32>,
+    },
+    /// Inside an axis-aligned box (bounds included): nodes; elements by their centroid; faces
+    /// with all their nodes inside.
+    Box {
+        /// Restrict to one part.
+        part: Option<String>,
+        /// Lower corner [m].
+        min_m: [f64; 3],
+        /// Upper corner [m].
+        max_m: [f64; 3],
+    },
+    /// Within `tolerance_m` of a plane: nodes; the elements it cuts; faces lying on it.
+    Plane {
+        /// Restrict to one part.
+        part: Option<String>,
+        /// A point of the plane [m].
+        point_m: [f64; 3],
+        /// Its normal (any length).
+        normal: [f64; 3],
+        /// Distance tolerance [m].
+        tolerance_m: f64,
+    },
+    /// The whole exterior surface of a part (faces, or their nodes).
+    Surface {
+        /// Part name.
+        part: String,
+    },
+    /// The members common to two or more sets of the same kind.
+    Intersection {
+        /// Set names.
+        sets: Vec<String>,
+    },
+}
+
+/// A user-defined set: a name, a kind and a selector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SetSpec {
+    /// Set name (used as is, without a part prefix; unique).
+    pub name: String,
+    /// Nodes, segments or elements.
+    pub kind: SetKind,
+    /// How the members are picked.
+    pub select: SetSelector,
+}
+
 /// Assembles materials and part meshes into a [`super::Structure`].
 ///
 /// Sets are addressed as `"part.set"` (for example `"striker.zmin"`); every part has the node set
@@ -459,6 +527,7 @@ pub struct StructureBuilder {
     pub(crate) stops: Vec<StopSpec>,
     pub(crate) masses: Vec<(String, f64)>,
     pub(crate) gaps: Vec<GapSpec>,
+    pub(crate) sets: Vec<SetSpec>,
 }
 
 impl StructureBuilder {
@@ -585,6 +654,13 @@ impl StructureBuilder {
     /// Adds a sealing gap (evaluated by [`super::Structure::update_gaps`]).
     pub fn add_gap(&mut self, g: GapSpec) -> &mut Self {
         self.gaps.push(g);
+        self
+    }
+
+    /// Adds a named set of nodes, segments or elements, usable wherever a `"part.set"` name is
+    /// (a set may intersect the sets added before it). Checked at build.
+    pub fn add_set(&mut self, s: SetSpec) -> &mut Self {
+        self.sets.push(s);
         self
     }
 

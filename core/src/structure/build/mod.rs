@@ -11,6 +11,7 @@ mod loads;
 mod mass;
 mod numbering;
 mod rigid_bodies;
+mod sets;
 mod time_step;
 
 pub(crate) use constraints::rigid_constraint_error;
@@ -30,6 +31,7 @@ impl StructureBuilder {
         let b = &mut self;
         check_parameters(b)?; //                                 TSSFAC, at least one part
         let mut topo = numbering::number(b); //                  nodes, elements, "part.set" sets
+        sets::define(b, &mut topo)?; //                          the user's named sets
         let mut m = mass::lump(b, &mut topo)?; //                ρV/8, discrete masses, Δt_e
         let mut step = time_step::choose(b, &mut topo, &mut m)?; // Δt, global estimate, scaling
         let rigid = rigid_bodies::assemble(b, &mut topo, &m)?; //  Newton–Euler bodies

@@ -81,6 +81,7 @@ pub(super) fn number(b: &mut StructureBuilder) -> Topology {
         node_part,
         node_sets,
         segment_sets,
+        element_sets: BTreeMap::new(),
         pos0,
         deformable_ranges: Vec::new(),
     }

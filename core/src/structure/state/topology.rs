@@ -47,6 +47,8 @@ pub(crate) struct Topology {
     pub node_part: Vec<u32>,
     pub node_sets: BTreeMap<String, Vec<u32>>,
     pub segment_sets: BTreeMap<String, Vec<[u32; 4]>>,
+    /// The user's element sets (global element indices).
+    pub element_sets: BTreeMap<String, Vec<u32>>,
     /// Initial node positions [m].
     pub pos0: Vec<[f64; 3]>,
     /// Element ranges of the deformable parts, with their part (the fused kernel runs part by
