@@ -6,18 +6,23 @@ mod interrupt;
 mod outdir;
 mod plots;
 mod plugins;
+mod scaffold;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 
 /// Co-simulation of hydraulic percussion units: TLM fluid networks and explicit FE structures.
 #[derive(Parser)]
-#[command(name = "percussim", version, about, long_about = None)]
+#[command(name = "percussim", version, about, long_about = None, disable_version_flag = true)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    /// Print the version; with --verbose also the plugin interface, its layout hash and the SDK
+    /// source this program was built from (what `percussim plugin new` depends on).
+    #[arg(short = 'V', long)]
+    version: bool,
     #[command(flatten)]
     plugins: plugins::PluginArgs,
 }
@@ -93,6 +98,27 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Plugin authoring: `percussim plugin new NAME --kind component|contact|wear|gap`.
+    Plugin {
+        #[command(subcommand)]
+        command: PluginCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum PluginCommand {
+    /// Write a ready plugin crate: Cargo.toml depending on this program's SDK source, the type's
+    /// skeleton with a test, and a model file that uses it.
+    New {
+        /// Crate name (lowercase letters, digits, `-` and `_`); the type is `plugin.<name>`.
+        name: String,
+        /// What the plugin adds.
+        #[arg(long, value_enum)]
+        kind: scaffold::Kind,
+        /// Directory of the new crate (default: ./NAME); it must not exist or be empty.
+        #[arg(long, value_name = "DIR")]
+        path: Option<PathBuf>,
+    },
 }
 
 /// Output format of `percussim components`.
@@ -113,14 +139,89 @@ fn main() -> ExitCode {
     }));
     let cli = Cli::parse();
     plugins::set_args(cli.plugins.clone());
-    if matches!(cli.command, Command::Run { .. } | Command::Sweep { .. }) {
+    quiet_on_closed_pipe();
+    let command = match cli.command {
+        Some(command) => command,
+        None if cli.version => {
+            print_version(cli.plugins.verbose);
+            return ExitCode::SUCCESS;
+        }
+        None => {
+            let _ = Cli::command().print_help();
+            return ExitCode::from(2);
+        }
+    };
+    if matches!(command, Command::Run { .. } | Command::Sweep { .. }) {
         // Ctrl-C and SIGTERM stop a run at its next step and keep what it recorded.
         if let Err(report) = interrupt::install() {
             eprintln!("{report:?}");
             return ExitCode::FAILURE;
         }
     }
-    let result = match cli.command {
+    let result = std::panic::catch_unwind(|| dispatch(command));
+    let result = match result {
+        Ok(result) => result,
+        // Only a closed stdout or stderr gets here (other panics resume unwinding below).
+        Err(payload) if closed_pipe(&*payload) => return ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
+    };
+    if let Err(report) = &result {
+        eprintln!("{report:?}");
+    }
+    match (interrupt::exit_code(), result) {
+        // Stopped by a signal: 128 + its number, whatever else happened.
+        (Some(code), _) => ExitCode::from(code),
+        (None, Ok(())) => ExitCode::SUCCESS,
+        (None, Err(_)) => ExitCode::FAILURE,
+    }
+}
+
+/// `percussim --version [--verbose]`.
+fn print_version(verbose: bool) {
+    println!("percussim {}", env!("CARGO_PKG_VERSION"));
+    if verbose {
+        println!(
+            "plugin interface: v{}, layout hash {}",
+            percussim_core::plugin::PLUGIN_INTERFACE_VERSION,
+            percussim_core::plugin::hash_text(percussim_core::plugin::layout_hash())
+        );
+        println!(
+            "percussim-core: {} at {}",
+            env!("CARGO_PKG_VERSION"),
+            scaffold::core_source().display()
+        );
+        println!(
+            "plugin libraries here are named {}",
+            percussim_core::plugin::library_file_name("NAME")
+        );
+    }
+}
+
+/// A reader that stops early (`percussim components | head`) closes the pipe: printing then
+/// fails with EPIPE, which `println!` turns into a panic. That panic is no error of the program:
+/// no message, no backtrace; [`main`] ends quietly with success.
+fn quiet_on_closed_pipe() {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !closed_pipe(info.payload()) {
+            default_hook(info);
+        }
+    }));
+}
+
+/// Whether a panic's payload is `println!`'s or `eprintln!`'s on a closed pipe.
+fn closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let message = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    message.starts_with("failed printing to std")
+        && (message.contains("Broken pipe") || message.contains("os error 32"))
+}
+
+fn dispatch(command: Command) -> miette::Result<()> {
+    match command {
         Command::Run {
             model,
             set,
@@ -160,14 +261,8 @@ fn main() -> ExitCode {
         }),
         Command::Check { model } => commands::check::check(&model),
         Command::Components { format } => commands::components::components(format),
-    };
-    if let Err(report) = &result {
-        eprintln!("{report:?}");
-    }
-    match (interrupt::exit_code(), result) {
-        // Stopped by a signal: 128 + its number, whatever else happened.
-        (Some(code), _) => ExitCode::from(code),
-        (None, Ok(())) => ExitCode::SUCCESS,
-        (None, Err(_)) => ExitCode::FAILURE,
+        Command::Plugin {
+            command: PluginCommand::New { name, kind, path },
+        } => scaffold::new_plugin(&name, kind, path.as_deref()),
     }
 }

@@ -15,9 +15,9 @@ use crate::diagnostics::model_report;
 /// Options every command takes (global: they may stand before or after the subcommand).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct PluginArgs {
-    /// Load component types from a plugin library (repeatable). Plugins are also loaded from a
-    /// model's `[plugins] paths` and from every `*.so` in the `:`-separated directories of
-    /// PERCUSSIM_PLUGIN_PATH.
+    /// Load component and law types from a plugin library (repeatable). Plugins are also loaded
+    /// from a model's `[plugins] paths` and from every library (`*.so`; `*.dylib` on macOS,
+    /// `*.dll` on Windows) in the directories of PERCUSSIM_PLUGIN_PATH (separated like PATH).
     #[arg(long = "plugin", value_name = "PATH", global = true)]
     pub plugins: Vec<PathBuf>,
     /// Longer reports (e.g. the ABI layout report of a plugin that fails its layout check).
@@ -41,13 +41,30 @@ pub fn verbose() -> bool {
     args().verbose
 }
 
+/// The short message (its first line says what is wrong); with `--verbose` followed by
+/// `abi_stable`'s layout report, if any.
 fn report(error: &PluginError) -> miette::Report {
-    if args().verbose {
-        if let Some(details) = error.details() {
-            eprintln!("{details}");
+    match error.details() {
+        Some(details) if args().verbose => {
+            miette!("{error}\n\nabi_stable's layout report:\n{details}")
         }
+        _ => miette!("{error}"),
     }
-    miette!("{error}")
+}
+
+/// Loads one plugin; a plugin that adds no type is loaded with a warning (its registrations
+/// were forgotten, or live in a crate that is not linked in).
+fn load(registry: &mut Registry, path: &Path) -> Result<(), PluginError> {
+    let loaded = registry.load_plugin(path)?;
+    if loaded.component_types.is_empty() && loaded.law_types.is_empty() {
+        eprintln!(
+            "warning: plugin `{}` ({}) registers no types: no `inventory::submit!` of a \
+             ComponentRegistration or LawRegistration reached its `export_plugin!` crate",
+            loaded.path.display(),
+            loaded.name
+        );
+    }
+    Ok(())
 }
 
 /// True when `path` names a library already loaded (by its canonical path: the same file named
@@ -70,14 +87,14 @@ pub fn registry(model: Option<&Model>) -> miette::Result<Registry> {
         if seen_before(&mut loaded, path) {
             continue;
         }
-        registry.load_plugin(path).map_err(|e| report(&e))?;
+        load(&mut registry, path).map_err(|e| report(&e))?;
     }
     if let Some(model) = model {
         for (i, path) in model.plugin_paths().iter().enumerate() {
             if seen_before(&mut loaded, path) {
                 continue;
             }
-            if let Err(e) = registry.load_plugin(path) {
+            if let Err(e) = load(&mut registry, path) {
                 let _ = report(&e);
                 return Err(model_report(model.plugin_error(i, &e)));
             }

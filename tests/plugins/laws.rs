@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use percussim_core::registry::{Origin, Registry};
 use percussim_core::structure::law::{
-    resolve_parameters, ContactBatch, LawKind, LawSetup, WearBatch,
+    resolve_parameters, ContactBatch, LawKind, LawSetup, WearBatch, WearHistory,
 };
 use percussim_core::structure::{
     ArchardWear, ContactLaw, OilFilmLaw, Separation, SqueezeFilm, StructureSection, WearLaw,
@@ -339,9 +339,14 @@ fn plugin_laws_clash_and_are_listed() {
             pressure_pa: &[3e6],
             sliding_speed_m_s: &[0.5],
             hardness_pa: &[2e9],
+            in_contact: &[true],
+            depth_m: &[0.0],
+            sliding_distance_m: &[0.0],
+            node: &[0],
             time_step_s: 1e-7,
             time_s: 0.0,
         },
+        &mut WearHistory::new(&mut [], 0),
         &mut rate,
     )
     .unwrap();

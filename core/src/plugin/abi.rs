@@ -84,7 +84,8 @@ pub type FfiComponentBox = FfiComponent_TO<'static, RBox<()>>;
 ///
 /// A prefix type: fields after the last prefix field may be added in later interface versions
 /// and read as optional by the host. (Interface v2 added the law types as required fields, v3
-/// per-instance metadata, text parameters, variables bound by name and `finalize`; the plain
+/// per-instance metadata, text parameters, variables bound by name and `finalize`, v4 the wear
+/// laws' history variables, node identity, accumulated depth and contact flags; the plain
 /// version symbol refuses older plugins before the layout is looked at.)
 #[repr(C)]
 #[derive(StableAbi)]

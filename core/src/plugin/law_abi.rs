@@ -9,7 +9,7 @@ use abi_stable::std_types::{RBox, RResult, RSlice, RSliceMut, RStr, RString, RVe
 use abi_stable::{sabi_trait, StableAbi};
 
 use super::ffi::FfiParamSpec;
-use crate::structure::law::{ContactBatch, GapBatch, LawKind, WearBatch};
+use crate::structure::law::{ContactBatch, GapBatch, LawKind, WearBatch, WearHistoryVariable};
 
 /// Kind of a law type ([`LawKind`]).
 #[repr(u8)]
@@ -136,21 +136,42 @@ pub struct FfiWearBatch<'a> {
     pub sliding_speed_m_s: RSlice<'a, f64>,
     /// Hardness [Pa].
     pub hardness_pa: RSlice<'a, f64>,
+    /// In contact this step.
+    pub in_contact: RSlice<'a, bool>,
+    /// Accumulated wear depth [m].
+    pub depth_m: RSlice<'a, f64>,
+    /// Accumulated sliding distance [m].
+    pub sliding_distance_m: RSlice<'a, f64>,
+    /// Global node index of each entry.
+    pub node: RSlice<'a, u32>,
+    /// History variables per entry.
+    pub history_count: usize,
     /// Time step [s].
     pub time_step_s: f64,
     /// Simulation time [s].
     pub time_s: f64,
+    /// A field only a test build has (feature `test-layout-mismatch`): a plugin built so has the
+    /// interface number of this program but another layout.
+    #[cfg(feature = "test-layout-mismatch")]
+    pub test_only: f64,
 }
 
 impl<'a> FfiWearBatch<'a> {
     /// The host's batch as slices.
-    pub fn new(b: &WearBatch<'a>) -> Self {
+    pub fn new(b: &WearBatch<'a>, history_count: usize) -> Self {
         FfiWearBatch {
             pressure_pa: RSlice::from_slice(b.pressure_pa),
             sliding_speed_m_s: RSlice::from_slice(b.sliding_speed_m_s),
             hardness_pa: RSlice::from_slice(b.hardness_pa),
+            in_contact: RSlice::from_slice(b.in_contact),
+            depth_m: RSlice::from_slice(b.depth_m),
+            sliding_distance_m: RSlice::from_slice(b.sliding_distance_m),
+            node: RSlice::from_slice(b.node),
+            history_count,
             time_step_s: b.time_step_s,
             time_s: b.time_s,
+            #[cfg(feature = "test-layout-mismatch")]
+            test_only: 0.0,
         }
     }
     /// Back to the SDK's batch (plugin side).
@@ -159,9 +180,40 @@ impl<'a> FfiWearBatch<'a> {
             pressure_pa: self.pressure_pa.as_slice(),
             sliding_speed_m_s: self.sliding_speed_m_s.as_slice(),
             hardness_pa: self.hardness_pa.as_slice(),
+            in_contact: self.in_contact.as_slice(),
+            depth_m: self.depth_m.as_slice(),
+            sliding_distance_m: self.sliding_distance_m.as_slice(),
+            node: self.node.as_slice(),
             time_step_s: self.time_step_s,
             time_s: self.time_s,
         }
+    }
+}
+
+/// A history variable of a wear law ([`WearHistoryVariable`]).
+#[repr(C)]
+#[derive(StableAbi, Clone, Debug)]
+pub struct FfiWearHistoryVariable {
+    /// Name.
+    pub name: RString,
+    /// Unit.
+    pub unit: RString,
+    /// Initial value.
+    pub initial: f64,
+}
+
+impl FfiWearHistoryVariable {
+    /// The SDK's declaration as an ABI value (plugin side).
+    pub fn new(v: &WearHistoryVariable) -> Self {
+        FfiWearHistoryVariable {
+            name: RString::from(v.name.as_str()),
+            unit: RString::from(v.unit.as_str()),
+            initial: v.initial,
+        }
+    }
+    /// Back to the SDK's declaration (host side).
+    pub fn to_variable(&self) -> WearHistoryVariable {
+        WearHistoryVariable::new(self.name.as_str(), self.unit.as_str(), self.initial)
     }
 }
 
@@ -225,11 +277,15 @@ pub type FfiContactLawBox = FfiContactLaw_TO<'static, RBox<()>>;
 pub trait FfiWearLaw: Send + Sync {
     /// [`crate::structure::WearLaw::parameters`].
     fn parameters(&self) -> FfiParameters;
-    /// [`crate::structure::WearLaw::wear_rate`].
+    /// [`crate::structure::WearLaw::history_variables`] (asked once, at creation).
+    fn history_variables(&self) -> RVec<FfiWearHistoryVariable>;
+    /// [`crate::structure::WearLaw::wear_rate`]: `history` holds `batch.history_count` values
+    /// per entry.
     #[sabi(last_prefix_field)]
     fn wear_rate(
         &self,
         batch: &FfiWearBatch<'_>,
+        history: RSliceMut<'_, f64>,
         out: RSliceMut<'_, f64>,
     ) -> RResult<(), FfiLawError>;
 }

@@ -18,8 +18,9 @@
 //! ```
 //!
 //! The host loads it with [`crate::registry::Registry::load_plugin`] (the CLI: `--plugin PATH`,
-//! `[plugins] paths` in a model file, or every `*.so` in the directories of
-//! `PERCUSSIM_PLUGIN_PATH`), and its types join the registry beside the built-ins.
+//! `[plugins] paths` in a model file, or every library — `*.so`, `*.dylib` or `*.dll`, the
+//! platform's [`std::env::consts::DLL_SUFFIX`] — in the directories of `PERCUSSIM_PLUGIN_PATH`),
+//! and its types join the registry beside the built-ins.
 //!
 //! # How it is checked
 //!
@@ -27,7 +28,9 @@
 //!    first, with `libloading`, and must equal [`PLUGIN_INTERFACE_VERSION`] — a mismatch gives a
 //!    short message naming both versions.
 //! 2. Then `abi_stable` checks the layout of every type crossing the boundary ([`abi`]), as a
-//!    second line of defence; its long report is only in [`PluginError::details`].
+//!    second line of defence. A mismatch is told in one line naming the type that differs and
+//!    both sides' layout hashes ([`layout`]); `abi_stable`'s long report is only in
+//!    [`PluginError::details`].
 //!
 //! # What crosses
 //!
@@ -68,19 +71,21 @@ pub mod ffi;
 pub mod guest;
 pub mod host;
 pub mod law_abi;
+pub mod layout;
 
 pub use abi::{PluginRoot, PluginRootRef};
 pub use host::{
-    load_plugin, plugins_from_env, plugins_in_search_path, LoadedPlugin, PluginError,
-    PluginLawType, PluginType,
+    is_library_file, library_file_name, load_plugin, plugins_from_env, plugins_in_search_path,
+    LoadedPlugin, PluginError, PluginLawType, PluginType,
 };
+pub use layout::{hash_text, layout_hash};
 
 #[doc(hidden)]
 pub use abi_stable;
 
 /// Version of the plugin interface: bumped on any change to the types in [`abi`] or to what the
 /// plugin side of [`crate::export_plugin!`] does with them.
-pub const PLUGIN_INTERFACE_VERSION: u32 = 3;
+pub const PLUGIN_INTERFACE_VERSION: u32 = 4;
 
 /// The interface version [`crate::export_plugin!`] writes into a plugin. Equal to
 /// [`PLUGIN_INTERFACE_VERSION`] except with the `test-interface-mismatch` feature, which the
@@ -94,7 +99,7 @@ pub const EXPORTED_INTERFACE_VERSION: u32 = if cfg!(feature = "test-interface-mi
 /// Name of the plain interface-version symbol, nul-terminated.
 pub const INTERFACE_SYMBOL: &[u8] = b"PERCUSSIM_PLUGIN_INTERFACE\0";
 
-/// Environment variable listing plugin directories (`:`-separated).
+/// Environment variable listing plugin directories (separated like `PATH`: `:`, `;` on Windows).
 pub const PLUGIN_PATH_VAR: &str = "PERCUSSIM_PLUGIN_PATH";
 
 /// Exports every component type registered (with `inventory::submit!`) in this crate as a

@@ -28,7 +28,7 @@
 
 use super::error::StructureError;
 use super::mesh::{cross, dot, norm, quad_area_vector, scale, sub};
-use super::wear::{WearBatch, WearLaw, WearState, WearSummary};
+use super::wear::{WearBatch, WearHistory, WearHistoryVariable, WearLaw, WearState, WearSummary};
 
 /// Inputs of one batched law evaluation: one entry per slave node (node integration) or per Gauss
 /// point (segment integration) of a contact side.
@@ -305,6 +305,8 @@ pub struct Contact {
     pub integration: ContactIntegration,
     /// Wear law (post-processing; geometry unchanged).
     pub wear: Option<Box<dyn WearLaw>>,
+    /// The wear law's history variables (in the order of [`WearState::history`]).
+    pub wear_history: Vec<WearHistoryVariable>,
 }
 
 /// Shape functions of the bilinear quad at (s, t) and their derivatives.
@@ -552,19 +554,27 @@ impl Contact {
                 }
             }
             if let (Some(law), Some(w)) = (&self.wear, &mut side.wear) {
+                for i in 0..w.in_contact.len() {
+                    // In contact: pressure, or touching/penetrating.
+                    w.in_contact[i] = side.pressure_pa[i] > 0.0 || side.gap_m[i] <= 0.0;
+                }
                 let batch = WearBatch {
                     pressure_pa: &side.pressure_pa,
                     sliding_speed_m_s: &side.sliding_speed_m_s,
                     hardness_pa: &w.hardness_pa,
+                    in_contact: &w.in_contact,
+                    depth_m: &w.depth_m,
+                    sliding_distance_m: &w.sliding_distance_m,
+                    node: &side.slave_nodes,
                     time_step_s: dt,
                     time_s,
                 };
-                if let Err(m) = law.wear_rate(&batch, &mut w.rate) {
+                let mut history = WearHistory::new(&mut w.history, w.history_count);
+                if let Err(m) = law.wear_rate(&batch, &mut history, &mut w.rate) {
                     return Err(law_failed(&self.name, "wear law", law.name(), time_s, m));
                 }
                 for i in 0..w.rate.len() {
-                    // In contact: pressure, or touching/penetrating.
-                    if side.pressure_pa[i] > 0.0 || side.gap_m[i] <= 0.0 {
+                    if w.in_contact[i] {
                         w.depth_m[i] += w.rate[i] * dt;
                         w.sliding_distance_m[i] += side.sliding_speed_m_s[i] * dt;
                     }

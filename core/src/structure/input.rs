@@ -961,7 +961,10 @@ impl StructureSection {
                 }
             };
             let integration = match c.integration.as_deref() {
-                None if c.law.as_deref() == Some("oil_film") => ContactIntegration::Segment,
+                // A film pressure and wear need the pressure integrated over the faces.
+                None if c.law.as_deref() == Some("oil_film") || c.wear.is_some() => {
+                    ContactIntegration::Segment
+                }
                 None | Some("node") => ContactIntegration::Node,
                 Some("segment") => ContactIntegration::Segment,
                 Some(o) => {

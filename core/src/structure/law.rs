@@ -36,7 +36,7 @@ use super::wear::ArchardWear;
 pub use super::contact::{ContactBatch, ContactLaw};
 pub use super::gap::{GapBatch, GapParametriser, GAP_SIGNALS};
 pub use super::oil_film::{FilmRules, Separation};
-pub use super::wear::{WearBatch, WearLaw};
+pub use super::wear::{WearBatch, WearHistory, WearHistoryVariable, WearLaw};
 pub use crate::network::{ParamDefault, ParamSpec};
 
 /// What a law type is.
@@ -91,16 +91,17 @@ pub struct LawSetup<'a> {
 }
 
 impl LawSetup<'_> {
-    /// The value of parameter `name`. Panics if the type does not declare it (a defect of the law,
-    /// not of the model).
-    pub fn param(&self, name: &str) -> f64 {
-        let i = self
-            .info
-            .params
-            .iter()
-            .position(|p| p.name == name)
-            .unwrap_or_else(|| panic!("{} declares no parameter '{name}'", self.info.type_name));
-        self.params[i]
+    /// The value of parameter `name`, like [`crate::network::ComponentSetup::real`]: an error
+    /// naming the law type when the type declares no such parameter (a defect of the law, which
+    /// the host reports as the law's construction error instead of panicking).
+    pub fn param(&self, name: &str) -> Result<f64, String> {
+        match self.info.params.iter().position(|p| p.name == name) {
+            Some(i) if i < self.params.len() => Ok(self.params[i]),
+            _ => Err(format!(
+                "{} `{}` has no parameter `{name}`",
+                self.info.kind, self.info.type_name
+            )),
+        }
     }
 }
 
@@ -379,14 +380,14 @@ fn create_oil_film(_: &LawSetup<'_>) -> Result<Box<dyn ContactLaw>, String> {
 }
 
 fn create_archard(setup: &LawSetup<'_>) -> Result<Box<dyn WearLaw>, String> {
-    Ok(Box::new(ArchardWear::new(setup.param("k"))))
+    Ok(Box::new(ArchardWear::new(setup.param("k")?)))
 }
 
 fn create_cylinder_fit(setup: &LawSetup<'_>) -> Result<Box<dyn GapParametriser>, String> {
     let axis = [
-        setup.param("axis_x"),
-        setup.param("axis_y"),
-        setup.param("axis_z"),
+        setup.param("axis_x")?,
+        setup.param("axis_y")?,
+        setup.param("axis_z")?,
     ];
     if axis.iter().map(|a| a * a).sum::<f64>() < 1e-12 {
         return Err("the axis hint must not be zero".into());

@@ -97,4 +97,6 @@ pub use section::SectionSelection;
 pub use solver::Structure;
 pub use state::{Cavity, Clock, PartInfo};
 pub use table::Table2;
-pub use wear::{ArchardWear, WearBatch, WearLaw, WearState, WearSummary};
+pub use wear::{
+    ArchardWear, WearBatch, WearHistory, WearHistoryVariable, WearLaw, WearState, WearSummary,
+};

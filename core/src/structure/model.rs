@@ -397,6 +397,18 @@ impl ContactSpec {
             ..ContactSpec::penalty(name, surface_a, surface_b)
         }
     }
+
+    /// The same contact with a wear law, integrated at the slave faces' Gauss points
+    /// ([`ContactIntegration::Segment`]): the pressure wear laws see is then uniform on a
+    /// uniformly loaded flat face, where node integration lumps it unevenly (one penalty spring
+    /// per node whatever its area: interior nodes too low, edges and corners too high).
+    pub fn with_wear(self, wear: Box<dyn WearLaw>) -> Self {
+        ContactSpec {
+            wear: Some(wear),
+            integration: ContactIntegration::Segment,
+            ..self
+        }
+    }
 }
 
 /// Integration parameters of the explicit solver, in one place.

@@ -56,9 +56,9 @@ percussim_core::inventory::submit! {
 
 fn create(setup: &LawSetup<'_>) -> Result<Box<dyn GapParametriser>, String> {
     let d = [
-        setup.param("axis_x"),
-        setup.param("axis_y"),
-        setup.param("axis_z"),
+        setup.param("axis_x")?,
+        setup.param("axis_y")?,
+        setup.param("axis_z")?,
     ];
     let n = dot(d, d).sqrt();
     if n < 1e-9 {

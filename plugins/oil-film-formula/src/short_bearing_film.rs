@@ -87,18 +87,18 @@ percussim_core::inventory::submit! {
 
 fn create(setup: &LawSetup<'_>) -> Result<Box<dyn ContactLaw>, String> {
     let law = ShortBearingFilm {
-        viscosity_pa_s: setup.param("viscosity_pa_s"),
-        film_length_m: setup.param("film_length_m"),
-        max_gap_m: setup.param("max_gap_m"),
+        viscosity_pa_s: setup.param("viscosity_pa_s")?,
+        film_length_m: setup.param("film_length_m")?,
+        max_gap_m: setup.param("max_gap_m")?,
         rules: FilmRules {
-            max_pressure_pa: setup.param("max_pressure_pa"),
-            min_gap_m: setup.param("min_gap_m"),
-            separation: if setup.param("full_film") >= 0.5 {
+            max_pressure_pa: setup.param("max_pressure_pa")?,
+            min_gap_m: setup.param("min_gap_m")?,
+            separation: if setup.param("full_film")? >= 0.5 {
                 Separation::Table
             } else {
                 Separation::Zero
             },
-            damping_cap: setup.param("damping_cap"),
+            damping_cap: setup.param("damping_cap")?,
         },
     };
     if law.rules.min_gap_m >= law.max_gap_m {

@@ -31,11 +31,11 @@ percussim_core::inventory::submit! {
 
 fn create(setup: &LawSetup<'_>) -> Result<Box<dyn WearLaw>, String> {
     Ok(Box::new(PowerLawWear {
-        k: setup.param("k"),
-        a: setup.param("a"),
-        b: setup.param("b"),
-        p_ref_pa: setup.param("p_ref"),
-        v_ref_m_s: setup.param("v_ref"),
+        k: setup.param("k")?,
+        a: setup.param("a")?,
+        b: setup.param("b")?,
+        p_ref_pa: setup.param("p_ref")?,
+        v_ref_m_s: setup.param("v_ref")?,
     }))
 }
 
@@ -66,7 +66,12 @@ impl WearLaw for PowerLawWear {
             ("v_ref".into(), self.v_ref_m_s),
         ]
     }
-    fn wear_rate(&self, batch: &WearBatch<'_>, rate: &mut [f64]) -> Result<(), String> {
+    fn wear_rate(
+        &self,
+        batch: &WearBatch<'_>,
+        _history: &mut WearHistory<'_>,
+        rate: &mut [f64],
+    ) -> Result<(), String> {
         for (i, rate) in rate.iter_mut().enumerate() {
             let p = batch.pressure_pa[i].max(0.0);
             let v = batch.sliding_speed_m_s[i].abs();

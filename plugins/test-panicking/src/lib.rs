@@ -7,7 +7,7 @@
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 use percussim_core::structure::law::{
-    LawConstructor, LawInfo, LawKind, LawRegistration, LawSetup, WearBatch, WearLaw,
+    LawConstructor, LawInfo, LawKind, LawRegistration, LawSetup, WearBatch, WearHistory, WearLaw,
 };
 
 static INFO: StaticComponentInfo = StaticComponentInfo {
@@ -185,7 +185,7 @@ percussim_core::inventory::submit! {
 
 fn create_wear(setup: &LawSetup<'_>) -> Result<Box<dyn WearLaw>, String> {
     Ok(Box::new(PanicWear {
-        t_panic: setup.param("t_panic"),
+        t_panic: setup.param("t_panic")?,
     }))
 }
 
@@ -200,7 +200,12 @@ impl WearLaw for PanicWear {
     fn parameters(&self) -> Vec<(String, f64)> {
         vec![("t_panic".into(), self.t_panic)]
     }
-    fn wear_rate(&self, batch: &WearBatch<'_>, rate: &mut [f64]) -> Result<(), String> {
+    fn wear_rate(
+        &self,
+        batch: &WearBatch<'_>,
+        _history: &mut WearHistory<'_>,
+        rate: &mut [f64],
+    ) -> Result<(), String> {
         if batch.time_s >= self.t_panic {
             panic!("deliberate test panic at t = {:.6e} s", batch.time_s);
         }

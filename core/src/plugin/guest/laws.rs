@@ -12,7 +12,8 @@ use abi_stable::std_types::RStr;
 use crate::plugin::ffi::{panic_message, FfiParamSpec};
 use crate::plugin::law_abi::*;
 use crate::structure::law::{
-    ContactLaw, GapParametriser, LawConstructor, LawKind, LawRegistration, LawSetup, WearLaw,
+    ContactLaw, GapParametriser, LawConstructor, LawKind, LawRegistration, LawSetup, WearHistory,
+    WearLaw,
 };
 
 /// The law registrations linked into this plugin, sorted by type name (the `type_index` order).
@@ -164,13 +165,22 @@ impl FfiWearLaw for WrappedLaw<dyn WearLaw> {
     fn parameters(&self) -> FfiParameters {
         ffi_parameters(|| self.inner.parameters())
     }
+    fn history_variables(&self) -> RVec<FfiWearHistoryVariable> {
+        catch_unwind(AssertUnwindSafe(|| self.inner.history_variables()))
+            .unwrap_or_default()
+            .iter()
+            .map(FfiWearHistoryVariable::new)
+            .collect()
+    }
     fn wear_rate(
         &self,
         batch: &FfiWearBatch<'_>,
+        mut history: RSliceMut<'_, f64>,
         mut out: RSliceMut<'_, f64>,
     ) -> RResult<(), FfiLawError> {
         let b = batch.as_batch();
-        guarded(|| self.inner.wear_rate(&b, out.as_mut_slice()))
+        let mut h = WearHistory::new(history.as_mut_slice(), batch.history_count);
+        guarded(|| self.inner.wear_rate(&b, &mut h, out.as_mut_slice()))
     }
 }
 

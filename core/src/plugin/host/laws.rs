@@ -12,7 +12,7 @@ use crate::plugin::law_abi::*;
 use crate::registry::LawType;
 use crate::structure::law::{
     ContactBatch, ContactLaw, GapBatch, GapParametriser, LawInfo, LawKind, LawSetup, ResolvedLaw,
-    WearBatch, WearLaw,
+    WearBatch, WearHistory, WearHistoryVariable, WearLaw,
 };
 
 /// One law type of a loaded plugin: what the registry's
@@ -85,9 +85,15 @@ impl LawType for PluginLawType {
                 .into_result()
                 .map(|object| {
                     let parameters = report(object.parameters());
+                    let history = object
+                        .history_variables()
+                        .iter()
+                        .map(FfiWearHistoryVariable::to_variable)
+                        .collect();
                     ResolvedLaw::Wear(Box::new(PluginWearLaw {
                         object,
                         law: handle(parameters),
+                        history,
                     }))
                 }),
             LawKind::Gap => (self.root.create_gap_parametriser())(&ffi)
@@ -166,6 +172,8 @@ impl ContactLaw for PluginContactLaw {
 struct PluginWearLaw {
     object: FfiWearLawBox,
     law: PluginLaw,
+    /// The law's history variables, read once at creation.
+    history: Vec<WearHistoryVariable>,
 }
 
 impl WearLaw for PluginWearLaw {
@@ -175,10 +183,21 @@ impl WearLaw for PluginWearLaw {
     fn parameters(&self) -> Vec<(String, f64)> {
         self.law.parameters.clone()
     }
-    fn wear_rate(&self, batch: &WearBatch<'_>, out: &mut [f64]) -> Result<(), String> {
-        let b = FfiWearBatch::new(batch);
-        self.law
-            .check(self.object.wear_rate(&b, RSliceMut::from_mut_slice(out)))
+    fn history_variables(&self) -> Vec<WearHistoryVariable> {
+        self.history.clone()
+    }
+    fn wear_rate(
+        &self,
+        batch: &WearBatch<'_>,
+        history: &mut WearHistory<'_>,
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let b = FfiWearBatch::new(batch, history.count());
+        self.law.check(self.object.wear_rate(
+            &b,
+            RSliceMut::from_mut_slice(history.as_mut_slice()),
+            RSliceMut::from_mut_slice(out),
+        ))
     }
 }
 

@@ -15,6 +15,7 @@ use super::{INTERFACE_SYMBOL, PLUGIN_INTERFACE_VERSION};
 use crate::registry::{LawFactory, NameClash, Origin, Registry};
 
 pub use components::{PluginBatch, PluginComponent, PluginType};
+
 pub use laws::PluginLawType;
 
 /// Why a plugin could not be loaded. `Display` gives the short message for a user.
@@ -37,7 +38,8 @@ pub enum PluginError {
     /// A plugin built against another interface version.
     #[error(
         "`{file}` was built against percussim plugin interface v{found}; this program expects \
-         v{expected}. Rebuild the plugin against percussim-core {core_version}."
+         v{expected}. Rebuild the plugin against this program's percussim-core {core_version} \
+         (`percussim --version --verbose` shows its source)."
     )]
     InterfaceMismatch {
         /// The file.
@@ -51,17 +53,26 @@ pub enum PluginError {
     },
     /// The interface numbers agree but `abi_stable`'s layout or version check failed.
     #[error(
-        "`{file}` does not match this program's plugin ABI although both say interface v{expected} \
-         (layout check failed). Rebuild the plugin against percussim-core {core_version}; run with \
-         --verbose for the layout report."
+        "`{file}` does not match this program's plugin ABI: {cause}. Both say interface \
+         v{expected}{versions}, but the layouts differ (layout hash {plugin_hash} in the plugin, \
+         {host_hash} here): the plugin was built from other percussim-core sources. Rebuild it \
+         against this program's (`percussim --version --verbose` shows their path); --verbose \
+         adds the layout report."
     )]
     Incompatible {
         /// The file.
         file: String,
+        /// The first difference, in one line, naming the type.
+        cause: String,
         /// The interface version both claim.
         expected: u32,
-        /// This program's percussim-core version.
-        core_version: &'static str,
+        /// `" and percussim-core X"` when both sides have the same percussim-core version, else
+        /// `" (percussim-core X here, Y in the plugin)"`.
+        versions: String,
+        /// The plugin's layout hash ([`super::layout_hash`]).
+        plugin_hash: String,
+        /// This program's layout hash.
+        host_hash: String,
         /// `abi_stable`'s full report (long; show it on request only).
         details: String,
     },
@@ -140,18 +151,47 @@ fn open(path: &Path) -> Result<(PluginRootRef, String), PluginError> {
             core_version: env!("CARGO_PKG_VERSION"),
         });
     }
-    let incompatible = |details: String| PluginError::Incompatible {
-        file: file.clone(),
-        expected: PLUGIN_INTERFACE_VERSION,
-        core_version: env!("CARGO_PKG_VERSION"),
-        details,
+    let header: &'static LibHeader = match lib_header_from_path(&canonical) {
+        Ok(header) => header,
+        Err(e) => return Err(incompatible(file, None, e.to_string())),
     };
-    let header: &'static LibHeader =
-        lib_header_from_path(&canonical).map_err(|e| incompatible(e.to_string()))?;
-    let root = header
-        .init_root_module::<PluginRootRef>()
-        .map_err(|e| incompatible(e.to_string()))?;
-    Ok((root, file))
+    match header.init_root_module::<PluginRootRef>() {
+        Ok(root) => Ok((root, file)),
+        Err(e) => Err(incompatible(file, Some(header), e.to_string())),
+    }
+}
+
+/// The error of a library whose interface number is this program's but whose layout is not.
+fn incompatible(file: String, header: Option<&'static LibHeader>, details: String) -> PluginError {
+    let plugin_layout = header.and_then(|h| h.layout());
+    let cause = super::layout::layout_mismatch(plugin_layout).unwrap_or_else(|| {
+        // Not a layout difference (e.g. abi_stable's own version check): its first line.
+        details
+            .lines()
+            .find(|l| !l.trim().is_empty())
+            .unwrap_or("the layout check failed")
+            .trim()
+            .to_string()
+    });
+    let core_version = env!("CARGO_PKG_VERSION");
+    let plugin_core = header.map_or("unknown", |h| h.version_strings().version.as_str());
+    let versions = if plugin_core == core_version {
+        format!(" and percussim-core {core_version}")
+    } else {
+        format!(" (percussim-core {core_version} here, {plugin_core} in the plugin)")
+    };
+    PluginError::Incompatible {
+        file,
+        cause,
+        expected: PLUGIN_INTERFACE_VERSION,
+        versions,
+        plugin_hash: plugin_layout.map_or_else(
+            || "unknown".to_string(),
+            |l| super::layout::hash_text(super::layout::hash_of(l)),
+        ),
+        host_hash: super::layout::hash_text(super::layout::layout_hash()),
+        details,
+    }
 }
 
 /// The loader's message, without the path `dlerror` puts in front of it.
@@ -223,8 +263,9 @@ impl Registry {
     }
 }
 
-/// The plugin files named by `PERCUSSIM_PLUGIN_PATH` (a `:`-separated list of directories):
-/// every `*.so` in each, sorted by name within a directory. Unset or empty: none.
+/// The plugin files named by `PERCUSSIM_PLUGIN_PATH` (a list of directories, separated as the
+/// platform separates `PATH`: `:`, or `;` on Windows): every library in each
+/// ([`is_library_file`]), sorted by name within a directory. Unset or empty: none.
 pub fn plugins_from_env() -> Result<Vec<PathBuf>, PluginError> {
     match std::env::var_os(super::PLUGIN_PATH_VAR) {
         Some(value) => plugins_in_search_path(&value.to_string_lossy()),
@@ -232,21 +273,55 @@ pub fn plugins_from_env() -> Result<Vec<PathBuf>, PluginError> {
     }
 }
 
-/// The `*.so` files in a `:`-separated list of directories (empty entries are skipped).
+/// Whether `path` is named like a dynamic library of this platform: it ends in
+/// [`std::env::consts::DLL_SUFFIX`] (`.so` on Linux, `.dylib` on macOS, `.dll` on Windows).
+pub fn is_library_file(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e == std::env::consts::DLL_EXTENSION)
+}
+
+/// The file name cargo gives the library of a `cdylib` crate `crate_name` on this platform:
+/// `lib<name>.so`, `lib<name>.dylib` or `<name>.dll` (`-` in the crate name becomes `_`).
+pub fn library_file_name(crate_name: &str) -> String {
+    format!(
+        "{}{}{}",
+        std::env::consts::DLL_PREFIX,
+        crate_name.replace('-', "_"),
+        std::env::consts::DLL_SUFFIX
+    )
+}
+
+/// The libraries ([`is_library_file`]) in a list of directories separated as `PATH` is
+/// (empty entries are skipped).
 pub fn plugins_in_search_path(search_path: &str) -> Result<Vec<PathBuf>, PluginError> {
     let mut files = Vec::new();
-    for dir in search_path.split(':').filter(|d| !d.is_empty()) {
+    for dir in std::env::split_paths(search_path).filter(|d| !d.as_os_str().is_empty()) {
         let bad = |e: std::io::Error| PluginError::BadSearchPath {
-            dir: dir.to_string(),
+            dir: dir.display().to_string(),
             message: e.to_string(),
         };
-        let mut here: Vec<PathBuf> = std::fs::read_dir(dir)
+        let mut here: Vec<PathBuf> = std::fs::read_dir(&dir)
             .map_err(bad)?
             .filter_map(|entry| entry.ok().map(|e| e.path()))
-            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "so"))
+            .filter(|p| p.is_file() && is_library_file(p))
             .collect();
         here.sort();
         files.extend(here);
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn library_names_follow_the_platform() {
+        let name = library_file_name("my-plugin");
+        assert!(name.contains("my_plugin"), "{name}");
+        assert!(is_library_file(Path::new(&name)), "{name}");
+        assert!(!is_library_file(Path::new("model.toml")));
+        #[cfg(target_os = "linux")]
+        assert_eq!(name, "libmy_plugin.so");
+    }
 }

@@ -123,6 +123,12 @@ pub(super) fn assemble(
         if cs.two_way {
             datas.push(mk_side(&sb, &sa));
         }
+        let wear_history = cs
+            .wear
+            .as_ref()
+            .map(|law| law.history_variables())
+            .unwrap_or_default();
+        check_history_names(&cs.name, &wear_history)?;
         let mut sides = Vec::new();
         for d in datas {
             let hardness = if cs.wear.is_some() {
@@ -141,7 +147,7 @@ pub(super) fn assemble(
                 None
             };
             let mut side = ContactSideState::new(d, cs.integration);
-            side.wear = hardness.map(WearState::new);
+            side.wear = hardness.map(|h| WearState::new(h, &wear_history));
             sides.push(side);
         }
         contacts.push(Contact {
@@ -154,9 +160,37 @@ pub(super) fn assemble(
             energy_j: 0.0,
             integration: cs.integration,
             wear: cs.wear,
+            wear_history,
         });
     }
     Ok(contacts)
+}
+
+/// A wear law's history variables must have distinct names of letters, digits and `_` (they
+/// name VTU arrays).
+fn check_history_names(
+    contact: &str,
+    history: &[super::super::wear::WearHistoryVariable],
+) -> Result<(), StructureError> {
+    for (i, h) in history.iter().enumerate() {
+        let ok = !h.name.is_empty()
+            && h.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok {
+            return Err(StructureError::invalid(
+                format!("contact '{contact}' wear law"),
+                format!("history variable '{}': use letters, digits and _", h.name),
+            ));
+        }
+        if history[..i].iter().any(|o| o.name == h.name) {
+            return Err(StructureError::invalid(
+                format!("contact '{contact}' wear law"),
+                format!("history variable '{}' is declared twice", h.name),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Penalty contact in the stable step; returns a warning when the springs cost more than 1 % of

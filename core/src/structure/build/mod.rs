@@ -15,6 +15,7 @@ mod time_step;
 
 pub(crate) use constraints::rigid_constraint_error;
 
+use super::contact::ContactIntegration;
 use super::element::ElementState;
 use super::error::StructureError;
 use super::model::{IntegrationParameters, StructureBuilder};
@@ -122,6 +123,17 @@ fn finish(
     s.energy.initial_energy = s.energy.ke_part.iter().sum();
     s.begin_exchange(); // volume changes count from the initial configuration
     s.warnings.extend(contact_warning);
+    for c in &s.contacts {
+        if c.wear.is_some() && c.integration == ContactIntegration::Node {
+            s.warnings.push(format!(
+                "contact '{}': wear with node integration — one penalty spring per slave node \
+                 whatever its area gives a flat face too little pressure inside and too much at \
+                 its edges and corners, and wear follows; integration = \"segment\" (the \
+                 default with wear) integrates the pressure over the faces",
+                c.name
+            ));
+        }
+    }
     for p in &s.topo.parts {
         if p.added_mass_kg > 0.0 {
             s.warnings.push(format!(

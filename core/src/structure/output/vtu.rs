@@ -29,8 +29,41 @@ impl Structure {
         any.then_some((depth, dist))
     }
 
+    /// The wear laws' history variables as nodal fields, one per contact and variable: named
+    /// `wear_<variable>`, or `wear_<contact>_<variable>` when two contacts declare a variable of
+    /// that name. A node on no slave side of the contact has the variable's initial value.
+    pub fn nodal_wear_history(&self) -> Vec<(String, Vec<f64>)> {
+        let n = self.nodes.pos.len();
+        let mut fields = Vec::new();
+        for c in &self.contacts {
+            for (j, var) in c.wear_history.iter().enumerate() {
+                let shared = self
+                    .contacts
+                    .iter()
+                    .filter(|o| o.wear_history.iter().any(|v| v.name == var.name))
+                    .count()
+                    > 1;
+                let name = if shared {
+                    format!("wear_{}_{}", c.name, var.name)
+                } else {
+                    format!("wear_{}", var.name)
+                };
+                let mut values = vec![var.initial; n];
+                for side in &c.sides {
+                    let Some(w) = &side.wear else { continue };
+                    for (i, &sn) in side.slave_nodes.iter().enumerate() {
+                        values[sn as usize] = w.history_value(i, j);
+                    }
+                }
+                fields.push((name, values));
+            }
+        }
+        fields
+    }
+
     /// Writes the current state as a VTU file (ASCII): point data displacement, velocity,
-    /// contact_pressure (and wear_depth, sliding_distance with wear); cell data stress (9-component tensor), von_mises, part_id.
+    /// contact_pressure (and wear_depth, sliding_distance and the wear laws' history variables
+    /// `wear_<name>` with wear); cell data stress (9-component tensor), von_mises, part_id.
     pub fn write_vtu(&self, path: &Path) -> Result<(), StructureError> {
         let mut s = String::with_capacity(256 * self.topo.conn.len() + 1024);
         let (nn, ne) = (self.nodes.pos.len(), self.topo.conn.len());
@@ -86,6 +119,15 @@ impl Structure {
             s.push_str("</DataArray>\n<DataArray type=\"Float64\" Name=\"sliding_distance\" format=\"ascii\">\n");
             for d in dist {
                 let _ = writeln!(s, "{d:e}");
+            }
+        }
+        for (name, values) in self.nodal_wear_history() {
+            let _ = write!(
+                s,
+                "</DataArray>\n<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">\n"
+            );
+            for v in values {
+                let _ = writeln!(s, "{v:e}");
             }
         }
         s.push_str("</DataArray>\n</PointData>\n<CellData Tensors=\"stress\">\n");
