@@ -599,3 +599,80 @@ fn components_into_a_closed_pipe_ends_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(o.status.success(), "{err}");
 }
+
+/// Every command whose output goes into a pipe already closed (`percussim … | true`) ends
+/// quietly and successfully: no panic message, no backtrace (a closed stdout is no error of the
+/// program). The pipe's read end is closed before the program starts, so its first write meets
+/// EPIPE.
+#[test]
+fn every_command_into_a_closed_pipe_ends_quietly() {
+    let dir = temp_dir("closed-pipe");
+    let model = dir.join("m.toml");
+    std::fs::write(&model, GOOD).unwrap();
+    let m = model.to_str().unwrap();
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let new = dir.join("new-plugin");
+    let n = new.to_str().unwrap();
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["--version", "--verbose"],
+        vec!["check", m],
+        vec!["run", m, "--no-plots", "--out", o],
+        vec!["components"],
+        vec!["components", "--format", "markdown"],
+        vec!["plugin", "new", "closed-pipe", "--kind", "gap", "--path", n],
+    ];
+    for args in cases {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let run = Command::new(env!("CARGO_BIN_EXE_percussim"))
+            .args(&args)
+            .env_remove("PERCUSSIM_PLUGIN_PATH")
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!err.contains("Broken pipe"), "{args:?}: {err}");
+        assert!(run.status.success(), "{args:?}: {:?} {err}", run.status);
+    }
+}
+
+/// `--version --verbose` names what a plugin must match: the interface, its layout hash and the
+/// percussim-core sources (the path `percussim plugin new` depends on).
+#[test]
+fn version_verbose_names_the_interface_layout_and_sources() {
+    let o = Command::new(env!("CARGO_BIN_EXE_percussim"))
+        .args(["--version", "--verbose"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with(&format!("percussim {}\n", env!("CARGO_PKG_VERSION"))),
+        "{text}"
+    );
+    let hash = percussim_core::plugin::hash_text(percussim_core::plugin::layout_hash());
+    assert!(
+        text.contains(&format!(
+            "plugin interface: v{}, layout hash {hash}",
+            percussim_core::plugin::PLUGIN_INTERFACE_VERSION
+        )),
+        "{text}"
+    );
+    let core = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .join("core");
+    assert!(text.contains(&core.display().to_string()), "{text}");
+    // Plain --version is one line.
+    let o = Command::new(env!("CARGO_BIN_EXE_percussim"))
+        .arg("-V")
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        format!("percussim {}\n", env!("CARGO_PKG_VERSION"))
+    );
+}

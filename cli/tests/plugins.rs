@@ -9,7 +9,7 @@ mod build;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use build::{plugin, wrong_interface_plugin};
+use build::{plugin, wrong_interface_plugin, wrong_layout_plugin};
 
 fn percussim() -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_percussim"));
@@ -403,4 +403,57 @@ fn the_same_plugin_named_twice_is_loaded_once() {
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("clashes"), "{stderr}");
     assert!(stdout.contains("ok"), "{stdout}");
+}
+
+/// A plugin from other percussim-core sources under the same interface number: the message
+/// says first, in one line, what differs and in which type, and names both layout hashes;
+/// `--verbose` adds abi_stable's report after it, not before.
+#[test]
+fn wrong_layout_is_one_line_first_and_the_report_follows_with_verbose() {
+    let lib = wrong_layout_plugin();
+    for verbose in [false, true] {
+        let out = check_with_plugin(&lib, verbose);
+        let (_, stderr) = text(&out);
+        assert!(!out.status.success());
+        let cause = stderr
+            .find("does not match this program's plugin ABI: ")
+            .unwrap_or_else(|| panic!("{stderr}"));
+        let line = stderr[cause..].lines().next().unwrap();
+        eprintln!(
+            "verbose = {verbose}: {} lines; {line}",
+            stderr.lines().count()
+        );
+        assert!(line.contains("FfiWearBatch"), "{line}");
+        assert!(line.contains("layout hash"), "{line}");
+        if verbose {
+            let report = stderr
+                .find("abi_stable's layout report")
+                .expect("the report with --verbose");
+            assert!(cause < report, "the cause comes first");
+            assert!(stderr.lines().count() > 50, "the long report follows");
+        } else {
+            assert!(stderr.lines().count() < 12, "short: {stderr}");
+            assert!(!stderr.contains("layout report:"), "{stderr}");
+        }
+    }
+}
+
+/// A plugin that registers no types loads with a warning.
+#[test]
+fn a_plugin_without_types_is_a_warning() {
+    let out = check_with_plugin(&plugin("test-empty"), false);
+    let (stdout, stderr) = text(&out);
+    eprintln!("{stderr}");
+    assert!(out.status.success(), "{stderr}");
+    assert!(stdout.contains("ok"), "{stdout}");
+    assert!(stderr.contains("warning: plugin `"), "{stderr}");
+    assert!(stderr.contains("registers no types"), "{stderr}");
+    assert!(
+        stderr.contains("libpercussim_plugin_test_empty"),
+        "{stderr}"
+    );
+    // A plugin with types: no warning.
+    let out = check_with_plugin(&plugin("tabulated-orifice"), false);
+    let (_, stderr) = text(&out);
+    assert!(!stderr.contains("registers no types"), "{stderr}");
 }

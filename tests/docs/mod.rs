@@ -253,10 +253,11 @@ fn every_model_in_the_book_and_readme_builds_and_runs() {
     let mut count = 0;
     for page in sources {
         let text = std::fs::read_to_string(&page).unwrap();
-        for block in toml_blocks(&text)
-            .into_iter()
-            .filter(|b| b.contains("[simulation]"))
-        {
+        // Models loading plugins (the tutorials' `model.toml`) are run by the scaffold test,
+        // the coupled models of `models/` the book shows by their own tests (`tests/cosim/`).
+        for block in toml_blocks(&text).into_iter().filter(|b| {
+            b.contains("[simulation]") && !b.contains("[plugins]") && !b.contains("[structure]")
+        }) {
             let name = page.file_name().unwrap().to_string_lossy().into_owned();
             let registry = percussim_components::builtin_registry();
             let model = percussim_core::model::Model::parse(block, name.clone())
@@ -287,26 +288,62 @@ fn every_summary_entry_exists() {
     assert!(n >= 5);
 }
 
+/// The book reads whole as Markdown: no page pulls its code in with `{{#include}}` (the plugin
+/// tutorials show the scaffold's files verbatim, which `cli/tests/scaffold.rs` checks; a block
+/// after `<!-- file: PATH -->` is the repository's file PATH, which
+/// [`every_file_block_of_the_book_is_its_file`] checks).
 #[test]
-fn every_book_include_exists() {
+fn the_book_has_no_includes_so_its_markdown_reads_whole() {
+    for page in book_pages() {
+        let text = std::fs::read_to_string(&page).unwrap();
+        assert!(
+            !text.contains(&format!("{{{{#{}", "include")),
+            "{} includes a file: put the code in the page",
+            page.display()
+        );
+    }
+    let tutorial =
+        std::fs::read_to_string(root().join("sdk-docs/src/tutorial-wear-law.md")).unwrap();
+    assert!(tutorial.contains("impl WearLaw for CoatedArchard"));
+    assert!(tutorial.contains("fn history_variables(&self)"));
+}
+
+/// Every fenced block after a `<!-- file: PATH -->` marker is the file PATH (relative to the
+/// repository) word for word.
+#[test]
+fn every_file_block_of_the_book_is_its_file() {
     let mut n = 0;
     for page in book_pages() {
         let text = std::fs::read_to_string(&page).unwrap();
-        for part in text.split("{{#include ").skip(1) {
-            let target = part.split("}}").next().unwrap().trim();
-            let path = page.parent().unwrap().join(target);
+        let mut lines = text.lines();
+        while let Some(line) = lines.next() {
+            let Some(file) = line
+                .strip_prefix("<!-- file: ")
+                .and_then(|l| l.strip_suffix(" -->"))
+            else {
+                continue;
+            };
+            let fence = lines.next().unwrap_or_default();
+            assert!(fence.starts_with("```"), "{}: {line}", page.display());
+            let mut block = String::new();
+            for l in lines.by_ref() {
+                if l == "```" {
+                    break;
+                }
+                block.push_str(l);
+                block.push('\n');
+            }
+            let expected = std::fs::read_to_string(root().join(file))
+                .unwrap_or_else(|e| panic!("{}: {file}: {e}", page.display()));
             assert!(
-                path.exists(),
-                "{} includes a missing file: {target}",
+                block == expected,
+                "{}: the block of {file} differs from the file",
                 page.display()
             );
             n += 1;
         }
     }
-    assert!(
-        n >= 3,
-        "the plugin tutorial includes the example plugin's sources"
-    );
+    assert!(n >= 2, "found {n} file blocks");
 }
 
 #[test]
@@ -357,7 +394,7 @@ fn heading_anchors_follow_mdbook() {
     );
 }
 
-/// `mdbook build` of the SDK book succeeds and the included plugin sources are in the pages.
+/// `mdbook build` of the SDK book succeeds and the plugin sources are in the pages.
 /// Needs `mdbook` (`.ci/run` installs it: `cargo install mdbook --locked`).
 #[test]
 fn the_book_builds_with_mdbook() {
@@ -385,8 +422,8 @@ fn the_book_builds_with_mdbook() {
     );
     let page = std::fs::read_to_string(out.join("tutorial-wear-law.html")).unwrap();
     assert!(
-        page.contains("PowerLawWear"),
-        "the wear-law chapter includes the plugin's source"
+        page.contains("CoatedArchard"),
+        "the wear-law chapter shows the law's source"
     );
     assert!(out.join("components.html").is_file());
     // The Theory part is built, and every cited heading is an anchor of its built page.

@@ -65,12 +65,13 @@ fn check(built: &Result<(), String>) {
 }
 
 fn so_path(package: &str) -> PathBuf {
-    let lib = format!("lib{}.so", package.replace('-', "_"));
+    let lib = percussim_core::plugin::library_file_name(package);
     plugin_target_dir().join("debug").join(lib)
 }
 
 /// Path of the built `.so` of an example or test plugin crate (`tabulated-orifice`,
-/// `aerated-cavity`, `oil-film-formula`, `power-law-wear`, `centroid-gap`, `test-panicking`),
+/// `aerated-cavity`, `oil-film-formula`, `power-law-wear`, `centroid-gap`, `test-panicking`,
+/// `test-empty`),
 /// building them all on first use.
 pub fn plugin(name: &str) -> PathBuf {
     static BUILT: OnceLock<Result<(), String>> = OnceLock::new();
@@ -83,6 +84,7 @@ pub fn plugin(name: &str) -> PathBuf {
                 "percussim-plugin-oil-film-formula",
                 "percussim-plugin-power-law-wear",
                 "percussim-plugin-centroid-gap",
+                "percussim-plugin-test-empty",
             ],
             &[],
         )
@@ -104,4 +106,17 @@ pub fn wrong_interface_plugin() -> PathBuf {
         )
     }));
     so_path("percussim-plugin-test-wrong-interface")
+}
+
+/// Path of `plugins/test-wrong-layout` built with `--features mismatch` (the interface number of
+/// this program, another layout: its percussim-core has one more field in an ABI type).
+pub fn wrong_layout_plugin() -> PathBuf {
+    static BUILT: OnceLock<Result<(), String>> = OnceLock::new();
+    check(BUILT.get_or_init(|| {
+        cargo_build(
+            &["percussim-plugin-test-wrong-layout"],
+            &["percussim-plugin-test-wrong-layout/mismatch"],
+        )
+    }));
+    so_path("percussim-plugin-test-wrong-layout")
 }

@@ -42,11 +42,76 @@ fn wrong_interface_version_is_refused() {
     assert!(msg.contains(&format!("interface v{}", v + 1)), "{msg}");
     assert!(msg.contains(&format!("expects v{v}")), "{msg}");
     assert!(
-        msg.contains("Rebuild the plugin against percussim-core"),
+        msg.contains("Rebuild the plugin against this program's percussim-core"),
         "{msg}"
     );
     assert!(msg.lines().count() <= 2 && msg.len() < 400, "short: {msg}");
     assert!(err.details().is_none());
+}
+
+/// A plugin whose interface number is this program's but whose layout is not (built against a
+/// percussim-core with one more field in `FfiWearBatch`): one line that names the difference
+/// and the type, and both layout hashes; the long report only in the details.
+#[test]
+fn wrong_layout_is_told_in_one_line_naming_the_type() {
+    let path = super::build::wrong_layout_plugin();
+    let err = load_error(&path);
+    let PluginError::Incompatible {
+        cause,
+        plugin_hash,
+        host_hash,
+        ..
+    } = &err
+    else {
+        panic!("{err:?}")
+    };
+    let msg = err.to_string();
+    assert!(!msg.contains('\n'), "one line: {msg}");
+    assert!(msg.len() < 700, "short: {msg}");
+    assert!(
+        msg.contains("libpercussim_plugin_test_wrong_layout"),
+        "{msg}"
+    );
+    assert!(cause.contains("FfiWearBatch"), "the type is named: {cause}");
+    assert!(
+        cause.contains("differs: size 136 bytes here, 144 in the plugin"),
+        "what differs, with both values: {cause}"
+    );
+    assert!(msg.starts_with(&format!(
+        "`{}` does not match",
+        path.canonicalize().unwrap().display()
+    )));
+    // Both sides say interface v4 and percussim-core 0.1.0: what differs is the layout hash.
+    assert!(
+        msg.contains(&format!(
+            "Both say interface v{} and percussim-core {}",
+            percussim_core::plugin::PLUGIN_INTERFACE_VERSION,
+            env!("CARGO_PKG_VERSION")
+        )),
+        "{msg}"
+    );
+    assert_ne!(plugin_hash, host_hash);
+    assert_eq!(
+        host_hash,
+        &percussim_core::plugin::hash_text(percussim_core::plugin::layout_hash())
+    );
+    assert!(msg.contains(plugin_hash.as_str()) && msg.contains(host_hash.as_str()));
+    let details = err.details().expect("the layout report");
+    eprintln!("cause: {cause}\nreport: {} lines", details.lines().count());
+    assert!(details.lines().count() > 20);
+}
+
+/// A library with the export line and no registrations loads, adding nothing (the CLI warns).
+#[test]
+fn a_plugin_without_types_loads_and_adds_nothing() {
+    let mut registry = percussim_components::builtin_registry();
+    let before = registry.len();
+    let loaded = registry
+        .load_plugin(&plugin("test-empty"))
+        .expect("an empty plugin loads");
+    assert!(loaded.component_types.is_empty() && loaded.law_types.is_empty());
+    assert_eq!(loaded.name, "test-empty");
+    assert_eq!(registry.len(), before);
 }
 
 /// A shared library that is not a plugin.

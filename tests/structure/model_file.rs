@@ -221,3 +221,80 @@ fn structure_book_page_blocks_parse() {
         }
     }
 }
+
+/// The depths of every node of the worn face of `models/sliding_wear.toml`, its source changed
+/// by `edit`, after the run (and the run's time).
+fn sliding_wear_depths(edit: impl Fn(String) -> String) -> (Vec<f64>, f64, Vec<String>) {
+    let text = edit(std::fs::read_to_string(models_dir().join("sliding_wear.toml")).unwrap());
+    let w: Wrapper = toml::from_str(&text).unwrap();
+    let mut s = w.structure.build(&models_dir()).unwrap();
+    let end = w.structure.run_settings().end_time_s;
+    while s.time_s() < end - 0.5 * s.time_step_s() {
+        s.step().unwrap();
+    }
+    let warnings = s.warnings().to_vec();
+    let depth = s.contacts()[0].sides[0]
+        .wear
+        .as_ref()
+        .unwrap()
+        .depth_m
+        .clone();
+    (depth, s.time_s(), warnings)
+}
+
+/// `models/sliding_wear.toml` wears as its comment states: Archard `w = k·p·s/H` with the
+/// sliding distance at full load `s = v·(t − t_ramp/2)`, on every node of the face alike — its
+/// contact has a wear law, so it integrates the pressure over the faces by default. The same
+/// model with `integration = "node"` lumps the pressure at the nodes: the corners wear several
+/// times the middle (and a warning says so).
+#[test]
+fn sliding_wear_model_wears_as_its_comment_states() {
+    let (k, p, v, h, t_ramp) = (1e-3, 20e6, 2.0, 2e9, 5e-5);
+    let (depth, t, warnings) = sliding_wear_depths(|s| s);
+    let exact = k * p * v * (t - 0.5 * t_ramp) / h;
+    let (lo, hi) = depth
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(*d), b.max(*d)));
+    let mean = depth.iter().sum::<f64>() / depth.len() as f64;
+    eprintln!(
+        "sliding_wear.toml: {} nodes, depth {lo:.6e} .. {hi:.6e} m (mean {mean:.6e}) vs \
+         k·p·s/H = {exact:.6e} m at t = {t:.6e} s: {:.3} % .. {:.3} %",
+        depth.len(),
+        100.0 * (lo - exact) / exact,
+        100.0 * (hi - exact) / exact
+    );
+    assert!(
+        (exact - 3.95e-8).abs() < 3.95e-8 * 1e-3,
+        "the comment's number"
+    );
+    assert_eq!(depth.len(), 25, "the 5 × 5 nodes of the face");
+    // The damped block follows the load ramp a few µs late: under 1 % of the depth.
+    assert!((lo - exact).abs() < 0.01 * exact && (hi - exact).abs() < 0.01 * exact);
+    assert!(hi / lo < 1.001, "uniform: {lo} .. {hi}");
+    assert!(warnings.is_empty(), "{warnings:?}");
+
+    let (node, _, warnings) = sliding_wear_depths(|s| {
+        s.replace(
+            "one_way = true\nwear",
+            "one_way = true\nintegration = \"node\"\nwear",
+        )
+    });
+    let (lo, hi) = node
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(*d), b.max(*d)));
+    eprintln!(
+        "with integration = \"node\": depth {lo:.6e} .. {hi:.6e} m ({:.3}·w .. {:.3}·w)",
+        lo / exact,
+        hi / exact
+    );
+    assert!(
+        hi / lo > 2.0,
+        "node integration is not uniform: {lo} .. {hi}"
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("wear with node integration")),
+        "{warnings:?}"
+    );
+}

@@ -7,7 +7,7 @@
 //! type and the field path to it. The fingerprint is what `percussim --version --verbose` shows
 //! and what a message names when two builds say the same interface version but differ.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use abi_stable::abi_stability::abi_checking::{
     check_layout_compatibility, AbiInstability, AbiInstabilityErrors,
@@ -45,56 +45,97 @@ pub fn hash_text(hash: u64) -> String {
 /// compares — but not the crate versions or source positions, so a change of documentation or
 /// of an unrelated item leaves it as it is.
 pub fn hash_of(root: &'static TypeLayout) -> u64 {
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
-    let mut seen = HashSet::new();
-    let mut stack = vec![root];
-    while let Some(l) = stack.pop() {
-        let key = format!(
-            "{}::{}|{}|{}",
-            l.mod_path(),
-            l.full_type(),
-            l.size(),
-            l.alignment()
-        );
-        if !seen.insert(key.clone()) {
-            continue;
+    let mut memo = HashMap::new();
+    let mut active = HashSet::new();
+    node_hash(root, &mut memo, &mut active)
+}
+
+/// The address of a layout: the identity of a node of the type graph within one walk (the same
+/// type may have several copies of its layout in a binary; they hash alike).
+fn address(l: &'static TypeLayout) -> usize {
+    l as *const TypeLayout as usize
+}
+
+/// The name of a type and what identifies it beyond the name: its size and alignment.
+fn type_text(l: &'static TypeLayout) -> String {
+    format!(
+        "{}::{}|{}|{}",
+        l.mod_path(),
+        l.full_type(),
+        l.size(),
+        l.alignment()
+    )
+}
+
+/// The types a layout refers to directly: its fields' types, the parameter and return types of
+/// the function pointers among them, and its shared type layouts (generic parameters and what
+/// its fields' functions use), in declaration order.
+fn children(l: &'static TypeLayout, text: &mut dyn FnMut(&str)) -> Vec<&'static TypeLayout> {
+    let mut next = Vec::new();
+    let mut fields = |kind: &str, fields: TLFields, text: &mut dyn FnMut(&str)| {
+        text(kind);
+        for f in fields.iter() {
+            text(f.name());
+            next.push(f.layout());
+            for func in f.function_range().iter() {
+                text(&func.to_string());
+                next.extend(func.param_type_layouts.iter().map(|l| l()));
+                next.extend(func.return_type_layout().map(|l| l()));
+            }
         }
-        h.write(&key);
-        match l.data() {
-            TLData::Primitive(p) => h.write(&format!("primitive {p:?}")),
-            TLData::Opaque => h.write("opaque"),
-            TLData::Struct { fields } => {
-                h.write("struct");
-                hash_fields(&mut h, fields);
-            }
-            TLData::Union { fields } => {
-                h.write("union");
-                hash_fields(&mut h, fields);
-            }
-            TLData::Enum(e) => {
-                h.write("enum");
-                h.write(e.variant_names.as_str());
-                h.write(&format!("{:?}", e.field_count.as_slice()));
-                hash_fields(&mut h, e.fields);
-            }
-            TLData::PrefixType(p) => {
-                h.write(&format!("prefix {}", p.first_suffix_field));
-                hash_fields(&mut h, p.fields);
-            }
+    };
+    match l.data() {
+        TLData::Primitive(p) => text(&format!("primitive {p:?}")),
+        TLData::Opaque => text("opaque"),
+        TLData::Struct { fields: f } => fields("struct", f, text),
+        TLData::Union { fields: f } => fields("union", f, text),
+        TLData::Enum(e) => {
+            text(e.variant_names.as_str());
+            text(&format!("{:?}", e.field_count.as_slice()));
+            fields("enum", e.fields, text);
         }
-        for layout in l.shared_vars().type_layouts().iter().rev() {
-            stack.push(layout());
+        TLData::PrefixType(p) => {
+            fields(&format!("prefix {}", p.first_suffix_field), p.fields, text)
         }
     }
+    next.extend(l.shared_vars().type_layouts().iter().map(|l| l()));
+    next
+}
+
+/// The structural hash of a layout: its own description and the hashes of the types it refers
+/// to (a type met again while its own hash is being taken counts by its name only).
+fn node_hash(
+    l: &'static TypeLayout,
+    memo: &mut HashMap<usize, u64>,
+    active: &mut HashSet<usize>,
+) -> u64 {
+    let at = address(l);
+    if let Some(h) = memo.get(&at) {
+        return *h;
+    }
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    h.write(&type_text(l));
+    if !active.insert(at) {
+        return h.0;
+    }
+    for child in children(l, &mut |t| h.write(t)) {
+        let c = node_hash(child, memo, active);
+        h.write(&format!("{c:x}"));
+    }
+    active.remove(&at);
+    memo.insert(at, h.0);
     h.0
 }
 
-fn hash_fields(h: &mut Fnv, fields: TLFields) {
-    for f in fields.iter() {
-        h.write(f.name());
-        h.write(&f.layout().full_type().to_string());
-        for func in f.function_range().iter() {
-            h.write(&func.to_string());
+/// Visits `root` and every type it reaches, once each, giving `visit` each one's name.
+#[cfg(test)]
+fn walk(root: &'static TypeLayout, visit: &mut dyn FnMut(&str)) {
+    let mut seen = HashSet::new();
+    let mut stack = vec![root];
+    while let Some(l) = stack.pop() {
+        if seen.insert(address(l)) {
+            visit(&type_text(l));
+            stack.extend(children(l, &mut |_| {}));
         }
     }
 }
@@ -117,23 +158,31 @@ fn first_cause(errors: &AbiInstabilityErrors) -> String {
         .first()
         .map(describe)
         .unwrap_or_else(|| "the layouts differ".to_string());
-    let path: Vec<String> = first
-        .stack_trace
-        .iter()
-        .map(|step| match &step.expected {
-            TLFieldOrFunction::Field(f) => f.name().to_string(),
-            TLFieldOrFunction::Function(func) => format!("fn {}", func.name),
-        })
-        .collect();
+    // The named fields on the way (not tuple positions, parameters, return values or the
+    // trait objects' inner fields).
+    let mut path: Vec<String> = Vec::new();
+    for step in first.stack_trace.iter() {
+        let TLFieldOrFunction::Field(f) = &step.expected else {
+            continue;
+        };
+        let name = f.name();
+        let inner = name.chars().all(|c| c.is_ascii_digit())
+            || name.starts_with("field_")
+            || name.starts_with("param_")
+            || matches!(name, "__returns" | "obj" | "vtable" | "_self");
+        if !inner && path.last().map(String::as_str) != Some(name) {
+            path.push(name.to_string());
+        }
+    }
     let ty = match first.stack_trace.last().map(|s| &s.expected) {
         Some(TLFieldOrFunction::Field(f)) => f.layout().full_type().to_string(),
         Some(TLFieldOrFunction::Function(func)) => format!("fn {}", func.name),
         None => errors.interface.full_type().to_string(),
     };
     if path.is_empty() {
-        format!("{what} of type `{ty}`")
+        format!("type `{ty}` differs: {what}")
     } else {
-        format!("{what} of type `{ty}` (at {})", path.join("."))
+        format!("type `{ty}` (in {}) differs: {what}", path.join(" → "))
     }
 }
 
@@ -141,41 +190,25 @@ fn first_cause(errors: &AbiInstabilityErrors) -> String {
 fn describe(e: &AbiInstability) -> String {
     use AbiInstability as A;
     let pair = |what: &str, expected: String, found: String| {
-        format!("{what}: {expected} here, {found} in the plugin")
+        format!("{what} {expected} here, {found} in the plugin")
     };
     match e {
-        A::Size(v) => pair(
-            "incompatible type size",
-            v.expected.to_string(),
-            v.found.to_string(),
-        ),
-        A::Alignment(v) => pair(
-            "incompatible alignment",
-            v.expected.to_string(),
-            v.found.to_string(),
-        ),
-        A::FieldCountMismatch(v) => pair(
-            "different number of fields",
-            v.expected.to_string(),
-            v.found.to_string(),
-        ),
+        A::Size(v) => pair("size", format!("{} bytes", v.expected), v.found.to_string()),
+        A::Alignment(v) => pair("alignment", v.expected.to_string(), v.found.to_string()),
+        A::FieldCountMismatch(v) => pair("fields:", v.expected.to_string(), v.found.to_string()),
         A::Name(v) => pair(
-            "different type",
+            "type",
             format!("`{}`", v.expected),
             format!("`{}`", v.found),
         ),
         A::UnexpectedField(v) => pair(
-            "different field",
+            "field",
             format!("`{}`", v.expected.name()),
             format!("`{}`", v.found.name()),
         ),
-        A::TooManyVariants(v) => pair(
-            "different number of variants",
-            v.expected.to_string(),
-            v.found.to_string(),
-        ),
+        A::TooManyVariants(v) => pair("variants:", v.expected.to_string(), v.found.to_string()),
         A::PackageVersion(v) => pair(
-            "incompatible percussim-core versions",
+            "percussim-core",
             v.expected.version.to_string(),
             v.found.version.to_string(),
         ),
@@ -185,7 +218,7 @@ fn describe(e: &AbiInstability) -> String {
             if short.len() < text.len() {
                 short.push('…');
             }
-            format!("layouts differ: {short}")
+            format!("the layouts differ: {short}")
         }
     }
 }
@@ -193,6 +226,22 @@ fn describe(e: &AbiInstability) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_walk_reaches_the_types_inside_the_laws_vtables() {
+        let mut keys = Vec::new();
+        walk(<PluginRootRef as StableAbi>::LAYOUT, &mut |t| {
+            keys.push(t.to_string())
+        });
+        for ty in [
+            "FfiWearBatch",
+            "FfiWearHistoryVariable",
+            "FfiContactBatch",
+            "FfiStepContext",
+        ] {
+            assert!(keys.iter().any(|k| k.contains(ty)), "{ty} not reached");
+        }
+    }
 
     #[test]
     fn the_fingerprint_is_fixed_and_tells_types_apart() {

@@ -4,7 +4,9 @@
 //! law types, [`crate::structure::law::LawRegistration`]) are written
 //! exactly like built-ins — the same [`crate::network::Component`] trait, the same
 //! [`crate::network::ComponentInfo`] metadata, the same `inventory::submit!` of a
-//! [`crate::registry::ComponentRegistration`] — plus one line that exports them:
+//! [`crate::registry::ComponentRegistration`] (written `percussim_core::inventory::submit!`: a
+//! plugin needs no `inventory` dependency of its own) — plus one line that exports them all,
+//! components and laws:
 //!
 //! ```ignore
 //! use percussim_core::network::*;
@@ -102,14 +104,18 @@ pub const INTERFACE_SYMBOL: &[u8] = b"PERCUSSIM_PLUGIN_INTERFACE\0";
 /// Environment variable listing plugin directories (separated like `PATH`: `:`, `;` on Windows).
 pub const PLUGIN_PATH_VAR: &str = "PERCUSSIM_PLUGIN_PATH";
 
-/// Exports every component type registered (with `inventory::submit!`) in this crate as a
-/// percussim plugin. Put it once in the root of a `cdylib` crate:
+/// Exports every type registered with `percussim_core::inventory::submit!` in this crate — the
+/// component types ([`crate::registry::ComponentRegistration`]) and the structure laws
+/// ([`crate::structure::law::LawRegistration`]: contact laws, wear laws, gap parametrisers)
+/// alike — as a percussim plugin. Put it once in the root of a `cdylib` crate:
 ///
 /// ```ignore
 /// percussim_core::export_plugin!(name = "tabulated-orifice");
 /// ```
 ///
-/// It emits the `PERCUSSIM_PLUGIN_INTERFACE` symbol and the `abi_stable` root module.
+/// It emits the `PERCUSSIM_PLUGIN_INTERFACE` symbol and the `abi_stable` root module. A crate
+/// that registers nothing still loads (the program warns that it adds no types).
+/// `percussim plugin new` writes a crate with this line.
 #[macro_export]
 macro_rules! export_plugin {
     (name = $name:expr $(,)?) => {

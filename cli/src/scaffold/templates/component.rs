@@ -23,8 +23,15 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
         PortSpec::signal_out("q_out", "flow from P1 to P2 [m^3/s]"),
     ],
     params: &[
-        ParamSpec::real("Kc", "m^3/(s Pa)", 1e-11, 0.0, 1.0, "flow-pressure coefficient, open"),
-        ParamSpec::real("x", "-", 1.0, 0.0, 1.0, "opening while x_in is not connected"),
+        ParamSpec::real(
+            "Kc",
+            "m^3/(s Pa)",
+            1e-11,
+            0.0,
+            1.0,
+            "flow coefficient, open",
+        ),
+        ParamSpec::real("x", "-", 1.0, 0.0, 1.0, "opening without x_in"),
     ],
     variables: &[
         VariableSpec::new("q", "m^3/s", "flow from P1 to P2"),
@@ -39,7 +46,7 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(Restriction {
         p1: setup.hydraulic("P1")?,
         p2: setup.hydraulic("P2")?,
-        x_in: setup.signal("x_in")?,   // None: the optional input is not connected
+        x_in: setup.signal("x_in")?, // None: the optional input is not connected
         q_out: setup.signal("q_out")?, // None: nothing reads the output
         kc: setup.real("Kc")?,
         x: setup.real("x")?,

@@ -1,7 +1,9 @@
 //! # @CRATE@: a percussim plugin
 //!
-//! `@TYPE@` (@KIND_LABEL@), in [`@MODULE@`]. The one `export_plugin!` line below exports every
-//! type the crate registers with `inventory::submit!` (components and laws alike).
+//! `@TYPE@` (@KIND_LABEL@), in [`@MODULE@`].
+//!
+//! The one `export_plugin!` line below exports every type the crate registers with
+//! `percussim_core::inventory::submit!`, components and laws alike.
 
 pub mod @MODULE@;
 

@@ -17,8 +17,20 @@ pub static INFO: LawInfo = LawInfo {
     description: "Archard wear ẇ = k·p·ḋ/H (Andersson (2022) Eq. 18) with k = k_coating until \
                   the coating (coating_m thick) is worn through, k_substrate after.",
     params: &[
-        ParamSpec::required("k_coating", "-", 0.0, f64::INFINITY, "wear constant of the coating"),
-        ParamSpec::required("k_substrate", "-", 0.0, f64::INFINITY, "wear constant below it"),
+        ParamSpec::required(
+            "k_coating",
+            "-",
+            0.0,
+            f64::INFINITY,
+            "wear constant of the coating",
+        ),
+        ParamSpec::required(
+            "k_substrate",
+            "-",
+            0.0,
+            f64::INFINITY,
+            "wear constant below it",
+        ),
         ParamSpec::required("coating_m", "m", 0.0, 1.0, "coating thickness"),
     ],
 };
@@ -60,7 +72,11 @@ impl WearLaw for CoatedArchard {
 
     /// One history variable per node: the coating left [m], at first the whole coating.
     fn history_variables(&self) -> Vec<WearHistoryVariable> {
-        vec![WearHistoryVariable::new("coating_left_m", "m", self.coating_m)]
+        vec![WearHistoryVariable::new(
+            "coating_left_m",
+            "m",
+            self.coating_m,
+        )]
     }
 
     /// Called every step with every slave node of the contact side; must not allocate.
