@@ -259,7 +259,7 @@ fn scaffolded_plugins_build_outside_the_workspace_and_match_hand_calculations() 
     let values = field("wear_coating_left_m");
     assert!(!values.is_empty());
     // Nodes of the face: 0 left; nodes elsewhere keep the initial 1 nm.
-    assert!(values.iter().any(|v| *v == 0.0), "{values:?}");
+    assert!(values.contains(&0.0), "{values:?}");
     assert!(values.iter().all(|v| *v == 0.0 || *v == 1e-9), "{values:?}");
 
     // Gap: h = 0.0202 − 0.02, e = 50 µm, exact on circles.

@@ -91,11 +91,12 @@ fn wrong_layout_is_told_in_one_line_naming_the_type() {
         "{msg}"
     );
     assert_ne!(plugin_hash, host_hash);
-    assert_eq!(
-        host_hash,
-        &percussim_core::plugin::hash_text(percussim_core::plugin::layout_hash())
+    assert_eq!(*host_hash, percussim_core::plugin::layout_hash());
+    let (p, h) = (
+        percussim_core::plugin::hash_text(*plugin_hash),
+        percussim_core::plugin::hash_text(*host_hash),
     );
-    assert!(msg.contains(plugin_hash.as_str()) && msg.contains(host_hash.as_str()));
+    assert!(msg.contains(&p) && msg.contains(&h), "{msg}");
     let details = err.details().expect("the layout report");
     eprintln!("cause: {cause}\nreport: {} lines", details.lines().count());
     assert!(details.lines().count() > 20);

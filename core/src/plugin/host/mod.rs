@@ -54,8 +54,8 @@ pub enum PluginError {
     /// The interface numbers agree but `abi_stable`'s layout or version check failed.
     #[error(
         "`{file}` does not match this program's plugin ABI: {cause}. Both say interface \
-         v{expected}{versions}, but the layouts differ (layout hash {plugin_hash} in the plugin, \
-         {host_hash} here): the plugin was built from other percussim-core sources. Rebuild it \
+         v{expected}{versions}, but the layouts differ (layout hash {plugin_hash:#018x} in the \
+         plugin, {host_hash:#018x} here): the plugin was built from other percussim-core sources. Rebuild it \
          against this program's (`percussim --version --verbose` shows their path); --verbose \
          adds the layout report."
     )]
@@ -69,10 +69,10 @@ pub enum PluginError {
         /// `" and percussim-core X"` when both sides have the same percussim-core version, else
         /// `" (percussim-core X here, Y in the plugin)"`.
         versions: String,
-        /// The plugin's layout hash ([`super::layout_hash`]).
-        plugin_hash: String,
-        /// This program's layout hash.
-        host_hash: String,
+        /// The plugin's layout hash ([`super::layout::hash_of`] of its root module's layout).
+        plugin_hash: u64,
+        /// This program's layout hash ([`super::layout_hash`]).
+        host_hash: u64,
         /// `abi_stable`'s full report (long; show it on request only).
         details: String,
     },
@@ -151,19 +151,20 @@ fn open(path: &Path) -> Result<(PluginRootRef, String), PluginError> {
             core_version: env!("CARGO_PKG_VERSION"),
         });
     }
-    let header: &'static LibHeader = match lib_header_from_path(&canonical) {
-        Ok(header) => header,
-        Err(e) => return Err(incompatible(file, None, e.to_string())),
-    };
+    let header: &'static LibHeader =
+        lib_header_from_path(&canonical).map_err(|e| PluginError::NotLoadable {
+            file: file.clone(),
+            message: format!("no usable abi_stable library header: {e}"),
+        })?;
     match header.init_root_module::<PluginRootRef>() {
         Ok(root) => Ok((root, file)),
-        Err(e) => Err(incompatible(file, Some(header), e.to_string())),
+        Err(e) => Err(incompatible(file, header, e.to_string())),
     }
 }
 
 /// The error of a library whose interface number is this program's but whose layout is not.
-fn incompatible(file: String, header: Option<&'static LibHeader>, details: String) -> PluginError {
-    let plugin_layout = header.and_then(|h| h.layout());
+fn incompatible(file: String, header: &'static LibHeader, details: String) -> PluginError {
+    let plugin_layout = header.layout();
     let cause = super::layout::layout_mismatch(plugin_layout).unwrap_or_else(|| {
         // Not a layout difference (e.g. abi_stable's own version check): its first line.
         details
@@ -174,7 +175,7 @@ fn incompatible(file: String, header: Option<&'static LibHeader>, details: Strin
             .to_string()
     });
     let core_version = env!("CARGO_PKG_VERSION");
-    let plugin_core = header.map_or("unknown", |h| h.version_strings().version.as_str());
+    let plugin_core = header.version_strings().version.as_str();
     let versions = if plugin_core == core_version {
         format!(" and percussim-core {core_version}")
     } else {
@@ -185,11 +186,8 @@ fn incompatible(file: String, header: Option<&'static LibHeader>, details: Strin
         cause,
         expected: PLUGIN_INTERFACE_VERSION,
         versions,
-        plugin_hash: plugin_layout.map_or_else(
-            || "unknown".to_string(),
-            |l| super::layout::hash_text(super::layout::hash_of(l)),
-        ),
-        host_hash: super::layout::hash_text(super::layout::layout_hash()),
+        plugin_hash: plugin_layout.map_or(0, super::layout::hash_of),
+        host_hash: super::layout::layout_hash(),
         details,
     }
 }
