@@ -143,8 +143,11 @@ fn main() -> ExitCode {
     let command = match cli.command {
         Some(command) => command,
         None if cli.version => {
-            print_version(cli.plugins.verbose);
-            return ExitCode::SUCCESS;
+            let verbose = cli.plugins.verbose;
+            return match std::panic::catch_unwind(|| print_version(verbose)) {
+                Err(payload) if !closed_pipe(&*payload) => std::panic::resume_unwind(payload),
+                _ => ExitCode::SUCCESS,
+            };
         }
         None => {
             let _ = Cli::command().print_help();

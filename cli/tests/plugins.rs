@@ -441,7 +441,22 @@ fn wrong_layout_is_one_line_first_and_the_report_follows_with_verbose() {
 /// A plugin that registers no types loads with a warning.
 #[test]
 fn a_plugin_without_types_is_a_warning() {
-    let out = check_with_plugin(&plugin("test-empty"), false);
+    let dir = temp_dir("empty");
+    let model = dir.join("model.toml");
+    std::fs::write(
+        &model,
+        TABULATED
+            .replace("plugin.tabulated_orifice", "hydraulic.turbulent_orifice")
+            .replace("dp = [0, 1e5, 1e7], q = [0, 1e-6, 1e-5]", "A = 1e-6"),
+    )
+    .unwrap();
+    let out = percussim()
+        .arg("check")
+        .arg("--plugin")
+        .arg(plugin("test-empty"))
+        .arg(&model)
+        .output()
+        .unwrap();
     let (stdout, stderr) = text(&out);
     eprintln!("{stderr}");
     assert!(out.status.success(), "{stderr}");
