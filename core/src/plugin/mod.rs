@@ -4,7 +4,9 @@
 //! law types, [`crate::structure::law::LawRegistration`]) are written
 //! exactly like built-ins — the same [`crate::network::Component`] trait, the same
 //! [`crate::network::ComponentInfo`] metadata, the same `inventory::submit!` of a
-//! [`crate::registry::ComponentRegistration`] — plus one line that exports them:
+//! [`crate::registry::ComponentRegistration`] (written `percussim_core::inventory::submit!`: a
+//! plugin needs no `inventory` dependency of its own) — plus one line that exports them all,
+//! components and laws:
 //!
 //! ```ignore
 //! use percussim_core::network::*;
@@ -18,8 +20,9 @@
 //! ```
 //!
 //! The host loads it with [`crate::registry::Registry::load_plugin`] (the CLI: `--plugin PATH`,
-//! `[plugins] paths` in a model file, or every `*.so` in the directories of
-//! `PERCUSSIM_PLUGIN_PATH`), and its types join the registry beside the built-ins.
+//! `[plugins] paths` in a model file, or every library — `*.so`, `*.dylib` or `*.dll`, the
+//! platform's [`std::env::consts::DLL_SUFFIX`] — in the directories of `PERCUSSIM_PLUGIN_PATH`),
+//! and its types join the registry beside the built-ins.
 //!
 //! # How it is checked
 //!
@@ -27,7 +30,9 @@
 //!    first, with `libloading`, and must equal [`PLUGIN_INTERFACE_VERSION`] — a mismatch gives a
 //!    short message naming both versions.
 //! 2. Then `abi_stable` checks the layout of every type crossing the boundary ([`abi`]), as a
-//!    second line of defence; its long report is only in [`PluginError::details`].
+//!    second line of defence. A mismatch is told in one line naming the type that differs and
+//!    both sides' layout hashes ([`layout`]); `abi_stable`'s long report is only in
+//!    [`PluginError::details`].
 //!
 //! # What crosses
 //!
@@ -68,19 +73,21 @@ pub mod ffi;
 pub mod guest;
 pub mod host;
 pub mod law_abi;
+pub mod layout;
 
 pub use abi::{PluginRoot, PluginRootRef};
 pub use host::{
-    load_plugin, plugins_from_env, plugins_in_search_path, LoadedPlugin, PluginError,
-    PluginLawType, PluginType,
+    is_library_file, library_file_name, load_plugin, plugins_from_env, plugins_in_search_path,
+    LoadedPlugin, PluginError, PluginLawType, PluginType,
 };
+pub use layout::{hash_text, layout_hash};
 
 #[doc(hidden)]
 pub use abi_stable;
 
 /// Version of the plugin interface: bumped on any change to the types in [`abi`] or to what the
 /// plugin side of [`crate::export_plugin!`] does with them.
-pub const PLUGIN_INTERFACE_VERSION: u32 = 3;
+pub const PLUGIN_INTERFACE_VERSION: u32 = 4;
 
 /// The interface version [`crate::export_plugin!`] writes into a plugin. Equal to
 /// [`PLUGIN_INTERFACE_VERSION`] except with the `test-interface-mismatch` feature, which the
@@ -94,17 +101,21 @@ pub const EXPORTED_INTERFACE_VERSION: u32 = if cfg!(feature = "test-interface-mi
 /// Name of the plain interface-version symbol, nul-terminated.
 pub const INTERFACE_SYMBOL: &[u8] = b"PERCUSSIM_PLUGIN_INTERFACE\0";
 
-/// Environment variable listing plugin directories (`:`-separated).
+/// Environment variable listing plugin directories (separated like `PATH`: `:`, `;` on Windows).
 pub const PLUGIN_PATH_VAR: &str = "PERCUSSIM_PLUGIN_PATH";
 
-/// Exports every component type registered (with `inventory::submit!`) in this crate as a
-/// percussim plugin. Put it once in the root of a `cdylib` crate:
+/// Exports every type registered with `percussim_core::inventory::submit!` in this crate — the
+/// component types ([`crate::registry::ComponentRegistration`]) and the structure laws
+/// ([`crate::structure::law::LawRegistration`]: contact laws, wear laws, gap parametrisers)
+/// alike — as a percussim plugin. Put it once in the root of a `cdylib` crate:
 ///
 /// ```ignore
 /// percussim_core::export_plugin!(name = "tabulated-orifice");
 /// ```
 ///
-/// It emits the `PERCUSSIM_PLUGIN_INTERFACE` symbol and the `abi_stable` root module.
+/// It emits the `PERCUSSIM_PLUGIN_INTERFACE` symbol and the `abi_stable` root module. A crate
+/// that registers nothing still loads (the program warns that it adds no types).
+/// `percussim plugin new` writes a crate with this line.
 #[macro_export]
 macro_rules! export_plugin {
     (name = $name:expr $(,)?) => {

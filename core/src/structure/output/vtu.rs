@@ -237,6 +237,38 @@ impl Structure {
         any.then_some((depth, dist))
     }
 
+    /// The wear laws' history variables as nodal fields, one per contact and variable: named
+    /// `wear_<variable>`, or `wear_<contact>_<variable>` when two contacts declare a variable of
+    /// that name. A node on no slave side of the contact has the variable's initial value.
+    pub fn nodal_wear_history(&self) -> Vec<(String, Vec<f64>)> {
+        let n = self.nodes.pos.len();
+        let mut fields = Vec::new();
+        for c in &self.contacts {
+            for (j, var) in c.wear_history.iter().enumerate() {
+                let shared = self
+                    .contacts
+                    .iter()
+                    .filter(|o| o.wear_history.iter().any(|v| v.name == var.name))
+                    .count()
+                    > 1;
+                let name = if shared {
+                    format!("wear_{}_{}", c.name, var.name)
+                } else {
+                    format!("wear_{}", var.name)
+                };
+                let mut values = vec![var.initial; n];
+                for side in &c.sides {
+                    let Some(w) = &side.wear else { continue };
+                    for (i, &sn) in side.slave_nodes.iter().enumerate() {
+                        values[sn as usize] = w.history_value(i, j);
+                    }
+                }
+                fields.push((name, values));
+            }
+        }
+        fields
+    }
+
     /// Writes the current state as a VTU file with every field, binary-encoded
     /// ([`Structure::write_vtu_with`] with the default [`VtuOptions`]).
     pub fn write_vtu(&self, path: &Path) -> Result<(), StructureError> {
@@ -250,7 +282,7 @@ impl Structure {
     /// ParaView: "Warp By Vector" on `displacement` at scale 1 shows the deformed shape, a larger
     /// scale magnifies it (book: structure.md#viewing-results-in-paraview). Point data:
     /// displacement, velocity (mid-step, t − Δt/2), contact_pressure (and wear_depth,
-    /// sliding_distance with wear); cell data, at the frame's time
+    /// sliding_distance and the wear laws' history variables `wear_<name>` with wear); cell data, at the frame's time
     /// ([`Structure::current_element_states`]): stress (9-component tensor), von_mises,
     /// part_id.
     pub fn write_vtu_with(&self, path: &Path, options: &VtuOptions) -> Result<(), StructureError> {
@@ -323,6 +355,9 @@ impl Structure {
                     (1, 1),
                     dist.into_iter(),
                 );
+            }
+            for (name, values) in self.nodal_wear_history() {
+                f.array("Float64", Some(&name), (1, 1), values.into_iter());
             }
         }
         f.xml.push_str("</PointData>\n");
