@@ -190,15 +190,6 @@ impl Value for f64 {
     }
 }
 
-impl Value for i64 {
-    fn write_text(self, s: &mut String) {
-        let _ = write!(s, "{self}");
-    }
-    fn write_le(self, b: &mut Vec<u8>) {
-        b.extend_from_slice(&self.to_le_bytes());
-    }
-}
-
 impl Value for i32 {
     fn write_text(self, s: &mut String) {
         let _ = write!(s, "{self}");
@@ -310,17 +301,18 @@ impl Structure {
         );
         f.xml.push_str("</Points>\n<Cells>\n");
         let conn = &self.topo.conn;
+        // Int32 indices: half the bytes of Int64 (node counts above 2³¹ are far beyond a frame).
         f.array(
-            "Int64",
+            "Int32",
             Some("connectivity"),
             (1, 8),
-            conn.iter().flatten().map(|&n| n as i64),
+            conn.iter().flatten().map(|&n| n as i32),
         );
         f.array(
-            "Int64",
+            "Int32",
             Some("offsets"),
             (1, 1),
-            (1..=ne).map(|e| 8 * e as i64),
+            (1..=ne).map(|e| 8 * e as i32),
         );
         f.array("UInt8", Some("types"), (1, 1), (0..ne).map(|_| 12u8));
         f.xml.push_str("</Cells>\n");
