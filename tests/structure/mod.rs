@@ -18,6 +18,7 @@ mod energy;
 mod friction;
 mod gap_fit;
 mod gmsh_import;
+mod history_outputs;
 mod lame;
 mod mass_scaling;
 mod model_file;

@@ -773,6 +773,32 @@ pub enum HistoryToml {
         /// Part.
         part: String,
     },
+    /// Stress tensor and von Mises of the element nearest to a point.
+    Element {
+        /// Column prefix.
+        name: String,
+        /// Part.
+        part: String,
+        /// Point [m].
+        point_m: [f64; 3],
+    },
+    /// Reaction force and moment of the constraints on a node set.
+    Reaction {
+        /// Column prefix.
+        name: String,
+        /// Node set.
+        node_set: String,
+        /// Moment reference point [m] (default the origin).
+        #[serde(default)]
+        point_m: [f64; 3],
+    },
+    /// Contact force on a contact's `surface_a`: resultant, normal and friction parts.
+    Contact {
+        /// Column prefix.
+        name: String,
+        /// Contact name.
+        contact: String,
+    },
     /// Cross-section mean normal stress.
     Section {
         /// Column prefix.
@@ -1367,6 +1393,28 @@ impl StructureSection {
                 HistoryToml::Part { name, part } => HistorySpec::Part {
                     name: name.clone(),
                     part: part.clone(),
+                },
+                HistoryToml::Element {
+                    name,
+                    part,
+                    point_m,
+                } => HistorySpec::Element {
+                    name: name.clone(),
+                    part: part.clone(),
+                    point_m: *point_m,
+                },
+                HistoryToml::Reaction {
+                    name,
+                    node_set,
+                    point_m,
+                } => HistorySpec::Reaction {
+                    name: name.clone(),
+                    node_set: node_set.clone(),
+                    point_m: *point_m,
+                },
+                HistoryToml::Contact { name, contact } => HistorySpec::Contact {
+                    name: name.clone(),
+                    contact: contact.clone(),
                 },
                 HistoryToml::Section {
                     name,

@@ -90,6 +90,7 @@ fn integrate_node_chunk(
     vel: &mut [[f64; 3]],
     vel_old: &mut [[f64; 3]],
     force: &mut [[f64; 3]],
+    reaction: &mut [[f64; 3]],
     mass: &[f64],
     mask: &[u8],
     alpha: f64,
@@ -113,6 +114,8 @@ fn integrate_node_chunk(
         if mk != 0 {
             for (k, v) in vn.iter_mut().enumerate() {
                 if mk & (1 << k) != 0 {
+                    // The support's force: it holds v = 0 against the free update.
+                    reaction[i][k] = -m * *v / dt;
                     *v = 0.0;
                 }
             }
@@ -496,6 +499,7 @@ impl Structure {
             let vel = &mut self.nodes.vel[r.clone()];
             let vo = &mut self.nodes.vel_old[r.clone()];
             let f = &mut self.nodes.force[r.clone()];
+            let re = &mut self.nodes.reaction[r.clone()];
             let m = &self.nodes.mass[r.clone()];
             let mk = &self.nodes.fixed_mask[r.clone()];
             let s = match &self.exec.pool {
@@ -504,14 +508,15 @@ impl Structure {
                         .zip(vel.par_chunks_mut(NODE_CHUNK))
                         .zip(vo.par_chunks_mut(NODE_CHUNK))
                         .zip(f.par_chunks_mut(NODE_CHUNK))
+                        .zip(re.par_chunks_mut(NODE_CHUNK))
                         .zip(m.par_chunks(NODE_CHUNK))
                         .zip(mk.par_chunks(NODE_CHUNK))
-                        .map(|(((((p, v), o), f), m), k)| {
-                            integrate_node_chunk(p, v, o, f, m, k, alpha, g, dt)
+                        .map(|((((((p, v), o), f), re), m), k)| {
+                            integrate_node_chunk(p, v, o, f, re, m, k, alpha, g, dt)
                         })
                         .reduce(NodeSums::default, |a, b| a + b)
                 }),
-                _ => integrate_node_chunk(pos, vel, vo, f, m, mk, alpha, g, dt),
+                _ => integrate_node_chunk(pos, vel, vo, f, re, m, mk, alpha, g, dt),
             };
             self.energy.ke_part[pi] = s.kinetic;
             self.energy.damp_part[pi] += s.damping;
@@ -539,6 +544,7 @@ impl Structure {
                 let vo = self.nodes.vel_old[i][k];
                 self.nodes.pos[i][k] += (vp - vf) * dt;
                 self.nodes.vel[i][k] = vp;
+                self.nodes.reaction[i][k] = m * (vp - vf) / dt;
                 let (af, ap) = (0.5 * (vo + vf), 0.5 * (vo + vp));
                 self.energy.ke_part[p] += 0.5 * m * (ap * ap - af * af);
                 let w = m * (vp - vf) / dt * ap * dt;
@@ -562,6 +568,7 @@ impl Structure {
                     let vo = self.nodes.vel_old[i][k];
                     self.nodes.pos[i][k] += (vp - vf) * dt;
                     self.nodes.vel[i][k] = vp;
+                    self.nodes.reaction[i][k] = m * (vp - vf) / dt;
                     let (af, ap) = (0.5 * (vo + vf), 0.5 * (vo + vp));
                     self.energy.ke_part[p] += 0.5 * m * (ap * ap - af * af);
                     let rk = m * (vp - vf) / dt;

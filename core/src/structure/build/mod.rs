@@ -94,6 +94,7 @@ fn finish(
             vel_old: a.vel.clone(),
             vel: a.vel,
             force: vec![[0.0; 3]; nn],
+            reaction: vec![[0.0; 3]; nn],
             mass: a.masses.nodal,
             fixed_mask: a.cons.fixed_mask,
         },

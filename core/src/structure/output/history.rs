@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use super::super::element::von_mises;
 use super::super::error::StructureError;
 use super::super::section::SectionSelection;
 use super::super::solver::Structure;
@@ -12,6 +13,9 @@ pub(crate) enum Channel {
     Node(usize),
     Part(usize),
     Section(SectionSelection),
+    Element(usize),
+    Reaction(Vec<u32>, [f64; 3]),
+    Contact(usize),
 }
 
 impl Structure {
@@ -60,6 +64,76 @@ impl Structure {
                         let _ = write!(header, ",{name}.{q}");
                     }
                     ch.push(Channel::Part(p));
+                }
+                HistorySpec::Element {
+                    name,
+                    part,
+                    point_m,
+                } => {
+                    let p = self.part_index(part)?;
+                    let centroid = |e: usize| {
+                        let mut c = [0.0; 3];
+                        for &n in &self.topo.conn[e] {
+                            for k in 0..3 {
+                                c[k] += 0.125 * self.topo.pos0[n as usize][k];
+                            }
+                        }
+                        c
+                    };
+                    let d = |e: usize| {
+                        let c = centroid(e);
+                        (0..3).map(|k| (c[k] - point_m[k]).powi(2)).sum::<f64>()
+                    };
+                    let e = self.topo.parts[p]
+                        .elements
+                        .clone()
+                        .min_by(|&a, &b| d(a).total_cmp(&d(b)))
+                        .ok_or_else(|| {
+                            StructureError::invalid(
+                                format!("history '{name}'"),
+                                "the part has no elements",
+                            )
+                        })?;
+                    for q in [
+                        "sxx_pa",
+                        "syy_pa",
+                        "szz_pa",
+                        "sxy_pa",
+                        "syz_pa",
+                        "szx_pa",
+                        "von_mises_pa",
+                    ] {
+                        let _ = write!(header, ",{name}.{q}");
+                    }
+                    ch.push(Channel::Element(e));
+                }
+                HistorySpec::Reaction {
+                    name,
+                    node_set,
+                    point_m,
+                } => {
+                    let nodes = self.topo.node_set(node_set)?.clone();
+                    for q in ["fx_n", "fy_n", "fz_n", "mx_n_m", "my_n_m", "mz_n_m"] {
+                        let _ = write!(header, ",{name}.{q}");
+                    }
+                    ch.push(Channel::Reaction(nodes, *point_m));
+                }
+                HistorySpec::Contact { name, contact } => {
+                    let c = self
+                        .contacts
+                        .iter()
+                        .position(|c| &c.name == contact)
+                        .ok_or_else(|| {
+                            StructureError::unknown(
+                                "contact",
+                                contact,
+                                self.contacts.iter().map(|c| c.name.as_str()),
+                            )
+                        })?;
+                    for q in ["fx_n", "fy_n", "fz_n", "normal_n", "friction_n"] {
+                        let _ = write!(header, ",{name}.{q}");
+                    }
+                    ch.push(Channel::Contact(c));
                 }
                 HistorySpec::Section {
                     name,
@@ -121,8 +195,73 @@ impl Structure {
                 Channel::Section(s) => {
                     let _ = write!(out, ",{:e}", self.section_mean_normal_stress_pa(s));
                 }
+                Channel::Element(e) => {
+                    let st = self.current_element_state(*e).stress;
+                    for v in st {
+                        let _ = write!(out, ",{v:e}");
+                    }
+                    let _ = write!(out, ",{:e}", von_mises(&st));
+                }
+                Channel::Reaction(nodes, point) => {
+                    let (f, m) = self.reaction_on(nodes, *point);
+                    for v in f.iter().chain(&m) {
+                        let _ = write!(out, ",{v:e}");
+                    }
+                }
+                Channel::Contact(c) => {
+                    let (f, normal, friction) = self.contact_force(*c);
+                    let _ = write!(
+                        out,
+                        ",{:e},{:e},{:e},{normal:e},{friction:e}",
+                        f[0], f[1], f[2]
+                    );
+                }
             }
         }
         out.push('\n');
+    }
+}
+
+impl Structure {
+    /// Reaction force on `nodes` over the last step (the constraints' `m (v_held − v_free)/Δt`
+    /// on fixed and prescribed dofs) [N], and its moment about `point` at the current
+    /// positions [N·m].
+    pub fn reaction_on(&self, nodes: &[u32], point: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+        let (mut f, mut m) = ([0.0; 3], [0.0; 3]);
+        for &n in nodes {
+            let r = self.nodes.reaction[n as usize];
+            let x = self.nodes.pos[n as usize];
+            let d = [x[0] - point[0], x[1] - point[1], x[2] - point[2]];
+            for k in 0..3 {
+                f[k] += r[k];
+            }
+            m[0] += d[1] * r[2] - d[2] * r[1];
+            m[1] += d[2] * r[0] - d[0] * r[2];
+            m[2] += d[0] * r[1] - d[1] * r[0];
+        }
+        (f, m)
+    }
+
+    /// Contact `c`'s force on its `surface_a` over the last step [N], its normal part `Σ p·A`
+    /// [N] and its friction part `√(|F|² − N²)` [N] (exact where the surface is flat).
+    pub fn contact_force(&self, c: usize) -> ([f64; 3], f64, f64) {
+        let contact = &self.contacts[c];
+        let mut f = [0.0; 3];
+        let mut normal = 0.0;
+        for (i, side) in contact.sides.iter().enumerate() {
+            // Side 0 has surface_a as slave; side 1 (two-way) has it as master: the opposite.
+            let sign = if i == 0 { 1.0 } else { -1.0 };
+            for k in 0..3 {
+                f[k] += sign * side.resultant_force_n[k];
+            }
+            normal += side
+                .pressure_pa
+                .iter()
+                .zip(&side.slave_area_m2)
+                .map(|(p, a)| p * a)
+                .sum::<f64>();
+        }
+        let f2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+        (f, normal, (f2 - normal * normal).max(0.0).sqrt())
     }
 }

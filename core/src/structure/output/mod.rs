@@ -38,6 +38,33 @@ pub enum HistorySpec {
         /// Part name.
         part: String,
     },
+    /// Stress tensor and von Mises stress of the element of `part` whose centroid is nearest to
+    /// `point_m` (initial configuration), at the row's time.
+    Element {
+        /// Column prefix.
+        name: String,
+        /// Part name.
+        part: String,
+        /// Point [m] (initial configuration).
+        point_m: [f64; 3],
+    },
+    /// Reaction force of the constraints on a node set (fixed and prescribed degrees of freedom)
+    /// and its moment about `point_m`, over the last step.
+    Reaction {
+        /// Column prefix.
+        name: String,
+        /// Node set.
+        node_set: String,
+        /// Moment reference point [m].
+        point_m: [f64; 3],
+    },
+    /// Contact force on the contact's `surface_a`, its normal part and its friction part.
+    Contact {
+        /// Column prefix.
+        name: String,
+        /// Contact name.
+        contact: String,
+    },
     /// Mean normal (axial) stress of a cross-section, for Andersson (2022) Eq. 19 (book: theory/hammer-analysis.md#impact-energy).
     Section {
         /// Column prefix.

@@ -14,4 +14,7 @@ pub(crate) struct NodeState {
     pub mass: Vec<f64>,
     /// Fixed degrees of freedom per node (bit k: dof k).
     pub fixed_mask: Vec<u8>,
+    /// Reaction of the last step on fixed and prescribed degrees of freedom [N]:
+    /// `m (v_held − v_free)/Δt`, the force the constraint exerted (0 in free dofs).
+    pub reaction: Vec<[f64; 3]>,
 }
