@@ -701,8 +701,9 @@ fn components_into_a_closed_pipe_ends_quietly() {
     assert!(o.status.success(), "{err}");
 }
 
-/// A semantic error in `[structure]` (a name that does not exist, a bad `dofs`) is reported at
-/// the line and column where the name is written, not at the table's first line.
+/// A semantic error in `[structure]` (a name that does not exist, a bad `dofs`, a step above the
+/// stable one) is reported at the line and column where the name or key is written, not at the
+/// table's first line.
 #[test]
 fn structure_errors_point_at_the_offending_line() {
     let dir = temp_dir("structerr");
@@ -720,6 +721,11 @@ fn structure_errors_point_at_the_offending_line() {
                 + "\n[[structure.constraint]]\nkind = \"fixed\"\nnode_set = \"rod.zmax\"\ndofs = \"w\"\n",
             "\"w\"",
             "dofs",
+        ),
+        (
+            text.replace("end_time_s = 8.0e-5", "end_time_s = 8.0e-5\ntime_step_s = 1.0e-6"),
+            "time_step_s",
+            "exceeds the stable step",
         ),
     ];
     for (i, (model_text, needle, what)) in cases.iter().enumerate() {

@@ -560,7 +560,14 @@ impl Model {
                 section_used.time_step_s = self.structure_time_step_s();
                 Some(section_used.build_with(base, registry).map_err(|e| {
                     let message = format!("[structure]: {e}");
-                    let span = quoted_name_span(&self.source, section.span(), &message);
+                    // A step above the stable one is the step's fault, not the part's it names.
+                    let quoted = match e {
+                        crate::structure::StructureError::UnstableTimeStep { .. } => {
+                            "'time_step_s'"
+                        }
+                        _ => message.as_str(),
+                    };
+                    let span = key_or_quoted_name_span(&self.source, section.span(), quoted);
                     self.err(Some(span), message, None)
                 })?)
             }
@@ -794,6 +801,24 @@ fn quoted_name_span(source: &str, within: Range<usize>, message: &str) -> Range<
         }
     }
     within
+}
+
+/// [`quoted_name_span`], or, when the first quoted name of `message` is a key the table writes
+/// (`time_step_s = …` at the start of a line), that key.
+fn key_or_quoted_name_span(source: &str, within: Range<usize>, message: &str) -> Range<usize> {
+    if let Some(key) = message.split('\'').nth(1) {
+        let table = &source[within.clone()];
+        let mut at = 0;
+        for line in table.split_inclusive('\n') {
+            let t = line.trim_start();
+            if t.starts_with(key) && t[key.len()..].trim_start().starts_with('=') {
+                let start = within.start + at + (line.len() - t.len());
+                return start..start + key.len();
+            }
+            at += line.len();
+        }
+    }
+    quoted_name_span(source, within, message)
 }
 
 #[cfg(test)]

@@ -129,21 +129,7 @@ fn select_nodes(
     Ok(match sel {
         SetSelector::Ids { part, ids } => {
             let r = topo.parts[part_index(topo, part)?].nodes.clone();
-            let mut out = BTreeSet::new();
-            for &id in ids {
-                let g = r.start + id as usize;
-                if g >= r.end {
-                    return Err(StructureError::invalid(
-                        format!("set '{}'", spec.name),
-                        format!(
-                            "node id {id} is not in part '{part}' (it has nodes 0 to {})",
-                            r.len().saturating_sub(1)
-                        ),
-                    ));
-                }
-                out.insert(g as u32);
-            }
-            out.into_iter().collect()
+            global_ids(spec, part, "node", r, ids)?
         }
         SetSelector::Box { part, .. } | SetSelector::Plane { part, .. } => {
             let mut out = Vec::new();
@@ -172,15 +158,7 @@ fn select_nodes(
 fn select_elements(topo: &Topology, spec: &SetSpec) -> Result<Vec<u32>, StructureError> {
     check_geometry(spec)?;
     let sel = &spec.select;
-    let centroid = |e: usize| {
-        let mut c = [0.0; 3];
-        for &n in &topo.conn[e] {
-            for k in 0..3 {
-                c[k] += 0.125 * topo.pos0[n as usize][k];
-            }
-        }
-        c
-    };
+    let centroid = |e: usize| topo.initial_centroid(e);
     let ranges = |part: &Option<String>| -> Result<Vec<std::ops::Range<usize>>, StructureError> {
         Ok(match part {
             None => topo.parts.iter().map(|p| p.elements.clone()).collect(),
@@ -190,21 +168,7 @@ fn select_elements(topo: &Topology, spec: &SetSpec) -> Result<Vec<u32>, Structur
     Ok(match sel {
         SetSelector::Ids { part, ids } => {
             let r = topo.parts[part_index(topo, part)?].elements.clone();
-            let mut out = BTreeSet::new();
-            for &id in ids {
-                let g = r.start + id as usize;
-                if g >= r.end {
-                    return Err(StructureError::invalid(
-                        format!("set '{}'", spec.name),
-                        format!(
-                            "element id {id} is not in part '{part}' (it has elements 0 to {})",
-                            r.len().saturating_sub(1)
-                        ),
-                    ));
-                }
-                out.insert(g as u32);
-            }
-            out.into_iter().collect()
+            global_ids(spec, part, "element", r, ids)?
         }
         // An element is in a box by its centroid; a plane takes the elements it cuts.
         SetSelector::Box { part, .. } => {
@@ -326,6 +290,32 @@ fn part_surface(
         .into_iter()
         .map(|(f, _)| f.map(|n| n + n0))
         .collect())
+}
+
+/// The global indices of the part-local `ids` in the part's global range `r` (sorted, unique);
+/// an id beyond the part is an error naming it.
+fn global_ids(
+    spec: &SetSpec,
+    part: &str,
+    what: &str,
+    r: std::ops::Range<usize>,
+    ids: &[u32],
+) -> Result<Vec<u32>, StructureError> {
+    let mut out = BTreeSet::new();
+    for &id in ids {
+        let g = r.start + id as usize;
+        if g >= r.end {
+            return Err(StructureError::invalid(
+                format!("set '{}'", spec.name),
+                format!(
+                    "{what} id {id} is not in part '{part}' (it has {what}s 0 to {})",
+                    r.len().saturating_sub(1)
+                ),
+            ));
+        }
+        out.insert(g as u32);
+    }
+    Ok(out.into_iter().collect())
 }
 
 /// The members common to every set of `sets` (at least two), sorted.

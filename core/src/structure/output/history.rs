@@ -71,17 +71,8 @@ impl Structure {
                     point_m,
                 } => {
                     let p = self.part_index(part)?;
-                    let centroid = |e: usize| {
-                        let mut c = [0.0; 3];
-                        for &n in &self.topo.conn[e] {
-                            for k in 0..3 {
-                                c[k] += 0.125 * self.topo.pos0[n as usize][k];
-                            }
-                        }
-                        c
-                    };
                     let d = |e: usize| {
-                        let c = centroid(e);
+                        let c = self.topo.initial_centroid(e);
                         (0..3).map(|k| (c[k] - point_m[k]).powi(2)).sum::<f64>()
                     };
                     let e = self.topo.parts[p]

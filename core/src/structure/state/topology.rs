@@ -81,6 +81,16 @@ impl Topology {
             None => format!("node {n} (out of range)"),
         }
     }
+    /// Centroid of element `e` in the initial configuration [m].
+    pub fn initial_centroid(&self, e: usize) -> [f64; 3] {
+        let mut c = [0.0; 3];
+        for &n in &self.conn[e] {
+            for k in 0..3 {
+                c[k] += 0.125 * self.pos0[n as usize][k];
+            }
+        }
+        c
+    }
     /// Whether node `n` belongs to a rigid part.
     pub fn is_rigid_node(&self, n: u32) -> bool {
         self.parts[self.node_part[n as usize] as usize]
