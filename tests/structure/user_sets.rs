@@ -190,7 +190,7 @@ fn bad_sets_are_clear_errors() {
 /// segment set picked by a box.
 #[test]
 fn a_model_on_user_sets_runs_as_on_the_mesher_sets() {
-    let run = |base: &str, contact_b: &str| -> Vec<[f64; 3]> {
+    let run_steps = |base: &str, contact_b: &str, steps: usize| -> Vec<[f64; 3]> {
         let mut b = StructureBuilder::new(IntegrationParameters::default());
         b.add_material(steel_nu0()).unwrap();
         let striker = PartOptions {
@@ -231,18 +231,27 @@ fn a_model_on_user_sets_runs_as_on_the_mesher_sets() {
         });
         b.add_contact(ContactSpec::penalty("impact", "striker.zmax", contact_b));
         let mut s = b.build().unwrap();
-        for _ in 0..400 {
+        for _ in 0..steps {
             s.step().unwrap();
         }
         s.positions().to_vec()
     };
+    let run_initial = || run_steps("rod.zmax", "rod.zmin", 0);
+    let run = |base: &str, contact_b: &str| run_steps(base, contact_b, 400);
     let mesher = run("rod.zmax", "rod.zmin");
     let user = run("rod_far_end", "rod_face");
-    let moved = mesher
+    // The striker has hit the rod (else equal runs would prove nothing): rod nodes have moved.
+    // The rod's nodes follow the striker's 2 × 2 × 11.
+    let rod_moved = run_initial()
         .iter()
-        .zip(run("rod.zmax", "rod.zmin").iter())
-        .all(|(a, b)| a == b);
-    assert!(moved, "the run is deterministic");
+        .zip(&mesher)
+        .skip(44)
+        .map(|(a, b)| (a[2] - b[2]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        rod_moved > 1e-7,
+        "the impact reached the rod: {rod_moved:e} m"
+    );
     assert_eq!(mesher, user, "user sets give the same run bit for bit");
 }
 

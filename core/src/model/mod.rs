@@ -561,13 +561,13 @@ impl Model {
                 Some(section_used.build_with(base, registry).map_err(|e| {
                     let message = format!("[structure]: {e}");
                     // A step above the stable one is the step's fault, not the part's it names.
-                    let quoted = match e {
+                    let span = match e {
                         crate::structure::StructureError::UnstableTimeStep { .. } => {
-                            "'time_step_s'"
+                            key_span(&self.source, section.span(), "time_step_s")
                         }
-                        _ => message.as_str(),
-                    };
-                    let span = key_or_quoted_name_span(&self.source, section.span(), quoted);
+                        _ => None,
+                    }
+                    .unwrap_or_else(|| quoted_name_span(&self.source, section.span(), &message));
                     self.err(Some(span), message, None)
                 })?)
             }
@@ -803,22 +803,20 @@ fn quoted_name_span(source: &str, within: Range<usize>, message: &str) -> Range<
     within
 }
 
-/// [`quoted_name_span`], or, when the first quoted name of `message` is a key the table writes
-/// (`time_step_s = …` at the start of a line), that key.
-fn key_or_quoted_name_span(source: &str, within: Range<usize>, message: &str) -> Range<usize> {
-    if let Some(key) = message.split('\'').nth(1) {
-        let table = &source[within.clone()];
-        let mut at = 0;
-        for line in table.split_inclusive('\n') {
-            let t = line.trim_start();
-            if t.starts_with(key) && t[key.len()..].trim_start().starts_with('=') {
-                let start = within.start + at + (line.len() - t.len());
-                return start..start + key.len();
-            }
-            at += line.len();
+/// The span of `key` where the table `within` writes it (`key = …` at the start of a line).
+fn key_span(source: &str, within: Range<usize>, key: &str) -> Option<Range<usize>> {
+    let mut at = within.start;
+    for line in source[within].split_inclusive('\n') {
+        let t = line.trim_start();
+        if t.strip_prefix(key)
+            .is_some_and(|r| r.trim_start().starts_with('='))
+        {
+            let start = at + (line.len() - t.len());
+            return Some(start..start + key.len());
         }
+        at += line.len();
     }
-    quoted_name_span(source, within, message)
+    None
 }
 
 #[cfg(test)]

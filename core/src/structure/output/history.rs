@@ -18,6 +18,13 @@ pub(crate) enum Channel {
     Contact(usize),
 }
 
+/// Appends the columns `<name>.<q>` for each `q` to the CSV header.
+fn columns(header: &mut String, name: &str, qs: &[&str]) {
+    for q in qs {
+        let _ = write!(header, ",{name}.{q}");
+    }
+}
+
 impl Structure {
     pub(crate) fn resolve_history(
         &self,
@@ -45,24 +52,28 @@ impl Structure {
                             d(a).total_cmp(&d(b))
                         })
                         .unwrap_or(0);
-                    for q in ["ux_m", "uy_m", "uz_m", "vx_m_s", "vy_m_s", "vz_m_s"] {
-                        let _ = write!(header, ",{name}.{q}");
-                    }
+                    columns(
+                        &mut header,
+                        name,
+                        &["ux_m", "uy_m", "uz_m", "vx_m_s", "vy_m_s", "vz_m_s"],
+                    );
                     ch.push(Channel::Node(node));
                 }
                 HistorySpec::Part { name, part } => {
                     let p = self.part_index(part)?;
-                    for q in [
-                        "kinetic_j",
-                        "x_m",
-                        "y_m",
-                        "z_m",
-                        "vx_m_s",
-                        "vy_m_s",
-                        "vz_m_s",
-                    ] {
-                        let _ = write!(header, ",{name}.{q}");
-                    }
+                    columns(
+                        &mut header,
+                        name,
+                        &[
+                            "kinetic_j",
+                            "x_m",
+                            "y_m",
+                            "z_m",
+                            "vx_m_s",
+                            "vy_m_s",
+                            "vz_m_s",
+                        ],
+                    );
                     ch.push(Channel::Part(p));
                 }
                 HistorySpec::Element {
@@ -85,17 +96,19 @@ impl Structure {
                                 "the part has no elements",
                             )
                         })?;
-                    for q in [
-                        "sxx_pa",
-                        "syy_pa",
-                        "szz_pa",
-                        "sxy_pa",
-                        "syz_pa",
-                        "szx_pa",
-                        "von_mises_pa",
-                    ] {
-                        let _ = write!(header, ",{name}.{q}");
-                    }
+                    columns(
+                        &mut header,
+                        name,
+                        &[
+                            "sxx_pa",
+                            "syy_pa",
+                            "szz_pa",
+                            "sxy_pa",
+                            "syz_pa",
+                            "szx_pa",
+                            "von_mises_pa",
+                        ],
+                    );
                     ch.push(Channel::Element(e));
                 }
                 HistorySpec::Reaction {
@@ -104,9 +117,11 @@ impl Structure {
                     point_m,
                 } => {
                     let nodes = self.topo.node_set(node_set)?.clone();
-                    for q in ["fx_n", "fy_n", "fz_n", "mx_n_m", "my_n_m", "mz_n_m"] {
-                        let _ = write!(header, ",{name}.{q}");
-                    }
+                    columns(
+                        &mut header,
+                        name,
+                        &["fx_n", "fy_n", "fz_n", "mx_n_m", "my_n_m", "mz_n_m"],
+                    );
                     ch.push(Channel::Reaction(nodes, *point_m));
                 }
                 HistorySpec::Contact { name, contact } => {
@@ -121,9 +136,11 @@ impl Structure {
                                 self.contacts.iter().map(|c| c.name.as_str()),
                             )
                         })?;
-                    for q in ["fx_n", "fy_n", "fz_n", "normal_n", "friction_n"] {
-                        let _ = write!(header, ",{name}.{q}");
-                    }
+                    columns(
+                        &mut header,
+                        name,
+                        &["fx_n", "fy_n", "fz_n", "normal_n", "friction_n"],
+                    );
                     ch.push(Channel::Contact(c));
                 }
                 HistorySpec::Section {

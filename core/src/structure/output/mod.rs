@@ -203,7 +203,7 @@ impl Structure {
                 .flatten();
             let stepped = self.step();
             if let Some(dt) = full_dt {
-                self.clock.restore_dt(dt);
+                self.clock.set_dt(dt);
             }
             if let Err(e) = stepped {
                 result = Err(e);

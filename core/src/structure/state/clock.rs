@@ -60,7 +60,7 @@ impl Clock {
 
     /// Sets the step so that the next step ends at `end_s` exactly, when `end_s` lies less than
     /// a step ahead (by more than round-off): the last step of a run to a given end time. Returns
-    /// the step to restore with [`Clock::restore_dt`] after that step, `None` when the step
+    /// the step to restore with [`Clock::set_dt`] after that step, `None` when the step
     /// already ends there (to a relative 1e-9 of the step) or `end_s` is not ahead.
     pub(crate) fn shorten_to_reach(&mut self, end_s: f64) -> Option<f64> {
         let remaining = end_s - self.time;
@@ -71,12 +71,6 @@ impl Clock {
         self.set_dt(remaining);
         self.end_s = Some(end_s);
         Some(full)
-    }
-
-    /// Restores the step `dt` after a step shortened by [`Clock::shorten_to_reach`], starting a
-    /// new epoch at the end time reached.
-    pub(crate) fn restore_dt(&mut self, dt: f64) {
-        self.set_dt(dt);
     }
 
     /// Ends a step: one more step, `t = t_e + (n − n_e)·Δt`.
