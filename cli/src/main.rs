@@ -51,6 +51,11 @@ enum Command {
         /// Do not draw `plots/*.png` (a hammer run draws them by default).
         #[arg(long)]
         no_plots: bool,
+        /// Continue a run from a restart file, or from the latest one in a folder (a results
+        /// folder or its `restart/`). The model must be the one that wrote it; only the stop
+        /// time and `[restart]` may differ. Results go to `<folder>-continued` unless --out.
+        #[arg(long, value_name = "FILE|DIR")]
+        restart: Option<PathBuf>,
     },
     /// Draw the plots of a results folder into DIR/plots/ (from timeseries.csv and summary.json).
     Plot {
@@ -239,6 +244,7 @@ fn dispatch(command: Command) -> miette::Result<()> {
             stop_time,
             quiet,
             no_plots,
+            restart,
         } => commands::run::run(commands::run::RunArgs {
             model,
             set,
@@ -246,6 +252,7 @@ fn dispatch(command: Command) -> miette::Result<()> {
             stop_time,
             quiet,
             no_plots,
+            restart,
         }),
         Command::Plot { dir } => commands::plot::plot(&dir),
         Command::Sweep {

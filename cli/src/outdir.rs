@@ -111,6 +111,13 @@ fn is_structure_file(name: &str) -> bool {
         )
 }
 
+/// A restart file of a run, `restart_<12 digits>.restart`.
+fn is_restart_file(name: &str) -> bool {
+    name.strip_prefix("restart_")
+        .and_then(|n| n.strip_suffix(".restart"))
+        .is_some_and(|n| n.len() == 12 && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
 /// A sweep's case folder name, `case_NNN…`.
 fn is_case_dir(name: &str) -> bool {
     name.strip_prefix("case_").is_some_and(|rest| {
@@ -155,6 +162,7 @@ pub fn clean(dir: &Path, lock: &OutputLock) -> Vec<PathBuf> {
 fn clean_folder(dir: &Path, removed: &mut Vec<PathBuf>) {
     remove_files(&dir.join("plots"), is_plot, removed);
     remove_files(&dir.join("structure"), is_structure_file, removed);
+    remove_files(&dir.join("restart"), is_restart_file, removed);
     if let Ok(entries) = std::fs::read_dir(dir) {
         for entry in entries.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
@@ -193,6 +201,9 @@ mod tests {
         assert!(!is_case_dir("case_abc"));
         assert!(!is_case_dir("mycase_000"));
         assert!(is_structure_file("frame_00012.vtu"));
+        assert!(is_restart_file("restart_000000004000.restart"));
+        assert!(!is_restart_file("restart_4000.restart"));
+        assert!(!is_restart_file("my_restart_000000004000.restart"));
         assert!(!is_structure_file("frame_.vtu"));
         assert!(!is_structure_file("frame_x.vtu"));
         assert!(is_structure_file("wear_sliding.csv"));

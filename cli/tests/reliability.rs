@@ -315,6 +315,46 @@ fn ctrl_c_stops_a_run_and_writes_what_it_recorded() {
     assert_interrupted_network_run(&o, &out, "SIGINT");
 }
 
+/// Ctrl-C also writes a restart file (item 10 of issue 18): the run continued from it to a
+/// later stop time gives, bit for bit, the time series of a run to that stop time unsplit.
+#[test]
+fn ctrl_c_writes_a_restart_file_that_continues_the_run_bit_for_bit() {
+    let (o, out) = interrupted_run("sigint-restart", &["INT"]);
+    assert_exit(&o, 130);
+    let s = summary(&out.join("summary.json"));
+    let t = s["end_time_s"].as_f64().unwrap();
+    let files = s["restart"]["files_written"].as_array().unwrap();
+    assert_eq!(files.len(), 1, "{s}");
+    let file = PathBuf::from(files[0].as_str().unwrap());
+    let header = std::fs::read(&file).unwrap();
+    let header = String::from_utf8_lossy(&header[..400]);
+    assert!(header.contains("\"reason\":\"interrupted\""), "{header}");
+
+    let dir = out.parent().unwrap();
+    let model = dir.join("long.toml");
+    let stop = format!("{:e}", t + 0.01);
+    let run = |extra: &[&str], to: &Path| {
+        let o = percussim()
+            .arg("run")
+            .arg(&model)
+            .args(["-q", "--stop-time", &stop, "--out"])
+            .arg(to)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run(
+        &["--restart", file.to_str().unwrap()],
+        &dir.join("continued"),
+    );
+    run(&[], &dir.join("unsplit"));
+    let series = |d: &str| std::fs::read_to_string(dir.join(d).join("timeseries.csv")).unwrap();
+    let (a, b) = (series("unsplit"), series("continued"));
+    assert!(a.lines().count() > 100, "{} rows", a.lines().count());
+    assert!(a == b, "the continued run departs from the unsplit one");
+}
+
 #[test]
 fn sigterm_stops_a_run_with_exit_code_143() {
     let (o, out) = interrupted_run("sigterm", &["TERM"]);

@@ -8,6 +8,7 @@
 //! [`registry`] (the table of component types) and [`model`] (TOML model files).
 
 pub mod analysis;
+pub mod checkpoint;
 pub mod cosim;
 pub mod model;
 pub mod network;

@@ -16,7 +16,7 @@ fn build_with(source: &str, registry: &Registry) -> percussim_core::model::Built
 
 /// A parameter value the type accepts when the model gives none (defaults, else something in
 /// range).
-fn sample_value(p: &ParamSpec) -> ParamValue {
+pub(super) fn sample_value(p: &ParamSpec) -> ParamValue {
     let mid = |lo: f64, hi: f64| {
         if lo <= 1.0 && 1.0 <= hi {
             1.0

@@ -1,5 +1,6 @@
 //! TLM network: components against analytical solutions, model-file errors.
 
+mod checkpoint;
 mod coupling;
 mod hydraulic;
 mod mechanical;

@@ -12,6 +12,9 @@ pub fn check(path: &Path, set: &[String]) -> miette::Result<()> {
     }
     let registry = crate::plugins::registry(Some(&model))?;
     let mut built = model.build(&registry).map_err(model_report)?;
+    model
+        .restart_times(super::restart::stop_time_of(&model))
+        .map_err(model_report)?;
     let n = built.coupling.as_ref().map_or(0, |p| p.couplings.len());
     if let Some(coupler) = super::cosim::couple(&mut built, &model, None)? {
         let s = coupler.structure();

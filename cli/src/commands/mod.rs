@@ -5,6 +5,7 @@ pub mod components;
 pub mod cosim;
 pub mod plot;
 pub mod report;
+pub mod restart;
 pub mod run;
 pub mod structure_run;
 pub mod sweep;

@@ -23,6 +23,8 @@ pub struct RunArgs {
     pub quiet: bool,
     /// Skip `plots/`.
     pub no_plots: bool,
+    /// Continue from this restart file (or the latest in this folder).
+    pub restart: Option<PathBuf>,
 }
 
 fn default_out(model: Option<&Path>) -> PathBuf {
@@ -46,6 +48,11 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
     let out = args
         .out
         .clone()
+        .or_else(|| {
+            args.restart
+                .as_deref()
+                .and_then(super::restart::default_out)
+        })
         .unwrap_or_else(|| default_out(args.model.as_deref()));
     let model_name = args
         .model
@@ -53,6 +60,14 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
     let registry = crate::plugins::registry(Some(&model))?;
+    let stop_time = super::restart::stop_time_of(&model);
+    let mut restart = super::restart::prepare(
+        &model,
+        &model_name,
+        args.restart.as_deref(),
+        &out,
+        stop_time,
+    )?;
     if model.file.structure.is_some() && model.file.component.is_empty() {
         return super::structure_run::run_structure(
             &model,
@@ -60,6 +75,7 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
             &model_name,
             &out,
             args.quiet,
+            &mut restart,
         );
     }
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
@@ -69,6 +85,7 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         &registry,
         &out,
         show_progress,
+        Some(&mut restart),
         |notes| {
             if !args.quiet {
                 for note in notes {
@@ -204,6 +221,7 @@ pub fn execute(
     registry: &Registry,
     out: &Path,
     show_progress: bool,
+    mut restart: Option<&mut super::restart::Restart>,
     notes: impl FnOnce(&[String]),
 ) -> miette::Result<Executed> {
     let mut built = model.build(registry).map_err(model_report)?;
@@ -212,6 +230,9 @@ pub fn execute(
     crate::outdir::clean(out, &lock);
     notes(&built.notes);
     super::cosim::attach(&mut built, model, out)?;
+    if let Some(r) = restart.as_deref() {
+        super::restart::restore_network(&mut built.simulation, r)?;
+    }
 
     let stop = built.stop_time_s;
     // Ctrl-C and SIGTERM end the run before its next step (crate::interrupt).
@@ -229,10 +250,16 @@ pub fn execute(
         ProgressBar::hidden()
     };
     // `run` finalizes every component and hook, also when the run stops early.
-    let result = built.simulation.run(stop, &mut |t| {
+    let mut progress = |t: f64| {
         bar.set_position(((t / stop.max(1e-300)) * 1000.0) as u64);
         bar.set_message(format!("t = {t:.4} s"));
-    });
+    };
+    let result = match restart.as_deref_mut() {
+        Some(r) => {
+            super::restart::run_network(&mut built.simulation, stop, &mut r.plan, &mut progress)
+        }
+        None => built.simulation.run(stop, &mut progress),
+    };
     bar.finish_and_clear();
 
     // Results are written whether or not the run finished: nothing is lost.
@@ -286,6 +313,9 @@ pub fn execute(
     }
     if let (Some(obj), Some(r)) = (summary.as_object_mut(), super::cosim::report(&built)) {
         obj.extend(super::cosim::summary_entries(&r));
+    }
+    if let (Some(obj), Some(r)) = (summary.as_object_mut(), restart.as_deref()) {
+        obj.insert("restart".into(), super::restart::summary_entry(r));
     }
     if let (Some(obj), Some(spec)) = (summary.as_object_mut(), &model.file.analysis) {
         // The analysis spec names the plotted variables (`percussim plot` reads it back).

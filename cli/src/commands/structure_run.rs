@@ -20,11 +20,18 @@ pub fn run_structure(
     model_name: &str,
     out: &Path,
     quiet: bool,
+    restart: &mut super::restart::Restart,
 ) -> miette::Result<()> {
     let built = model.build(registry).map_err(model_report)?;
     let Some(mut structure) = built.structure else {
         return Err(miette!("{model_name} has no [structure] table"));
     };
+    if let Some((path, file)) = &restart.from {
+        let mut v = percussim_core::checkpoint::StateVisitor::restoring(&file.payload);
+        structure.checkpoint(&mut v);
+        v.finish()
+            .map_err(|e| miette!("--restart {}: {e}", path.display()))?;
+    }
     // One run at a time in a folder; an earlier run's outputs go before this one writes.
     let lock = crate::outdir::lock(out)?;
     crate::outdir::clean(out, &lock);
@@ -49,7 +56,7 @@ pub fn run_structure(
     // `run_with_stop` reports the fraction of the run done; Ctrl-C and SIGTERM end it before
     // its next step (crate::interrupt).
     let stop = crate::interrupt::flag();
-    let result = structure.run_with_stop(
+    let result = structure.run_with_restart(
         &settings,
         out,
         &mut |fraction| {
@@ -57,6 +64,7 @@ pub fn run_structure(
             bar.set_message(format!("t = {:.3e} s", fraction * end));
         },
         Some(&stop),
+        Some(&mut restart.plan),
     );
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
@@ -82,6 +90,7 @@ pub fn run_structure(
         "error": error,
         "wall_time_s": wall,
         "structure": structure_summary,
+        "restart": super::restart::summary_entry(restart),
     });
     // The time reached is the structure's `end_time_s`.
     if let (Some(obj), "interrupted") = (summary.as_object_mut(), status) {

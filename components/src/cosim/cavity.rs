@@ -22,6 +22,7 @@
 //! flow is not computed here from a velocity but comes through `W` from the structure. An
 //! unbound `W` keeps `q_W = 0` (a closed rigid chamber of volume `V_dead + V_wall0`).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
@@ -141,6 +142,13 @@ struct Cavity {
 }
 
 impl Component for Cavity {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.chamber.checkpoint(state);
+        state.f64(&mut self.v);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.chamber
             .set_volume(self.v.max(self.v_min), self.beta, self.dt);

@@ -8,6 +8,7 @@
 //! TLM delay). The block itself computes nothing; `value0` (filled in by the coupling from the
 //! structure at the start) is the output before the first step.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -45,6 +46,11 @@ struct StructureSignal {
 }
 
 impl Component for StructureSignal {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         ctx.nodes[self.out] = self.value0;
         Ok(())

@@ -26,6 +26,7 @@
 //! the exact state, so no energy is created by the switch at `p0`. Below 0 Pa (`W < W(0)`) the
 //! pressure stays at 0 (cavitation) until the deficit is refilled.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
@@ -312,6 +313,15 @@ impl Accumulator {
 }
 
 impl Component for Accumulator {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.chamber.checkpoint(state);
+        state.f64(&mut self.w);
+        state.f64(&mut self.compliance);
+        state.f64(&mut self.vg);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.w = 0.0;
         let p = self.gas.p_start;

@@ -12,6 +12,7 @@
 //! consistent solution of `p = c + Zc·q` with no flow, whatever the impedances; reverse flow is
 //! blocked exactly.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
     smooth_sqrt, smooth_sqrt_slope, solve_pressure_drop_law, solve_two_port, turbulent_coefficient,
@@ -106,6 +107,11 @@ struct CheckValve {
 }
 
 impl Component for CheckValve {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

@@ -18,6 +18,7 @@
 
 use std::f64::consts::PI;
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
     orifice_with_leakage_flow_from, solve_two_port, turbulent_coefficient, WarmStart,
@@ -123,6 +124,18 @@ struct ControlEdge {
 }
 
 impl Component for ControlEdge {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.h);
+        state.f64(&mut self.e);
+        state.f64(&mut self.area);
+        state.f64(&mut self.kl);
+        state.f64(&mut self.l_gap);
+        self.warm_q.checkpoint(state);
+        self.warm_dp.checkpoint(state);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

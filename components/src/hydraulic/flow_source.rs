@@ -6,6 +6,7 @@
 //! drawn out of the node (`q < 0`) is reduced so that `p` does not fall below 0 Pa
 //! (`q = −c/Zc`, the source cavitates); the pressure is clamped at 0 Pa in any case.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -52,6 +53,12 @@ struct FlowSource {
 }
 
 impl Component for FlowSource {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.q);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

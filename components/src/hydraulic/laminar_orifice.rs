@@ -4,6 +4,7 @@
 //! HydraulicLaminarOrifice): `q = Kc·(c1 − c2)/(1 + Kc·(Zc1 + Zc2))`, with the pressure floor.
 //! `Kc` is the parameter, or the signal `Kc_in` (clamped ≥ 0) when connected.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{laminar_flow, solve_two_port};
 use percussim_core::registry::ComponentRegistration;
@@ -56,6 +57,12 @@ struct LaminarOrifice {
 }
 
 impl Component for LaminarOrifice {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.kc);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

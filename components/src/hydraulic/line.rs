@@ -14,6 +14,7 @@
 
 use std::f64::consts::PI;
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -110,6 +111,14 @@ struct Line {
 }
 
 impl Component for Line {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64s(&mut self.buf1);
+        state.f64s(&mut self.buf2);
+        state.usize(&mut self.head);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         for port in [self.p1, self.p2] {
             let n = &mut ctx.nodes[port];

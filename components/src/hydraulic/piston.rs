@@ -28,6 +28,7 @@
 //! volume enters `V_k` every step and its change adds to the chamber's displacement flow,
 //! `qi_k += −(V0_k(t) − V0_k(t−Δt))/Δt` ([`Chamber::displacement_flow`]).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
@@ -198,6 +199,16 @@ impl Piston {
 }
 
 impl Component for Piston {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.ch[0].chamber.checkpoint(state);
+        state.f64(&mut self.ch[0].v_dead_last);
+        self.ch[1].chamber.checkpoint(state);
+        state.f64(&mut self.ch[1].v_dead_last);
+        state.f64(&mut self.x);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         let nodes = &mut *ctx.nodes;
         self.x = nodes[self.mech].x;

@@ -4,6 +4,7 @@
 //! the source pressure whatever the flow. The pressure is the parameter `p`, or the signal `p_in`
 //! when connected.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -67,6 +68,12 @@ impl PressureSource {
 }
 
 impl Component for PressureSource {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.p);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.write(ctx.nodes);
         ctx.nodes[self.port].p = self.p;

@@ -18,6 +18,7 @@
 //! floor. While the lag keeps the valve open after the pressure has fallen, the lagging part
 //! of the flow keeps passing (the valve closes with `τ`).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::solve_two_port;
 use percussim_core::registry::ComponentRegistration;
@@ -152,6 +153,13 @@ struct ReliefValve {
 }
 
 impl Component for ReliefValve {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.law.y_old);
+        state.f64(&mut self.law.s_old);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

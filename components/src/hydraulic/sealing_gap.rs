@@ -17,6 +17,7 @@
 //! `(p1 − p2)·q` is the hydraulic power absorbed; the drag part can make it negative (the
 //! moving wall pumps oil against the pressure).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::solve_two_port;
 use percussim_core::physics::sealing_gap::{
@@ -130,6 +131,18 @@ impl SealingGap {
 }
 
 impl Component for SealingGap {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.h);
+        state.f64(&mut self.e);
+        state.f64(&mut self.l);
+        state.f64(&mut self.u);
+        state.f64(&mut self.k);
+        state.f64(&mut self.q_c);
+        state.f64s(&mut self.key);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

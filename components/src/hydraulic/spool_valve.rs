@@ -28,6 +28,7 @@
 
 use std::f64::consts::PI;
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
     smooth_sqrt, smooth_sqrt_slope, turbulent_coefficient, WarmStart,
@@ -202,6 +203,16 @@ impl SpoolValve {
 }
 
 impl Component for SpoolValve {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.y);
+        state.f64(&mut self.q_pa);
+        state.f64(&mut self.q_at);
+        self.warm_dp[0].checkpoint(state);
+        self.warm_dp[1].checkpoint(state);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

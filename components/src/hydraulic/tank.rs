@@ -3,6 +3,7 @@
 //! `c = p`, `Zc = 0` at every port (Hopsan HydraulicTankC), so each port's pressure equals the
 //! tank pressure whatever the flow.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -44,6 +45,12 @@ struct Tank {
 }
 
 impl Component for Tank {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.p);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         for &port in &self.ports {
             let n = &mut ctx.nodes[port];

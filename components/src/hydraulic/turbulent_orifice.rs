@@ -9,6 +9,7 @@
 //! region; for `p_cr ≪ Δp` (e.g. `p_cr = 1e-3 Pa` and Δp ≥ 10 Pa) this is its law and its closed
 //! form to round-off.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
     solve_two_port, turbulent_coefficient, turbulent_flow, WarmStart,
@@ -62,6 +63,12 @@ struct TurbulentOrifice {
 }
 
 impl Component for TurbulentOrifice {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.warm_start.checkpoint(state);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

@@ -6,6 +6,7 @@
 //! form refined by Newton (book: theory/orifices-and-valves.md#turbulent-orifice), with the pressure floor. `A = 0` closes it exactly
 //! (`q = 0`, `p = c` on both sides).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::hydraulics::{
     solve_two_port, turbulent_coefficient, turbulent_flow, WarmStart,
@@ -64,6 +65,13 @@ struct VariableOrifice {
 }
 
 impl Component for VariableOrifice {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.area);
+        self.warm_start.checkpoint(state);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

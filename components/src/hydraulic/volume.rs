@@ -8,6 +8,7 @@
 //! chamber gets an internal port carrying the displacement flow `qᵢ = −(V(t) − V(t−Δt))/Δt`
 //! (so `N` counts it), which makes `dp/dt = β·(Σqᵢ − dV/dt)/V`.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::physics::chamber::Chamber;
 use percussim_core::registry::ComponentRegistration;
@@ -64,6 +65,12 @@ struct Volume {
 }
 
 impl Component for Volume {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.chamber.checkpoint(state);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.chamber.initialize(ctx.nodes, self.p0);
         Ok(())
@@ -101,6 +108,13 @@ struct DrivenVolume {
 }
 
 impl Component for DrivenVolume {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.chamber.checkpoint(state);
+        state.f64(&mut self.v_last);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         let v = self.v.initial(&ctx.nodes.as_ref())?;
         self.v_last = v;

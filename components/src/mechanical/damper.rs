@@ -11,6 +11,7 @@
 //! Port positions are the trapezoidal integrals of the port velocities from 0.
 //! Dissipated power `power_loss = B·(v1 + v2)² = −F·(v1 + v2)`.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -69,6 +70,12 @@ impl Damper {
 }
 
 impl Component for Damper {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.f);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         let (n1, n2) = (ctx.nodes[self.p1], ctx.nodes[self.p2]);
         let (f, v1, v2) = self.solve(&n1, &n2).unwrap_or((0.0, 0.0, 0.0));

@@ -3,6 +3,7 @@
 //! Hopsan MechanicFixedPosition: `v = 0`, so `F = c` (the reaction force is whatever the C-side
 //! component pushes with); the position is the constant `x0`.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -47,6 +48,11 @@ struct Fixed {
 }
 
 impl Component for Fixed {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

@@ -4,6 +4,7 @@
 //! whatever the velocity; F is compressive positive, i.e. it pushes into the Q-side component. The
 //! force is the parameter `F`, or the signal `F_in` when connected.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -52,6 +53,12 @@ impl ForceSource {
 }
 
 impl Component for ForceSource {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.f);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.write(ctx.nodes);
         ctx.nodes[self.port].f = self.f;

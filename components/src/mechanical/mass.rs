@@ -32,6 +32,7 @@
 //! `power_loss` = B·v² + b_stop·v² (viscous friction and soft-stop damping, instantaneous);
 //! `energy_loss` = cumulative hard-stop impact and contact losses only (not ∫power_loss).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -359,6 +360,19 @@ impl Mass {
 }
 
 impl Component for Mass {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.x);
+        state.f64(&mut self.v);
+        state.f64(&mut self.a);
+        state.f64(&mut self.energy_loss);
+        state.u64(&mut self.n_impacts);
+        state.f64(&mut self.v_impact);
+        state.f64(&mut self.t_impact);
+        state.f64(&mut self.v_contact);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.x = self.x0;
         self.v = self.v0;

@@ -9,6 +9,7 @@
 //! far ends next step; its energy is exactly `Δt·(w1² + w2²)/(4·Zc) = (w1² + w2²)/(4k)`, which is
 //! `F²/(2k)` at rest (for α > 0 the same expression is an approximation).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -77,6 +78,13 @@ struct Spring {
 }
 
 impl Component for Spring {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.zc);
+        state.f64(&mut self.f0);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         // At rest with the preload: F = c at both ends.
         for port in [self.p1, self.p2] {

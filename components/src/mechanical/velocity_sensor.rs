@@ -7,6 +7,7 @@
 //! velocity the Q side wrote in the previous step (one-step delay; at initialisation it sees the
 //! node before the power components have written it). Read `mechanical.mass.v_out` for no delay.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -38,6 +39,11 @@ struct VelocitySensor {
 }
 
 impl Component for VelocitySensor {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

@@ -7,6 +7,7 @@
 
 use std::f64::consts::TAU;
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -54,6 +55,13 @@ struct LowPass {
 }
 
 impl Component for LowPass {
+    /// The state that changes while stepping (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        state.f64(&mut self.y);
+        state.f64(&mut self.u);
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.y = self.y0;
         self.u = ctx.nodes[self.input];

@@ -1,6 +1,7 @@
 //! `signal.ramp` (S): a ramp from `y_start` at `t_start` to `y_end` at `t_end`, constant outside
 //! (Hopsan SignalRamp): `out = y_start + (y_end − y_start)·clamp((t − t_start)/(t_end − t_start), 0, 1)`.
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -53,6 +54,11 @@ struct Ramp {
 }
 
 impl Component for Ramp {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

@@ -2,6 +2,7 @@
 
 use std::f64::consts::TAU;
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -42,6 +43,11 @@ struct Sine {
 }
 
 impl Component for Sine {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

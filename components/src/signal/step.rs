@@ -1,6 +1,7 @@
 //! `signal.step` (S): a step, `out = y_before` for `t < t_step`, `y_after` from `t_step` on
 //! (Hopsan SignalStep).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -44,6 +45,11 @@ struct Step {
 }
 
 impl Component for Step {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

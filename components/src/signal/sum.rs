@@ -1,6 +1,7 @@
 //! `signal.sum` (S): `out = sign1·in1 + sign2·in2` (Hopsan SignalAdd / SignalSubtract; set
 //! `sign2 = -1` for `in1 − in2`).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -42,6 +43,11 @@ struct Sum {
 }
 
 impl Component for Sum {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

@@ -3,6 +3,7 @@
 //! `out = y[i] + (y[i+1] − y[i])·(in − x[i])/(x[i+1] − x[i])` for `x[i] ≤ in ≤ x[i+1]`,
 //! `y[0]` below `x[0]`, `y[n−1]` above `x[n−1]`. `x` must be strictly increasing (checked at creation).
 
+use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -93,6 +94,11 @@ impl Table {
 }
 
 impl Component for Table {
+    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        Ok(())
+    }
+
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         self.step(ctx);
         Ok(())

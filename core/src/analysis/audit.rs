@@ -140,6 +140,29 @@ impl EnergyAuditObserver {
 }
 
 impl Observer for EnergyAuditObserver {
+    /// The running integrals of every term (book: model-files.md#restart-files).
+    fn checkpoint(
+        &mut self,
+        state: &mut crate::checkpoint::StateVisitor<'_>,
+    ) -> Result<(), crate::checkpoint::NotCheckpointable> {
+        state.option_with(&mut self.last_time, || 0.0, |s, t| s.f64(t));
+        let mut n = self.terms.len();
+        state.usize(&mut n);
+        if n != self.terms.len() {
+            state.fail(format!(
+                "{n} audit terms in the file, {} here",
+                self.terms.len()
+            ));
+            return Ok(());
+        }
+        for t in &mut self.terms {
+            state.f64(&mut t.first);
+            state.f64(&mut t.last);
+            state.f64(&mut t.integral);
+        }
+        Ok(())
+    }
+
     fn observe(&mut self, time: f64, network: &Network) {
         let dt = self.last_time.map(|t0| time - t0).unwrap_or(0.0);
         self.last_time = Some(time);

@@ -93,7 +93,7 @@ fn default_cutoff() -> f64 {
 }
 
 /// One detected impact.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Impact {
     /// Time [s].
     pub time_s: f64,
@@ -338,6 +338,41 @@ impl HammerObserver {
 }
 
 impl Observer for HammerObserver {
+    /// The detector's state, the impacts so far and the running integrals (book:
+    /// model-files.md#restart-files).
+    fn checkpoint(
+        &mut self,
+        state: &mut crate::checkpoint::StateVisitor<'_>,
+    ) -> Result<(), crate::checkpoint::NotCheckpointable> {
+        state.option_with(
+            &mut self.prev,
+            || (0.0, 0.0, 0.0),
+            |s, p| {
+                s.f64(&mut p.0);
+                s.f64(&mut p.1);
+                s.f64(&mut p.2);
+            },
+        );
+        state.bool(&mut self.armed);
+        state.f64(&mut self.max_x_since_impact);
+        state.vec_with(&mut self.impacts, 24, |s, imp| {
+            s.f64(&mut imp.time_s);
+            s.f64(&mut imp.velocity_m_s);
+            s.f64(&mut imp.upper_turning_point_m);
+        });
+        for v in [
+            &mut self.window_time,
+            &mut self.q_integral,
+            &mut self.ps_integral,
+            &mut self.hp_integral,
+            &mut self.hp_min,
+            &mut self.hp_max,
+        ] {
+            state.f64(v);
+        }
+        Ok(())
+    }
+
     fn observe(&mut self, time: f64, network: &Network) {
         let p = &self.probes;
         let (x, v) = (read_probe(network, &p.x), read_probe(network, &p.v));

@@ -1,10 +1,11 @@
 //! The [`Coupler`]: the structure as a Q-type participant of the network's step.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::audit::{CouplingAudit, CouplingKind};
 use super::plan::{mean_along, Coupling, CouplingPlan};
+use crate::checkpoint::{NotCheckpointable, StateVisitor};
 use crate::model::{BuiltModel, Model};
 use crate::network::{ExchangeHook, Nodes, NodesRef};
 use crate::structure::{RunSettings, Structure, StructureError, StructureSummary, StructureWriter};
@@ -62,6 +63,8 @@ pub struct Coupler {
     dt_network: f64,
     needs_gaps: bool,
     writer: Option<StructureWriter>,
+    /// The settings and folder the writer was opened with (a restore reopens it).
+    output: Option<(RunSettings, PathBuf)>,
     summary: Option<StructureSummary>,
     steps0: u64,
     started: Instant,
@@ -186,6 +189,7 @@ impl Coupler {
             dt_network: dt_network_s,
             needs_gaps,
             writer,
+            output: output.map(|(settings, dir)| (settings.clone(), dir.to_path_buf())),
             summary: None,
             steps0,
             started: Instant::now(),
@@ -490,6 +494,49 @@ impl ExchangeHook for Coupler {
         })?;
         if self.exchanges.is_multiple_of(STABILITY_CHECK_EVERY) {
             self.check_stability(time)?;
+        }
+        Ok(())
+    }
+
+    /// The structure, the exchange values of every coupling and the energy audits; a restore
+    /// reopens the structure's files at the restored state (book: model-files.md#restart-files).
+    fn checkpoint(&mut self, s: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        self.structure.checkpoint(s);
+        s.section("coupling exchange");
+        let mut n = self.exchange.len();
+        s.usize(&mut n);
+        if n != self.exchange.len() {
+            s.fail(format!(
+                "{n} couplings in the file, {} in the model",
+                self.exchange.len()
+            ));
+            return Ok(());
+        }
+        for e in &mut self.exchange {
+            s.f64(&mut e.c);
+            s.f64(&mut e.zc);
+        }
+        s.f64s(&mut self.x_last);
+        s.f64s(&mut self.before_last);
+        s.f64s(&mut self.before_last_prev);
+        s.f64s(&mut self.work0);
+        for a in &mut self.audits {
+            s.f64(&mut a.network_out_j);
+            s.f64(&mut a.structure_in_j);
+            s.f64(&mut a.residual_j);
+            s.f64(&mut a.throughput_j);
+            s.f64(&mut a.residual_relative);
+        }
+        s.u64(&mut self.exchanges);
+        if s.is_restoring() && !s.failed() {
+            // The files of this run start at the restored state (rows on the same steps as
+            // an unsplit run); the writer opened at the start is dropped unwritten.
+            if let Some((settings, dir)) = &self.output {
+                match StructureWriter::resume(&self.structure, settings, dir) {
+                    Ok(w) => self.writer = Some(w),
+                    Err(e) => s.fail(format!("cannot reopen the structure's files: {e}")),
+                }
+            }
         }
         Ok(())
     }

@@ -251,6 +251,9 @@ pub struct ModelFile {
     /// `[plugins]`: plugin libraries whose component types the model uses.
     #[serde(default)]
     pub plugins: PluginsSection,
+    /// `[restart]`: restart files written during the run.
+    #[serde(default)]
+    pub restart: crate::checkpoint::RestartSection,
 }
 
 /// `[plugins]`: plugin libraries to load before the model is built.
@@ -756,6 +759,61 @@ impl Model {
             structure,
             coupling,
         })
+    }
+
+    /// The times of the `[restart]` table before `stop_time_s`
+    /// ([`crate::checkpoint::RestartSection::times_until`]), with an error located at the
+    /// offending key.
+    pub fn restart_times(&self, stop_time_s: f64) -> Result<Vec<f64>, ModelError> {
+        self.file
+            .restart
+            .times_until(stop_time_s)
+            .map_err(|message| {
+                let table = self
+                    .source
+                    .find("[restart]")
+                    .map(|start| start..self.source.len());
+                let key = if message.contains("interval_s") {
+                    "interval_s"
+                } else {
+                    "times_s"
+                };
+                let span = table
+                    .clone()
+                    .and_then(|t| key_span(&self.source, t, key))
+                    .or(table.map(|t| t.start..t.start + "[restart]".len()));
+                ModelError::at(&self.path, &self.source, span, message, None)
+            })
+    }
+
+    /// A fingerprint of what the model computes, for restart files: a CRC-32 of its text as
+    /// run (`--set`s applied) without the stop time, the structure's end time and the
+    /// `[restart]` table — the settings a continued run may change. A restart refuses a
+    /// model whose fingerprint differs from the file's.
+    pub fn restart_fingerprint(&self) -> String {
+        let text = match self.source.parse::<toml_edit::DocumentMut>() {
+            Ok(mut doc) => {
+                if let Some(t) = doc
+                    .get_mut("simulation")
+                    .and_then(|t| t.as_table_like_mut())
+                {
+                    t.remove("stop_time_s");
+                }
+                if let Some(t) = doc.get_mut("structure").and_then(|t| t.as_table_like_mut()) {
+                    t.remove("end_time_s");
+                }
+                doc.remove("restart");
+                doc.to_string()
+            }
+            Err(_) => self.source.to_string(),
+        };
+        let mut h = crc32fast::Hasher::new();
+        h.update(text.as_bytes());
+        for set in &self.component_sets {
+            h.update(b"\n--set ");
+            h.update(set.as_bytes());
+        }
+        format!("{:08x}", h.finalize())
     }
 
     /// Sets the stop time [s] of the network (`[simulation] stop_time_s`) or, for a structure-only

@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use super::metadata::{ComponentInfo, ComponentKind, StaticComponentInfo};
 use super::nodes::{HydraulicPort, MechanicalPort, Nodes, NodesRef, SignalPort};
+use crate::checkpoint::{NotCheckpointable, StateVisitor};
 
 /// What a component sees during `initialize` and `step`.
 pub struct StepContext<'a> {
@@ -88,6 +89,15 @@ pub trait Component: Send {
     fn finalize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
         let _ = ctx;
         Ok(())
+    }
+    /// Saves or restores every value of the component that changes while stepping, for a
+    /// restart file (book: model-files.md#restart-files): the same fields in the same order in both
+    /// directions ([`StateVisitor`] knows which one it is). Values fixed at creation need not
+    /// be visited. The default has no restart support: a run holding the component cannot
+    /// write a restart file, and says so naming it.
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        let _ = state;
+        Err(NotCheckpointable)
     }
 }
 
@@ -293,6 +303,15 @@ pub trait ComponentBatch: Send {
     fn notes(&self, k: usize) -> Vec<String>;
     /// [`Component::finalize`] of member `k`.
     fn finalize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String>;
+    /// [`Component::checkpoint`] of member `k`. Default: no restart support.
+    fn checkpoint(
+        &mut self,
+        k: usize,
+        state: &mut StateVisitor<'_>,
+    ) -> Result<(), NotCheckpointable> {
+        let _ = (k, state);
+        Err(NotCheckpointable)
+    }
 }
 
 /// A built-in component type: a static metadata table, a constructor and, for types whose

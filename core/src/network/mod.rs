@@ -1,6 +1,7 @@
 //! The 1D TLM network: nodes, component traits and metadata, assembly, scheduler and recorder.
 
 pub mod assembly;
+mod checkpoint;
 pub mod component;
 pub mod driven;
 pub mod metadata;

@@ -16,6 +16,7 @@
 //! [`Simulation::finalize`] calls every component's and hook's `finalize` once.
 //! [`StageTimes`] counts the wall time of each stage (sampled).
 
+use crate::checkpoint::{NotCheckpointable, StateVisitor};
 use crate::physics::step_time::StepTime;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -148,6 +149,12 @@ pub trait ExchangeHook: Send {
         let _ = (time, nodes);
         Ok(())
     }
+    /// Saves or restores the hook's state for a restart file ([`Component::checkpoint`](super::Component::checkpoint)).
+    /// Default: no restart support.
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        let _ = state;
+        Err(NotCheckpointable)
+    }
     /// The hook as `Any`, so that its owner can find it after a run ([`Simulation::hook`]);
     /// `None` (the default) keeps it private.
     fn as_any(&self) -> Option<&dyn std::any::Any> {
@@ -175,6 +182,12 @@ pub trait Observer: Send {
     fn observe(&mut self, time: f64, network: &Network);
     /// Lets the observer be downcast to its concrete type after the run.
     fn as_any(&self) -> &dyn std::any::Any;
+    /// Saves or restores what the observer has gathered, for a restart file
+    /// ([`Component::checkpoint`](super::Component::checkpoint)). Default: no restart support.
+    fn checkpoint(&mut self, state: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
+        let _ = state;
+        Err(NotCheckpointable)
+    }
 }
 
 /// A network with its clock and recorder.
@@ -198,11 +211,11 @@ pub struct Simulation {
     pub timing_every: u64,
     /// Wall time per stage so far.
     pub stage_times: StageTimes,
-    finalized: bool,
+    pub(super) finalized: bool,
     /// The step whose state the recorder holds last.
-    last_recorded_step: Option<u64>,
+    pub(super) last_recorded_step: Option<u64>,
     /// The step that failed, if one did: its state is not whole, so it is not recorded.
-    failed_step: Option<u64>,
+    pub(super) failed_step: Option<u64>,
     /// The times of the steps.
     clock: StepTime,
     /// Set from outside (a signal handler) to stop [`Simulation::run_until`] at the next step.

@@ -76,6 +76,16 @@ pub struct Chamber {
 }
 
 impl Chamber {
+    /// Saves or restores the chamber's state (waves, impedance, pressure, volume) for a
+    /// restart file (book: model-files.md#restart-files).
+    pub fn checkpoint(&mut self, state: &mut crate::checkpoint::StateVisitor<'_>) {
+        state.f64(&mut self.ci);
+        state.f64(&mut self.zc);
+        state.f64(&mut self.p);
+        state.f64(&mut self.v);
+        state.f64s(&mut self.dev);
+    }
+
     /// A chamber on `ports` (one node each) with numerical damping `alpha` and no internal port.
     pub fn new(ports: Vec<HydraulicPort>, alpha: f64) -> Self {
         let dev = vec![0.0; ports.len()];

@@ -140,6 +140,13 @@ pub struct WarmStart {
 }
 
 impl WarmStart {
+    /// Saves or restores the last two solutions for a restart file (book:
+    /// model-files.md#restart-files).
+    pub fn checkpoint(&mut self, state: &mut crate::checkpoint::StateVisitor<'_>) {
+        state.f64(&mut self.last);
+        state.f64(&mut self.before);
+    }
+
     /// The guess for this step's solution.
     #[inline]
     pub fn guess(&self) -> f64 {

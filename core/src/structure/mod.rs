@@ -54,6 +54,7 @@
 mod accessors;
 mod build;
 mod cavity_volume;
+mod checkpoint;
 pub mod contact;
 pub mod coupling;
 pub mod element;

@@ -181,6 +181,22 @@ impl Structure {
         progress: &mut dyn FnMut(f64),
         stop: Option<&AtomicBool>,
     ) -> Result<StructureSummary, StructureError> {
+        self.run_with_restart(settings, out_dir, progress, stop, None)
+    }
+
+    /// [`Structure::run_with_stop`] writing restart files by `restart` (at its times, and when
+    /// `stop` ends the run if it asks for that; book: model-files.md#restart-files). A structure
+    /// restored from a restart file ([`Structure::checkpoint`]) continues from its step: the
+    /// files start at the restored state and their rows fall on the steps of an unsplit run.
+    /// A restart file that cannot be written stops the run with the error, its files completed.
+    pub fn run_with_restart(
+        &mut self,
+        settings: &RunSettings,
+        out_dir: &Path,
+        progress: &mut dyn FnMut(f64),
+        stop: Option<&AtomicBool>,
+        mut restart: Option<&mut crate::checkpoint::RestartPlan>,
+    ) -> Result<StructureSummary, StructureError> {
         let start = std::time::Instant::now();
         let mut output_s = 0.0;
         let timed = |acc: &mut f64, t: std::time::Instant| *acc += t.elapsed().as_secs_f64();
@@ -188,12 +204,23 @@ impl Structure {
         let mut writer = StructureWriter::create(self, settings, out_dir)?;
         let total_steps = writer.total_steps();
         let elem0 = self.clock.steps;
-        let mut result = self.update_gaps();
+        // A restored structure: counted from the run's start, so rows fall where they did.
+        let resumed = self.clock.steps > 0;
+        if resumed {
+            writer.count_from_run_start();
+        }
+        let mut result = if resumed { Ok(()) } else { self.update_gaps() };
         writer.write_start(self, result.is_ok())?;
         timed(&mut output_s, t);
-        let mut k = 0u64;
+        let mut k = self.clock.steps;
+        if let Some(plan) = restart.as_deref_mut() {
+            plan.skip_to(self.clock.time, self.clock.dt);
+        }
         while result.is_ok() && k < total_steps {
             if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                if let Some(plan) = restart.as_deref_mut().filter(|p| p.on_interrupt) {
+                    result = self.write_restart(plan, "interrupted");
+                }
                 break;
             }
             // The last step ends at `end_time_s` exactly (shortened when the step does not
@@ -227,6 +254,11 @@ impl Structure {
             if done.energy {
                 progress(k as f64 / total_steps as f64);
             }
+            if let Some(plan) = restart.as_deref_mut() {
+                if plan.due(self.clock.time, self.clock.dt) {
+                    result = self.write_restart(plan, "scheduled");
+                }
+            }
         }
         let t = std::time::Instant::now();
         let written = writer.finish(self)?;
@@ -239,6 +271,21 @@ impl Structure {
         summary.element_cycles_per_s =
             summary.element_cycles_per_s * wall / (wall - output_s).max(1e-9);
         Ok(summary)
+    }
+
+    /// Writes the structure's state as the plan's next restart file.
+    fn write_restart(
+        &mut self,
+        plan: &mut crate::checkpoint::RestartPlan,
+        reason: &str,
+    ) -> Result<(), StructureError> {
+        let mut payload = Vec::new();
+        let mut v = crate::checkpoint::StateVisitor::saving(&mut payload);
+        self.checkpoint(&mut v);
+        let (time, dt, steps) = (self.clock.time, self.clock.dt, self.clock.steps);
+        plan.write(payload, time, dt, steps, reason)
+            .map(|_| ())
+            .map_err(|e| StructureError::invalid("restart", e.to_string()))
     }
 
     /// The summary of a run that started at step `steps0` and took `wall_s` seconds, with the

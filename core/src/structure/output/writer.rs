@@ -105,6 +105,20 @@ impl StructureWriter {
         Ok(w)
     }
 
+    /// [`open`](Self::open) for a structure restored from a restart file part way through a
+    /// run that started at step 0: rows and frames fall on the steps they fall on in an
+    /// unsplit run, and the files begin with the restored state.
+    pub fn resume(
+        s: &Structure,
+        settings: &RunSettings,
+        out_dir: &Path,
+    ) -> Result<Self, StructureError> {
+        let mut w = Self::create(s, settings, out_dir)?;
+        w.count_from_run_start();
+        w.write_start(s, true)?;
+        Ok(w)
+    }
+
     /// The files and headers, nothing recorded.
     pub(super) fn create(
         s: &Structure,
@@ -180,6 +194,12 @@ impl StructureWriter {
             hg_warned: false,
             warnings: Vec::new(),
         })
+    }
+
+    /// Counts rows from step 0 (the run's start) instead of the step at creation: for a
+    /// structure restored part way through a run.
+    pub(super) fn count_from_run_start(&mut self) {
+        self.steps0 = 0;
     }
 
     /// Steps from the writer's start to `settings.end_time_s` at the step in use then.

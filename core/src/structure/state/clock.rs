@@ -74,6 +74,22 @@ impl Clock {
     }
 
     /// Ends a step: one more step, `t = t_e + (n − n_e)·Δt`.
+    /// Saves or restores the clock (book: model-files.md#restart-files); the decimal step counter
+    /// is rebuilt from the restored step.
+    pub(crate) fn checkpoint(&mut self, s: &mut crate::checkpoint::StateVisitor<'_>) {
+        s.f64(&mut self.time);
+        s.f64(&mut self.dt);
+        s.f64(&mut self.dt_prev);
+        s.u64(&mut self.steps);
+        s.f64(&mut self.epoch_time);
+        s.u64(&mut self.epoch_steps);
+        s.f64(&mut self.stable_step_s);
+        s.option_with(&mut self.end_s, || 0.0, |s, t| s.f64(t));
+        if s.is_restoring() {
+            self.step_time = StepTime::new(self.dt);
+        }
+    }
+
     #[inline]
     pub(crate) fn advance(&mut self) {
         self.dt_prev = self.dt;
