@@ -114,7 +114,9 @@ impl Structure {
     pub fn velocities(&self) -> &[[f64; 3]] {
         &self.nodes.vel
     }
-    /// Lumped nodal masses (including added and discrete mass) [kg].
+    /// Lumped nodal masses (including added and discrete mass) [kg]. A tied slave node's mass
+    /// is its master nodes' (`m_a + N_a m_s`), its own is zero: the sum is the model's mass and
+    /// `Σ m v` its momentum.
     pub fn masses(&self) -> &[f64] {
         &self.nodes.mass
     }
@@ -130,7 +132,8 @@ impl Structure {
     pub fn element_states(&self) -> &[ElementState] {
         &self.elements.state
     }
-    /// Sets a node's velocity [m/s] (for initial conditions; nodes of deformable parts).
+    /// Sets a node's velocity [m/s] (for initial conditions; nodes of deformable parts; a tied
+    /// slave node has no mass of its own and takes its masters' velocity in the step).
     pub fn set_node_velocity(&mut self, node: usize, v: [f64; 3]) {
         self.nodes.vel[node] = v;
         if self.clock.steps == 0 {
@@ -140,7 +143,8 @@ impl Structure {
     }
     /// Prescribes the velocity of one node of a deformable part in `dofs` to `velocity·scale(t)`
     /// (setup-time call; it allocates). Mechanical coupling ports use this. Errors: a node out of
-    /// range, a node of a rigid part.
+    /// range, a node of a rigid part, a tied slave node, an unknown curve name (`scale` may name
+    /// a curve of the model, [`TimeFunction::Curve`]) or a bad table.
     pub fn add_prescribed_velocity(
         &mut self,
         node: usize,
@@ -162,6 +166,17 @@ impl Structure {
                 "node {node}"
             )));
         }
+        if self.nodes.fixed_mask[node] & super::state::TIED != 0 {
+            return Err(StructureError::invalid(
+                "prescribed velocity",
+                format!(
+                    "{} is a tied slave node, which moves with its master segment: prescribe                      the master nodes instead",
+                    self.topo.node_label(node as u32)
+                ),
+            ));
+        }
+        let scale =
+            super::build::resolve_time_function(&scale, &self.curves, "prescribed velocity scale")?;
         let s = scale.at(self.clock.time);
         let id = PrescribedVelocityId(self.loads.prescribed.len());
         self.loads.functions.push(scale);

@@ -340,6 +340,15 @@ impl Structure {
             if self.topo.is_rigid_node(n) {
                 return Err(super::build::rigid_constraint_error(set));
             }
+            if self.nodes.fixed_mask[n as usize] & super::state::TIED != 0 {
+                return Err(StructureError::invalid(
+                    what(),
+                    format!(
+                        "{} is a tied slave node, which moves with its master segment",
+                        self.topo.node_label(n)
+                    ),
+                ));
+            }
             let taken = (held[n as usize] | self.nodes.fixed_mask[n as usize]) & dofs;
             if taken != 0 {
                 return Err(StructureError::invalid(

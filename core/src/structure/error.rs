@@ -144,17 +144,39 @@ impl StructureError {
         known: impl Iterator<Item = &'a str>,
     ) -> Self {
         let list: Vec<&str> = known.collect();
-        let hint = if list.is_empty() {
-            String::new()
-        } else if list.len() <= 12 {
-            format!(", known: {}", list.join(", "))
+        StructureError::UnknownName {
+            kind,
+            name: name.to_string(),
+            hint: known_names(&list),
+        }
+    }
+
+    /// An [`StructureError::UnknownName`] used in `used_in`, suggesting the known name nearest
+    /// to `name` (edit distance, at least 60 % alike) and listing the known names.
+    pub fn unknown_suggesting<'a>(
+        kind: &'static str,
+        name: &str,
+        used_in: &str,
+        known: impl Iterator<Item = &'a str>,
+    ) -> Self {
+        let list: Vec<&str> = known.collect();
+        let mut best: Option<(f64, &str)> = None;
+        for &c in &list {
+            let score = strsim::normalized_damerau_levenshtein(name, c);
+            if score >= 0.6 && best.is_none_or(|(b, _)| score > b) {
+                best = Some((score, c));
+            }
+        }
+        let mut hint = format!(" (in {used_in})");
+        if let Some((_, near)) = best {
+            hint.push_str(&format!("; did you mean '{near}'?"));
+        }
+        let known = known_names(&list);
+        if known.is_empty() {
+            hint.push_str(&format!("; no {kind} is defined"));
         } else {
-            format!(
-                ", known: {}, ... ({} in all)",
-                list[..12].join(", "),
-                list.len()
-            )
-        };
+            hint.push_str(&known.replacen(", known", "; known", 1));
+        }
         StructureError::UnknownName {
             kind,
             name: name.to_string(),
@@ -168,5 +190,20 @@ impl StructureError {
             path: path.into(),
             source,
         }
+    }
+}
+
+/// ", known: a, b, c" (at most 12, then the count), or empty.
+fn known_names(list: &[&str]) -> String {
+    if list.is_empty() {
+        String::new()
+    } else if list.len() <= 12 {
+        format!(", known: {}", list.join(", "))
+    } else {
+        format!(
+            ", known: {}, ... ({} in all)",
+            list[..12].join(", "),
+            list.len()
+        )
     }
 }

@@ -49,9 +49,9 @@ use super::law::{resolve_parameters, BuiltinLaws, LawCatalog, LawEntry, LawKind,
 use super::mesh::Mesh;
 use super::mesher;
 use super::model::{
-    parse_dofs, CavitySpec, ConstraintSpec, ContactSpec, DiscreteSpec, HourglassForm,
-    IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint, SetKind, SetSelector,
-    SetSpec, StopDamping, StopSpec, StructureBuilder, TimeFunction,
+    parse_dofs, CavitySpec, ConstraintSpec, ContactSpec, CurveSpec, DiscreteSpec, HourglassForm,
+    InitialVelocitySpec, IntegrationParameters, LoadSpec, Material, PartOptions, RigidConstraint,
+    SetKind, SetSelector, SetSpec, StopDamping, StopSpec, StructureBuilder, TieSpec, TimeFunction,
 };
 use super::oil_film::{OilFilmLaw, Separation, SqueezeFilm, SqueezeFormula};
 use super::output::{HistorySpec, RunSettings, VtuEncoding, VtuField, VtuOptions};
@@ -123,6 +123,76 @@ pub struct StructureSection {
     /// User-defined node, segment and element sets.
     #[serde(default)]
     pub set: Vec<SetToml>,
+    /// Named load curves, usable by name wherever a time function is.
+    #[serde(default)]
+    pub curve: Vec<CurveToml>,
+    /// Initial velocities on node sets (over the parts' initial velocities).
+    #[serde(default)]
+    pub initial_velocity: Vec<InitialVelocityToml>,
+    /// Tied contacts (a slave node set glued to a master segment set).
+    #[serde(default)]
+    pub tie: Vec<TieToml>,
+}
+
+/// `[[structure.curve]]`: a named load curve (LS-DYNA's `*DEFINE_CURVE`), the piecewise linear
+/// function through `(time_scale·t + time_offset_s, value_scale·v + value_offset)`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CurveToml {
+    /// Name (unique among the curves).
+    pub name: String,
+    /// `[[t_s, value], ...]`, times non-decreasing, at least one point.
+    pub points: Vec<[f64; 2]>,
+    /// Factor on the times (default 1, > 0).
+    #[serde(default = "unit")]
+    pub time_scale: f64,
+    /// Factor on the values (default 1).
+    #[serde(default = "unit")]
+    pub value_scale: f64,
+    /// Shift of the scaled times [s] (default 0).
+    #[serde(default)]
+    pub time_offset_s: f64,
+    /// Shift of the scaled values (default 0).
+    #[serde(default)]
+    pub value_offset: f64,
+}
+
+fn unit() -> f64 {
+    1.0
+}
+
+/// `[[structure.initial_velocity]]`: `v = velocity_m_s + angular_velocity_rad_s × (x − point_m)`
+/// on the nodes of a set.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InitialVelocityToml {
+    /// Node set.
+    pub node_set: String,
+    /// Velocity [m/s] (default 0).
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+    /// Angular velocity about `point_m` [rad/s] (default 0).
+    #[serde(default)]
+    pub angular_velocity_rad_s: [f64; 3],
+    /// The point the rotation is about [m] (default the origin).
+    #[serde(default)]
+    pub point_m: [f64; 3],
+}
+
+/// `[[structure.tie]]`: a tied contact.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TieToml {
+    /// Name.
+    pub name: String,
+    /// Slave node set (the finer side).
+    pub slave: String,
+    /// Master segment set (the coarser side).
+    pub master: String,
+    /// Largest distance of a slave node from the master surface [m] (default 5 % of the
+    /// segment's size sqrt(A)).
+    #[serde(default)]
+    pub tolerance_m: Option<f64>,
 }
 
 /// `[[structure.set]]`: a named set, picked by exactly one of `ids`, `box`, `plane`, `surface`
@@ -552,8 +622,8 @@ pub struct ContactToml {
     pub one_way: bool,
 }
 
-/// A time function: a number or `[[t_s, value], ...]` (anything else is refused saying what
-/// was found and what was expected).
+/// A time function: a number, `[[t_s, value], ...]` or the name of a `[[structure.curve]]`
+/// (anything else is refused saying what was found and what was expected).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(untagged)]
 pub enum TimeFunctionToml {
@@ -561,6 +631,8 @@ pub enum TimeFunctionToml {
     Constant(f64),
     /// Piecewise linear table.
     Table(Vec<[f64; 2]>),
+    /// A named curve.
+    Curve(String),
 }
 
 impl<'de> Deserialize<'de> for TimeFunctionToml {
@@ -569,7 +641,12 @@ impl<'de> Deserialize<'de> for TimeFunctionToml {
         impl<'de> serde::de::Visitor<'de> for V {
             type Value = TimeFunctionToml;
             fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a number or a table [[t_s, value], ...] of numbers")
+                f.write_str(
+                    "a number, a table [[t_s, value], ...] of numbers or a curve name (a string)",
+                )
+            }
+            fn visit_str<E>(self, v: &str) -> Result<TimeFunctionToml, E> {
+                Ok(TimeFunctionToml::Curve(v.to_string()))
             }
             fn visit_f64<E>(self, v: f64) -> Result<TimeFunctionToml, E> {
                 Ok(TimeFunctionToml::Constant(v))
@@ -600,6 +677,7 @@ impl TimeFunctionToml {
         match self {
             TimeFunctionToml::Constant(v) => TimeFunction::Constant(*v),
             TimeFunctionToml::Table(t) => TimeFunction::Table(t.clone()),
+            TimeFunctionToml::Curve(name) => TimeFunction::Curve(name.clone()),
         }
     }
 }
@@ -1367,6 +1445,32 @@ impl StructureSection {
                     b.add_mass(node_set, *mass_kg);
                 }
             }
+        }
+        for c in &self.curve {
+            b.add_curve(CurveSpec {
+                name: c.name.clone(),
+                points: c.points.clone(),
+                time_scale: c.time_scale,
+                value_scale: c.value_scale,
+                time_offset_s: c.time_offset_s,
+                value_offset: c.value_offset,
+            })?;
+        }
+        for v in &self.initial_velocity {
+            b.add_initial_velocity(InitialVelocitySpec {
+                node_set: v.node_set.clone(),
+                velocity_m_s: v.velocity_m_s,
+                angular_velocity_rad_s: v.angular_velocity_rad_s,
+                point_m: v.point_m,
+            });
+        }
+        for t in &self.tie {
+            b.add_tie(TieSpec {
+                name: t.name.clone(),
+                slave: t.slave.clone(),
+                master: t.master.clone(),
+                tolerance_m: t.tolerance_m,
+            });
         }
         let mut s = b.build()?;
         s.warnings.extend(warnings);

@@ -4,10 +4,12 @@
 //!
 //! - [`mesh`], [`mesher`], [`gmsh`]: part meshes (nodes, hex8, named node and segment sets) from
 //!   parametric meshers (block, O-grid cylinder, tube) or Gmsh MSH 4.1 files.
-//! - [`model`]: materials, part options, loads, cavities, constraints, discrete elements, contacts,
-//!   [`IntegrationParameters`], and the [`StructureBuilder`].
+//! - [`model`]: materials, part options, loads, load curves ([`CurveSpec`], [`TimeFunction`]),
+//!   initial velocities on node sets, cavities, constraints, ties ([`TieSpec`]), discrete
+//!   elements, contacts, [`IntegrationParameters`], and the [`StructureBuilder`].
 //! - `build`: [`StructureBuilder::build`], the assembly in named phases (numbering, mass, time
-//!   step, rigid bodies, constraints, loads, discrete elements, contacts, gaps, schedule).
+//!   step, rigid bodies, initial velocities, constraints, loads and their load curves, discrete
+//!   elements, contacts, ties, gaps, schedule).
 //! - [`state`]: the [`Structure`]'s state grouped — topology, node state, elements, loads, energy
 //!   ledger, [`Clock`].
 //! - [`element`]: the one-point hexahedron with Flanagan–Belytschko hourglass control.

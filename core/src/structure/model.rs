@@ -160,18 +160,26 @@ impl Default for PartOptions {
     }
 }
 
-/// A scalar function of time: constant, or piecewise linear through `(t, value)` points
-/// (held constant outside them).
+/// A scalar function of time: constant, piecewise linear through `(t, value)` points (held
+/// constant outside them), or a named curve of the model.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TimeFunction {
     /// The same value at all times.
     Constant(f64),
-    /// Piecewise linear through `[t_s, value]` points sorted by time.
+    /// Piecewise linear through `[t_s, value]` points with non-decreasing times (two points at
+    /// the same time make a jump: the value up to that time is the first's, after it the
+    /// second's).
     Table(Vec<[f64; 2]>),
+    /// A curve added with [`StructureBuilder::add_curve`], by name. The build replaces it by the
+    /// curve's table; an unknown name is an error there. [`TimeFunction::at`] of a name that was
+    /// never resolved is NaN (the energy check stops such a run at its first step).
+    Curve(String),
 }
 
 impl TimeFunction {
-    /// Value at time `t` [s] (no allocation).
+    /// Value at time `t` [s] (no allocation; a table is searched by bisection, so a long curve
+    /// costs `log2(points)` comparisons per call and the result does not depend on the calls
+    /// before it).
     pub fn at(&self, t: f64) -> f64 {
         match self {
             TimeFunction::Constant(v) => *v,
@@ -182,15 +190,205 @@ impl TimeFunction {
                 if t <= p[0][0] {
                     return p[0][1];
                 }
-                for w in p.windows(2) {
-                    if t <= w[1][0] {
-                        let dt = w[1][0] - w[0][0];
-                        let s = if dt > 0.0 { (t - w[0][0]) / dt } else { 1.0 };
-                        return w[0][1] + s * (w[1][1] - w[0][1]);
-                    }
+                // The first point at or after t (t > p[0] here, so i ≥ 1): the interval
+                // [i − 1, i], the one a scan from the start would stop at.
+                let i = p.partition_point(|q| q[0] < t);
+                if i == p.len() {
+                    return p[p.len() - 1][1];
                 }
-                p[p.len() - 1][1]
+                let (a, b) = (p[i - 1], p[i]);
+                let dt = b[0] - a[0];
+                let s = if dt > 0.0 { (t - a[0]) / dt } else { 1.0 };
+                a[1] + s * (b[1] - a[1])
             }
+            TimeFunction::Curve(_) => f64::NAN,
+        }
+    }
+
+    /// Checks the points of a table: at least one, all finite, times non-decreasing. `what`
+    /// names the input in the error.
+    pub fn validate(&self, what: &str) -> Result<(), StructureError> {
+        match self {
+            TimeFunction::Constant(v) if !v.is_finite() => Err(StructureError::invalid(
+                what,
+                format!("the value must be finite, got {v}"),
+            )),
+            TimeFunction::Table(p) => check_points(p, what),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The checks of [`TimeFunction::validate`] on `[t, value]` points.
+fn check_points(p: &[[f64; 2]], what: &str) -> Result<(), StructureError> {
+    if p.is_empty() {
+        return Err(StructureError::invalid(
+            what,
+            "a table needs at least one point [t_s, value]",
+        ));
+    }
+    for (i, q) in p.iter().enumerate() {
+        if !(q[0].is_finite() && q[1].is_finite()) {
+            return Err(StructureError::invalid(
+                what,
+                format!("point {i} [{}, {}] is not finite", q[0], q[1]),
+            ));
+        }
+        if i > 0 && q[0] < p[i - 1][0] {
+            return Err(StructureError::invalid(
+                what,
+                format!(
+                    "times must not decrease: point {i} at t = {} s follows t = {} s",
+                    q[0],
+                    p[i - 1][0]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A named load curve (LS-DYNA's `*DEFINE_CURVE`): a table of `[t, value]` points, scaled and
+/// shifted. The curve is the piecewise linear function through the points
+/// `(time_scale·t_i + time_offset_s, value_scale·v_i + value_offset)`, held constant before the
+/// first and after the last. Any time function — a pressure, a node-force scale, a
+/// prescribed-velocity scale — may name it ([`TimeFunction::Curve`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurveSpec {
+    /// Curve name (unique among the model's curves).
+    pub name: String,
+    /// `[t, value]` points, times non-decreasing (at least one).
+    pub points: Vec<[f64; 2]>,
+    /// Factor on the times (> 0; default 1). LS-DYNA's SFA.
+    pub time_scale: f64,
+    /// Factor on the values (default 1). LS-DYNA's SFO.
+    pub value_scale: f64,
+    /// Shift of the (scaled) times [s] (default 0): the curve starts later by this much.
+    /// LS-DYNA's OFFA.
+    pub time_offset_s: f64,
+    /// Shift of the (scaled) values (default 0). LS-DYNA's OFFO.
+    pub value_offset: f64,
+}
+
+impl CurveSpec {
+    /// A curve through `points`, unscaled and unshifted.
+    pub fn new(name: &str, points: Vec<[f64; 2]>) -> Self {
+        CurveSpec {
+            name: name.into(),
+            points,
+            time_scale: 1.0,
+            value_scale: 1.0,
+            time_offset_s: 0.0,
+            value_offset: 0.0,
+        }
+    }
+
+    /// The points the curve passes through: `(time_scale·t + time_offset_s,
+    /// value_scale·v + value_offset)`.
+    pub fn table(&self) -> Vec<[f64; 2]> {
+        self.points
+            .iter()
+            .map(|p| {
+                [
+                    self.time_scale * p[0] + self.time_offset_s,
+                    self.value_scale * p[1] + self.value_offset,
+                ]
+            })
+            .collect()
+    }
+
+    /// The curve as a time function.
+    pub fn function(&self) -> TimeFunction {
+        TimeFunction::Table(self.table())
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), StructureError> {
+        let what = format!("curve '{}'", self.name);
+        if self.name.is_empty() {
+            return Err(StructureError::invalid("curve ''", "needs a name"));
+        }
+        check_points(&self.points, &what)?;
+        if !(self.time_scale > 0.0 && self.time_scale.is_finite()) {
+            return Err(StructureError::invalid(
+                what,
+                format!("time_scale must be finite and > 0, got {}", self.time_scale),
+            ));
+        }
+        for (key, v) in [
+            ("value_scale", self.value_scale),
+            ("time_offset_s", self.time_offset_s),
+            ("value_offset", self.value_offset),
+        ] {
+            if !v.is_finite() {
+                return Err(StructureError::invalid(
+                    what,
+                    format!("{key} must be finite, got {v}"),
+                ));
+            }
+        }
+        check_points(&self.table(), &what)
+    }
+}
+
+/// An initial velocity on a node set: the rigid-body velocity field
+/// `v(x) = velocity_m_s + angular_velocity_rad_s × (x − point_m)` at the nodes' initial
+/// positions (LS-DYNA's `*INITIAL_VELOCITY_GENERATION` on a node set). It replaces the per-part
+/// initial velocity of those nodes; several are applied in the order added, a later one
+/// replacing an earlier one on the nodes they share; fixed and prescribed degrees of freedom and
+/// tied nodes then take their own velocity. Nodes of rigid parts are refused (a rigid part moves
+/// as one body: give the part's initial velocity).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitialVelocitySpec {
+    /// Node set name.
+    pub node_set: String,
+    /// Translational velocity [m/s].
+    pub velocity_m_s: [f64; 3],
+    /// Angular velocity [rad/s] about `point_m`.
+    pub angular_velocity_rad_s: [f64; 3],
+    /// The point the rotation is about [m] (default the origin).
+    pub point_m: [f64; 3],
+}
+
+impl InitialVelocitySpec {
+    /// A uniform velocity on a node set.
+    pub fn uniform(node_set: &str, velocity_m_s: [f64; 3]) -> Self {
+        InitialVelocitySpec {
+            node_set: node_set.into(),
+            velocity_m_s,
+            angular_velocity_rad_s: [0.0; 3],
+            point_m: [0.0; 3],
+        }
+    }
+}
+
+/// A tied contact (LS-DYNA's `*CONTACT_TIED_NODES_TO_SURFACE`): every node of the slave node
+/// set is bound to the point of the master segment set nearest to it, so a fine mesh can be
+/// glued to a coarse one. At build each slave node is projected on the nearest master segment
+/// (bilinear quad, isoparametric coordinates `(ξ, η)` by Newton); in the step its mass and force
+/// go to the segment's four nodes with the weights `N_a(ξ, η)` and it moves with them,
+/// `v_s = Σ N_a v_a` (book: theory/fe.md#tied-contact). Both sides must be deformable parts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TieSpec {
+    /// Tie name (for errors and reports).
+    pub name: String,
+    /// Slave node set (a segment set's nodes work too: every segment set has its node set).
+    pub slave: String,
+    /// Master segment set.
+    pub master: String,
+    /// Largest distance of a slave node from the master surface [m]; `None`: 5 % of the
+    /// nearest segment's size `sqrt(A)`. A slave node farther than this from every master
+    /// segment is an error.
+    pub tolerance_m: Option<f64>,
+}
+
+impl TieSpec {
+    /// A tie with the default tolerance.
+    pub fn new(name: &str, slave: &str, master: &str) -> Self {
+        TieSpec {
+            name: name.into(),
+            slave: slave.into(),
+            master: master.into(),
+            tolerance_m: None,
         }
     }
 }
@@ -540,6 +738,9 @@ pub struct StructureBuilder {
     pub(crate) masses: Vec<(String, f64)>,
     pub(crate) gaps: Vec<GapSpec>,
     pub(crate) sets: Vec<SetSpec>,
+    pub(crate) curves: Vec<CurveSpec>,
+    pub(crate) initial_velocities: Vec<InitialVelocitySpec>,
+    pub(crate) ties: Vec<TieSpec>,
 }
 
 impl StructureBuilder {
@@ -679,6 +880,34 @@ impl StructureBuilder {
     /// Adds a discrete mass [kg] shared equally by the nodes of a set.
     pub fn add_mass(&mut self, node_set: &str, mass_kg: f64) -> &mut Self {
         self.masses.push((node_set.into(), mass_kg));
+        self
+    }
+
+    /// Adds a named load curve, which any time function may name
+    /// ([`TimeFunction::Curve`]). Names must be unique; the points are checked here (at least
+    /// one, finite, times non-decreasing; `time_scale > 0`).
+    pub fn add_curve(&mut self, c: CurveSpec) -> Result<&mut Self, StructureError> {
+        c.validate()?;
+        if self.curves.iter().any(|x| x.name == c.name) {
+            return Err(StructureError::invalid(
+                format!("curve '{}'", c.name),
+                "defined twice",
+            ));
+        }
+        self.curves.push(c);
+        Ok(self)
+    }
+
+    /// Adds an initial velocity on a node set (applied after the parts' initial velocities,
+    /// in the order added). Checked at build.
+    pub fn add_initial_velocity(&mut self, v: InitialVelocitySpec) -> &mut Self {
+        self.initial_velocities.push(v);
+        self
+    }
+
+    /// Adds a tied contact between a slave node set and a master segment set. Checked at build.
+    pub fn add_tie(&mut self, t: TieSpec) -> &mut Self {
+        self.ties.push(t);
         self
     }
 }

@@ -21,11 +21,12 @@ use super::element::{
 use super::error::StructureError;
 use super::gap::Gap;
 use super::mesh::{add, dot, scale};
+use super::model::CurveSpec;
 use super::model::IntegrationParameters;
 use super::rigid::RigidBody;
 use super::schedule::Execution;
 use super::state::{
-    Clock, Discrete, ElementData, EnergyLedger, Loads, NodeState, Topology, GROUND,
+    Clock, Discrete, ElementData, EnergyLedger, Loads, NodeState, Tie, Topology, GROUND, TIED,
 };
 
 /// The assembled structure: topology, state and solver.
@@ -48,6 +49,10 @@ pub struct Structure {
     pub(crate) rigid: Vec<RigidBody>,
     /// Contacts.
     pub(crate) contacts: Vec<Contact>,
+    /// Tied contacts (slave nodes moving with master segments).
+    pub(crate) ties: Vec<Tie>,
+    /// The model's named load curves (for time functions given after the build).
+    pub(crate) curves: Vec<CurveSpec>,
     /// Sealing gaps.
     pub(crate) gaps: Vec<Gap>,
     /// Loads, cavities, prescribed velocities, coupling forces and velocities.
@@ -101,6 +106,10 @@ fn integrate_node_chunk(
     let c2 = 1.0 / (1.0 + 0.5 * alpha * dt);
     let mut s = NodeSums::default();
     for i in 0..pos.len() {
+        if mask[i] & TIED != 0 {
+            // A tied slave: its mass and force are its masters' (`Tie::move_slaves` moves it).
+            continue;
+        }
         let m = mass[i];
         let inv_m = 1.0 / m;
         let vo = vel[i];
@@ -175,9 +184,11 @@ impl Structure {
         self.calc_point_loads(); //                 nodal forces
         self.calc_discrete_elements(); //           springs and dampers
         self.calc_contact_forces()?; //             ContactLaw, friction, wear
+        self.distribute_tied_forces(); //           tied slaves' forces to their masters
         self.calc_velocity_and_position_for_nodes(); // Eqs. 9–10, mass damping, gravity, fixed dofs
         self.apply_prescribed_velocities(); //      prescribed-velocity nodes
         self.update_rigid_bodies(); //              Newton–Euler
+        self.move_tied_nodes(); //                  tied slaves follow their master segments
         self.accumulate_work(); //                  external, contact and discrete work
         self.clock.advance(); //                   t = t_e + (n − n_e)·Δt
         self.check_energy()
@@ -483,6 +494,26 @@ impl Structure {
             c.calc_forces(&mut nodes, self.clock.dt, self.clock.time)?;
         }
         Ok(())
+    }
+
+    /// Phase 3b: the tied slaves' forces to their master nodes, `f_a += N_a f_s`
+    /// (book: theory/fe.md#tied-contact).
+    fn distribute_tied_forces(&mut self) {
+        for t in &self.ties {
+            t.distribute_forces(&mut self.nodes.force);
+        }
+    }
+
+    /// Phase 5b: the tied slaves move with their masters, `v_s = Σ N_a v_a`,
+    /// `x_s = Σ N_a x_a + d_s` (book: theory/fe.md#tied-contact).
+    fn move_tied_nodes(&mut self) {
+        for t in &self.ties {
+            t.move_slaves(
+                &mut self.nodes.pos,
+                &mut self.nodes.vel,
+                &mut self.nodes.vel_old,
+            );
+        }
     }
 
     /// Phase 4: Andersson (2022) Eqs. 9–10 (book: theory/fe.md#central-difference) for the nodes of deformable parts.

@@ -4,6 +4,7 @@
 use super::super::error::StructureError;
 use super::super::model::{ConstraintSpec, StructureBuilder, TimeFunction};
 use super::super::state::{Prescribed, Topology};
+use super::curves::resolve_time_function;
 
 /// The constraints resolved to nodes.
 pub(super) struct Constraints {
@@ -61,6 +62,8 @@ pub(super) fn apply(
                 velocity_m_s,
                 scale,
             } => {
+                let what = format!("velocity constraint on '{node_set}' scale");
+                let scale = resolve_time_function(scale, &b.curves, &what)?;
                 functions.push(scale.clone());
                 for &n in topo.node_set(node_set)? {
                     if topo.is_rigid_node(n) {

@@ -1,9 +1,11 @@
-//! Phase 6: loads — pressure loads and node forces on their sets, and the cavities.
+//! Phase 6: loads — pressure loads and node forces on their sets (their time functions
+//! resolved: curve names to tables), and the cavities.
 
 use super::super::error::StructureError;
 use super::super::mesh::{norm, scale};
 use super::super::model::{LoadSpec, StructureBuilder};
 use super::super::state::{Cavity, NodeForce, PressureLoad, SegmentLoad, Topology};
+use super::curves::resolve_time_function;
 
 /// Loads resolved to segments and nodes.
 pub(super) struct ResolvedLoads {
@@ -28,9 +30,10 @@ pub(super) fn resolve(
                 pressure_pa,
             } => {
                 let segs = topo.segment_set(segment_set)?.clone();
+                let what = format!("pressure load on '{segment_set}' pressure_pa");
                 pressure.push(PressureLoad {
                     load: SegmentLoad::new(segs),
-                    pressure: pressure_pa.clone(),
+                    pressure: resolve_time_function(pressure_pa, &b.curves, &what)?,
                 });
             }
             LoadSpec::NodeForce {
@@ -40,10 +43,11 @@ pub(super) fn resolve(
             } => {
                 let nodes = topo.node_set(node_set)?.clone();
                 let k = 1.0 / nodes.len() as f64;
+                let what = format!("node force on '{node_set}' scale");
                 node_forces.push(NodeForce {
                     nodes,
                     force_per_node: scale(*force_n, k),
-                    scale: s.clone(),
+                    scale: resolve_time_function(s, &b.curves, &what)?,
                     current: [0.0; 3],
                     work_j: 0.0,
                 });

@@ -5,16 +5,20 @@
 
 mod constraints;
 mod contacts;
+mod curves;
 mod discrete;
 mod gaps;
 mod loads;
 mod mass;
+mod node_velocities;
 mod numbering;
 mod rigid_bodies;
 mod sets;
+mod ties;
 mod time_step;
 
 pub(crate) use constraints::rigid_constraint_error;
+pub(crate) use curves::resolve_time_function;
 
 use super::contact::ContactIntegration;
 use super::element::ElementState;
@@ -26,8 +30,8 @@ use super::state::{Clock, ElementData, EnergyLedger, Loads, NodeState, Topology}
 
 impl StructureBuilder {
     /// Assembles the model phase by phase: global numbering, lumped masses, stable step and mass
-    /// scaling, rigid bodies, constraints, loads, discrete elements, contacts, gaps and the
-    /// element schedule.
+    /// scaling, rigid bodies, initial velocities (parts, then node sets), constraints, loads
+    /// (curve names resolved), discrete elements, contacts, ties, gaps and the element schedule.
     pub fn build(mut self) -> Result<Structure, StructureError> {
         let b = &mut self;
         check_parameters(b)?; //                                 TSSFAC, at least one part
@@ -37,12 +41,14 @@ impl StructureBuilder {
         let mut step = time_step::choose(b, &mut topo, &mut m)?; // Δt, global estimate, scaling
         let rigid = rigid_bodies::assemble(b, &mut topo, &m)?; //  Newton–Euler bodies
         let mut vel = rigid_bodies::initial_velocities(b, &topo, &m); // v0 + ω × (x − x_c)
-        let cons = constraints::apply(b, &topo, &mut vel)?; //   fixed, symmetry, velocity
+        node_velocities::apply(b, &topo, &mut vel)?; //          node sets: v0 + ω × (x − x0)
+        let mut cons = constraints::apply(b, &topo, &mut vel)?; // fixed, symmetry, velocity
         let loads = loads::resolve(b, &topo)?; //                pressures, node forces, cavities
         let discretes = discrete::assemble(b, &topo, &m, &rigid, &step)?; // springs, stops (vs Δt)
         let specs = std::mem::take(&mut b.contacts);
         let contacts = contacts::assemble(specs, &topo, &m, &rigid, &cons)?; // penalty contacts
         let warning = contacts::limit_time_step(&contacts, &b.params, &topo, &m, &mut step)?;
+        let ties = ties::assemble(b, &topo, &mut m, &mut cons, &mut vel)?; // slaves → masters
         let gaps = gaps::resolve(std::mem::take(&mut b.gaps), &topo)?; // sealing gaps
         let exec = schedule(&mut topo, b.params.threads)?; //    element schedule, threads
         let assembled = Assembled {
@@ -55,8 +61,10 @@ impl StructureBuilder {
             loads,
             discretes,
             contacts,
+            ties,
             gaps,
             exec,
+            curves: std::mem::take(&mut b.curves),
         };
         Ok(finish(self.params, assembled, warning))
     }
@@ -73,8 +81,10 @@ struct Assembled {
     loads: loads::ResolvedLoads,
     discretes: Vec<super::state::Discrete>,
     contacts: Vec<super::contact::Contact>,
+    ties: Vec<super::state::Tie>,
     gaps: Vec<super::gap::Gap>,
     exec: Execution,
+    curves: Vec<super::model::CurveSpec>,
 }
 
 /// The structure at rest in its initial state: initial kinetic energy, warnings (the contacts'
@@ -108,6 +118,8 @@ fn finish(
         rigid: a.rigid,
         discretes: a.discretes,
         contacts: a.contacts,
+        ties: a.ties,
+        curves: a.curves,
         gaps: a.gaps,
         loads: Loads {
             pressure: a.loads.pressure,

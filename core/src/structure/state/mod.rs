@@ -9,12 +9,14 @@
 //!   node-set forces and velocities.
 //! - [`EnergyLedger`]: kinetic energy per part and the work and dissipation sums.
 //! - [`Clock`]: time, step and step count.
+//! - `Tie`: the tied contacts' slave nodes, master segments and weights.
 
 mod clock;
 mod elements;
 mod energy;
 mod loads;
 mod nodes;
+mod ties;
 mod topology;
 
 pub use clock::Clock;
@@ -25,5 +27,6 @@ pub(crate) use loads::{
     CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed, PressureLoad, SegmentLoad,
 };
 pub(crate) use nodes::NodeState;
+pub(crate) use ties::{Tie, TIED};
 pub use topology::PartInfo;
 pub(crate) use topology::{lookup, Topology};
