@@ -6,7 +6,7 @@
 
 use percussim_core::structure::{
     mesher, ConstraintSpec, InitialVelocitySpec, IntegrationParameters, Mesh, PartOptions,
-    RigidConstraint, Structure, StructureBuilder, TieSpec, TimeFunction,
+    RigidConstraint, Structure, StructureBuilder, TieSpec, TimeFunction, DOF_XYZ,
 };
 
 use super::common::{rel, steel_nu0};
@@ -177,6 +177,52 @@ fn fine_mesh_tied_to_a_coarse_one_carries_the_wave() {
 }
 
 #[test]
+fn a_fine_cylinder_tied_to_a_coarse_one_transmits_as_an_area_change() {
+    // Andersson (2022)'s glued surface mesh, on a round bar: a fine O-grid cylinder (16 facets
+    // around) driven at V, tied to a coarse one (8 facets). Their faces are the inscribed
+    // polygons, A_n = (n/2)·R²·sin(2π/n), so the tie is an area change from A1 = A_16 to
+    // A2 = A_8 and elementary wave theory transmits F_t = 2 Z2/(Z1 + Z2)·F_i, Z = ρ c0 A:
+    // σ_t = σ_i·2 A1/(A1 + A2) = 1.0396 σ_i. The fine rim overhangs the coarse polygon by up to
+    // its sagitta R (1 − cos 22.5°) = 0.76 mm, which the tolerance admits.
+    let r = 0.01;
+    let mut b = StructureBuilder::new(IntegrationParameters::default());
+    b.add_material(steel_nu0()).unwrap();
+    let fine = mesher::cylinder(r, 0.5 * L, 4, 2, N / 2).unwrap();
+    let mut coarse = mesher::cylinder(r, 0.5 * L, 2, 1, N / 2).unwrap();
+    coarse.translate([0.0, 0.0, 0.5 * L]);
+    b.add_part("a", "steel", fine, PartOptions::default())
+        .unwrap();
+    b.add_part("b", "steel", coarse, PartOptions::default())
+        .unwrap();
+    b.add_tie(TieSpec {
+        tolerance_m: Some(1e-3),
+        ..TieSpec::new("glue", "a.zmax", "b.zmin")
+    });
+    b.add_constraint(ConstraintSpec::Velocity {
+        node_set: "a.zmin".into(),
+        dofs: 0b100,
+        velocity_m_s: [0.0, 0.0, V],
+        scale: TimeFunction::Constant(1.0),
+    });
+    let mut s = b.build().unwrap();
+    let (rows, balance) = run(&mut s, "a", "b");
+    let mat = steel_nu0();
+    let sigma_i = -mat.density_kg_m3 * mat.bar_wave_speed_m_s() * V;
+    let area = |n: f64| 0.5 * n * r * r * (2.0 * std::f64::consts::PI / n).sin();
+    let (a1, a2) = (area(16.0), area(8.0));
+    let sigma_t = sigma_i * 2.0 * a1 / (a1 + a2);
+    let hi = plateau(&rows, 0.75, 2);
+    eprintln!(
+        "cylinder 16 facets tied to 8: σ(3L/4) {hi:.5e} vs σ_t {sigma_t:.5e} Pa ({:.3} %; \
+         σ_i {sigma_i:.5e}, the area change {:.2} %); energy balance {balance:.2e} of the work",
+        100.0 * rel(hi, sigma_t),
+        100.0 * (sigma_t / sigma_i - 1.0)
+    );
+    assert!(rel(hi, sigma_t) < 0.01, "transmitted {hi:e} vs {sigma_t:e}");
+    assert!(balance < 0.01);
+}
+
+#[test]
 fn a_free_tied_pair_keeps_its_momentum() {
     // Part a (3 × 3 × 4 elements, z ∈ [0, 4 mm]) tied end to end to part b (2 × 2 × 3, z ∈
     // [4, 10] mm), or conforming (2 × 2 on 2 × 2), or one part (2 × 2 × 7), spinning at ω about
@@ -335,8 +381,20 @@ fn bad_ties_are_refused_by_name() {
         tolerance_m: Some(6e-4),
         ..TieSpec::new("glue", "fine.zmax", "coarse.zmin")
     });
-    let s = b.build().unwrap();
+    let mut s = b.build().unwrap();
     assert_eq!(s.positions(), s.initial_positions(), "tying moves no node");
+    // A tied slave moves with its masters: the coupling cannot prescribe it.
+    let e = s
+        .add_node_set_velocity("fine.zmax", DOF_XYZ)
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("is a tied slave node"), "{e}");
+    let slave = s.node_set("fine.zmax").unwrap()[0] as usize;
+    let e = s
+        .add_prescribed_velocity(slave, DOF_XYZ, [0.0; 3], TimeFunction::Constant(1.0))
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("is a tied slave node"), "{e}");
     // A rigid master.
     let e = tie_error(|b| {
         let rigid = PartOptions {
