@@ -70,6 +70,36 @@ fn a_curve_gives_the_impulse_of_its_scaled_shifted_area() {
     assert!(rel(p, q) < 1e-12, "the name is its table");
 }
 
+#[test]
+fn a_prescribed_velocity_added_after_the_build_may_name_a_curve() {
+    let mut s = pushed_block(TimeFunction::Constant(0.0));
+    let n = s.node_set("blk.zmin").unwrap()[0] as usize;
+    s.add_prescribed_velocity(
+        n,
+        0b100,
+        [0.0, 0.0, 1.0],
+        TimeFunction::Curve("pulse".into()),
+    )
+    .unwrap();
+    // The pulse at its peak, 3e-5 s: the node moves at 2 m/s.
+    while s.time_s() + 0.5 * s.time_step_s() < 3e-5 {
+        s.step().unwrap();
+    }
+    let v = s.velocities()[n][2];
+    let t_mid = s.time_s() - 0.5 * s.time_step_s();
+    let expect = 2.0 * (1.0 - (t_mid - 3e-5).abs() / 2e-5);
+    eprintln!("prescribed by a curve: v {v:.6} vs {expect:.6} m/s at t = {t_mid:.4e} s");
+    assert!((v - expect).abs() < 1e-12);
+    let e = s
+        .add_prescribed_velocity(n, 0b001, [1.0; 3], TimeFunction::Curve("puls".into()))
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("unknown curve 'puls' (in prescribed velocity scale); did you mean 'pulse'? known: pulse"),
+        "{e}"
+    );
+}
+
 const MODEL: &str = r#"
 [structure]
 end_time_s = 2.0e-5

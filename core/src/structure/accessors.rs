@@ -170,7 +170,8 @@ impl Structure {
             return Err(StructureError::invalid(
                 "prescribed velocity",
                 format!(
-                    "{} is a tied slave node, which moves with its master segment: prescribe                      the master nodes instead",
+                    "{} is a tied slave node, which moves with its master segment: prescribe \
+                     the master nodes instead",
                     self.topo.node_label(node as u32)
                 ),
             ));

@@ -168,14 +168,14 @@ impl StructureError {
             }
         }
         let mut hint = format!(" (in {used_in})");
-        if let Some((_, near)) = best {
-            hint.push_str(&format!("; did you mean '{near}'?"));
-        }
         let known = known_names(&list);
-        if known.is_empty() {
-            hint.push_str(&format!("; no {kind} is defined"));
-        } else {
-            hint.push_str(&known.replacen(", known", "; known", 1));
+        match best {
+            Some((_, near)) => hint.push_str(&format!(
+                "; did you mean '{near}'?{}",
+                known.replacen(",", "", 1)
+            )),
+            None if known.is_empty() => hint.push_str(&format!("; no {kind} is defined")),
+            None => hint.push_str(&known.replacen(",", ";", 1)),
         }
         StructureError::UnknownName {
             kind,

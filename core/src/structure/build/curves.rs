@@ -65,9 +65,10 @@ mod tests {
         .to_string();
         assert!(
             e.starts_with("unknown curve 'ramp_upp'")
-                && e.contains("did you mean 'ramp_up'?")
-                && e.contains("pressure load on 'top'")
-                && e.contains("known: ramp_up, hold"),
+                && e.ends_with(
+                    "(in pressure load on 'top' pressure_pa); did you mean 'ramp_up'? known: \
+                     ramp_up, hold"
+                ),
             "{e}"
         );
     }
