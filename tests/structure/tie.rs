@@ -383,6 +383,9 @@ fn bad_ties_are_refused_by_name() {
     });
     let mut s = b.build().unwrap();
     assert_eq!(s.positions(), s.initial_positions(), "tying moves no node");
+    let t = &s.tie_summaries()[0];
+    assert_eq!((t.name.as_str(), t.slaves), ("glue", 16));
+    assert!((t.max_offset_m - 5e-4).abs() < 1e-15, "{t:?}");
     // A tied slave moves with its masters: the coupling cannot prescribe it.
     let e = s
         .add_node_set_velocity("fine.zmax", DOF_XYZ)

@@ -208,6 +208,10 @@ impl Structure {
     pub fn contacts(&self) -> &[Contact] {
         &self.contacts
     }
+    /// The ties: name, slave nodes bound and their largest distance from the master surface.
+    pub fn tie_summaries(&self) -> Vec<super::state::TieSummary> {
+        self.ties.iter().map(|t| t.summary()).collect()
+    }
     /// Warnings collected so far (mass scaling, hourglass energy, imports).
     pub fn warnings(&self) -> &[String] {
         &self.warnings

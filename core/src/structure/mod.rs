@@ -97,7 +97,7 @@ pub use output::{
 };
 pub use section::SectionSelection;
 pub use solver::Structure;
-pub use state::{Cavity, Clock, PartInfo};
+pub use state::{Cavity, Clock, PartInfo, TieSummary};
 pub use table::Table2;
 pub use wear::{
     ArchardWear, WearBatch, WearHistory, WearHistoryVariable, WearLaw, WearState, WearSummary,

@@ -27,6 +27,7 @@ pub(crate) use loads::{
     CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed, PressureLoad, SegmentLoad,
 };
 pub(crate) use nodes::NodeState;
+pub use ties::TieSummary;
 pub(crate) use ties::{Tie, TIED};
 pub use topology::PartInfo;
 pub(crate) use topology::{lookup, Topology};

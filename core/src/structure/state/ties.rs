@@ -21,7 +21,32 @@ pub(crate) struct Tie {
     pub offsets: Vec<[f64; 3]>,
 }
 
+/// What a tie bound, for reports ([`Structure::tie_summaries`](super::super::Structure::tie_summaries)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TieSummary {
+    /// Tie name.
+    pub name: String,
+    /// Slave nodes tied.
+    pub slaves: usize,
+    /// The largest distance of a slave node from its point on the master surface [m].
+    pub max_offset_m: f64,
+}
+
 impl Tie {
+    /// The tie's summary.
+    pub fn summary(&self) -> TieSummary {
+        let max_offset_m = self
+            .offsets
+            .iter()
+            .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+            .fold(0.0, f64::max);
+        TieSummary {
+            name: self.name.clone(),
+            slaves: self.slaves.len(),
+            max_offset_m,
+        }
+    }
+
     /// Before the node update: each slave's force goes to its masters, `f_a += N_a f_s`, and the
     /// slave's is cleared. The masters carry the slaves' mass since the build
     /// (`m_a += N_a m_s`), so their update `a_a = f_a/m_a` is the tied system's.
