@@ -1,13 +1,17 @@
 //! Element-cycles per second of the explicit step on a ~50 000-hex elastic block with FB viscous
 //! hourglass control: serial, two threads, and a naive baseline (per-element heap allocation,
-//! Jacobian-inverse gradients, nalgebra matrices) for the ratio.
+//! Jacobian-inverse gradients, nalgebra matrices) for the ratio; and serial with the output of
+//! a whole run (a [`StructureWriter`] recording after every step: energy rows, history rows, a
+//! binary VTU frame every 1 000 steps), whose rate a whole run reaches.
 //!
 //! `cargo bench -p percussim-core --bench structure`
 
 use criterion::{criterion_group, Criterion, Throughput};
 use nalgebra::{Matrix3, Vector3};
+use percussim_core::structure::output::VtuOptions;
 use percussim_core::structure::{
-    mesher, IntegrationParameters, Material, PartOptions, Structure, StructureBuilder,
+    mesher, IntegrationParameters, Material, PartOptions, RunSettings, Structure, StructureBuilder,
+    StructureSection, StructureWriter,
 };
 
 const N: usize = 37; // 37³ = 50 653 hexes
@@ -37,6 +41,78 @@ fn block(threads: usize) -> Structure {
         s.step().unwrap();
     }
     s
+}
+
+/// The block with the writer of a whole run of 3 000 steps: energy rows (every 1/200 of the
+/// run), a history row every step, a binary VTU frame every 1 000 steps, into a temporary folder.
+struct WithOutput {
+    s: Structure,
+    writer: StructureWriter,
+    _dir: tempfile::TempDir,
+}
+
+impl WithOutput {
+    fn new() -> Self {
+        let s = block(1);
+        let dir = tempfile::tempdir().unwrap();
+        let dt = s.time_step_s();
+        let settings = RunSettings {
+            end_time_s: 3000.0 * dt,
+            output_interval_s: Some(1000.0 * dt),
+            history_interval_s: None,
+            history: Vec::new(),
+            vtu: VtuOptions::default(),
+        };
+        let writer = StructureWriter::open(&s, &settings, dir.path()).unwrap();
+        WithOutput {
+            s,
+            writer,
+            _dir: dir,
+        }
+    }
+    fn step(&mut self) {
+        self.s.step().unwrap();
+        self.writer.record(&self.s).unwrap();
+    }
+}
+
+/// The whole run of `block50k.toml` (`Structure::run_with`: writer, history every step, a binary
+/// VTU frame every 1 000 steps, progress) against the same model's bare steps, back to back in
+/// one process, `repeats` times; prints the element-cycle rate of each and their ratio.
+fn whole_run_against_bare_steps(repeats: usize) {
+    let table: toml::Table = toml::from_str(include_str!("block50k.toml")).unwrap();
+    let section: StructureSection = table["structure"].clone().try_into().unwrap();
+    let settings = section.run_settings();
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches");
+    let mut ratios = Vec::new();
+    for r in 0..repeats {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = section.build(&here).unwrap();
+        let t = std::time::Instant::now();
+        let summary = s.run_with(&settings, dir.path(), &mut |_| {}).unwrap();
+        let whole = t.elapsed().as_secs_f64();
+        let cycles = summary.steps as f64 * summary.elements as f64;
+        let mut bare = section.build(&here).unwrap();
+        let t = std::time::Instant::now();
+        for _ in 0..summary.steps {
+            bare.step().unwrap();
+        }
+        let steps = t.elapsed().as_secs_f64();
+        eprintln!(
+            "run {r}: whole run {:.3} M element-cycles/s ({:.1} s, {:.2} s of it output), bare steps {:.3} M/s; ratio {:.3}",
+            cycles / whole / 1e6,
+            whole,
+            summary.output_wall_time_s,
+            cycles / steps / 1e6,
+            steps / whole
+        );
+        ratios.push(steps / whole);
+    }
+    ratios.sort_by(f64::total_cmp);
+    eprintln!(
+        "whole run / bare steps (median of {repeats}): {:.3}",
+        ratios[repeats / 2]
+    );
 }
 
 /// The naive baseline: a textbook one-point hex with nalgebra and a heap vector per element.
@@ -140,6 +216,8 @@ fn bench(c: &mut Criterion) {
     g.bench_function("step_2_threads", |b| b.iter(|| s2.step().unwrap()));
     let mut naive = Naive::new(&block(1));
     g.bench_function("naive_baseline", |b| b.iter(|| naive.step()));
+    let mut out = WithOutput::new();
+    g.bench_function("step_serial_with_output", |b| b.iter(|| out.step()));
     g.finish();
 }
 
@@ -149,17 +227,23 @@ criterion_group!(benches, bench);
 /// variant in turn (serial, two threads, naive), so that the ratios see the same machine load;
 /// prints per variant the best and median throughput of a round and the median of the per-round
 /// ratios. (Rounds of several steps: after a single step of the other variants the idle worker
-/// thread, on a VM its virtual CPU, wakes too slowly and two threads measured ~1.0× one.) `STRUCTURE_BENCH_VARIANT=serial|threads2|naive` runs only that variant (for
-/// `valgrind --tool=callgrind` instruction counts). Otherwise the criterion benchmarks run.
+/// thread, on a VM its virtual CPU, wakes too slowly and two threads measured ~1.0× one.) `STRUCTURE_BENCH_VARIANT=serial|threads2|naive|output` (or a comma list) runs only those variants (for
+/// `valgrind --tool=callgrind` instruction counts). `STRUCTURE_BENCH_VARIANT=run` (named alone:
+/// it takes minutes) times instead the whole run of `block50k.toml` against its bare steps,
+/// `STRUCTURE_BENCH_STEPS` times. Otherwise the criterion benchmarks run.
 fn main() {
     if let Ok(n) = std::env::var("STRUCTURE_BENCH_STEPS") {
         let n: usize = n.parse().expect("STRUCTURE_BENCH_STEPS: a step count");
         let only = std::env::var("STRUCTURE_BENCH_VARIANT").ok();
-        let want = |v: &str| only.is_none() || only.as_deref() == Some(v);
+        if only.as_deref() == Some("run") {
+            return whole_run_against_bare_steps(n.max(1));
+        }
+        let want = |v: &str| only.as_deref().is_none_or(|o| o.split(',').any(|x| x == v));
         let mut s1 = want("serial").then(|| block(1));
         let mut s2 = want("threads2").then(|| block(2));
         let mut naive = want("naive").then(|| Naive::new(&block(1)));
-        let mut t = [vec![], vec![], vec![]];
+        let mut out = want("output").then(WithOutput::new);
+        let mut t = [vec![], vec![], vec![], vec![]];
         const ROUND: usize = 10;
         let time = |f: &mut dyn FnMut()| {
             let t = std::time::Instant::now();
@@ -178,6 +262,9 @@ fn main() {
             if let Some(s) = &mut naive {
                 t[2].push(time(&mut || s.step()));
             }
+            if let Some(s) = &mut out {
+                t[3].push(time(&mut || s.step()));
+            }
         }
         let ne = (N * N * N) as f64;
         let median = |v: &[f64]| {
@@ -185,7 +272,7 @@ fn main() {
             v.sort_by(|a, b| a.partial_cmp(b).unwrap());
             v[v.len() / 2]
         };
-        for (name, v) in ["serial", "threads2", "naive"].iter().zip(&t) {
+        for (name, v) in ["serial", "threads2", "naive", "output"].iter().zip(&t) {
             if !v.is_empty() {
                 let best = v.iter().cloned().fold(f64::INFINITY, f64::min);
                 eprintln!(
@@ -203,6 +290,16 @@ fn main() {
             eprintln!(
                 "serial / naive   (median per round): {:.3}",
                 ratio(&t[0], &t[2])
+            );
+        }
+        if !t[0].is_empty() && !t[3].is_empty() {
+            // Totals, not medians: a frame falls in one round of a hundred.
+            let (a, b): (f64, f64) = (t[0].iter().sum(), t[3].iter().sum());
+            eprintln!(
+                "output: serial with output {:.3} M element-cycles/s (all rounds), serial {:.3}; ratio {:.3}",
+                ne / (b / t[3].len() as f64) / 1e6,
+                ne / (a / t[0].len() as f64) / 1e6,
+                a / b
             );
         }
         if !t[0].is_empty() && !t[1].is_empty() {

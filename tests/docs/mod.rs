@@ -1,6 +1,7 @@
 //! The SDK book and the README are kept true: the component reference is the generated one, every
 //! model in them builds and runs, every page of the summary exists, the Theory part is built, and
-//! every `book: theory/<page>.md#<anchor>` citation in the sources names a page and heading.
+//! every `book: theory/<page>.md#<anchor>` citation in the sources names a page and heading, and
+//! the structure reference names every key of every `[structure]` table.
 
 use std::path::{Path, PathBuf};
 
@@ -449,4 +450,124 @@ fn the_book_builds_with_mdbook() {
         }
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The TOML names a serde-derived type of `source` accepts: for each `struct` or `enum` with
+/// `deny_unknown_fields` (the model-file tables), its fields (after `rename = "…"`) and, for an
+/// internally tagged enum, its variants' tags (after `rename_all`). Returns `(type, key)` pairs.
+fn serde_keys(source: &str) -> Vec<(String, String)> {
+    fn snake(camel: &str) -> String {
+        let mut s = String::new();
+        for (i, c) in camel.chars().enumerate() {
+            if c.is_uppercase() && i > 0 {
+                s.push('_');
+            }
+            s.extend(c.to_lowercase());
+        }
+        s
+    }
+    let quoted = |line: &str, key: &str| -> Option<String> {
+        let at = line.find(&format!("{key} = \""))? + key.len() + 4;
+        Some(line[at..].split('"').next()?.to_string())
+    };
+    let mut keys = Vec::new();
+    let mut attributes: Vec<&str> = Vec::new();
+    let mut current: Option<(String, Option<String>)> = None; // (type, the enum's rename_all)
+    for line in source.lines() {
+        let trimmed = line.trim();
+        if trimmed.starts_with("#[") {
+            attributes.push(trimmed);
+            continue;
+        }
+        if trimmed.starts_with("///") || trimmed.is_empty() {
+            continue;
+        }
+        let serde_attrs = attributes.join(" ");
+        attributes.clear();
+        if line.starts_with('}') {
+            current = None;
+            continue;
+        }
+        if let Some(rest) = line
+            .strip_prefix("pub struct ")
+            .or_else(|| line.strip_prefix("pub enum "))
+        {
+            let name = rest.split([' ', '{', '<']).next().unwrap_or("").to_string();
+            current = serde_attrs.contains("deny_unknown_fields").then(|| {
+                let rename_all = serde_attrs
+                    .contains("tag = ")
+                    .then(|| quoted(&serde_attrs, "rename_all"))
+                    .flatten();
+                (name, rename_all)
+            });
+            continue;
+        }
+        let Some((ty, rename_all)) = &current else {
+            continue;
+        };
+        let field = trimmed.strip_prefix("pub ").unwrap_or(trimmed);
+        if let Some((name, _)) = field.split_once(": ") {
+            if !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+            {
+                let key = quoted(&serde_attrs, "rename").unwrap_or_else(|| name.to_string());
+                keys.push((ty.clone(), key));
+            }
+        } else if let Some(rename_all) = rename_all {
+            // A variant of an internally tagged enum: `Name {`, `Name,` or `Name(..)`.
+            let variant = field.split([' ', '{', ',', '(']).next().unwrap_or("");
+            if variant
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_uppercase())
+            {
+                let tag =
+                    quoted(&serde_attrs, "rename").unwrap_or_else(|| match rename_all.as_str() {
+                        "lowercase" => variant.to_lowercase(),
+                        _ => snake(variant),
+                    });
+                keys.push((ty.clone(), tag));
+            }
+        }
+    }
+    keys
+}
+
+#[test]
+fn the_structure_reference_names_every_key_of_every_table() {
+    let source = std::fs::read_to_string(root().join("core/src/structure/input.rs")).unwrap();
+    let book = std::fs::read_to_string(root().join("sdk-docs/src/structure.md")).unwrap();
+    let keys = serde_keys(&source);
+    // The reader sees the tables it documents: a broken reader would find none.
+    for expected in [
+        ("StructureSection", "end_time_s"),
+        ("SetToml", "box"),
+        ("MeshToml", "shaft"),
+        ("LoadToml", "node_force"),
+        ("HistoryToml", "point_m"),
+        ("TieToml", "tolerance_m"),
+    ] {
+        assert!(
+            keys.iter().any(|(t, k)| t == expected.0 && k == expected.1),
+            "the key reader missed {expected:?}; it read {keys:?}"
+        );
+    }
+    // The words of the page's code: inline `code` spans and fenced blocks (every odd piece
+    // between backticks; a fence's three backticks leave its text in an odd piece as well).
+    let code_words: std::collections::HashSet<&str> = book
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .flat_map(|code| code.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')))
+        .collect();
+    let missing: Vec<_> = keys
+        .iter()
+        .filter(|(_, k)| !code_words.contains(k.as_str()))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "sdk-docs/src/structure.md does not name these model-file keys (type, key): {missing:?}"
+    );
 }

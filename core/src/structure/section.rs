@@ -101,3 +101,42 @@ pub struct SectionSelection {
     /// Unit normal of the section plane.
     pub normal: [f64; 3],
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::structure::{
+        mesher, IntegrationParameters, Material, PartOptions, StructureBuilder,
+    };
+
+    /// A bar of four 1 mm layers along z; the axial centroids of the elements a plane selects.
+    fn layers_taken(point_z: f64, normal_z: f64) -> Vec<f64> {
+        let mut b = StructureBuilder::new(IntegrationParameters::default());
+        b.add_material(Material::new("steel", 2.1e11, 0.3, 7850.0))
+            .unwrap();
+        let mesh = mesher::block([0.002, 0.002, 0.004], [2, 2, 4]).unwrap();
+        b.add_part("bar", "steel", mesh, PartOptions::default())
+            .unwrap();
+        let s = b.build().unwrap();
+        let sel = s
+            .select_section("bar", [0.0, 0.0, point_z], [0.0, 0.0, normal_z])
+            .unwrap();
+        let mut z: Vec<f64> = sel
+            .elements
+            .iter()
+            .map(|&e| (s.topo.initial_centroid(e as usize)[2] * 1e4).round() / 1e4)
+            .collect();
+        z.sort_by(f64::total_cmp);
+        z.dedup();
+        z
+    }
+
+    /// book: structure.md#sections-on-a-node-plane — on a node plane the layer behind the plane
+    /// (the −normal side) is taken; flipping the normal takes the other; inside a layer, that layer.
+    #[test]
+    fn a_section_on_a_node_plane_takes_the_layer_behind_it() {
+        assert_eq!(layers_taken(0.002, 1.0), vec![0.0015]);
+        assert_eq!(layers_taken(0.002, -1.0), vec![0.0025]);
+        assert_eq!(layers_taken(0.0025, 1.0), vec![0.0025]);
+        assert_eq!(layers_taken(0.0025, -1.0), vec![0.0025]);
+    }
+}
