@@ -934,3 +934,96 @@ fn a_huge_stop_time_runs_and_stops_on_ctrl_c() {
     let o = percussim().arg("check").arg(&huge).output().unwrap();
     assert_exit(&o, 0);
 }
+
+/// Issue 13 item 1: a long run streams its rows to `timeseries.csv` as it goes and keeps only a
+/// block of them in memory. A row every step of the small model for 1e6 s: once the CSV being
+/// written holds 100 MB, the process's peak memory must be below a fifth of it (kept in memory,
+/// its values alone would take 8 of every ~19 bytes of text). SIGTERM then ends the run with
+/// every row written and renamed into place.
+#[test]
+fn a_long_run_streams_its_rows_in_bounded_memory() {
+    use std::time::{Duration, Instant};
+    let dir = temp_dir("streaming");
+    let model = dir.join("every_step.toml");
+    std::fs::write(
+        &model,
+        common::SMALL_MODEL.replace(
+            "stop_time_s = 2e-3\nrecord_interval_s = 1e-4",
+            "stop_time_s = 1e6\nrecord_interval_s = 1e-6",
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let err_path = dir.join("stderr.txt");
+    let mut child = percussim()
+        .arg("run")
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .arg("--no-plots")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap();
+    // The CSV is written under a temporary name until the run ends.
+    let csv_being_written = || -> u64 {
+        std::fs::read_dir(&out)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n.starts_with(".percussim-tmp-") && n.ends_with(".csv")
+            })
+            .map(|e| e.metadata().map(|m| m.len()).unwrap_or(0))
+            .max()
+            .unwrap_or(0)
+    };
+    let start = Instant::now();
+    while csv_being_written() < 100_000_000 {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!(
+                "ended before 100 MB were written: {status}: {}",
+                std::fs::read_to_string(&err_path).unwrap()
+            );
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "wrote {} bytes in two minutes",
+            csv_being_written()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let written = csv_being_written();
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
+    let peak_kb: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmHWM in /proc/PID/status");
+    eprintln!("{written} bytes of CSV written, peak memory {peak_kb} kB");
+    assert!(
+        peak_kb * 1024 < written / 5,
+        "peak memory {peak_kb} kB with {written} bytes of rows written: the rows are kept"
+    );
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        Some(143),
+        "{}",
+        std::fs::read_to_string(&err_path).unwrap()
+    );
+    let s = summary(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    // Every step's row, the start's too, each complete.
+    let text = std::fs::read(out.join("timeseries.csv")).unwrap();
+    assert_eq!(text.last(), Some(&b'\n'));
+    let rows = text.iter().filter(|&&b| b == b'\n').count() as u64 - 1;
+    assert_eq!(rows, s["steps"].as_u64().unwrap() + 1, "{s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

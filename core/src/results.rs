@@ -88,32 +88,198 @@ pub fn write_atomically(
 /// Writes a recording as CSV with a header row (`time_s,comp.variable,...`), atomically
 /// ([`AtomicFile`]).
 pub fn write_timeseries_csv(path: &Path, recording: &Recording) -> std::io::Result<()> {
-    let file = AtomicFile::create(path)?;
-    let mut w = csv::Writer::from_writer(file);
+    let mut w = csv::Writer::from_writer(AtomicFile::create(path)?);
     w.write_record(&recording.names)?;
-    let width = recording.names.len();
-    if width > 0 {
-        // ryu: the shortest representation that reads back to the same f64, without allocation.
-        let mut buf = ryu::Buffer::new();
-        for row in recording.data.chunks_exact(width) {
-            for v in row {
-                w.write_field(if v.is_finite() {
-                    buf.format_finite(*v)
-                } else if v.is_nan() {
-                    "NaN"
-                } else if *v > 0.0 {
-                    "inf"
-                } else {
-                    "-inf"
-                })?;
-            }
-            w.write_record(None::<&[u8]>)?;
-        }
-    }
+    write_rows(&mut w, recording.names.len(), &recording.data)?;
     // `into_inner` flushes; the file is complete when it is renamed into place.
     w.into_inner()
         .map_err(|e| io_error_at(path, e.into_error()))?
         .commit()
+}
+
+/// Writes the rows of `data`, `width` values each, as CSV records.
+fn write_rows<W: Write>(w: &mut csv::Writer<W>, width: usize, data: &[f64]) -> std::io::Result<()> {
+    if width == 0 {
+        return Ok(());
+    }
+    // ryu: the shortest representation that reads back to the same f64, without allocation.
+    let mut buf = ryu::Buffer::new();
+    for row in data.chunks_exact(width) {
+        for v in row {
+            w.write_field(if v.is_finite() {
+                buf.format_finite(*v)
+            } else if v.is_nan() {
+                "NaN"
+            } else if *v > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            })?;
+        }
+        w.write_record(None::<&[u8]>)?;
+    }
+    Ok(())
+}
+
+/// Values per block a [`TimeseriesStream`] writes at a time (1 MiB of rows).
+pub const STREAM_BLOCK_VALUES: usize = 1 << 17;
+
+/// `timeseries.csv` written while the run goes on: a recorder hands over blocks of rows
+/// ([`TimeseriesStream::write_block`]) that a writer thread formats and appends, so a long run
+/// keeps only a block or two of rows in memory. The blocks circulate between the two threads:
+/// none is allocated after [`TimeseriesStream::open`]. The file is an [`AtomicFile`], renamed
+/// into place by [`TimeseriesStream::finish`] (a process killed part way leaves a temporary
+/// file, which the next run into the folder removes). Rows come out exactly as
+/// [`write_timeseries_csv`] writes them.
+pub struct TimeseriesStream {
+    path: PathBuf,
+    full: Option<std::sync::mpsc::SyncSender<Vec<f64>>>,
+    free: std::sync::mpsc::Receiver<Vec<f64>>,
+    writer: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+    rows_before: u64,
+}
+
+impl std::fmt::Debug for TimeseriesStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TimeseriesStream")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Blocks in circulation: one filling, one being written, one spare.
+const STREAM_BLOCKS: usize = 3;
+
+impl TimeseriesStream {
+    /// Starts the file `path` with the header `names` and, for a continued run, the first
+    /// `rows` data rows of the file `earlier` copied byte for byte (`earlier` must have the same
+    /// header and at least that many complete rows). Blocks hold `block_values` values.
+    pub fn open(
+        path: &Path,
+        names: &[String],
+        earlier: Option<(&Path, u64)>,
+        block_values: usize,
+    ) -> std::io::Result<Self> {
+        let mut file = AtomicFile::create(path)?;
+        let mut header = csv::Writer::from_writer(Vec::new());
+        header.write_record(names)?;
+        let header = header.into_inner().map_err(|e| e.into_error())?;
+        let mut rows_before = 0;
+        match earlier {
+            Some((from, rows)) => {
+                copy_rows(from, &header, rows, &mut file)?;
+                rows_before = rows;
+            }
+            None => file.write_all(&header)?,
+        }
+        let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(STREAM_BLOCKS);
+        let (free_tx, free_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(STREAM_BLOCKS);
+        for _ in 0..STREAM_BLOCKS {
+            free_tx
+                .send(Vec::with_capacity(block_values))
+                .expect("the receiver is here");
+        }
+        let width = names.len();
+        let thread_path = path.to_path_buf();
+        let writer = std::thread::Builder::new()
+            .name("timeseries.csv".into())
+            .spawn(move || -> std::io::Result<()> {
+                let mut w = csv::Writer::from_writer(file);
+                for mut block in full_rx {
+                    write_rows(&mut w, width, &block)?;
+                    block.clear();
+                    // The recorder may have finished and gone: then the block is not needed.
+                    let _ = free_tx.send(block);
+                }
+                w.into_inner()
+                    .map_err(|e| io_error_at(&thread_path, e.into_error()))?
+                    .commit()
+            })
+            .map_err(|e| io_error_at(path, e))?;
+        Ok(TimeseriesStream {
+            path: path.to_path_buf(),
+            full: Some(full_tx),
+            free: free_rx,
+            writer: Some(writer),
+            rows_before,
+        })
+    }
+
+    /// The rows copied from the earlier run's file.
+    pub fn rows_before(&self) -> u64 {
+        self.rows_before
+    }
+
+    /// Hands `block` (whole rows) to the writer and puts an empty block of the same capacity in
+    /// its place (waiting while the writer is two blocks behind). An error means the writer has
+    /// stopped: [`TimeseriesStream::finish`] tells why.
+    pub fn write_block(&mut self, block: &mut Vec<f64>) -> Result<(), ()> {
+        let full = self.full.as_ref().ok_or(())?;
+        let empty = self.free.recv().map_err(|_| ())?;
+        let block = std::mem::replace(block, empty);
+        full.send(block).map_err(|_| ())
+    }
+
+    /// Writes the rows of `last` (not taken), waits for the writer and renames the file into
+    /// place. The error of a writer that failed (a full disk) names the file.
+    pub fn finish(mut self, last: &[f64]) -> std::io::Result<()> {
+        if let (Some(full), Ok(mut block)) = (self.full.take(), self.free.recv()) {
+            block.extend_from_slice(last);
+            let _ = full.send(block);
+        }
+        match self.writer.take().map(|w| w.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(std::io::Error::other(format!(
+                "{}: the writer thread panicked",
+                self.path.display()
+            ))),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for TimeseriesStream {
+    fn drop(&mut self) {
+        // Unfinished: stop the writer (its file, uncommitted, is removed).
+        self.full.take();
+        if let Some(w) = self.writer.take() {
+            let _ = w.join();
+        }
+    }
+}
+
+/// Copies the header and the first `rows` data rows of `from` to `to`; `from`'s header must be
+/// `header` (the same columns) and it must hold that many complete rows.
+fn copy_rows(from: &Path, header: &[u8], rows: u64, to: &mut impl Write) -> std::io::Result<()> {
+    use std::io::BufRead;
+    let f = std::fs::File::open(from).map_err(|e| io_error_at(from, e))?;
+    let mut r = std::io::BufReader::new(f);
+    let mut line = Vec::new();
+    r.read_until(b'\n', &mut line)
+        .map_err(|e| io_error_at(from, e))?;
+    if line != header {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{}: its columns are not this run's", from.display()),
+        ));
+    }
+    to.write_all(&line)?;
+    for k in 0..rows {
+        line.clear();
+        r.read_until(b'\n', &mut line)
+            .map_err(|e| io_error_at(from, e))?;
+        if line.last() != Some(&b'\n') {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                format!(
+                    "{}: holds {k} complete rows, not the {rows} before the restart",
+                    from.display()
+                ),
+            ));
+        }
+        to.write_all(&line)?;
+    }
+    Ok(())
 }
 
 /// Reads a CSV written by [`write_timeseries_csv`].
@@ -137,7 +303,11 @@ pub fn read_timeseries_csv(path: &Path) -> Result<Recording, String> {
             );
         }
     }
-    Ok(Recording { names, data })
+    Ok(Recording {
+        names,
+        data,
+        streamed_rows: 0,
+    })
 }
 
 /// Writes a JSON value, pretty-printed, atomically ([`AtomicFile`]).

@@ -10,6 +10,7 @@ use percussim_core::checkpoint::{
 };
 use percussim_core::model::Model;
 use percussim_core::network::{RunStats, Simulation, SimulationError};
+use percussim_core::results::{TimeseriesStream, STREAM_BLOCK_VALUES};
 use serde_json::json;
 
 /// What a run does with restart files.
@@ -135,6 +136,35 @@ pub fn restore_network(sim: &mut Simulation, restart: &Restart) -> miette::Resul
     sim.checkpoint(&mut v)
         .and_then(|_| v.finish())
         .map_err(|e| miette!("--restart {}: {e}", path.display()))
+}
+
+/// Starts `path`, the run's `timeseries.csv`, as a stream for `recording`'s recorder. A run
+/// continued from a restart file first copies the rows before the restart from the earlier
+/// run's `timeseries.csv` (beside its `restart/` folder), so that its file covers the whole
+/// run; when that file is gone or short, a warning says so and the file starts at the restart.
+pub fn open_timeseries(
+    path: &Path,
+    recording: &percussim_core::network::Recording,
+    restart: Option<&Restart>,
+) -> miette::Result<TimeseriesStream> {
+    let open = |earlier| {
+        TimeseriesStream::open(path, &recording.names, earlier, STREAM_BLOCK_VALUES)
+            .map_err(|e| miette!("cannot write {e}"))
+    };
+    let rows = recording.streamed_rows;
+    let earlier = restart
+        .and_then(|r| r.from.as_ref())
+        .and_then(|(p, _)| Some(p.parent()?.parent()?.join("timeseries.csv")))
+        .filter(|_| rows > 0);
+    match earlier {
+        None => open(None),
+        Some(from) => open(Some((&from, rows))).or_else(|e| {
+            eprintln!(
+                "warning: the {rows} rows before the restart are not in this run's timeseries.csv: {e}"
+            );
+            open(None)
+        }),
+    }
 }
 
 /// Writes the restart file of `sim` now; a file that cannot be written is a warning (the run

@@ -9,7 +9,7 @@ use percussim_core::analysis::HammerResults;
 use percussim_core::model::{BuiltModel, Model};
 use percussim_core::network::{RunStats, SimulationError, StageTimes};
 use percussim_core::registry::Registry;
-use percussim_core::results::{write_json, write_timeseries_csv};
+use percussim_core::results::write_json;
 use serde_json::json;
 
 use crate::diagnostics::model_report;
@@ -233,6 +233,16 @@ pub fn execute(
     if let Some(r) = restart.as_deref() {
         super::restart::restore_network(&mut built.simulation, r)?;
     }
+    // Rows go to timeseries.csv as the run goes: a long run keeps a block of them in memory.
+    let stream = super::restart::open_timeseries(
+        &out.join("timeseries.csv"),
+        &built.simulation.recorder.recording,
+        restart.as_deref(),
+    )?;
+    built
+        .simulation
+        .recorder
+        .stream_to(stream, percussim_core::results::STREAM_BLOCK_VALUES);
 
     let stop = built.stop_time_s;
     // Ctrl-C and SIGTERM end the run before its next step (crate::interrupt).
@@ -262,12 +272,15 @@ pub fn execute(
     };
     bar.finish_and_clear();
 
-    // Results are written whether or not the run finished: nothing is lost.
+    // Results are written whether or not the run finished: nothing is lost. The error names
+    // the file.
+    built
+        .simulation
+        .recorder
+        .finish_stream()
+        .map_err(|e| miette!("cannot write {e}"))?;
     let sim = &built.simulation;
     let rec = &sim.recorder.recording;
-    // The error names the file.
-    write_timeseries_csv(&out.join("timeseries.csv"), rec)
-        .map_err(|e| miette!("cannot write {e}"))?;
     let final_values: serde_json::Map<String, serde_json::Value> = rec
         .names
         .iter()

@@ -36,11 +36,14 @@ pub fn hammer_results(simulation: &Simulation) -> Option<HammerResults> {
         spec.tool_density_kg_m3,
     ) {
         (Some(name), Some(a), Some(e), Some(rho)) => {
-            let rec = &simulation.recorder.recording;
-            rec.column_by_name(name).map(|sigma| {
-                let times: Vec<f64> = hammer.all_impacts().iter().map(|i| i.time_s).collect();
-                hammer::impact_energy_from_stress(&rec.column(0), &sigma, &times, a, e, rho)
-            })
+            // Kept whole also when the recorder streams its rows (the model asks for it).
+            let rec = &simulation.recorder;
+            rec.whole_column(name)
+                .zip(rec.whole_column("time_s"))
+                .map(|(sigma, time)| {
+                    let times: Vec<f64> = hammer.all_impacts().iter().map(|i| i.time_s).collect();
+                    hammer::impact_energy_from_stress(&time, &sigma, &times, a, e, rho)
+                })
         }
         _ => None,
     };

@@ -710,7 +710,15 @@ impl Model {
             }
         }
         let rows = (stop / dt / every as f64).ceil() as usize + 2;
-        let recorder = Recorder::new(names, probes, every, rows);
+        let mut recorder = Recorder::new(names, probes, every, rows);
+        if let Some(stress) = self
+            .file
+            .analysis
+            .as_ref()
+            .and_then(|a| a.get_ref().tool_stress.as_ref())
+        {
+            recorder.keep_whole(stress);
+        }
         let notes = network.notes();
         let mut observers: Vec<Box<dyn crate::network::Observer>> = Vec::new();
         if let Some(a) = &self.file.analysis {

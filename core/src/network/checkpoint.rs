@@ -108,16 +108,9 @@ impl Simulation {
                 )));
             }
         }
-        // The rows so far, so that the continued run's results cover the whole run.
-        let rec = &mut self.recorder.recording;
-        s.section(&format!("recording of {}", rec.names.join(",")));
-        s.vec_f64(&mut rec.data);
-        if s.is_restoring()
-            && !rec.names.is_empty()
-            && !rec.data.len().is_multiple_of(rec.names.len())
-        {
-            s.fail("the recording is not whole rows");
-        }
+        // The rows so far (those in memory; the count of those streamed to timeseries.csv), so
+        // that the continued run's results cover the whole run.
+        self.recorder.checkpoint(s);
         Ok(())
     }
 }
