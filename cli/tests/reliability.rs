@@ -759,7 +759,7 @@ fn a_value_of_the_wrong_kind_says_what_was_expected_where() {
     assert_clean_failure(&o);
     let err = stderr(&o);
     assert!(
-        err.contains("invalid type: string \"1e6\", expected a number or a table [[t_s, value], ...] of numbers"),
+        err.contains("\"1e6\" is text, not a number: write 1e6 without quotes"),
         "{err}"
     );
     assert!(err.contains("load.toml:"), "{err}");

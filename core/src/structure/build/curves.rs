@@ -13,6 +13,12 @@ pub(crate) fn resolve_time_function(
     what: &str,
 ) -> Result<TimeFunction, StructureError> {
     match f {
+        TimeFunction::Curve(name) if name.trim().parse::<f64>().is_ok() && !curves.iter().any(|c| c.name == *name) => {
+            Err(StructureError::invalid(
+                what,
+                format!("\"{name}\" is text, not a number: write {} without quotes (text names a [[structure.curve]])", name.trim()),
+            ))
+        }
         TimeFunction::Curve(name) => curves
             .iter()
             .find(|c| c.name == *name)
