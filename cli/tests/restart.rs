@@ -140,8 +140,7 @@ fn a_network_run_continued_from_a_restart_file_is_the_unsplit_run_bit_for_bit() 
     // Blows are counted after the start-up (0.1 s): the restart falls between blows.
     let model = with_restart(&dir, "ref200", 0.17);
     let (a, b) = split_and_continue(&dir, &model, &["--stop-time", "0.25"]);
-    // The recording is part of the restart file: the continued run's time series is the
-    // whole run, every digit.
+    // The continued run's time series is the whole run, every digit.
     assert_eq!(
         read(&a.join("timeseries.csv")),
         read(&b.join("timeseries.csv"))
@@ -158,6 +157,38 @@ fn a_network_run_continued_from_a_restart_file_is_the_unsplit_run_bit_for_bit() 
         "blows on both sides of the restart: {times:?}"
     );
     assert_eq!(s["restart"]["continued_from_time_s"], 0.17);
+    // The first run's rows before 0.17 s (more than a stream block of them) are copied from its
+    // timeseries.csv; with that file gone, the continued one starts near the restart and says so.
+    let whole = read(&a.join("timeseries.csv"));
+    std::fs::remove_file(a.join("timeseries.csv")).unwrap();
+    let o = run(
+        &model,
+        &["--stop-time", "0.25", "--restart", a.to_str().unwrap()],
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains("rows before the restart are not in this run's timeseries.csv")
+            && err.contains("timeseries.csv"),
+        "{err}"
+    );
+    let part = read(&b.join("timeseries.csv"));
+    let first_time: f64 = part
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        first_time > 0.1 && first_time <= 0.17,
+        "starts at {first_time} s"
+    );
+    assert!(
+        whole.ends_with(part.split_once('\n').unwrap().1),
+        "the tail of the whole run"
+    );
 }
 
 #[test]

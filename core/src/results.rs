@@ -211,13 +211,13 @@ impl TimeseriesStream {
     }
 
     /// Hands `block` (whole rows) to the writer and puts an empty block of the same capacity in
-    /// its place (waiting while the writer is two blocks behind). An error means the writer has
-    /// stopped: [`TimeseriesStream::finish`] tells why.
-    pub fn write_block(&mut self, block: &mut Vec<f64>) -> Result<(), ()> {
-        let full = self.full.as_ref().ok_or(())?;
-        let empty = self.free.recv().map_err(|_| ())?;
-        let block = std::mem::replace(block, empty);
-        full.send(block).map_err(|_| ())
+    /// its place (waiting while the writer is two blocks behind). False when the writer has
+    /// stopped (the block is not taken): [`TimeseriesStream::finish`] tells why.
+    pub fn write_block(&mut self, block: &mut Vec<f64>) -> bool {
+        let (Some(full), Ok(empty)) = (self.full.as_ref(), self.free.recv()) else {
+            return false;
+        };
+        full.send(std::mem::replace(block, empty)).is_ok()
     }
 
     /// Writes the rows of `last` (not taken), waits for the writer and renames the file into
@@ -321,6 +321,71 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> std::io::Result<()>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A stream fed in blocks writes the file `write_timeseries_csv` writes, byte for byte; a
+    /// continued stream copies the earlier rows and refuses a file that lacks them.
+    #[test]
+    fn a_stream_writes_what_the_whole_writer_writes() {
+        let dir = tempfile::tempdir().unwrap();
+        let names: Vec<String> = ["time_s", "a.p", "b.q"].map(String::from).into();
+        let data: Vec<f64> = (0..30)
+            .map(|i| match i % 3 {
+                0 => i as f64 * 1e-6,
+                1 => (i as f64).sqrt() * 1e5,
+                _ => {
+                    if i == 11 {
+                        f64::NAN
+                    } else {
+                        -1.0 / i as f64
+                    }
+                }
+            })
+            .collect();
+        let whole = dir.path().join("whole.csv");
+        write_timeseries_csv(
+            &whole,
+            &Recording {
+                names: names.clone(),
+                data: data.clone(),
+                streamed_rows: 0,
+            },
+        )
+        .unwrap();
+        let streamed = dir.path().join("streamed.csv");
+        let mut stream = TimeseriesStream::open(&streamed, &names, None, 6).unwrap();
+        for rows in data[..24].chunks(6) {
+            let mut block = rows.to_vec();
+            assert!(stream.write_block(&mut block));
+            assert!(
+                block.is_empty() && block.capacity() >= 6,
+                "an empty block back"
+            );
+        }
+        stream.finish(&data[24..]).unwrap();
+        let expected = std::fs::read(&whole).unwrap();
+        assert_eq!(std::fs::read(&streamed).unwrap(), expected);
+        // Continued: 4 rows from the earlier file, then the rest.
+        let continued = dir.path().join("continued.csv");
+        let stream = TimeseriesStream::open(&continued, &names, Some((&whole, 4)), 6).unwrap();
+        assert_eq!(stream.rows_before(), 4);
+        stream.finish(&data[12..]).unwrap();
+        assert_eq!(std::fs::read(&continued).unwrap(), expected);
+        // The earlier file holds 10 rows, not 11; other columns are not this run's.
+        let e = TimeseriesStream::open(&continued, &names, Some((&whole, 11)), 6).unwrap_err();
+        assert!(
+            e.to_string().contains("holds 10 complete rows, not the 11"),
+            "{e}"
+        );
+        let other: Vec<String> = ["time_s", "a.p"].map(String::from).into();
+        let e = TimeseriesStream::open(&continued, &other, Some((&whole, 1)), 6).unwrap_err();
+        assert!(
+            e.to_string().contains("its columns are not this run's"),
+            "{e}"
+        );
+        // The failed opens left the finished file as it was and no temporary file.
+        assert_eq!(std::fs::read(&continued).unwrap(), expected);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+    }
 
     #[test]
     fn an_atomic_file_replaces_its_path_only_when_committed() {

@@ -352,7 +352,7 @@ impl Recorder {
     fn hand_over_block(&mut self) {
         let rows = self.recording.rows() as u64;
         if let Some(stream) = &mut self.stream {
-            if !self.stream_failed && stream.write_block(&mut self.recording.data).is_err() {
+            if !self.stream_failed && !stream.write_block(&mut self.recording.data) {
                 self.stream_failed = true;
             }
             self.recording.data.clear();
