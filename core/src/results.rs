@@ -136,6 +136,8 @@ pub struct TimeseriesStream {
     full: Option<std::sync::mpsc::SyncSender<Vec<f64>>>,
     free: std::sync::mpsc::Receiver<Vec<f64>>,
     writer: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+    /// Set by [`TimeseriesStream::finish`]: the writer renames the file into place only then.
+    finished: std::sync::Arc<std::sync::atomic::AtomicBool>,
     rows_before: u64,
 }
 
@@ -181,6 +183,8 @@ impl TimeseriesStream {
         }
         let width = names.len();
         let thread_path = path.to_path_buf();
+        let finished = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let commit = finished.clone();
         let writer = std::thread::Builder::new()
             .name("timeseries.csv".into())
             .spawn(move || -> std::io::Result<()> {
@@ -191,9 +195,14 @@ impl TimeseriesStream {
                     // The recorder may have finished and gone: then the block is not needed.
                     let _ = free_tx.send(block);
                 }
-                w.into_inner()
-                    .map_err(|e| io_error_at(&thread_path, e.into_error()))?
-                    .commit()
+                let file = w
+                    .into_inner()
+                    .map_err(|e| io_error_at(&thread_path, e.into_error()))?;
+                // Dropped unfinished (a panic, an early return): the temporary file goes.
+                if commit.load(std::sync::atomic::Ordering::Acquire) {
+                    file.commit()?;
+                }
+                Ok(())
             })
             .map_err(|e| io_error_at(path, e))?;
         Ok(TimeseriesStream {
@@ -201,6 +210,7 @@ impl TimeseriesStream {
             full: Some(full_tx),
             free: free_rx,
             writer: Some(writer),
+            finished,
             rows_before,
         })
     }
@@ -223,6 +233,8 @@ impl TimeseriesStream {
     /// Writes the rows of `last` (not taken), waits for the writer and renames the file into
     /// place. The error of a writer that failed (a full disk) names the file.
     pub fn finish(mut self, last: &[f64]) -> std::io::Result<()> {
+        self.finished
+            .store(true, std::sync::atomic::Ordering::Release);
         if let (Some(full), Ok(mut block)) = (self.full.take(), self.free.recv()) {
             block.extend_from_slice(last);
             let _ = full.send(block);
@@ -240,7 +252,7 @@ impl TimeseriesStream {
 
 impl Drop for TimeseriesStream {
     fn drop(&mut self) {
-        // Unfinished: stop the writer (its file, uncommitted, is removed).
+        // Unfinished (`finish` not called): stop the writer; its file, uncommitted, is removed.
         self.full.take();
         if let Some(w) = self.writer.take() {
             let _ = w.join();
@@ -383,6 +395,12 @@ mod tests {
             "{e}"
         );
         // The failed opens left the finished file as it was and no temporary file.
+        assert_eq!(std::fs::read(&continued).unwrap(), expected);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+        // A stream dropped unfinished leaves nothing (the earlier file at its path stays).
+        let mut stream = TimeseriesStream::open(&continued, &names, None, 6).unwrap();
+        assert!(stream.write_block(&mut data[..6].to_vec()));
+        drop(stream);
         assert_eq!(std::fs::read(&continued).unwrap(), expected);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
     }
