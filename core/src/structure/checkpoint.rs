@@ -125,6 +125,13 @@ impl Structure {
                 },
             );
         }
+        if s.is_restoring() {
+            // The axial profiles are not saved: they follow from the restored split and bodies
+            // exactly as the saved run built them.
+            for c in &mut l.cavities {
+                c.axial = None;
+            }
+        }
         s.section("structure node forces");
         for f in &mut l.node_forces {
             s.f64s(&mut f.current);
@@ -159,6 +166,9 @@ impl Structure {
             let mut v = p.get();
             s.f64(&mut v);
             p.set(v);
+        }
+        if s.is_restoring() && !s.failed() {
+            self.build_axial_splits();
         }
     }
 }

@@ -24,12 +24,12 @@
 //! (with an error naming the known entries); the per-step calls take handles and do no lookup
 //! and no allocation. A handle belongs to the structure that issued it.
 
-use super::cavity_volume::clipped_quad_volume;
+use super::cavity_volume::{clipped_quad_volume, AxialProfile};
 use super::error::StructureError;
 use super::mesh::{add, dot, norm, quad_area_vector, scale};
 use super::model::DofMask;
 use super::solver::Structure;
-use super::state::{Cavity, CoupledForce, CoupledVelocity};
+use super::state::{AxialBody, AxialSplit, Cavity, CoupledForce, CoupledVelocity};
 
 /// Handle of a cavity ([`Structure::cavity_id`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -43,6 +43,12 @@ pub struct ForceSetId(usize);
 /// ([`Structure::add_node_set_velocity`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct VelocitySetId(usize);
+
+/// `x − (x·d)·d`: the part of `x` across the unit direction `d`.
+fn perp_part(x: [f64; 3], d: [f64; 3]) -> [f64; 3] {
+    let s = dot(x, d);
+    [x[0] - s * d[0], x[1] - s * d[1], x[2] - s * d[2]]
+}
 
 impl CavityId {
     /// Position in [`Structure::cavities`].
@@ -82,6 +88,7 @@ impl Structure {
         let c = &mut self.loads.cavities[cavity.0];
         c.interval_m = interval_m;
         c.split = None;
+        c.axial = None;
         c.end_volume = None;
     }
     /// Volume change rate of a cavity caused by its loaded segments [m³/s]:
@@ -170,20 +177,111 @@ impl Structure {
     }
 
     fn cavity_volume_of(&self, c: &Cavity) -> f64 {
-        let volume = |s: &[u32; 4]| {
-            let p = s.map(|n| self.nodes.pos[n as usize]);
+        let volume = |j: u32| {
+            let p = c.load.segments[j as usize].map(|n| self.nodes.pos[n as usize]);
             clipped_quad_volume(p, c.origin, c.dir, c.interval_m)
         };
-        match &c.split {
-            // The segments that cannot move keep their share.
-            Some((moving, fixed_volume)) => {
+        match (&c.split, &c.axial) {
+            // The segments that cannot move keep their share; those on a body translating
+            // along the axis take theirs from the body's profile.
+            (Some((_, fixed_volume)), Some(axial)) => {
                 let mut v = *fixed_volume;
-                for &j in moving {
-                    v += volume(&c.load.segments[j as usize]);
+                for &j in &axial.clipped {
+                    v += volume(j);
+                }
+                for a in &axial.bodies {
+                    let b = &self.rigid[a.body];
+                    let com = [b.com_m.x, b.com_m.y, b.com_m.z];
+                    if b.rotation.matrix() == &a.rotation && perp_part(com, c.dir) == a.com_perp_m {
+                        v += a.profile.within(c.interval_m, dot(com, c.dir));
+                    } else {
+                        // The body has turned or left its line: clip its segments.
+                        for &j in &a.segments {
+                            v += volume(j);
+                        }
+                    }
                 }
                 v
             }
-            None => c.load.segments.iter().map(volume).sum(),
+            (Some((moving, fixed_volume)), None) => {
+                let mut v = *fixed_volume;
+                for &j in moving {
+                    v += volume(j);
+                }
+                v
+            }
+            (None, _) => (0..c.load.segments.len() as u32).map(volume).sum(),
+        }
+    }
+
+    /// The rigid body that carries every node of segment `s` if it can only translate along
+    /// `dir` (no rotation, no translation across the axis).
+    fn axial_body_of(&self, s: &[u32; 4], dir: [f64; 3]) -> Option<usize> {
+        let part = self.topo.node_part[s[0] as usize];
+        if s.iter().any(|&n| self.topo.node_part[n as usize] != part) {
+            return None;
+        }
+        let r = self.topo.parts[part as usize].rigid?;
+        self.rigid[r].translates_along_only(dir).then_some(r)
+    }
+
+    /// The axial split of a cavity's moving segments (see [`AxialSplit`]).
+    fn axial_split(&self, c: &Cavity, moving: &[u32]) -> AxialSplit {
+        let mut clipped = Vec::new();
+        let mut groups: Vec<(usize, Vec<u32>)> = Vec::new();
+        for &j in moving {
+            match self.axial_body_of(&c.load.segments[j as usize], c.dir) {
+                Some(r) => match groups.iter_mut().find(|(b, _)| *b == r) {
+                    Some((_, segs)) => segs.push(j),
+                    None => groups.push((r, vec![j])),
+                },
+                None => clipped.push(j),
+            }
+        }
+        let bodies = groups
+            .into_iter()
+            .map(|(r, segments)| {
+                let b = &self.rigid[r];
+                let rot = *b.rotation.matrix();
+                let com_perp_m = perp_part([b.com_m.x, b.com_m.y, b.com_m.z], c.dir);
+                // The segments at zero shift: nodes at com_perp + R·X.
+                let quads: Vec<[[f64; 3]; 4]> = segments
+                    .iter()
+                    .map(|&j| {
+                        c.load.segments[j as usize].map(|n| {
+                            let d = rot * b.body_coords[n as usize - b.nodes.start];
+                            [
+                                com_perp_m[0] + d.x,
+                                com_perp_m[1] + d.y,
+                                com_perp_m[2] + d.z,
+                            ]
+                        })
+                    })
+                    .collect();
+                AxialBody {
+                    body: r,
+                    rotation: rot,
+                    com_perp_m,
+                    profile: AxialProfile::new(&quads, c.origin, c.dir),
+                    segments,
+                }
+            })
+            .collect();
+        AxialSplit { clipped, bodies }
+    }
+
+    /// Builds the axial split of every cavity that has its static split but not that.
+    pub(crate) fn build_axial_splits(&mut self) {
+        for i in 0..self.loads.cavities.len() {
+            let c = &self.loads.cavities[i];
+            if c.axial.is_some() {
+                continue;
+            }
+            let Some((moving, _)) = &c.split else {
+                continue;
+            };
+            let axial = self.axial_split(c, moving);
+            self.loads.cavities[i].axial = Some(axial);
         }
     }
 
@@ -216,6 +314,7 @@ impl Structure {
             }
             self.loads.cavities[i].split = Some((moving, fixed_volume));
         }
+        self.build_axial_splits();
     }
 
     /// Starts a coupling exchange: remembers every cavity's volume and zeroes the reaction

@@ -55,6 +55,15 @@ impl RigidBody {
         r * self.inertia_body * r.transpose()
     }
 
+    /// True when the body can only translate along the unit direction `dir`: not fixed (a fixed
+    /// body does not move at all), every rotation held, and every translation held but along
+    /// a global axis that `dir` lies on.
+    pub(crate) fn translates_along_only(&self, dir: [f64; 3]) -> bool {
+        !self.fixed
+            && self.held_rotations.iter().all(|&h| h)
+            && (0..3).all(|k| self.held_translations[k] || (0..3).all(|j| j == k || dir[j] == 0.0))
+    }
+
     fn omega_for(&self, rot: &Rotation3<f64>) -> Vector3<f64> {
         let r = rot.matrix();
         r * (self.inertia_body_inv * (r.transpose() * self.angular_momentum))
@@ -72,21 +81,34 @@ impl RigidBody {
         dt: f64,
     ) -> f64 {
         let g = Vector3::from(gravity);
-        let mut f = self.mass_kg * g;
-        let mut m = Vector3::zeros();
-        for i in self.nodes.clone() {
-            let fi = Vector3::from(force[i]);
-            let r = Vector3::from(pos[i]) - self.com_m;
-            f += fi;
-            m += r.cross(&fi);
-            force[i] = [0.0; 3];
-            vel_old[i] = vel[i];
-        }
         if self.fixed {
+            // It does not move: its resultants are not needed.
             for i in self.nodes.clone() {
+                force[i] = [0.0; 3];
+                vel_old[i] = vel[i];
                 vel[i] = [0.0; 3];
             }
             return 0.0;
+        }
+        let spins = !self.held_rotations.iter().all(|&h| h);
+        let mut f = self.mass_kg * g;
+        let mut m = Vector3::zeros();
+        if spins {
+            for i in self.nodes.clone() {
+                let fi = Vector3::from(force[i]);
+                let r = Vector3::from(pos[i]) - self.com_m;
+                f += fi;
+                m += r.cross(&fi);
+                force[i] = [0.0; 3];
+                vel_old[i] = vel[i];
+            }
+        } else {
+            // Every rotation is held: the moment would be cancelled by the guide.
+            for i in self.nodes.clone() {
+                f += Vector3::from(force[i]);
+                force[i] = [0.0; 3];
+                vel_old[i] = vel[i];
+            }
         }
         let v_old = self.velocity_m_s;
         self.velocity_m_s += f * (dt / self.mass_kg);
@@ -100,9 +122,12 @@ impl RigidBody {
                 self.angular_momentum[k] = 0.0;
             }
         }
-        let w = self.omega_for(&self.rotation);
-        self.rotation = Rotation3::new(w * dt) * self.rotation;
-        self.rotation.renormalize();
+        if spins {
+            let w = self.omega_for(&self.rotation);
+            self.rotation = Rotation3::new(w * dt) * self.rotation;
+            self.rotation.renormalize();
+        }
+        // (With every rotation held, L = 0 and ω = 0: the orientation stays as it is.)
         self.com_m += self.velocity_m_s * dt;
         self.angular_velocity_rad_s = self.omega_for(&self.rotation);
         let r = *self.rotation.matrix();

@@ -84,6 +84,7 @@ pub(super) fn resolve(
             inside: vec![false; n],
             exchange_volume_m3: 0.0,
             split: None,
+            axial: None,
             end_volume: None,
         });
     }

@@ -2,6 +2,9 @@
 //! node-set forces and velocities.
 
 use super::super::mesh::{add, dot, quad_area_vector, scale};
+use nalgebra::Matrix3;
+
+use super::super::cavity_volume::AxialProfile;
 use super::super::model::{DofMask, TimeFunction};
 
 /// Everything applied to the nodes from outside the mesh.
@@ -58,6 +61,9 @@ pub struct Cavity {
     /// fixed rigid part or fixed in x, y and z), built at the first exchange; reset when the
     /// interval changes.
     pub(crate) split: Option<(Vec<u32>, f64)>,
+    /// The moving segments split further by body, built with `split` (and rebuilt from the
+    /// restored state by a restart, never saved): see [`AxialSplit`].
+    pub(crate) axial: Option<AxialSplit>,
     /// The volume [m³] at the end of the last exchange and the step count it was taken at
     /// ([`Structure::end_exchange_volume_change_m3`](super::super::Structure::end_exchange_volume_change_m3)),
     /// reused by the next `begin_exchange` when nothing has stepped since.
@@ -77,6 +83,32 @@ impl Cavity {
     pub fn segments(&self) -> &[[u32; 4]] {
         &self.load.segments
     }
+}
+
+/// A cavity's moving segments for its volume: those on a rigid body that can only translate
+/// along the cavity's axis, whose clipped volume is one [`AxialProfile`] per body and cavity, and
+/// the rest, clipped segment by segment.
+pub(crate) struct AxialSplit {
+    /// Moving segments on no such body.
+    pub clipped: Vec<u32>,
+    /// One entry per such body.
+    pub bodies: Vec<AxialBody>,
+}
+
+/// The segments of a cavity on one rigid body that translates along the cavity's axis only.
+pub(crate) struct AxialBody {
+    /// Index of the rigid body.
+    pub body: usize,
+    /// The body's rotation (body to world) when the profile was built.
+    pub rotation: Matrix3<f64>,
+    /// The body's centre of mass off the axis direction, `x_c − (x_c·d)·d`, when the profile
+    /// was built [m].
+    pub com_perp_m: [f64; 3],
+    /// The segments (indices into the cavity's segments).
+    pub segments: Vec<u32>,
+    /// Their volume as a function of the shift `x_c·d` (the segments at zero shift: nodes at
+    /// `com_perp + R·X`).
+    pub profile: AxialProfile,
 }
 
 /// A force `force_n·scale(t)` spread evenly over a node set.

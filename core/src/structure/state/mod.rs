@@ -24,7 +24,8 @@ pub(crate) use elements::{Discrete, ElementData, GROUND};
 pub(crate) use energy::EnergyLedger;
 pub use loads::Cavity;
 pub(crate) use loads::{
-    CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed, PressureLoad, SegmentLoad,
+    AxialBody, AxialSplit, CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed,
+    PressureLoad, SegmentLoad,
 };
 pub(crate) use nodes::NodeState;
 pub use ties::TieSummary;
