@@ -29,7 +29,7 @@ use super::error::StructureError;
 use super::mesh::{add, dot, norm, quad_area_vector, scale};
 use super::model::DofMask;
 use super::solver::Structure;
-use super::state::{AxialBody, AxialSplit, Cavity, CoupledForce, CoupledVelocity};
+use super::state::{perp_part, AxialBody, AxialSplit, Cavity, CoupledForce, CoupledVelocity};
 
 /// Handle of a cavity ([`Structure::cavity_id`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -43,12 +43,6 @@ pub struct ForceSetId(usize);
 /// ([`Structure::add_node_set_velocity`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct VelocitySetId(usize);
-
-/// `x − (x·d)·d`: the part of `x` across the unit direction `d`.
-fn perp_part(x: [f64; 3], d: [f64; 3]) -> [f64; 3] {
-    let s = dot(x, d);
-    [x[0] - s * d[0], x[1] - s * d[1], x[2] - s * d[2]]
-}
 
 impl CavityId {
     /// Position in [`Structure::cavities`].
@@ -110,10 +104,27 @@ impl Structure {
             // Segment normal a points out of the solid, i.e. into the cavity: n_cavity = −a/|a|.
             -0.25 * dot(v, a)
         };
-        match &c.split {
-            // Segments that cannot move add nothing.
-            Some((moving, _)) => moving.iter().map(|&j| rate_of(j as usize)).sum(),
-            None => (0..c.load.segments.len()).map(rate_of).sum(),
+        match (&c.split, &c.axial) {
+            // Segments that cannot move add nothing; a body translating along the axis moves
+            // its loaded segments at its own velocity.
+            (Some(_), Some(axial)) => {
+                let mut rate: f64 = axial.clipped.iter().map(|&j| rate_of(j as usize)).sum();
+                for a in &axial.bodies {
+                    let b = &self.rigid[a.body];
+                    match a.shift(b, c.dir) {
+                        Some(_) => {
+                            let v = [b.velocity_m_s.x, b.velocity_m_s.y, b.velocity_m_s.z];
+                            rate -= dot(v, a.loaded_area(&c.inside));
+                        }
+                        None => {
+                            rate += a.segments.iter().map(|&j| rate_of(j as usize)).sum::<f64>()
+                        }
+                    }
+                }
+                rate
+            }
+            (Some((moving, _)), None) => moving.iter().map(|&j| rate_of(j as usize)).sum(),
+            (None, _) => (0..c.load.segments.len()).map(rate_of).sum(),
         }
     }
     /// Work done on the structure by a cavity's pressure since assembly [J]: `Σ F·v̄·Δt` of its
@@ -190,14 +201,13 @@ impl Structure {
                     v += volume(j);
                 }
                 for a in &axial.bodies {
-                    let b = &self.rigid[a.body];
-                    let com = [b.com_m.x, b.com_m.y, b.com_m.z];
-                    if b.rotation.matrix() == &a.rotation && perp_part(com, c.dir) == a.com_perp_m {
-                        v += a.profile.within(c.interval_m, dot(com, c.dir));
-                    } else {
+                    match a.shift(&self.rigid[a.body], c.dir) {
+                        Some(shift) => v += a.profile.within(c.interval_m, shift),
                         // The body has turned or left its line: clip its segments.
-                        for &j in &a.segments {
-                            v += volume(j);
+                        None => {
+                            for &j in &a.segments {
+                                v += volume(j);
+                            }
                         }
                     }
                 }
@@ -258,11 +268,29 @@ impl Structure {
                         })
                     })
                     .collect();
+                // The cavity rule's centroid, as the load phase takes it from the nodes.
+                let centroid_s = quads
+                    .iter()
+                    .map(|p| {
+                        let cen = add(add(add(p[0], p[1]), p[2]), p[3]);
+                        dot(
+                            [
+                                0.25 * cen[0] - c.origin[0],
+                                0.25 * cen[1] - c.origin[1],
+                                0.25 * cen[2] - c.origin[2],
+                            ],
+                            c.dir,
+                        )
+                    })
+                    .collect();
                 AxialBody {
                     body: r,
                     rotation: rot,
                     com_perp_m,
                     profile: AxialProfile::new(&quads, c.origin, c.dir),
+                    centroid_s,
+                    area: quads.iter().map(|p| quad_area_vector(*p)).collect(),
+                    load_n: [0.0; 3],
                     segments,
                 }
             })

@@ -40,6 +40,10 @@ pub struct RigidBody {
     pub held_translations: [bool; 3],
     /// Rotations held at zero angular velocity (global x, y, z).
     pub held_rotations: [bool; 3],
+    /// Force on the body as a whole, beyond its nodes' forces [N]: loads on a body whose every
+    /// rotation is held (the guide cancels their moment) add it here in a step, and the step's
+    /// update takes and clears it.
+    pub(crate) applied_force_n: Vector3<f64>,
 }
 
 impl RigidBody {
@@ -88,6 +92,7 @@ impl RigidBody {
                 vel_old[i] = vel[i];
                 vel[i] = [0.0; 3];
             }
+            self.applied_force_n = Vector3::zeros();
             return 0.0;
         }
         let spins = !self.held_rotations.iter().all(|&h| h);
@@ -110,6 +115,8 @@ impl RigidBody {
                 vel_old[i] = vel[i];
             }
         }
+        f += self.applied_force_n;
+        self.applied_force_n = Vector3::zeros();
         let v_old = self.velocity_m_s;
         self.velocity_m_s += f * (dt / self.mass_kg);
         self.angular_momentum += m * dt;

@@ -378,10 +378,52 @@ impl Structure {
                 );
                 sax >= c.interval_m[0] && sax <= c.interval_m[1]
             };
-            match &c.split {
+            match (&c.split, &mut c.axial) {
+                // As below, and a body translating along the axis (its segments keep their
+                // area; its centroids move with it) takes the sum of its segment forces as one
+                // force: its guide cancels the moment, so where on it the force acts is moot.
+                (Some(_), Some(axial)) => {
+                    for &j in &axial.clipped {
+                        let j = j as usize;
+                        c.inside[j] = inside(&c.load.segments[j]);
+                        let p = if c.inside[j] { c.pressure_pa } else { 0.0 };
+                        c.load.apply_one(j, pos, &mut self.nodes.force, p);
+                    }
+                    for a in &mut axial.bodies {
+                        let b = &mut self.rigid[a.body];
+                        let Some(shift) = a.shift(b, c.dir) else {
+                            for &j in &a.segments {
+                                let j = j as usize;
+                                c.inside[j] = inside(&c.load.segments[j]);
+                                let p = if c.inside[j] { c.pressure_pa } else { 0.0 };
+                                c.load.apply_one(j, pos, &mut self.nodes.force, p);
+                            }
+                            a.load_n = [0.0; 3];
+                            continue;
+                        };
+                        let (lo, hi, p) = (c.interval_m[0], c.interval_m[1], c.pressure_pa);
+                        let mut total = [0.0; 3];
+                        for (k, &j) in a.segments.iter().enumerate() {
+                            let s = a.centroid_s[k] + shift;
+                            let loaded = s >= lo && s <= hi;
+                            c.inside[j as usize] = loaded;
+                            let f = if loaded && p != 0.0 {
+                                scale(a.area[k], -p)
+                            } else {
+                                [0.0; 3]
+                            };
+                            c.load.seg_force[j as usize] = f;
+                            total = add(total, f);
+                        }
+                        a.load_n = total;
+                        for k in 0..3 {
+                            b.applied_force_n[k] += total[k];
+                        }
+                    }
+                }
                 // Segments that cannot move neither enter nor leave the cavity, and their
                 // forces act on nodes that do not move: only the others are loaded.
-                Some((moving, _)) => {
+                (Some((moving, _)), None) => {
                     for &j in moving {
                         let j = j as usize;
                         c.inside[j] = inside(&c.load.segments[j]);
@@ -389,7 +431,7 @@ impl Structure {
                         c.load.apply_one(j, pos, &mut self.nodes.force, p);
                     }
                 }
-                None => {
+                (None, _) => {
                     for j in 0..c.load.segments.len() {
                         c.inside[j] = inside(&c.load.segments[j]);
                     }
@@ -642,7 +684,34 @@ impl Structure {
             self.energy.abs_work += w.abs();
         }
         for c in &mut self.loads.cavities {
-            let w = c.load.accumulate_work(vel, vo, dt);
+            let w = match (&c.split, &c.axial) {
+                // Segments that cannot move do no work; a body translating along the axis
+                // moves its segments at its velocity, the same at all its nodes.
+                (Some(_), Some(axial)) => {
+                    let mut w = 0.0;
+                    for &j in &axial.clipped {
+                        w += c.load.work_of(j as usize, vel, vo, dt);
+                    }
+                    for a in &axial.bodies {
+                        let b = &self.rigid[a.body];
+                        match a.shift(b, c.dir) {
+                            Some(_) => {
+                                let n = self.rigid[a.body].nodes.start;
+                                let v = scale(add(vel[n], vo[n]), 0.5);
+                                w += dot(a.load_n, v) * dt;
+                            }
+                            None => {
+                                for &j in &a.segments {
+                                    w += c.load.work_of(j as usize, vel, vo, dt);
+                                }
+                            }
+                        }
+                    }
+                    c.load.work_j += w;
+                    w
+                }
+                _ => c.load.accumulate_work(vel, vo, dt),
+            };
             self.energy.abs_work += w.abs();
         }
         for l in &mut self.loads.node_forces {

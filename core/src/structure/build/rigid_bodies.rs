@@ -63,6 +63,7 @@ pub(super) fn assemble(
             fixed: pd.options.rigid_constraint == RigidConstraint::Fixed,
             held_translations: [false; 3],
             held_rotations: [false; 3],
+            applied_force_n: Vector3::zeros(),
         };
         let mut body = body;
         if let RigidConstraint::Guided {

@@ -6,6 +6,7 @@ use nalgebra::Matrix3;
 
 use super::super::cavity_volume::AxialProfile;
 use super::super::model::{DofMask, TimeFunction};
+use super::super::rigid::RigidBody;
 
 /// Everything applied to the nodes from outside the mesh.
 pub(crate) struct Loads {
@@ -109,6 +110,43 @@ pub(crate) struct AxialBody {
     /// Their volume as a function of the shift `x_c·d` (the segments at zero shift: nodes at
     /// `com_perp + R·X`).
     pub profile: AxialProfile,
+    /// Per segment: the axial coordinate of its centroid at zero shift [m] (the cavity rule's
+    /// test is then `s_min ≤ centroid + shift ≤ s_max`).
+    pub centroid_s: Vec<f64>,
+    /// Per segment: its area vector, which the translation does not change [m²].
+    pub area: Vec<[f64; 3]>,
+    /// The total pressure force on the segments in the current step [N] (set by the load
+    /// phase, read by the work phase of the same step).
+    pub load_n: [f64; 3],
+}
+
+impl AxialBody {
+    /// The shift `x_c·d` of body `b` when it is still where the profile holds (orientation and
+    /// centre off the axis unchanged); `None` when it has turned or left its line.
+    #[inline]
+    pub fn shift(&self, b: &RigidBody, dir: [f64; 3]) -> Option<f64> {
+        let com = [b.com_m.x, b.com_m.y, b.com_m.z];
+        (b.rotation.matrix() == &self.rotation && perp_part(com, dir) == self.com_perp_m)
+            .then(|| dot(com, dir))
+    }
+
+    /// `Σ a` of the segments loaded in the last step (`inside`: the cavity's flags) [m²].
+    #[inline]
+    pub fn loaded_area(&self, inside: &[bool]) -> [f64; 3] {
+        let mut a = [0.0; 3];
+        for (k, &j) in self.segments.iter().enumerate() {
+            if inside[j as usize] {
+                a = add(a, self.area[k]);
+            }
+        }
+        a
+    }
+}
+
+/// `x − (x·d)·d`: the part of `x` across the unit direction `d`.
+pub(crate) fn perp_part(x: [f64; 3], d: [f64; 3]) -> [f64; 3] {
+    let s = dot(x, d);
+    [x[0] - s * d[0], x[1] - s * d[1], x[2] - s * d[2]]
 }
 
 /// A force `force_n·scale(t)` spread evenly over a node set.
@@ -187,6 +225,20 @@ impl SegmentLoad {
                 fi[k] += 0.25 * f[k];
             }
         }
+    }
+
+    /// The work of segment `j`'s force of the last step with its step-average velocity [J].
+    #[inline]
+    pub fn work_of(&self, j: usize, vel: &[[f64; 3]], vel_old: &[[f64; 3]], dt: f64) -> f64 {
+        let f = self.seg_force[j];
+        if f == [0.0; 3] {
+            return 0.0;
+        }
+        let mut v = [0.0; 3];
+        for &n in &self.segments[j] {
+            v = add(v, add(vel[n as usize], vel_old[n as usize]));
+        }
+        dot(f, scale(v, 0.125)) * dt
     }
 
     /// Adds the work of the last step's segment forces with the step-average velocities and

@@ -24,7 +24,7 @@ pub(crate) use elements::{Discrete, ElementData, GROUND};
 pub(crate) use energy::EnergyLedger;
 pub use loads::Cavity;
 pub(crate) use loads::{
-    AxialBody, AxialSplit, CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed,
+    perp_part, AxialBody, AxialSplit, CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed,
     PressureLoad, SegmentLoad,
 };
 pub(crate) use nodes::NodeState;
