@@ -85,13 +85,12 @@ impl RigidBody {
         dt: f64,
     ) -> f64 {
         let g = Vector3::from(gravity);
+        let nodes = self.nodes.clone();
         if self.fixed {
             // It does not move: its resultants are not needed.
-            for i in self.nodes.clone() {
-                force[i] = [0.0; 3];
-                vel_old[i] = vel[i];
-                vel[i] = [0.0; 3];
-            }
+            force[nodes.clone()].fill([0.0; 3]);
+            vel_old[nodes.clone()].copy_from_slice(&vel[nodes.clone()]);
+            vel[nodes].fill([0.0; 3]);
             self.applied_force_n = Vector3::zeros();
             return 0.0;
         }
@@ -109,11 +108,11 @@ impl RigidBody {
             }
         } else {
             // Every rotation is held: the moment would be cancelled by the guide.
-            for i in self.nodes.clone() {
-                f += Vector3::from(force[i]);
-                force[i] = [0.0; 3];
-                vel_old[i] = vel[i];
+            for fi in &force[nodes.clone()] {
+                f += Vector3::from(*fi);
             }
+            force[nodes.clone()].fill([0.0; 3]);
+            vel_old[nodes.clone()].copy_from_slice(&vel[nodes.clone()]);
         }
         f += self.applied_force_n;
         self.applied_force_n = Vector3::zeros();
@@ -138,6 +137,20 @@ impl RigidBody {
         self.com_m += self.velocity_m_s * dt;
         self.angular_velocity_rad_s = self.omega_for(&self.rotation);
         let r = *self.rotation.matrix();
+        if !spins {
+            // ω = 0: every node moves with the centre of mass.
+            let v = [
+                self.velocity_m_s.x,
+                self.velocity_m_s.y,
+                self.velocity_m_s.z,
+            ];
+            for (k, i) in nodes.enumerate() {
+                let x = self.com_m + r * self.body_coords[k];
+                pos[i] = [x.x, x.y, x.z];
+                vel[i] = v;
+            }
+            return self.mass_kg * g.dot(&(0.5 * (v_old + self.velocity_m_s))) * dt;
+        }
         for (k, i) in self.nodes.clone().enumerate() {
             let d = r * self.body_coords[k];
             let x = self.com_m + d;
