@@ -23,6 +23,15 @@ const TUBE_LENGTH: f64 = 0.04;
 /// square block `side × side × 0.02` centred on the axis from z = 0 moving along +z at `v`.
 /// The cavity `chamber` wets the bore and, with the piston, its side faces and top face.
 fn bore_and_piston(piston: Option<(f64, f64)>, interval: [f64; 2]) -> Structure {
+    bore_and_guided_piston(piston, interval, RigidConstraint::Free)
+}
+
+/// [`bore_and_piston`] with the piston's rigid constraint `constraint`.
+fn bore_and_guided_piston(
+    piston: Option<(f64, f64)>,
+    interval: [f64; 2],
+    constraint: RigidConstraint,
+) -> Structure {
     let mut b = StructureBuilder::new(IntegrationParameters {
         time_step_s: Some(1e-6),
         ..Default::default()
@@ -42,6 +51,7 @@ fn bore_and_piston(piston: Option<(f64, f64)>, interval: [f64; 2]) -> Structure 
         let free = PartOptions {
             rigid: true,
             initial_velocity_m_s: [0.0, 0.0, v],
+            rigid_constraint: constraint,
             ..Default::default()
         };
         b.add_part("piston", "steel", m, free).unwrap();
@@ -124,6 +134,73 @@ fn a_piston_moving_by_dx_changes_the_volume_by_minus_a_dx() {
     let dx = s.positions()[top][2] - z0;
     assert!(rel(s.cavity_volume_m3(cav) - v0, -area * dx) < 1e-9);
     assert!(rel(rate_integral, -area * dx) < 1e-9);
+}
+
+/// A piston guided along the cavity's axis (its volume, loads, volume rate and work taken from
+/// the body's axial profile) gives what the same piston free gives (every segment clipped and
+/// loaded node by node), step by step to round-off, with the cavity pressurised so that the
+/// pistons accelerate; the volume follows −A·dx as for the free one.
+#[test]
+fn a_guided_piston_matches_the_free_one_step_by_step() {
+    let (side, v, interval) = (0.01, 10.0, [0.005, 0.035]);
+    let guided = RigidConstraint::Guided {
+        translations: [true, true, false],
+        rotations: [true; 3],
+    };
+    let mut fast = bore_and_guided_piston(Some((side, v)), interval, guided);
+    let mut free = bore_and_piston(Some((side, v)), interval);
+    let (cf, cs) = (
+        fast.cavity_id("chamber").unwrap(),
+        free.cavity_id("chamber").unwrap(),
+    );
+    let top = free.node_set("piston.zmax").unwrap()[0] as usize;
+    let z0 = free.positions()[top][2];
+    let v0 = free.cavity_volume_m3(cs);
+    assert!(rel(fast.cavity_volume_m3(cf), v0) < 1e-12);
+    // 16 exchanges: the piston's lower end stays below the interval (so the volume follows
+    // −A·dx), and its side segments' centroids cross the interval's lower end on the way.
+    for exchange in 0..16 {
+        for s in [&mut fast, &mut free] {
+            s.begin_exchange();
+            let c = s.cavity_id("chamber").unwrap();
+            s.set_cavity_pressure(c, 5e5);
+            for _ in 0..25 {
+                s.step().unwrap();
+            }
+        }
+        let (vf, vs) = (fast.cavity_volume_m3(cf), free.cavity_volume_m3(cs));
+        assert!(rel(vf, vs) < 1e-12, "exchange {exchange}: {vf:e} vs {vs:e}");
+        let (df, ds) = (
+            fast.volume_change_since_exchange_m3(cf),
+            free.volume_change_since_exchange_m3(cs),
+        );
+        let dv_scale = side * side * v * 25.0 * free.time_step_s();
+        assert!(
+            (df - ds).abs() < 1e-9 * dv_scale,
+            "exchange {exchange}: ΔV {df:e} vs {ds:e}"
+        );
+        let (rf, rs) = (
+            fast.cavity_volume_rate_m3_s(cf),
+            free.cavity_volume_rate_m3_s(cs),
+        );
+        assert!(
+            rel(rf, rs) < 1e-12,
+            "exchange {exchange}: rate {rf:e} vs {rs:e}"
+        );
+        let (wf, ws) = (fast.cavity_load_work_j(cf), free.cavity_load_work_j(cs));
+        assert!(
+            rel(wf, ws) < 1e-12,
+            "exchange {exchange}: work {wf:e} vs {ws:e}"
+        );
+        let (pf, ps) = (fast.positions()[top], free.positions()[top]);
+        for k in 0..3 {
+            assert!((pf[k] - ps[k]).abs() < 1e-14, "{pf:?} vs {ps:?}");
+        }
+    }
+    // The pressure on the top face drove the piston back; the volume is still −A·dx.
+    let dx = fast.positions()[top][2] - z0;
+    assert!(fast.velocities()[top][2] < v);
+    assert!(rel(fast.cavity_volume_m3(cf) - v0, -side * side * dx) < 1e-9);
 }
 
 /// A free steel block 0.02 × 0.02 × 0.04 (2 × 2 × 4 hexes, part `block`), no gravity.
