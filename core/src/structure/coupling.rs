@@ -24,12 +24,12 @@
 //! (with an error naming the known entries); the per-step calls take handles and do no lookup
 //! and no allocation. A handle belongs to the structure that issued it.
 
-use super::cavity_volume::clipped_quad_volume;
+use super::cavity_volume::{clipped_quad_volume, AxialProfile};
 use super::error::StructureError;
 use super::mesh::{add, dot, norm, quad_area_vector, scale};
 use super::model::DofMask;
 use super::solver::Structure;
-use super::state::{Cavity, CoupledForce, CoupledVelocity};
+use super::state::{perp_part, AxialBody, AxialSplit, Cavity, CoupledForce, CoupledVelocity};
 
 /// Handle of a cavity ([`Structure::cavity_id`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -82,6 +82,7 @@ impl Structure {
         let c = &mut self.loads.cavities[cavity.0];
         c.interval_m = interval_m;
         c.split = None;
+        c.axial = None;
         c.end_volume = None;
     }
     /// Volume change rate of a cavity caused by its loaded segments [m³/s]:
@@ -103,10 +104,27 @@ impl Structure {
             // Segment normal a points out of the solid, i.e. into the cavity: n_cavity = −a/|a|.
             -0.25 * dot(v, a)
         };
-        match &c.split {
-            // Segments that cannot move add nothing.
-            Some((moving, _)) => moving.iter().map(|&j| rate_of(j as usize)).sum(),
-            None => (0..c.load.segments.len()).map(rate_of).sum(),
+        match (&c.split, &c.axial) {
+            // Segments that cannot move add nothing; a body translating along the axis moves
+            // its loaded segments at its own velocity.
+            (Some(_), Some(axial)) => {
+                let mut rate: f64 = axial.clipped.iter().map(|&j| rate_of(j as usize)).sum();
+                for a in &axial.bodies {
+                    let b = &self.rigid[a.body];
+                    match a.shift(b, c.dir) {
+                        Some(_) => {
+                            let v = [b.velocity_m_s.x, b.velocity_m_s.y, b.velocity_m_s.z];
+                            rate -= dot(v, a.loaded_area(&c.inside));
+                        }
+                        None => {
+                            rate += a.segments.iter().map(|&j| rate_of(j as usize)).sum::<f64>()
+                        }
+                    }
+                }
+                rate
+            }
+            (Some((moving, _)), None) => moving.iter().map(|&j| rate_of(j as usize)).sum(),
+            (None, _) => (0..c.load.segments.len()).map(rate_of).sum(),
         }
     }
     /// Work done on the structure by a cavity's pressure since assembly [J]: `Σ F·v̄·Δt` of its
@@ -170,20 +188,128 @@ impl Structure {
     }
 
     fn cavity_volume_of(&self, c: &Cavity) -> f64 {
-        let volume = |s: &[u32; 4]| {
-            let p = s.map(|n| self.nodes.pos[n as usize]);
+        let volume = |j: u32| {
+            let p = c.load.segments[j as usize].map(|n| self.nodes.pos[n as usize]);
             clipped_quad_volume(p, c.origin, c.dir, c.interval_m)
         };
-        match &c.split {
-            // The segments that cannot move keep their share.
-            Some((moving, fixed_volume)) => {
+        match (&c.split, &c.axial) {
+            // The segments that cannot move keep their share; those on a body translating
+            // along the axis take theirs from the body's profile.
+            (Some((_, fixed_volume)), Some(axial)) => {
                 let mut v = *fixed_volume;
-                for &j in moving {
-                    v += volume(&c.load.segments[j as usize]);
+                for &j in &axial.clipped {
+                    v += volume(j);
+                }
+                for a in &axial.bodies {
+                    match a.shift(&self.rigid[a.body], c.dir) {
+                        Some(shift) => v += a.profile.within(c.interval_m, shift),
+                        // The body has turned or left its line: clip its segments.
+                        None => {
+                            for &j in &a.segments {
+                                v += volume(j);
+                            }
+                        }
+                    }
                 }
                 v
             }
-            None => c.load.segments.iter().map(volume).sum(),
+            (Some((moving, fixed_volume)), None) => {
+                let mut v = *fixed_volume;
+                for &j in moving {
+                    v += volume(j);
+                }
+                v
+            }
+            (None, _) => (0..c.load.segments.len() as u32).map(volume).sum(),
+        }
+    }
+
+    /// The rigid body that carries every node of segment `s` if it can only translate along
+    /// `dir` (no rotation, no translation across the axis).
+    fn axial_body_of(&self, s: &[u32; 4], dir: [f64; 3]) -> Option<usize> {
+        let part = self.topo.node_part[s[0] as usize];
+        if s.iter().any(|&n| self.topo.node_part[n as usize] != part) {
+            return None;
+        }
+        let r = self.topo.parts[part as usize].rigid?;
+        self.rigid[r].translates_along_only(dir).then_some(r)
+    }
+
+    /// The axial split of a cavity's moving segments (see [`AxialSplit`]).
+    fn axial_split(&self, c: &Cavity, moving: &[u32]) -> AxialSplit {
+        let mut clipped = Vec::new();
+        let mut groups: Vec<(usize, Vec<u32>)> = Vec::new();
+        for &j in moving {
+            match self.axial_body_of(&c.load.segments[j as usize], c.dir) {
+                Some(r) => match groups.iter_mut().find(|(b, _)| *b == r) {
+                    Some((_, segs)) => segs.push(j),
+                    None => groups.push((r, vec![j])),
+                },
+                None => clipped.push(j),
+            }
+        }
+        let bodies = groups
+            .into_iter()
+            .map(|(r, segments)| {
+                let b = &self.rigid[r];
+                let rot = *b.rotation.matrix();
+                let com_perp_m = perp_part([b.com_m.x, b.com_m.y, b.com_m.z], c.dir);
+                // The segments at zero shift: nodes at com_perp + R·X.
+                let quads: Vec<[[f64; 3]; 4]> = segments
+                    .iter()
+                    .map(|&j| {
+                        c.load.segments[j as usize].map(|n| {
+                            let d = rot * b.body_coords[n as usize - b.nodes.start];
+                            [
+                                com_perp_m[0] + d.x,
+                                com_perp_m[1] + d.y,
+                                com_perp_m[2] + d.z,
+                            ]
+                        })
+                    })
+                    .collect();
+                // The cavity rule's centroid, as the load phase takes it from the nodes.
+                let centroid_s = quads
+                    .iter()
+                    .map(|p| {
+                        let cen = add(add(add(p[0], p[1]), p[2]), p[3]);
+                        dot(
+                            [
+                                0.25 * cen[0] - c.origin[0],
+                                0.25 * cen[1] - c.origin[1],
+                                0.25 * cen[2] - c.origin[2],
+                            ],
+                            c.dir,
+                        )
+                    })
+                    .collect();
+                AxialBody {
+                    body: r,
+                    rotation: rot,
+                    com_perp_m,
+                    profile: AxialProfile::new(&quads, c.origin, c.dir),
+                    centroid_s,
+                    area: quads.iter().map(|p| quad_area_vector(*p)).collect(),
+                    load_n: [0.0; 3],
+                    segments,
+                }
+            })
+            .collect();
+        AxialSplit { clipped, bodies }
+    }
+
+    /// Builds the axial split of every cavity that has its static split but not that.
+    pub(crate) fn build_axial_splits(&mut self) {
+        for i in 0..self.loads.cavities.len() {
+            let c = &self.loads.cavities[i];
+            if c.axial.is_some() {
+                continue;
+            }
+            let Some((moving, _)) = &c.split else {
+                continue;
+            };
+            let axial = self.axial_split(c, moving);
+            self.loads.cavities[i].axial = Some(axial);
         }
     }
 
@@ -216,6 +342,7 @@ impl Structure {
             }
             self.loads.cavities[i].split = Some((moving, fixed_volume));
         }
+        self.build_axial_splits();
     }
 
     /// Starts a coupling exchange: remembers every cavity's volume and zeroes the reaction

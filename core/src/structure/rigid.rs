@@ -40,6 +40,10 @@ pub struct RigidBody {
     pub held_translations: [bool; 3],
     /// Rotations held at zero angular velocity (global x, y, z).
     pub held_rotations: [bool; 3],
+    /// Force on the body as a whole, beyond its nodes' forces [N]: loads on a body whose every
+    /// rotation is held (the guide cancels their moment) add it here in a step, and the step's
+    /// update takes and clears it.
+    pub(crate) applied_force_n: Vector3<f64>,
 }
 
 impl RigidBody {
@@ -53,6 +57,15 @@ impl RigidBody {
     pub fn inertia_world(&self) -> Matrix3<f64> {
         let r = self.rotation.matrix();
         r * self.inertia_body * r.transpose()
+    }
+
+    /// True when the body can only translate along the unit direction `dir`: not fixed (a fixed
+    /// body does not move at all), every rotation held, and every translation held but along
+    /// a global axis that `dir` lies on.
+    pub(crate) fn translates_along_only(&self, dir: [f64; 3]) -> bool {
+        !self.fixed
+            && self.held_rotations.iter().all(|&h| h)
+            && (0..3).all(|k| self.held_translations[k] || (0..3).all(|j| j == k || dir[j] == 0.0))
     }
 
     fn omega_for(&self, rot: &Rotation3<f64>) -> Vector3<f64> {
@@ -72,22 +85,37 @@ impl RigidBody {
         dt: f64,
     ) -> f64 {
         let g = Vector3::from(gravity);
-        let mut f = self.mass_kg * g;
-        let mut m = Vector3::zeros();
-        for i in self.nodes.clone() {
-            let fi = Vector3::from(force[i]);
-            let r = Vector3::from(pos[i]) - self.com_m;
-            f += fi;
-            m += r.cross(&fi);
-            force[i] = [0.0; 3];
-            vel_old[i] = vel[i];
-        }
+        let nodes = self.nodes.clone();
         if self.fixed {
-            for i in self.nodes.clone() {
-                vel[i] = [0.0; 3];
-            }
+            // It does not move: its resultants are not needed.
+            force[nodes.clone()].fill([0.0; 3]);
+            vel_old[nodes.clone()].copy_from_slice(&vel[nodes.clone()]);
+            vel[nodes].fill([0.0; 3]);
+            self.applied_force_n = Vector3::zeros();
             return 0.0;
         }
+        let spins = !self.held_rotations.iter().all(|&h| h);
+        let mut f = self.mass_kg * g;
+        let mut m = Vector3::zeros();
+        if spins {
+            for i in self.nodes.clone() {
+                let fi = Vector3::from(force[i]);
+                let r = Vector3::from(pos[i]) - self.com_m;
+                f += fi;
+                m += r.cross(&fi);
+                force[i] = [0.0; 3];
+                vel_old[i] = vel[i];
+            }
+        } else {
+            // Every rotation is held: the moment would be cancelled by the guide.
+            for fi in &force[nodes.clone()] {
+                f += Vector3::from(*fi);
+            }
+            force[nodes.clone()].fill([0.0; 3]);
+            vel_old[nodes.clone()].copy_from_slice(&vel[nodes.clone()]);
+        }
+        f += self.applied_force_n;
+        self.applied_force_n = Vector3::zeros();
         let v_old = self.velocity_m_s;
         self.velocity_m_s += f * (dt / self.mass_kg);
         self.angular_momentum += m * dt;
@@ -100,12 +128,29 @@ impl RigidBody {
                 self.angular_momentum[k] = 0.0;
             }
         }
-        let w = self.omega_for(&self.rotation);
-        self.rotation = Rotation3::new(w * dt) * self.rotation;
-        self.rotation.renormalize();
+        if spins {
+            let w = self.omega_for(&self.rotation);
+            self.rotation = Rotation3::new(w * dt) * self.rotation;
+            self.rotation.renormalize();
+        }
+        // (With every rotation held, L = 0 and ω = 0: the orientation stays as it is.)
         self.com_m += self.velocity_m_s * dt;
         self.angular_velocity_rad_s = self.omega_for(&self.rotation);
         let r = *self.rotation.matrix();
+        if !spins {
+            // ω = 0: every node moves with the centre of mass.
+            let v = [
+                self.velocity_m_s.x,
+                self.velocity_m_s.y,
+                self.velocity_m_s.z,
+            ];
+            for (k, i) in nodes.enumerate() {
+                let x = self.com_m + r * self.body_coords[k];
+                pos[i] = [x.x, x.y, x.z];
+                vel[i] = v;
+            }
+            return self.mass_kg * g.dot(&(0.5 * (v_old + self.velocity_m_s))) * dt;
+        }
         for (k, i) in self.nodes.clone().enumerate() {
             let d = r * self.body_coords[k];
             let x = self.com_m + d;
