@@ -4,7 +4,7 @@
 use percussim_core::checkpoint::StateVisitor;
 use percussim_core::network::*;
 
-use super::coupling::sample_value;
+use super::coupling::{one_node_per_port, sample_value};
 
 /// The step: long enough that a line of the sample length (a delay of about 8 steps) passes
 /// its waves through within the 20 steps compared.
@@ -55,15 +55,7 @@ fn every_builtin_component_continues_bit_for_bit_from_its_checkpoint() {
         let info = &reg.info;
         let params: Vec<ParamValue> = info.params.iter().map(sample_value).collect();
         let mut nodes = NodeStore::default();
-        let ports: Vec<PortNodes> = info
-            .ports
-            .iter()
-            .map(|p| match p.domain {
-                Domain::Hydraulic => PortNodes::Hydraulic(vec![nodes.add_hydraulic()]),
-                Domain::Mechanical => PortNodes::Mechanical(vec![nodes.add_mechanical()]),
-                Domain::Signal => PortNodes::Signal(Some(nodes.add_signal())),
-            })
-            .collect();
+        let ports = one_node_per_port(info, &mut nodes);
         let setup = ComponentSetup {
             name: "probe",
             info,

@@ -42,6 +42,18 @@ pub(super) fn sample_value(p: &ParamSpec) -> ParamValue {
     }
 }
 
+/// One fresh node per port of `info` (a one-node port each), in `nodes`.
+pub(super) fn one_node_per_port(info: &ComponentInfo, nodes: &mut NodeStore) -> Vec<PortNodes> {
+    info.ports
+        .iter()
+        .map(|p| match p.domain {
+            Domain::Hydraulic => PortNodes::Hydraulic(vec![nodes.add_hydraulic()]),
+            Domain::Mechanical => PortNodes::Mechanical(vec![nodes.add_mechanical()]),
+            Domain::Signal => PortNodes::Signal(Some(nodes.add_signal())),
+        })
+        .collect()
+}
+
 /// Every built-in type that can be created with default (or sample) parameters binds every
 /// variable it declares, to distinct handles, and binds nothing it does not declare; reading
 /// each is possible. A variable declared but not provided (or a list edited without the
@@ -55,15 +67,7 @@ fn every_declared_variable_of_every_builtin_binds() {
         let info = &reg.info;
         let params: Vec<ParamValue> = info.params.iter().map(sample_value).collect();
         let mut nodes = NodeStore::default();
-        let ports: Vec<PortNodes> = info
-            .ports
-            .iter()
-            .map(|p| match p.domain {
-                Domain::Hydraulic => PortNodes::Hydraulic(vec![nodes.add_hydraulic()]),
-                Domain::Mechanical => PortNodes::Mechanical(vec![nodes.add_mechanical()]),
-                Domain::Signal => PortNodes::Signal(Some(nodes.add_signal())),
-            })
-            .collect();
+        let ports = one_node_per_port(info, &mut nodes);
         let setup = ComponentSetup {
             name: "probe",
             info,

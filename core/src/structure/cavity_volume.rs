@@ -385,6 +385,28 @@ mod tests {
         (q, map([0.0; 3]), [0.0, -s, c])
     }
 
+    /// The clipped volume of `rod`'s segments moved by `shift` along `d` (the slow path).
+    fn shifted_volume(
+        rod: &[[[f64; 3]; 4]],
+        o: [f64; 3],
+        d: [f64; 3],
+        shift: f64,
+        interval: [f64; 2],
+    ) -> f64 {
+        rod.iter()
+            .map(|p| {
+                let p = p.map(|x| {
+                    [
+                        x[0] + shift * d[0],
+                        x[1] + shift * d[1],
+                        x[2] + shift * d[2],
+                    ]
+                });
+                clipped_quad_volume(p, o, d, interval)
+            })
+            .sum()
+    }
+
     /// The profile agrees with clipping the translated segments, over a sweep of the shift
     /// through every breakpoint, to round-off (relative to the segments' whole volume, and for
     /// a cavity of a bore around the rod relative to the cavity's volume).
@@ -420,19 +442,7 @@ mod tests {
             let n = 4000;
             for i in 0..=n {
                 let shift = -0.3 + 0.9 * i as f64 / n as f64;
-                let moved: f64 = rod
-                    .iter()
-                    .map(|p| {
-                        let p = p.map(|x| {
-                            [
-                                x[0] + shift * d[0],
-                                x[1] + shift * d[1],
-                                x[2] + shift * d[2],
-                            ]
-                        });
-                        clipped_quad_volume(p, o, d, interval)
-                    })
-                    .sum();
+                let moved = shifted_volume(&rod, o, d, shift, interval);
                 let fast = profile.within(interval, shift);
                 assert!(
                     (fast - moved).abs() <= 1e-12 * scale,
@@ -450,19 +460,7 @@ mod tests {
         for &b in &profile.breaks {
             for interval in [[0.25, 0.37], [0.125, 0.2475]] {
                 for shift in [interval[0] - b, interval[1] - b] {
-                    let moved: f64 = rod
-                        .iter()
-                        .map(|p| {
-                            let p = p.map(|x| {
-                                [
-                                    x[0] + shift * d[0],
-                                    x[1] + shift * d[1],
-                                    x[2] + shift * d[2],
-                                ]
-                            });
-                            clipped_quad_volume(p, o, d, interval)
-                        })
-                        .sum();
+                    let moved = shifted_volume(&rod, o, d, shift, interval);
                     let fast = profile.within(interval, shift);
                     assert!(
                         (fast - moved).abs() <= 1e-12 * scale,
