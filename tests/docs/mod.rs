@@ -395,32 +395,16 @@ fn heading_anchors_follow_mdbook() {
     );
 }
 
-/// `mdbook build` of the SDK book succeeds and the plugin sources are in the pages.
-/// Needs `mdbook` (`.ci/run` installs it: `cargo install mdbook --locked`).
+/// The SDK book builds with mdBook (its library, in process: no `mdbook` program needed), the
+/// plugin sources are in the pages and every cited heading is an anchor of its built page.
 #[test]
 fn the_book_builds_with_mdbook() {
-    let cargo_home = std::env::var_os("CARGO_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
-    let candidates: Vec<PathBuf> = std::iter::once(PathBuf::from("mdbook"))
-        .chain(cargo_home.map(|h| h.join("bin").join("mdbook")))
-        .collect();
     let out = std::env::temp_dir().join(format!("percussim_book_{}", std::process::id()));
-    let run = candidates.iter().find_map(|exe| {
-        std::process::Command::new(exe)
-            .arg("build")
-            .arg(root().join("sdk-docs"))
-            .arg("--dest-dir")
-            .arg(&out)
-            .output()
-            .ok()
-    });
-    let run = run.expect("mdbook is needed to check the book: cargo install mdbook --locked");
-    assert!(
-        run.status.success(),
-        "mdbook build sdk-docs failed:\n{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let mut book = mdbook_driver::MDBook::load(root().join("sdk-docs"))
+        .unwrap_or_else(|e| panic!("mdBook could not load sdk-docs: {e:#}"));
+    book.config.build.build_dir = out.clone();
+    book.build()
+        .unwrap_or_else(|e| panic!("mdBook could not build sdk-docs: {e:#}"));
     let page = std::fs::read_to_string(out.join("tutorial-wear-law.html")).unwrap();
     assert!(
         page.contains("CoatedArchard"),
