@@ -136,6 +136,9 @@ impl Structure {
     /// slave node has no mass of its own and takes its masters' velocity in the step).
     pub fn set_node_velocity(&mut self, node: usize, v: [f64; 3]) {
         self.nodes.vel[node] = v;
+        if let Some(r) = self.topo.parts[self.topo.node_part[node] as usize].rigid {
+            self.rigid[r].at_rest = false;
+        }
         if self.clock.steps == 0 {
             self.compute_kinetic_energy_now();
             self.energy.initial_energy = self.energy.ke_part.iter().sum();

@@ -62,6 +62,8 @@ impl Structure {
             if s.is_restoring() {
                 // The saved matrix is a rotation already (bit for bit the one saved).
                 b.rotation = Rotation3::from_matrix_unchecked(r);
+                // Its nodes' velocities are the restored ones.
+                b.at_rest = false;
             }
         }
 

@@ -283,7 +283,7 @@ impl Structure {
                         )
                     })
                     .collect();
-                AxialBody {
+                let mut a = AxialBody {
                     body: r,
                     rotation: rot,
                     com_perp_m,
@@ -292,7 +292,12 @@ impl Structure {
                     area: quads.iter().map(|p| quad_area_vector(*p)).collect(),
                     load_n: [0.0; 3],
                     segments,
-                }
+                    by_centroid: Vec::new(),
+                    sorted_s: Vec::new(),
+                    loaded: Default::default(),
+                };
+                a.sort_by_centroid();
+                a
             })
             .collect();
         AxialSplit { clipped, bodies }

@@ -399,23 +399,18 @@ impl Structure {
                                 c.load.apply_one(j, pos, &mut self.nodes.force, p);
                             }
                             a.load_n = [0.0; 3];
+                            a.loaded.run = None;
                             continue;
                         };
-                        let (lo, hi, p) = (c.interval_m[0], c.interval_m[1], c.pressure_pa);
-                        let mut total = [0.0; 3];
-                        for (k, &j) in a.segments.iter().enumerate() {
-                            let s = a.centroid_s[k] + shift;
-                            let loaded = s >= lo && s <= hi;
-                            c.inside[j as usize] = loaded;
-                            let f = if loaded && p != 0.0 {
-                                scale(a.area[k], -p)
-                            } else {
-                                [0.0; 3]
-                            };
-                            c.load.seg_force[j as usize] = f;
-                            total = add(total, f);
-                        }
-                        a.load_n = total;
+                        // Its centroids move with it: the loaded segments are a run of them
+                        // in axial order, which moves by a few segments a step at most.
+                        let total = a.load(
+                            c.interval_m,
+                            shift,
+                            c.pressure_pa,
+                            &mut c.inside,
+                            &mut c.load.seg_force,
+                        );
                         for k in 0..3 {
                             b.applied_force_n[k] += total[k];
                         }

@@ -64,6 +64,8 @@ pub(super) fn assemble(
             held_translations: [false; 3],
             held_rotations: [false; 3],
             applied_force_n: Vector3::zeros(),
+            held_offsets: Default::default(),
+            at_rest: false,
         };
         let mut body = body;
         if let RigidConstraint::Guided {
