@@ -659,6 +659,103 @@ fn a_smaller_sweep_into_the_same_folder_leaves_no_stale_case() {
     assert!(left.is_empty(), "{left:?}");
 }
 
+// --- item 10: numbers that would give nonsense are located errors ---
+
+/// `[analysis]` numbers are checked where they are written (a NaN mass gave `NaN J`; a negative
+/// cut-off was ignored while the plot legend still said 500 Hz).
+#[test]
+fn analysis_numbers_that_make_no_sense_are_located_errors() {
+    let dir = temp_dir("analysis-values");
+    let reference = include_str!("../../models/ref200.toml");
+    for (from, to, says) in [
+        (
+            "piston_mass_kg = 10.0",
+            "piston_mass_kg = nan",
+            "[analysis]: `piston_mass_kg` must be a positive number (the piston's mass for ½mv² [kg]); got NaN",
+        ),
+        (
+            "filter_cutoff_hz = 500.0",
+            "filter_cutoff_hz = -5",
+            "[analysis]: `filter_cutoff_hz` must be a positive number (the plots' low-pass cut-off [Hz]); got -5",
+        ),
+        (
+            "startup_time_s = 0.1",
+            "startup_time_s = -0.1",
+            "[analysis]: `startup_time_s` must be a number ≥ 0",
+        ),
+    ] {
+        assert_eq!(reference.matches(from).count(), 1, "{from}");
+        let text = reference.replace(from, to);
+        let line = text[..text.find(to).unwrap()].lines().count() + 1;
+        let o = check(&dir, "m.toml", &text);
+        assert_clean_failure(&o);
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("m.toml:{line}:1: {says}")),
+            "{to}: {err}"
+        );
+    }
+}
+
+/// `check` refused nothing of a structure whose end time is NaN ("ok — end time NaN s") while
+/// `run` refused it without a location; `nan` and `inf` anywhere in `[structure]` and in Gmsh
+/// node coordinates are refused where they are written.
+#[test]
+fn structure_numbers_that_are_not_finite_or_not_positive_are_located_errors() {
+    let dir = temp_dir("structure-values");
+    let part = "\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
+                mesh = { kind = \"block\", size_m = [0.01, 0.01, 0.1], divisions = [1, 1, 2] }\n";
+    let model = format!("{STEEL}{part}");
+    for (from, to, says) in [
+        (
+            "end_time_s = 1e-5",
+            "end_time_s = nan",
+            "[structure]: `structure.end_time_s` is NaN; every number of the structure must be finite",
+        ),
+        (
+            "end_time_s = 1e-5",
+            "end_time_s = -1e-5",
+            "[structure]: invalid end_time_s: must be a positive number of seconds, got -0.00001",
+        ),
+        (
+            "divisions = [1, 1, 2] }",
+            "divisions = [1, 1, 2] }\noffset_m = [0.0, inf, 0.0]",
+            "[structure]: `structure.part[0].offset_m[1]` is inf",
+        ),
+    ] {
+        assert_eq!(model.matches(from).count(), 1, "{from}");
+        let text = model.replace(from, to);
+        let at = text.find(to).unwrap();
+        let line = text[..at].lines().count() + 1;
+        let o = check(&dir, "m.toml", &text);
+        assert_clean_failure(&o);
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("m.toml:{line}:")) && err.contains(says),
+            "{to}: {err}"
+        );
+    }
+    std::fs::write(
+        dir.join("nan.msh"),
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n3 1 0 1\n1\n0 nan 0\n$EndNodes\n",
+    )
+    .unwrap();
+    let o = check(
+        &dir,
+        "m.toml",
+        &format!(
+            "{STEEL}\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
+             mesh = {{ kind = \"gmsh\", file = \"nan.msh\" }}\n"
+        ),
+    );
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(
+        err.contains("nan.msh: line 8: node coordinates must be finite numbers, found 0 NaN 0"),
+        "{err}"
+    );
+}
+
 // --- item 11: messages ---
 
 /// Two signal blocks, `a` and `b`, feeding each other (`b` of type `b_type`).

@@ -92,3 +92,89 @@ fn one_and_four_structure_substeps_agree() {
         periods[1]
     );
 }
+
+/// The elastic REF-200 (`models/ref200-elastic.toml`, 5 408 hexes) over whole working cycles
+/// with the structure at 2e-7 s: one sub-step per network step (network at 2e-7 s) against four
+/// (network at 8e-7 s). Impact frequency and impact energy (from the piston's speed and by Eq. 19
+/// from the tool gauge) agree within 0.5 % (issue: co-simulation, verification 4). Start-up is
+/// cut at 0.06 s (the blows after the first are periodic to 0.02 % in the network model), so
+/// 0.195 s holds three blows after it.
+///
+/// Long: 5·10⁹ element-cycles per run, some 40 minutes each on this 2-core machine (the two runs
+/// go in parallel). Run it with
+///
+///     cargo test --release -p percussim-tests --test verification -- --ignored --nocapture whole_cycles
+#[test]
+#[ignore = "long: about 40 minutes (two elastic REF-200 runs of 0.195 s)"]
+fn the_elastic_hammer_over_whole_cycles_agrees_with_one_and_four_substeps() {
+    use percussim_core::analysis::hammer_results;
+    use percussim_core::model::BuiltModel;
+    const ELASTIC: &str = include_str!("../../models/ref200-elastic.toml");
+    let model = |dt: f64, k: u32| {
+        let run = "time_step_s = 1e-6\nstop_time_s = 0.4\n";
+        let startup = "startup_time_s = 0.1\n";
+        // One thread each: the two runs go in parallel.
+        let threads = "threads = 2\n";
+        assert_eq!(
+            ELASTIC.matches(threads).count(),
+            1,
+            "the threads line changed"
+        );
+        assert_eq!(ELASTIC.matches(run).count(), 1, "the run lines changed");
+        assert_eq!(ELASTIC.matches(startup).count(), 1, "the start-up changed");
+        ELASTIC
+            .replace(run, &format!("time_step_s = {dt:e}\nstop_time_s = 0.195\n"))
+            .replace(startup, "startup_time_s = 0.06\n")
+            .replace(threads, "threads = 1\n")
+            + &format!("\n[cosim]\nstructure_substeps = {k}\n")
+    };
+    let (one, four) = std::thread::scope(|s| {
+        let one = s.spawn(|| run(&model(2e-7, 1)));
+        let four = s.spawn(|| run(&model(8e-7, 4)));
+        (one.join().unwrap(), four.join().unwrap())
+    });
+    let summary = |built: &BuiltModel| hammer_results(&built.simulation).unwrap().summary;
+    let (a, b) = (summary(&one.0), summary(&four.0));
+    for (k, (_, report)) in [(1, &one), (4, &four)] {
+        assert_eq!(report.substeps, k);
+        assert!((report.structure_time_step_s / 2e-7 - 1.0).abs() < 1e-12);
+        for c in &report.audits {
+            eprintln!(
+                "whole cycles, k = {k}: coupling {:<16} residual {:.2e} relative of {:.3e} J",
+                c.name, c.residual_relative, c.throughput_j
+            );
+            assert!(c.residual_relative.abs() < 5e-3, "{}", c.name);
+        }
+    }
+    let rows = [
+        (
+            "impact frequency [Hz]",
+            a.impact_frequency_Hz,
+            b.impact_frequency_Hz,
+        ),
+        (
+            "impact energy, ½mv² [J]",
+            a.impact_energy_J,
+            b.impact_energy_J,
+        ),
+        (
+            "impact energy, Eq. 19 [J]",
+            a.impact_energy_stress_J.unwrap(),
+            b.impact_energy_stress_J.unwrap(),
+        ),
+    ];
+    eprintln!(
+        "whole cycles: {} / {} blows after start-up",
+        a.n_impacts, b.n_impacts
+    );
+    for (name, x, y) in rows {
+        eprintln!(
+            "whole cycles: {name:<26} k = 1: {x:.6e}, k = 4: {y:.6e} ({:+.4} %)",
+            100.0 * (y / x - 1.0)
+        );
+    }
+    assert!(a.n_impacts >= 3 && b.n_impacts >= 3);
+    for (name, x, y) in rows {
+        assert!((y / x - 1.0).abs() < 5e-3, "{name}: {x} vs {y}");
+    }
+}

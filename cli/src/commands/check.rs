@@ -19,7 +19,7 @@ pub fn check(path: &Path, set: &[String]) -> miette::Result<()> {
     if let Some(coupler) = super::cosim::couple(&mut built, &model, None)? {
         let s = coupler.structure();
         println!(
-            "{}: ok — coupled: {} network components, Δt = {:e} s, stop time {} s; structure of {} elements, {} sub-steps of {:e} s (stable {:e} s); {n} couplings",
+            "{}: ok — coupled: {} network components, Δt = {:e} s, stop time {} s; structure of {} elements, {} sub-steps of {:e} s (stable {:.4e} s); {n} couplings",
             path.display(),
             built.simulation.network.instances.len(),
             built.simulation.network.dt,
@@ -33,7 +33,7 @@ pub fn check(path: &Path, set: &[String]) -> miette::Result<()> {
     }
     if let Some(structure) = &built.structure {
         println!(
-            "{}: ok — structure, Δt = {:e} s, end time {} s",
+            "{}: ok — structure, Δt = {:.4e} s, end time {} s",
             path.display(),
             structure.time_step_s(),
             model

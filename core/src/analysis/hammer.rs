@@ -92,6 +92,92 @@ fn default_cutoff() -> f64 {
     500.0
 }
 
+impl HammerAnalysisSpec {
+    /// Checks the numbers of the table: every one finite, masses, areas, moduli, densities,
+    /// tolerances and the filter's cut-off positive, times and heights not negative. The error
+    /// names the key and says what it must be.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let positive = |key: &'static str, v: f64, what: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((
+                    key,
+                    format!("`{key}` must be a positive number ({what}); got {v}"),
+                ))
+            }
+        };
+        let not_negative = |key: &'static str, v: f64, what: &str| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err((
+                    key,
+                    format!("`{key}` must be a number ≥ 0 ({what}); got {v}"),
+                ))
+            }
+        };
+        let finite = |key: &'static str, v: f64, what: &str| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err((
+                    key,
+                    format!("`{key}` must be a finite number ({what}); got {v}"),
+                ))
+            }
+        };
+        positive(
+            "piston_mass_kg",
+            self.piston_mass_kg,
+            "the piston's mass for ½mv² [kg]",
+        )?;
+        finite(
+            "tank_pressure_pa",
+            self.tank_pressure_pa,
+            "the tank pressure [Pa]",
+        )?;
+        not_negative(
+            "startup_time_s",
+            self.startup_time_s,
+            "the start-up skipped [s]",
+        )?;
+        finite(
+            "impact_position_m",
+            self.impact_position_m,
+            "where the piston meets the tool [m]",
+        )?;
+        positive(
+            "impact_tolerance_m",
+            self.impact_tolerance_m,
+            "how close to the impact position counts as contact [m]",
+        )?;
+        not_negative(
+            "rearm_height_m",
+            self.rearm_height_m,
+            "the rise before the next impact counts [m]",
+        )?;
+        if let Some(a) = self.tool_area_m2 {
+            positive("tool_area_m2", a, "the tool's cross-section [m²]")?;
+        }
+        if let Some(e) = self.tool_youngs_modulus_pa {
+            positive(
+                "tool_youngs_modulus_pa",
+                e,
+                "the tool's Young's modulus [Pa]",
+            )?;
+        }
+        if let Some(rho) = self.tool_density_kg_m3 {
+            positive("tool_density_kg_m3", rho, "the tool's density [kg/m³]")?;
+        }
+        positive(
+            "filter_cutoff_hz",
+            self.filter_cutoff_hz,
+            "the plots' low-pass cut-off [Hz]",
+        )
+    }
+}
+
 /// One detected impact.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Impact {

@@ -26,6 +26,7 @@
 
 mod coupling;
 mod error;
+mod finite;
 mod overrides;
 
 use std::collections::BTreeMap;
@@ -354,6 +355,15 @@ impl Model {
         let path = path.into();
         let file: ModelFile = toml::from_str(&source)
             .map_err(|e| ModelError::at(&path, &source, e.span(), e.message().to_string(), None))?;
+        if let Some((span, key, value)) = finite::first_non_finite(&source, "structure") {
+            return Err(ModelError::at(
+                &path,
+                &source,
+                Some(span),
+                format!("[structure]: `{key}` is {value}; every number of the structure must be finite"),
+                Some("write a number (`nan` and `inf` are TOML numbers, but no structure input means them)".into()),
+            ));
+        }
         Ok(Model {
             path,
             source,
@@ -564,9 +574,13 @@ impl Model {
                 Some(section_used.build_with(base, registry).map_err(|e| {
                     let message = format!("[structure]: {e}");
                     // A step above the stable one is the step's fault, not the part's it names.
-                    let span = match e {
+                    let span = match &e {
                         crate::structure::StructureError::UnstableTimeStep { .. } => {
                             key_span(&self.source, section.span(), "time_step_s")
+                        }
+                        // A key of the table itself (`end_time_s`, …): at that key.
+                        crate::structure::StructureError::Invalid { what, .. } => {
+                            key_span(&self.source, section.span(), what)
                         }
                         _ => None,
                     }
@@ -723,6 +737,10 @@ impl Model {
         let mut observers: Vec<Box<dyn crate::network::Observer>> = Vec::new();
         if let Some(a) = &self.file.analysis {
             let spec = a.get_ref().clone();
+            spec.validate().map_err(|(key, message)| {
+                let span = key_span(&self.source, a.span(), key).unwrap_or(a.span());
+                self.err(Some(span), format!("[analysis]: {message}"), None)
+            })?;
             let probe = |name: &str| {
                 resolve_probe(&network, name).map_err(|e| {
                     self.err(

@@ -207,6 +207,12 @@ pub fn parse_msh(text: &str, path: &Path) -> Result<GmshFile, StructureError> {
                         if c.len() < 3 {
                             return Err(r.err("expected x y z"));
                         }
+                        if c[..3].iter().any(|v| !v.is_finite()) {
+                            return Err(r.err(format!(
+                                "node coordinates must be finite numbers, found {} {} {}",
+                                c[0], c[1], c[2]
+                            )));
+                        }
                         tag_index.insert(tag, g.nodes.len() as u32);
                         g.nodes.push([c[0], c[1], c[2]]);
                     }

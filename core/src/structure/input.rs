@@ -1074,6 +1074,19 @@ impl StructureSection {
         base_dir: &Path,
         registry: &dyn LawCatalog,
     ) -> Result<Structure, StructureError> {
+        // The run's times (the step is checked with the stable step, below).
+        for (key, value) in [
+            ("end_time_s", Some(self.end_time_s)),
+            ("output_interval_s", self.output_interval_s),
+            ("history_interval_s", self.history_interval_s),
+        ] {
+            if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(StructureError::invalid(
+                    key,
+                    format!("must be a positive number of seconds, got {v}"),
+                ));
+            }
+        }
         let mut b = StructureBuilder::new(self.integration_parameters());
         for m in &self.material {
             let mut mat = Material::new(
