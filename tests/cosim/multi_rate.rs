@@ -100,12 +100,14 @@ fn one_and_four_structure_substeps_agree() {
 /// cut at 0.06 s (the blows after the first are periodic to 0.02 % in the network model), so
 /// 0.195 s holds three blows after it.
 ///
-/// Long: 5·10⁹ element-cycles per run, some 40 minutes each on this 2-core machine (the two runs
-/// go in parallel). Run it with
+/// Long: 5·10⁹ element-cycles per run, about 47 minutes each on this 2-core machine (the two
+/// runs go in parallel). Measured 2026-12-23 (the same two models through `percussim run`):
+/// frequency 20.9123 / 20.9126 Hz (+0.0017 %), ½mv² 381.884 / 381.842 J (−0.011 %), Eq. 19
+/// 375.863 / 375.826 J (−0.0098 %), coupling residuals ≤ 0.046 %. Run it with
 ///
 ///     cargo test --release -p percussim-tests --test verification -- --ignored --nocapture whole_cycles
 #[test]
-#[ignore = "long: about 40 minutes (two elastic REF-200 runs of 0.195 s)"]
+#[ignore = "long: about 47 minutes (two elastic REF-200 runs of 0.195 s)"]
 fn the_elastic_hammer_over_whole_cycles_agrees_with_one_and_four_substeps() {
     use percussim_core::analysis::hammer_results;
     use percussim_core::model::BuiltModel;
@@ -154,8 +156,8 @@ fn the_elastic_hammer_over_whole_cycles_agrees_with_one_and_four_substeps() {
         ),
         (
             "impact energy, ½mv² [J]",
-            a.impact_energy_J,
-            b.impact_energy_J,
+            a.impact_energy_kinetic_J,
+            b.impact_energy_kinetic_J,
         ),
         (
             "impact energy, Eq. 19 [J]",
