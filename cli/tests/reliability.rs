@@ -39,6 +39,28 @@ fn check(dir: &Path, name: &str, text: &str) -> Output {
     percussim().arg("check").arg(&model).output().unwrap()
 }
 
+/// `check` of `text` with `from` replaced by `to` (once) fails cleanly with `says` located at the
+/// line of `to`: `m.toml:LINE:COLUMN: says` with `column`, else `m.toml:LINE:` and `says`.
+fn assert_refused_at(
+    dir: &Path,
+    text: &str,
+    (from, to): (&str, &str),
+    column: Option<usize>,
+    says: &str,
+) {
+    assert_eq!(text.matches(from).count(), 1, "{from}");
+    let text = text.replace(from, to);
+    let line = text[..text.find(to).unwrap()].lines().count() + 1;
+    let o = check(dir, "m.toml", &text);
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    let located = match column {
+        Some(c) => err.contains(&format!("m.toml:{line}:{c}: {says}")),
+        None => err.contains(&format!("m.toml:{line}:")) && err.contains(says),
+    };
+    assert!(located, "{to}: {err}");
+}
+
 const STEEL: &str = r#"
 [structure]
 end_time_s = 1e-5
@@ -684,16 +706,7 @@ fn analysis_numbers_that_make_no_sense_are_located_errors() {
             "[analysis]: `startup_time_s` must be a number ≥ 0",
         ),
     ] {
-        assert_eq!(reference.matches(from).count(), 1, "{from}");
-        let text = reference.replace(from, to);
-        let line = text[..text.find(to).unwrap()].lines().count() + 1;
-        let o = check(&dir, "m.toml", &text);
-        assert_clean_failure(&o);
-        let err = stderr(&o);
-        assert!(
-            err.contains(&format!("m.toml:{line}:1: {says}")),
-            "{to}: {err}"
-        );
+        assert_refused_at(&dir, reference, (from, to), Some(1), says);
     }
 }
 
@@ -723,17 +736,7 @@ fn structure_numbers_that_are_not_finite_or_not_positive_are_located_errors() {
             "[structure]: `structure.part[0].offset_m[1]` is inf",
         ),
     ] {
-        assert_eq!(model.matches(from).count(), 1, "{from}");
-        let text = model.replace(from, to);
-        let at = text.find(to).unwrap();
-        let line = text[..at].lines().count() + 1;
-        let o = check(&dir, "m.toml", &text);
-        assert_clean_failure(&o);
-        let err = stderr(&o);
-        assert!(
-            err.contains(&format!("m.toml:{line}:")) && err.contains(says),
-            "{to}: {err}"
-        );
+        assert_refused_at(&dir, &model, (from, to), None, says);
     }
     std::fs::write(
         dir.join("nan.msh"),

@@ -4,6 +4,17 @@ use percussim_core::cosim::{Coupler, CouplerReport};
 use percussim_core::model::{BuiltModel, Model, ModelError};
 use percussim_core::network::Simulation;
 
+/// `source` with `from` replaced by `to`; `from` must occur exactly once (a model edited by a
+/// test fails loudly when the model's line changes).
+pub fn replace_once(source: &str, from: &str, to: &str) -> String {
+    assert_eq!(
+        source.matches(from).count(),
+        1,
+        "`{from}` once in the model"
+    );
+    source.replace(from, to)
+}
+
 /// A parsed model (`path` names it in messages).
 pub fn parse(source: &str) -> Model {
     Model::parse(source, "coupled.toml").expect("model parses")

@@ -1,14 +1,13 @@
 //! Bad `[[coupling]]` input: each a located error (line and column of the offending entry) or
 //! a clear coupling error.
 
-use super::common::{build, couple, parse};
+use super::common::{build, couple, parse, replace_once};
 
 const MODEL: &str = include_str!("rigid_oscillator.toml");
 
 /// The model with `from` replaced by `to` (which must occur once).
 fn edit(from: &str, to: &str) -> String {
-    assert_eq!(MODEL.matches(from).count(), 1, "`{from}` once in the model");
-    MODEL.replace(from, to)
+    replace_once(MODEL, from, to)
 }
 
 /// Builds `source`, expects an error on the line containing `marker`, whose message contains

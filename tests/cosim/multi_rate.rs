@@ -7,7 +7,7 @@
 //! `two_way_compliance`) and in the period of the dynamic part: the breathing of the tube and
 //! the oil (about 87 kHz) that the rod's start excites, seen in `p` less its linear fit in time.
 
-use super::common::{column, run, slope, upward_crossings};
+use super::common::{column, replace_once, run, slope, upward_crossings};
 use super::two_way_compliance::pressure_rise;
 
 const MODEL: &str = include_str!("two_way_compliance.toml");
@@ -17,8 +17,8 @@ const DT_NETWORK: f64 = 2e-7;
 /// The model with the network step `DT_NETWORK` and `k` structure sub-steps.
 fn with_substeps(k: u32) -> String {
     let from = "time_step_s = 1e-6\nstop_time_s = 1e-3\nrecord_interval_s = 1e-6\n";
-    assert_eq!(MODEL.matches(from).count(), 1);
-    MODEL.replace(
+    replace_once(
+        MODEL,
         from,
         &format!(
             "time_step_s = {DT_NETWORK:e}\nstop_time_s = 1e-3\nrecord_interval_s = {DT_NETWORK:e}\n\n\
@@ -113,21 +113,11 @@ fn the_elastic_hammer_over_whole_cycles_agrees_with_one_and_four_substeps() {
     use percussim_core::model::BuiltModel;
     const ELASTIC: &str = include_str!("../../models/ref200-elastic.toml");
     let model = |dt: f64, k: u32| {
-        let run = "time_step_s = 1e-6\nstop_time_s = 0.4\n";
-        let startup = "startup_time_s = 0.1\n";
+        let lines = format!("time_step_s = {dt:e}\nstop_time_s = 0.195\n");
+        let edited = replace_once(ELASTIC, "time_step_s = 1e-6\nstop_time_s = 0.4\n", &lines);
+        let edited = replace_once(&edited, "startup_time_s = 0.1\n", "startup_time_s = 0.06\n");
         // One thread each: the two runs go in parallel.
-        let threads = "threads = 2\n";
-        assert_eq!(
-            ELASTIC.matches(threads).count(),
-            1,
-            "the threads line changed"
-        );
-        assert_eq!(ELASTIC.matches(run).count(), 1, "the run lines changed");
-        assert_eq!(ELASTIC.matches(startup).count(), 1, "the start-up changed");
-        ELASTIC
-            .replace(run, &format!("time_step_s = {dt:e}\nstop_time_s = 0.195\n"))
-            .replace(startup, "startup_time_s = 0.06\n")
-            .replace(threads, "threads = 1\n")
+        replace_once(&edited, "threads = 2\n", "threads = 1\n")
             + &format!("\n[cosim]\nstructure_substeps = {k}\n")
     };
     let (one, four) = std::thread::scope(|s| {

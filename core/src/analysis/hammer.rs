@@ -97,36 +97,16 @@ impl HammerAnalysisSpec {
     /// tolerances and the filter's cut-off positive, times and heights not negative. The error
     /// names the key and says what it must be.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let positive = |key: &'static str, v: f64, what: &str| {
-            if v.is_finite() && v > 0.0 {
+        let require = |key: &'static str, v: f64, ok: bool, rule: &str, what: &str| {
+            if v.is_finite() && ok {
                 Ok(())
             } else {
-                Err((
-                    key,
-                    format!("`{key}` must be a positive number ({what}); got {v}"),
-                ))
+                Err((key, format!("`{key}` must be {rule} ({what}); got {v}")))
             }
         };
-        let not_negative = |key: &'static str, v: f64, what: &str| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err((
-                    key,
-                    format!("`{key}` must be a number ≥ 0 ({what}); got {v}"),
-                ))
-            }
-        };
-        let finite = |key: &'static str, v: f64, what: &str| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err((
-                    key,
-                    format!("`{key}` must be a finite number ({what}); got {v}"),
-                ))
-            }
-        };
+        let positive = |key, v: f64, what| require(key, v, v > 0.0, "a positive number", what);
+        let not_negative = |key, v: f64, what| require(key, v, v >= 0.0, "a number ≥ 0", what);
+        let finite = |key, v, what| require(key, v, true, "a finite number", what);
         positive(
             "piston_mass_kg",
             self.piston_mass_kg,
