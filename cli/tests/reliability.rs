@@ -72,28 +72,34 @@ poisson_ratio = 0.3
 density_kg_m3 = 7850.0
 "#;
 
+/// `check` of a steel part meshed by the Gmsh file `file` holding `mesh`: it fails cleanly;
+/// returns its stderr.
+fn gmsh_part_refused(dir: &Path, file: &str, mesh: &str) -> String {
+    std::fs::write(dir.join(file), mesh).unwrap();
+    let o = check(
+        dir,
+        "m.toml",
+        &format!(
+            "{STEEL}\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
+             mesh = {{ kind = \"gmsh\", file = \"{file}\" }}\n"
+        ),
+    );
+    assert_clean_failure(&o);
+    stderr(&o)
+}
+
 // --- item 2: counts from files and flags are not trusted for an allocation ---
 
 #[test]
 fn a_gmsh_count_the_file_cannot_hold_is_a_located_error() {
     let dir = temp_dir("gmsh-count");
     // The header claims 10^12 nodes (once: `memory allocation of 8000000000000 bytes failed`).
-    std::fs::write(
-        dir.join("huge.msh"),
+    let err = gmsh_part_refused(
+        &dir,
+        "huge.msh",
         "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1000000000000 1 1000000000000\n\
          3 1 0 1000000000000\n1\n0 0 0\n$EndNodes\n",
-    )
-    .unwrap();
-    let o = check(
-        &dir,
-        "m.toml",
-        &format!(
-            "{STEEL}\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
-             mesh = {{ kind = \"gmsh\", file = \"huge.msh\" }}\n"
-        ),
     );
-    assert_clean_failure(&o);
-    let err = stderr(&o);
     assert!(
         err.contains(
             "huge.msh: line 6: node block's node count 1000000000000 is more than the file holds"
@@ -738,21 +744,11 @@ fn structure_numbers_that_are_not_finite_or_not_positive_are_located_errors() {
     ] {
         assert_refused_at(&dir, &model, (from, to), None, says);
     }
-    std::fs::write(
-        dir.join("nan.msh"),
-        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n3 1 0 1\n1\n0 nan 0\n$EndNodes\n",
-    )
-    .unwrap();
-    let o = check(
+    let err = gmsh_part_refused(
         &dir,
-        "m.toml",
-        &format!(
-            "{STEEL}\n[[structure.part]]\nname = \"rod\"\nmaterial = \"steel\"\n\
-             mesh = {{ kind = \"gmsh\", file = \"nan.msh\" }}\n"
-        ),
+        "nan.msh",
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n3 1 0 1\n1\n0 nan 0\n$EndNodes\n",
     );
-    assert_clean_failure(&o);
-    let err = stderr(&o);
     assert!(
         err.contains("nan.msh: line 8: node coordinates must be finite numbers, found 0 NaN 0"),
         "{err}"
