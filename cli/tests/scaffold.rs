@@ -2,20 +2,16 @@
 //! models give the numbers their comments work out by hand; the book's plugin tutorials are its
 //! output, word for word.
 //!
-//! The crates are built one after the other into `target/scaffold-tests`, a target directory of
-//! their own shared by all four kinds (percussim-core is compiled there once, then each crate
-//! takes seconds), with `--offline`: the copied `Cargo.lock` pins what building percussim
-//! already downloaded.
+//! The crates are built one after the other into `target/plugin-build`, the target directory of
+//! the test plugins, with the same settings (see `tests/plugins/build.rs`): percussim-core's
+//! dependencies are compiled there once for all, then each crate takes seconds. They build with
+//! `--offline`: the copied `Cargo.lock` pins what building percussim already downloaded.
+
+#[path = "../../tests/plugins/build.rs"]
+mod build;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("workspace root")
-        .to_path_buf()
-}
 
 fn percussim() -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_percussim"));
@@ -56,25 +52,18 @@ fn scaffold(name: &str, kind: &str, dir: &Path) {
     assert!(stdout.contains(&format!("plugin.{}", name.replace('-', "_"))));
 }
 
-/// `cargo <args>` in `dir`, offline, into the shared scaffold target directory.
+/// `cargo <args>` in `dir`, offline, into the shared nested-build target directory.
 fn cargo(dir: &Path, args: &[&str]) {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let started = std::time::Instant::now();
-    let out = Command::new(cargo)
-        .current_dir(dir)
+    let status = build::nested_cargo(dir)
         .args(args)
         .arg("--offline")
-        .env(
-            "CARGO_TARGET_DIR",
-            workspace_root().join("target/scaffold-tests"),
-        )
         .env_remove("RUSTFLAGS")
-        .output()
+        .status()
         .unwrap();
-    let (stdout, stderr) = text(&out);
     assert!(
-        out.status.success(),
-        "cargo {args:?} in {} failed:\n{stdout}\n{stderr}",
+        status.success(),
+        "cargo {args:?} in {} failed ({status}); its messages are above",
         dir.display()
     );
     eprintln!(
@@ -88,9 +77,7 @@ fn cargo(dir: &Path, args: &[&str]) {
 /// `model.toml` expects it (as a build without `CARGO_TARGET_DIR` leaves it).
 fn place_library(dir: &Path, name: &str) -> PathBuf {
     let file = percussim_core::plugin::library_file_name(name);
-    let built = workspace_root()
-        .join("target/scaffold-tests/debug")
-        .join(&file);
+    let built = build::plugin_target_dir().join("debug").join(&file);
     assert!(built.is_file(), "{} was not built", built.display());
     let placed = dir.join("target/debug").join(&file);
     std::fs::create_dir_all(placed.parent().unwrap()).unwrap();
@@ -357,7 +344,7 @@ fn with_scaffold_blocks(page: &str, dir: &Path) -> (String, usize) {
 }
 
 fn percussim_core_path() -> String {
-    workspace_root()
+    build::workspace_root()
         .join("core")
         .display()
         .to_string()
@@ -376,7 +363,7 @@ fn the_plugin_tutorials_are_the_scaffold_output() {
     ] {
         let dir = root.join(name);
         scaffold(name, kind, &dir);
-        let path = workspace_root().join("sdk-docs/src").join(page);
+        let path = build::workspace_root().join("sdk-docs/src").join(page);
         let written = std::fs::read_to_string(&path).unwrap();
         assert!(
             written.contains(&format!("percussim plugin new {name} --kind {kind}")),

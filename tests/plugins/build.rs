@@ -1,12 +1,19 @@
 //! Builds the plugin crates for the tests, once per test binary.
 //!
-//! The first run compiles them (and percussim-core, twice: once with the feature that makes the
-//! wrong-interface test plugin) with `cargo build` into `target/plugin-build`, a target directory
-//! of their own so that the outer `cargo test` (which holds the lock of `target/`) does not
-//! block; later runs find them fresh and take a second. Shared with `cli/tests/plugins.rs`.
+//! The plugins are `cdylib`s, which `cargo test --workspace` does not produce, so a test that
+//! needs one runs a nested `cargo build` into `target/plugin-build`: a target directory of its
+//! own, because the outer `cargo test` holds the lock of `target/` while the tests run. The
+//! scaffold tests (`cli/tests/scaffold.rs`) build their crates into the same directory with the
+//! same settings ([`nested_cargo`]), so percussim-core's dependencies are compiled there once
+//! for all of them. The nested builds are unoptimised and carry no debug information: they are
+//! loaded by short test runs, and a fresh clone should not compile the dependency tree at full
+//! optimisation a second time. Cargo's own progress lines go to the test's real standard error
+//! (the harness does not capture a child process), so a first build is visible in the log.
+//! Later runs find everything fresh and take a second. Shared with `cli/tests/plugins.rs`.
 
 #![allow(dead_code)]
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -25,14 +32,24 @@ pub fn plugin_target_dir() -> PathBuf {
     workspace_root().join("target").join("plugin-build")
 }
 
-fn cargo_build(packages: &[&str], features: &[&str]) -> Result<(), String> {
+/// A `cargo` command with the settings of every nested test build: the shared target directory
+/// `target/plugin-build`, no optimisation, no debug information. `cargo`'s standard error is the
+/// test's, so its `Compiling …` lines show in the log.
+pub fn nested_cargo(dir: &Path) -> Command {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(workspace_root())
-        .arg("build")
-        .arg("--quiet")
-        .arg("--target-dir")
-        .arg(plugin_target_dir());
+    cmd.current_dir(dir)
+        .env("CARGO_TARGET_DIR", plugin_target_dir())
+        .args(["--config", "profile.dev.opt-level=0"])
+        .args(["--config", "profile.dev.package.\"*\".opt-level=0"])
+        .args(["--config", "profile.dev.debug=0"])
+        .stderr(std::process::Stdio::inherit());
+    cmd
+}
+
+fn cargo_build(packages: &[&str], features: &[&str]) -> Result<(), String> {
+    let mut cmd = nested_cargo(&workspace_root());
+    cmd.arg("build");
     for p in packages {
         cmd.arg("-p").arg(p);
     }
@@ -40,16 +57,17 @@ fn cargo_build(packages: &[&str], features: &[&str]) -> Result<(), String> {
         cmd.arg("--features").arg(f);
     }
     let started = std::time::Instant::now();
-    let out = cmd
-        .output()
+    let status = cmd
+        .status()
         .map_err(|e| format!("cannot run cargo to build the test plugins: {e}"))?;
-    if !out.status.success() {
+    if !status.success() {
         return Err(format!(
-            "building {packages:?} failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
+            "building {packages:?} failed ({status}); cargo's messages are above"
         ));
     }
-    eprintln!(
+    // Past the harness's capture, to the log, with cargo's lines.
+    let _ = writeln!(
+        std::io::stderr(),
         "built plugins {packages:?} in {:.1} s",
         started.elapsed().as_secs_f64()
     );
