@@ -253,6 +253,47 @@ fn components_lists_every_builtin_in_each_format() {
     assert!(list[0]["ports"].is_array() && list[0]["params"].is_array());
 }
 
+/// The text listing names every recordable variable of a type, as a `record` list writes it
+/// (the README says it does; it listed ports and parameters only).
+#[test]
+fn components_text_lists_the_recordable_variables() {
+    let registry = percussim_components::builtin_registry();
+    let text = percussim().args(["components"]).output().unwrap();
+    assert!(text.status.success());
+    let text = String::from_utf8_lossy(&text.stdout);
+    let mut checked = 0;
+    for reg in registry.iter() {
+        let info = &reg.info;
+        let block = text
+            .split("\n\n")
+            .find(|b| b.trim_start().starts_with(&format!("{} (", info.type_name)))
+            .unwrap_or_else(|| panic!("{} not listed", info.type_name));
+        for v in info.variables.iter() {
+            assert!(
+                block.contains(&format!(
+                    "    var   {:<10} {:<8} {}",
+                    v.name, v.unit, v.description
+                )),
+                "{}: variable {} missing in\n{block}",
+                info.type_name,
+                v.name
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 10, "only {checked} variables in the built-ins");
+    let volume = text
+        .split("\n\n")
+        .find(|b| b.starts_with("hydraulic.volume ("))
+        .unwrap();
+    assert!(volume.contains("var   P1.{p,q,c,zc}"), "{volume}");
+    let mass = text
+        .split("\n\n")
+        .find(|b| b.starts_with("mechanical.mass ("))
+        .unwrap();
+    assert!(mass.contains("{f,v,x,c,zc}"), "{mass}");
+}
+
 #[test]
 fn missing_model_file_is_a_clear_error() {
     let o = percussim()
@@ -374,6 +415,35 @@ fn plot_of_a_non_hammer_run_and_of_a_missing_folder() {
         err.contains("cannot read /nonexistent/results/summary.json"),
         "{err}"
     );
+}
+
+/// A long run's file is plotted from evenly spaced rows, read in bounded memory (it was read
+/// whole).
+#[test]
+fn plot_of_a_long_file_thins_it_and_says_so() {
+    let dir = temp_dir("plotlong");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(
+        out.join("summary.json"),
+        r#"{"model": "long", "status": "completed", "end_time_s": 4.5}"#,
+    )
+    .unwrap();
+    let mut csv = String::from("time_s,body.x\n");
+    for i in 0..450_001u32 {
+        let t = f64::from(i) * 1e-5;
+        csv += &format!("{t},{}\n", (t * 10.0).sin());
+    }
+    std::fs::write(out.join("timeseries.csv"), csv).unwrap();
+    let o = percussim().arg("plot").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    // 450 001 rows, at most 2 × 200 000 held: one in two is drawn.
+    assert!(
+        err.contains("one row in 2 of the part shown is drawn"),
+        "{err}"
+    );
+    assert_png(&out.join("plots").join("timeseries.png"));
 }
 
 fn read_csv(path: &std::path::Path) -> Vec<Vec<String>> {

@@ -1123,3 +1123,270 @@ fn a_long_run_streams_its_rows_in_bounded_memory() {
     assert_eq!(rows, s["steps"].as_u64().unwrap() + 1, "{s}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// Item 8: unstable models that never reach NaN.
+
+/// A closed volume fed by a constant flow: `p(t) = β·q·t/V` climbs without bound.
+const FED_VOLUME: &str = r#"
+[simulation]
+time_step_s = 1e-5
+stop_time_s = 0.2
+
+[[component]]
+name = "pump"
+type = "hydraulic.flow_source"
+parameters = { q = 1e-4 }
+
+[[component]]
+name = "chamber"
+type = "hydraulic.volume"
+parameters = { V = 1e-6, beta = 1e9 }
+
+[network]
+connections = [["pump.P1", "chamber.P1"]]
+
+[record]
+variables = ["chamber.p"]
+"#;
+
+/// A mass on a TLM spring to a wall: `ω·Δt = sqrt(k/m)·Δt`.
+fn mass_spring(m: f64, k: f64, dt: f64, extra: &str) -> String {
+    format!(
+        r#"
+[simulation]
+time_step_s = {dt:e}
+stop_time_s = {stop:e}
+{extra}
+[[component]]
+name = "body"
+type = "mechanical.mass"
+parameters = {{ m = {m:e}, v0 = 1.0 }}
+
+[[component]]
+name = "spring"
+type = "mechanical.spring"
+parameters = {{ k = {k:e} }}
+
+[[component]]
+name = "wall"
+type = "mechanical.fixed"
+
+[network]
+connections = [["body.P2", "spring.P1"], ["spring.P2", "wall.P1"]]
+
+[record]
+variables = ["body.x", "body.v"]
+"#,
+        stop = 50.0 * dt
+    )
+}
+
+/// A mass pushed by a force proportional to its own position, `F = K·x`: `x` grows as
+/// `cosh(sqrt(K/m)·t)`.
+const POSITIVE_FEEDBACK: &str = r#"
+[simulation]
+time_step_s = 1e-5
+stop_time_s = 1.0
+
+[[component]]
+name = "body"
+type = "mechanical.mass"
+parameters = { m = 1.0, x0 = 1e-3 }
+
+[[component]]
+name = "loop_gain"
+type = "signal.gain"
+parameters = { k = -1e4 }
+
+[[component]]
+name = "actuator"
+type = "mechanical.force_source"
+
+[network]
+connections = [
+  ["body.x_out", "loop_gain.in"],
+  ["loop_gain.out", "actuator.F_in"],
+  ["actuator.P1", "body.P2"],
+]
+
+[record]
+variables = ["body.x"]
+"#;
+
+fn run_model(dir: &Path, text: &str) -> (Output, PathBuf) {
+    let model = dir.join("m.toml");
+    std::fs::write(&model, text).unwrap();
+    let out = dir.join("out");
+    let o = percussim()
+        .args(["run", "--quiet", "--no-plots"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (o, out)
+}
+
+/// The error's time, `at t = T s`.
+fn time_in(err: &str) -> f64 {
+    let rest = &err[err.find("at t = ").expect(err) + 7..];
+    rest[..rest.find(' ').unwrap()].parse().unwrap()
+}
+
+#[test]
+fn a_volume_pumped_beyond_any_pressure_stops_as_diverged_when_it_passes_the_limit() {
+    let dir = temp_dir("diverged-volume");
+    let (o, out) = run_model(&dir, FED_VOLUME);
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(err.contains("diverged"), "{err}");
+    assert!(
+        err.contains("hydraulic `p`") && err.contains("chamber.P1"),
+        "{err}"
+    );
+    // p = β·q·t/V passes 1e10 Pa at t = 1e10·V/(β·q) = 0.1 s.
+    let t = time_in(&err);
+    eprintln!("diverged at t = {t} s (p = β·q·t/V passes 1e10 Pa at 0.1 s)");
+    assert!((t - 0.1).abs() <= 2e-5, "{t}");
+    let s = summary(&out.join("summary.json"));
+    assert_eq!(s["status"], "failed");
+    assert!(s["error"].as_str().unwrap().contains("diverged"));
+    // Every step up to the failing one is kept, and the values are the physics': p = βqt/V.
+    let rows = data_rows(&out.join("timeseries.csv"));
+    assert!((rows as f64 - 1e4).abs() <= 3.0, "{rows}");
+
+    // Looser limits let it run on: the check is the limits', not a guess.
+    let looser = FED_VOLUME.replace(
+        "stop_time_s = 0.2\n",
+        "stop_time_s = 0.2\n[simulation.limits]\npressure_pa = 1e12\n",
+    );
+    let (o, out) = run_model(&dir, &looser);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p = summary(&out.join("summary.json"))["final_values"]["chamber.p"]
+        .as_f64()
+        .unwrap();
+    assert!((p / 2e10 - 1.0).abs() < 1e-3, "{p}");
+
+    // As a warning, the run completes and says so once.
+    let warned = FED_VOLUME.replace(
+        "stop_time_s = 0.2\n",
+        "stop_time_s = 0.2\ndivergence_check = \"warning\"\n",
+    );
+    let (o, out) = run_model(&dir, &warned);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o).matches("warning: simulation diverged").count(),
+        1
+    );
+    let s = summary(&out.join("summary.json"));
+    assert_eq!(s["status"], "completed");
+    let warnings = s["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].as_str().unwrap().contains("chamber.P1"));
+}
+
+#[test]
+fn a_positive_feedback_loop_stops_as_diverged_naming_the_body() {
+    let dir = temp_dir("diverged-loop");
+    let (o, out) = run_model(&dir, POSITIVE_FEEDBACK);
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    assert!(err.contains("diverged") && err.contains("body.P2"), "{err}");
+    // x = x0·cosh(ω·t), ω = sqrt(K/m) = 100 /s: v = x0·ω·sinh(ω·t) passes 1e4 m/s at
+    // t = asinh(1e4/(x0·ω))/ω = 0.1221 s, before x passes 1e3 m (0.1451 s). The loop's signal
+    // is one step old, so the discrete growth is a little slower.
+    assert!(err.contains("mechanical `v`"), "{err}");
+    let t = time_in(&err);
+    let expected = (1e4f64 / (1e-3 * 100.0)).asinh() / 100.0;
+    eprintln!("diverged at t = {t} s, x0·ω·sinh(ωt) passes 1e4 m/s at {expected} s");
+    assert!((t - expected).abs() < 1e-3 * expected, "{t} vs {expected}");
+    assert_eq!(summary(&out.join("summary.json"))["status"], "failed");
+}
+
+#[test]
+fn a_step_that_does_not_resolve_a_mass_on_a_spring_is_a_located_error() {
+    let dir = temp_dir("step-check");
+    // ω·Δt = sqrt(1e12/1e-3)·1e-3 = 3.2e4.
+    let text = mass_spring(1e-3, 1e12, 1e-3, "");
+    let o = check(&dir, "m.toml", &text);
+    assert_clean_failure(&o);
+    let err = stderr(&o);
+    let line = text[..text.find("time_step_s").unwrap()].lines().count() + 1;
+    assert!(err.contains(&format!("m.toml:{line}:")), "{err}");
+    assert!(err.contains("`body`") && err.contains("3.162e4"), "{err}");
+    // The step it proposes (1/ω = 3.16e-8 s) passes, and the numbers are right there: the
+    // period is resolved, f = ω/2π within 1 %.
+    assert!(err.contains("at most 3.16e-8 s"), "{err}");
+    let ok = mass_spring(1e-3, 1e12, 3.16e-8, "");
+    let o = check(&dir, "m.toml", &ok);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // ω·Δt = 1 is the limit: just below passes, just above is refused.
+    let omega: f64 = (1e12f64 / 1e-3).sqrt();
+    for (dt, passes) in [(0.99 / omega, true), (1.01 / omega, false)] {
+        let o = check(&dir, "m.toml", &mass_spring(1e-3, 1e12, dt, ""));
+        assert_eq!(o.status.success(), passes, "Δt = {dt}: {}", stderr(&o));
+    }
+    // Its own spring to ground counts too.
+    let own = "[[component]]\nname = \"solo\"\ntype = \"mechanical.mass\"\nparameters = { m = 1.0, k = 1e12 }\n";
+    let o = check(
+        &dir,
+        "m.toml",
+        &format!("[simulation]\ntime_step_s = 1e-5\nstop_time_s = 1e-3\n{own}"),
+    );
+    assert_clean_failure(&o);
+    assert!(
+        stderr(&o).contains("`solo`") && stderr(&o).contains("1.000e1"),
+        "{}",
+        stderr(&o)
+    );
+
+    // As a warning the model runs, and the warning is in the summary.
+    let warned = mass_spring(1e-3, 1e12, 1e-3, "step_check = \"warning\"");
+    let (o, out) = run_model(&dir, &warned);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: the step does not resolve `body`"),
+        "{}",
+        stderr(&o)
+    );
+    let s = summary(&out.join("summary.json"));
+    assert!(s["warnings"][0].as_str().unwrap().contains("`body`"), "{s}");
+}
+
+#[test]
+fn check_levels_and_limits_are_validated_where_written() {
+    let dir = temp_dir("check-levels");
+    for (added, key, says) in [
+        (
+            "step_check = \"warn\"\n",
+            "step_check",
+            "unknown variant `warn`, expected `error` or `warning`",
+        ),
+        (
+            "[simulation.limits]\nvelocity_m_s = -1\n",
+            "velocity_m_s",
+            "[simulation.limits] velocity_m_s must be a positive number",
+        ),
+        (
+            "[simulation.limits]\nspeed = 3\n",
+            "speed",
+            "unknown field `speed`",
+        ),
+    ] {
+        let text = FED_VOLUME.replace(
+            "stop_time_s = 0.2\n",
+            &format!("stop_time_s = 0.2\n{added}"),
+        );
+        let line = text[..text.find(&format!("{key} =")).unwrap()]
+            .lines()
+            .count()
+            + 1;
+        let o = check(&dir, "m.toml", &text);
+        assert_clean_failure(&o);
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("m.toml:{line}:")) && err.contains(says),
+            "{added}: {err}"
+        );
+    }
+}

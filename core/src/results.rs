@@ -322,6 +322,68 @@ pub fn read_timeseries_csv(path: &Path) -> Result<Recording, String> {
     })
 }
 
+/// Reads the rows of a `timeseries.csv` from time `from_s` on in bounded memory, for plots: at
+/// most `2·max_rows` rows are held whatever the file's length. Whenever that many are held,
+/// every other one is dropped and from then on only every second (fourth, …) row is kept, so
+/// the rows kept are evenly spaced: every `stride`-th row from the first one at or after
+/// `from_s`. Returns the rows and the stride (1: every row).
+pub fn read_timeseries_csv_thinned(
+    path: &Path,
+    from_s: f64,
+    max_rows: usize,
+) -> Result<(Recording, usize), String> {
+    let max_rows = max_rows.max(1);
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let names: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let columns = names.len().max(1);
+    let mut data = Vec::new();
+    let mut row = Vec::with_capacity(columns);
+    let (mut stride, mut index) = (1usize, 0usize);
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        row.clear();
+        for field in rec.iter() {
+            row.push(
+                field
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|e| format!("{} row {}: {e}", path.display(), i + 2))?,
+            );
+        }
+        // NaN times (never written) count as inside the window.
+        if row.first().is_some_and(|&t| t < from_s) {
+            continue;
+        }
+        if index.is_multiple_of(stride) {
+            data.extend_from_slice(&row);
+            if data.len() / columns >= 2 * max_rows {
+                // Keep the rows at even positions: every (2·stride)-th from the first.
+                let mut kept = 0;
+                for k in (0..data.len() / columns).step_by(2) {
+                    data.copy_within(k * columns..(k + 1) * columns, kept * columns);
+                    kept += 1;
+                }
+                data.truncate(kept * columns);
+                stride *= 2;
+            }
+        }
+        index += 1;
+    }
+    Ok((
+        Recording {
+            names,
+            data,
+            streamed_rows: 0,
+        },
+        stride,
+    ))
+}
+
 /// Writes a JSON value, pretty-printed, atomically ([`AtomicFile`]).
 pub fn write_json(path: &Path, value: &serde_json::Value) -> std::io::Result<()> {
     write_atomically(path, |f| {
@@ -333,6 +395,36 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> std::io::Result<()>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The thinned reader keeps evenly spaced rows from the window's start, never more than
+    /// twice the limit, and every row of a short file.
+    #[test]
+    fn thinned_reading_keeps_evenly_spaced_rows_in_bounded_memory() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let mut text = String::from("time_s,a.x\n");
+        for i in 0..10_001 {
+            text += &format!("{},{}\n", i as f64 * 1e-3, 2.0 * i as f64);
+        }
+        std::fs::write(&path, text).unwrap();
+        let (rec, stride) = read_timeseries_csv_thinned(&path, f64::NEG_INFINITY, 20_000).unwrap();
+        assert_eq!((rec.rows(), stride), (10_001, 1));
+        let (rec, stride) = read_timeseries_csv_thinned(&path, f64::NEG_INFINITY, 1000).unwrap();
+        // 10 001 rows: held 2000 → 1000 at stride 2, 4 at 2000 → …: stride 8 leaves 1251.
+        assert_eq!(stride, 8);
+        assert_eq!(rec.rows(), 1251);
+        let a = rec.column(1);
+        assert!(a
+            .iter()
+            .enumerate()
+            .all(|(k, &v)| v == 2.0 * (8 * k) as f64));
+        // From t = 9 s on: rows 9000 – 10 000, 1001 of them, at most 2·300 kept.
+        let (rec, stride) = read_timeseries_csv_thinned(&path, 9.0 - 1e-9, 300).unwrap();
+        assert_eq!(stride, 2);
+        assert_eq!(rec.column(0)[0], 9.0);
+        assert_eq!(rec.rows(), 501);
+        assert!(rec.rows() <= 600);
+    }
 
     /// A stream fed in blocks writes the file `write_timeseries_csv` writes, byte for byte; a
     /// continued stream copies the earlier rows and refuses a file that lacks them.

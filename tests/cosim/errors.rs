@@ -136,7 +136,10 @@ fn a_coupling_that_goes_unstable_stops_the_run_and_keeps_the_results() {
     // β = 1e12 Pa makes the chamber's impedance, which the tube's bore nodes feel as a damper
     // Zc·A², far too stiff for the structure's explicit step: the run must stop with the time and
     // the coupling or the structure's part and element, not run on with garbage.
-    let source = include_str!("two_way_compliance.toml").replace("beta = 2e10", "beta = 1e12");
+    // (The network's divergence check would stop it first, at 1e10 Pa: its limit is lifted so
+    // that the coupling's own check is the one tested.)
+    let source = include_str!("two_way_compliance.toml").replace("beta = 2e10", "beta = 1e12")
+        + "\n[simulation.limits]\npressure_pa = 1e300\n";
     let mut built = couple(&parse(&source)).expect("couples");
     let stop = built.stop_time_s;
     let e = built

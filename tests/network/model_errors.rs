@@ -257,8 +257,11 @@ fn a_driving_signal_outside_the_range_stops_the_run() {
          [[component]]\nname = \"plug\"\ntype = \"hydraulic.flow_source\"\n\
          parameters = { q = 0.0 }\n\
          [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\ndrive = { V = \"r.out\" }\n\
-         [network]\nconnections = [[\"plug.P1\", \"v.P1\"]]\n",
+         [network]\nconnections = [[\"plug.P1\", \"v.P1\"]]\n\
+         [simulation.limits]\npressure_pa = 1e300\n",
     );
+    // (The shrinking volume compresses its oil past 1e10 Pa one step before: the divergence
+    // check's limit is lifted so that the range check is the one tested.)
     let mut built = percussim_tests::build(&src);
     let e = built
         .simulation

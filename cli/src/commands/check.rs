@@ -62,7 +62,10 @@ pub fn check(path: &Path, set: &[String]) -> miette::Result<()> {
         built.simulation.recorder.probes.len()
     );
     for note in &built.notes {
-        println!("note: {note}");
+        match note.starts_with("warning: ") {
+            true => println!("{note}"),
+            false => println!("note: {note}"),
+        }
     }
     Ok(())
 }

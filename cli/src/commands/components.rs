@@ -4,7 +4,8 @@ use percussim_core::reference::{
     component_reference_markdown, default_text, range_text, role_name as role,
 };
 
-use percussim_core::network::ParamSpec;
+use percussim_core::network::metadata::port_variables;
+use percussim_core::network::{ComponentInfo, Domain, ParamSpec};
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -60,6 +61,7 @@ pub fn components(format: Format) -> miette::Result<()> {
                     );
                 }
                 print_params(&mut out, &info.params);
+                print_variables(&mut out, info);
                 out.push('\n');
             }
             for reg in registry.laws() {
@@ -80,6 +82,35 @@ pub fn components(format: Format) -> miette::Result<()> {
             Err(miette::miette!("cannot write the component list: {e}"))
         }
         _ => Ok(()),
+    }
+}
+
+/// The recordable variables of a type, as a `record` list names them after the instance's name:
+/// its own variables (`NAME.var`), then each port's node variables (`NAME.PORT.var`; a signal
+/// port is recorded by its name, `NAME.PORT`).
+fn print_variables(out: &mut String, info: &ComponentInfo) {
+    for v in info.variables.iter() {
+        let _ = writeln!(
+            out,
+            "    var   {:<10} {:<8} {}",
+            v.name, v.unit, v.description
+        );
+    }
+    for p in info.ports.iter() {
+        if p.domain == Domain::Signal {
+            let _ = writeln!(out, "    var   {:<19} (the signal port's value)", p.name);
+            continue;
+        }
+        let names: Vec<&str> = port_variables(p.domain)
+            .iter()
+            .map(|v| v.name.as_ref())
+            .collect();
+        let _ = writeln!(
+            out,
+            "    var   {}.{{{}}}  (the port's node)",
+            p.name,
+            names.join(",")
+        );
     }
 }
 

@@ -5,13 +5,14 @@
 //! p_B, p_HP, p_C and the supply flow — pressures and flow raw (thin, light) and zero-phase
 //! low-pass filtered (bold) at `analysis.filter_cutoff_hz` (500 Hz by default, as Andersson (2022) Section 4.3).
 //! Any other run gets one figure, `timeseries.png`, with a panel per recorded column over the
-//! whole run, in SI units.
+//! whole run, in SI units. Only the rows drawn are read, thinned to evenly spaced ones when there
+//! are more than a figure can show, so a file of any length is plotted in bounded memory.
 
 use std::path::{Path, PathBuf};
 
 use percussim_core::analysis::filter::zero_phase_low_pass;
 use percussim_core::network::Recording;
-use percussim_core::results::read_timeseries_csv;
+use percussim_core::results::read_timeseries_csv_thinned;
 
 use crate::plots::{draw_figure, Figure, Panel, Series, Stroke};
 
@@ -37,6 +38,10 @@ pub const PLOT_FILES: &[&str] = &[
 const TAIL_S: f64 = 0.15;
 /// Impact intervals shown.
 const CYCLES: usize = 3;
+/// Rows a figure draws at most, per half: [`read_timeseries_csv_thinned`] keeps between this
+/// many and twice as many (a figure is 1600 pixels wide; REF-200's last three cycles recorded
+/// every step fit unthinned).
+const MAX_PLOT_ROWS: usize = 200_000;
 /// Panels of a generic (non-hammer) figure.
 const MAX_GENERIC_PANELS: usize = 12;
 
@@ -70,7 +75,20 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
     })?;
     let summary: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| format!("{} is not valid JSON: {e}", summary_path.display()))?;
-    let rec = read_timeseries_csv(&dir.join("timeseries.csv"))?;
+    // Only the rows the figures show are read: a hammer run's last cycles (with a lead-in for
+    // the zero-phase filter), or the whole run thinned to at most 2·MAX_PLOT_ROWS rows, so a
+    // long run's file of any length is plotted in bounded memory.
+    let hammer = summary.get("analysis").filter(|a| a.is_object());
+    let end_s = summary["end_time_s"].as_f64().filter(|t| t.is_finite());
+    let from_s = match (hammer, end_s) {
+        (Some(analysis), Some(end)) => {
+            let (start, stop, _) = window(0.0, end, &impact_times(&summary));
+            start - (0.25 * (stop - start)).max(5.0 / cutoff_hz(analysis))
+        }
+        _ => f64::NEG_INFINITY,
+    };
+    let (rec, stride) =
+        read_timeseries_csv_thinned(&dir.join("timeseries.csv"), from_s, MAX_PLOT_ROWS)?;
     if rec.rows() < 2 {
         return Err(format!(
             "{} holds fewer than two rows: nothing to plot",
@@ -81,10 +99,15 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
     std::fs::create_dir_all(&plots)
         .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
     let model = summary["model"].as_str().unwrap_or("model").to_string();
-    let report = match summary.get("analysis").filter(|a| a.is_object()) {
+    let mut report = match hammer {
         Some(analysis) => hammer_plots(&plots, &model, &summary, analysis, &rec),
         None => generic_plots(&plots, &model, &rec),
     }?;
+    if stride > 1 {
+        report.notes.push(format!(
+            "timeseries.csv is long: one row in {stride} of the part shown is drawn"
+        ));
+    }
     // Plots of ours this pass did not draw are an earlier run's: they would mislead.
     for name in PLOT_FILES {
         let path = plots.join(name);
@@ -94,6 +117,23 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
         }
     }
     Ok(report)
+}
+
+/// The low-pass cut-off of the filtered hammer signals: `analysis.filter_cutoff_hz`, 500 Hz by
+/// default.
+fn cutoff_hz(analysis: &serde_json::Value) -> f64 {
+    analysis["filter_cutoff_hz"]
+        .as_f64()
+        .filter(|f| f.is_finite() && *f > 0.0)
+        .unwrap_or(500.0)
+}
+
+/// The impact times of a hammer run's `summary.json`.
+fn impact_times(summary: &serde_json::Value) -> Vec<f64> {
+    summary["impacts"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|i| i["time_s"].as_f64()).collect())
+        .unwrap_or_default()
 }
 
 /// The time window shown: the last [`CYCLES`] impact intervals (with a small margin), or the last
@@ -248,14 +288,8 @@ fn hammer_plots(
     rec: &Recording,
 ) -> Result<PlotReport, String> {
     let mut report = PlotReport::default();
-    let cutoff = analysis["filter_cutoff_hz"]
-        .as_f64()
-        .filter(|f| f.is_finite() && *f > 0.0)
-        .unwrap_or(500.0);
-    let impacts: Vec<f64> = summary["impacts"]
-        .as_array()
-        .map(|a| a.iter().filter_map(|i| i["time_s"].as_f64()).collect())
-        .unwrap_or_default();
+    let cutoff = cutoff_hz(analysis);
+    let impacts = impact_times(summary);
     let time = rec.column(0);
     let (start, end, what) = window(time[0], time[time.len() - 1], &impacts);
     let cols = Columns::new(rec, start, end);

@@ -87,15 +87,21 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         show_progress,
         Some(&mut restart),
         |notes| {
-            if !args.quiet {
-                for note in notes {
-                    eprintln!("note: {note}");
+            for note in notes {
+                // A warning says so itself, and shows also with --quiet.
+                match note.starts_with("warning: ") {
+                    true => eprintln!("{note}"),
+                    false if !args.quiet => eprintln!("note: {note}"),
+                    false => {}
                 }
             }
         },
     )?;
     let (built, result, hammer) = (&done.built, &done.result, &done.hammer);
     let sim = &built.simulation;
+    for w in &sim.warnings {
+        eprintln!("warning: {w}");
+    }
     let rec = &sim.recorder.recording;
     if result.is_ok() && interrupted(sim, built.stop_time_s) {
         // No plots: the user asked to stop; `percussim plot DIR` draws them from what was kept.
@@ -305,6 +311,14 @@ pub fn execute(
         "stage_wall_times_s": stage_json(&sim.stage_times),
         "components": sim.network.instances.len(),
         "final_values": final_values,
+        // The build's warnings (a step check set to "warning") and the run's (a divergence).
+        "warnings": built
+            .notes
+            .iter()
+            .filter(|n| n.starts_with("warning: "))
+            .map(|n| n.trim_start_matches("warning: ").to_string())
+            .chain(sim.warnings.iter().cloned())
+            .collect::<Vec<_>>(),
     });
     if let (Some(obj), "interrupted") = (summary.as_object_mut(), status) {
         obj.insert(

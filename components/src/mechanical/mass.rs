@@ -401,6 +401,16 @@ impl Component for Mass {
         self.write(ctx.nodes);
     }
 
+    /// The mass, its spring to ground (the soft end stops act only when engaged and are not
+    /// counted) and both ports, for the step-size check.
+    fn inertia(&self) -> Option<Inertia> {
+        Some(Inertia {
+            mass_kg: self.m,
+            own_stiffness_n_m: self.k,
+            ports: vec![self.p1, self.p2],
+        })
+    }
+
     fn bind_variable(&self, name: &str) -> Option<VariableId> {
         Some(VariableId(match name {
             "x" => 0,

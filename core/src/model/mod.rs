@@ -43,8 +43,8 @@ use crate::analysis::hammer::HammerProbes;
 use crate::analysis::{EnergyAuditObserver, HammerAnalysisSpec, HammerObserver};
 use crate::network::recorder::resolve_probe;
 use crate::network::{
-    assemble, ConnectionSpec, DriveSpec, InstanceSpec, NetworkSpec, ParamValue, Recorder,
-    Simulation,
+    assemble, CheckLevel, ConnectionSpec, DriveSpec, InstanceSpec, NetworkSpec, NodeLimits,
+    ParamValue, Recorder, Simulation, UnresolvedMass,
 };
 use crate::registry::Registry;
 use crate::structure::{Structure, StructureSection};
@@ -70,6 +70,17 @@ pub struct SimulationSection {
     /// Recording interval [s]; rounded to whole steps. Default: every step.
     #[serde(default)]
     pub record_interval_s: Option<Spanned<f64>>,
+    /// A mass the step does not resolve (`ω·Δt > 1`) refuses the model (`"error"`, the
+    /// default) or is a warning (`"warning"`); book: model-files.md#stability-checks.
+    #[serde(default)]
+    pub step_check: Option<Spanned<CheckLevel>>,
+    /// A node value beyond `[simulation.limits]` stops the run (`"error"`, the default) or is
+    /// warned about once (`"warning"`).
+    #[serde(default)]
+    pub divergence_check: Option<Spanned<CheckLevel>>,
+    /// The divergence check's limits, SI units (defaults: [`NodeLimits::default`]).
+    #[serde(default)]
+    pub limits: Option<Spanned<NodeLimits>>,
 }
 
 /// A parameter value as written: a number, a list of numbers or a text. Anything else is
@@ -772,9 +783,62 @@ impl Model {
             observers.push(Box::new(HammerObserver::new(spec, probes)));
         }
         let mut simulation = Simulation::new(network, recorder);
+        if let Some(limits) = &sim.limits {
+            if let Some(name) = limits.get_ref().invalid() {
+                let span = key_span(&self.source, limits.span(), name).unwrap_or(limits.span());
+                return Err(self.err(
+                    Some(span),
+                    format!("[simulation.limits] {name} must be a positive number"),
+                    None,
+                ));
+            }
+            simulation.limits = *limits.get_ref();
+        }
+        simulation.divergence_check = sim
+            .divergence_check
+            .as_ref()
+            .map_or(CheckLevel::Error, |c| *c.get_ref());
         simulation
             .initialize()
             .map_err(|e| self.err(None, e.to_string(), None))?;
+        let mut notes = notes;
+        let step_check = sim
+            .step_check
+            .as_ref()
+            .map_or(CheckLevel::Error, |c| *c.get_ref());
+        let unresolved = simulation.unresolved_masses();
+        if let Some(first) = unresolved.first() {
+            match step_check {
+                CheckLevel::Error => {
+                    let longest = unresolved
+                        .iter()
+                        .map(UnresolvedMass::longest_step_s)
+                        .fold(f64::INFINITY, f64::min);
+                    // Rounded down to three digits, so that the step named passes.
+                    let unit = 10f64.powf(longest.log10().floor() - 2.0);
+                    let longest = (longest / unit).floor() * unit;
+                    let others = if unresolved.len() > 1 {
+                        format!(" (and {} more)", unresolved.len() - 1)
+                    } else {
+                        String::new()
+                    };
+                    return Err(self.err(
+                        Some(sim.time_step_s.span()),
+                        format!("{first}{others}"),
+                        Some(format!(
+                            "a step of at most {longest:.2e} s resolves it; or make the mass \
+                             heavier or its spring softer; or, knowing why, set [simulation] \
+                             step_check = \"warning\""
+                        )),
+                    ));
+                }
+                CheckLevel::Warning => {
+                    for u in &unresolved {
+                        notes.push(format!("warning: {u}"));
+                    }
+                }
+            }
+        }
         for o in observers {
             simulation.add_observer(o);
         }

@@ -99,6 +99,28 @@ pub trait Component: Send {
         let _ = state;
         Err(NotCheckpointable)
     }
+    /// The mass a Q-type component integrates, for the network's step-size check (book:
+    /// model-files.md#stability-checks); `None` (the default) for a component without one.
+    /// Called once after initialisation, never in the step loop.
+    fn inertia(&self) -> Option<Inertia> {
+        None
+    }
+}
+
+/// A mass integrated by a Q-type component, and what pushes on it: the mechanical nodes whose
+/// C-type impedance `Zc` acts on it and the stiffness it adds itself. In TLM a C-type element
+/// of stiffness `k` has `Zc = k·Δt` (a volume driving a piston of area `A`:
+/// `Zc = A²·β·Δt/V`), so the mass oscillates at `ω² = (ΣZc/Δt + k_own)/m`, and the step
+/// resolves it only when `ω·Δt ≤ 1`: beyond, the TLM element's parasitic inertia `Zc·Δt`
+/// exceeds the mass and the motion is numbers, not physics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inertia {
+    /// The mass [kg].
+    pub mass_kg: f64,
+    /// A stiffness the component integrates itself (a spring to ground) [N/m].
+    pub own_stiffness_n_m: f64,
+    /// The mechanical nodes the mass moves.
+    pub ports: Vec<crate::network::MechanicalPort>,
 }
 
 /// A component's handle on one of its recordable variables, chosen by the component in

@@ -4,6 +4,7 @@ pub mod assembly;
 mod checkpoint;
 pub mod component;
 pub mod driven;
+pub mod limits;
 pub mod metadata;
 pub mod nodes;
 pub mod recorder;
@@ -15,9 +16,10 @@ pub use assembly::{
 };
 pub use component::{
     BuiltinType, Component, ComponentBatch, ComponentFactory, ComponentSetup, ComponentType,
-    InstanceInfoFn, ParamValue, PortNodes, StepContext, VariableId,
+    Inertia, InstanceInfoFn, ParamValue, PortNodes, StepContext, VariableId,
 };
 pub use driven::DrivenParam;
+pub use limits::{CheckLevel, NodeLimits};
 pub use metadata::{
     ComponentInfo, ComponentKind, Domain, ParamDefault, ParamSpec, PortRole, PortSpec,
     StaticComponentInfo, VariableSpec,
@@ -27,4 +29,6 @@ pub use nodes::{
     SignalPort,
 };
 pub use recorder::{Probe, Recorder, Recording};
-pub use scheduler::{ExchangeHook, Observer, RunStats, Simulation, SimulationError, StageTimes};
+pub use scheduler::{
+    ExchangeHook, Observer, RunStats, Simulation, SimulationError, StageTimes, UnresolvedMass,
+};

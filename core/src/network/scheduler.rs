@@ -8,7 +8,8 @@
 //! 4. exchange hooks, [`ExchangeHook::after_c`] (a coupling partner reads `c`, `Zc`);
 //! 5. **Q**: every Q-type component (new `p`, `q` / `F`, `v`);
 //! 6. exchange hooks, [`ExchangeHook::after_q`];
-//! 7. checks: failures reported by components, observers, the finiteness check of every node;
+//! 7. checks: failures reported by components, observers, the finiteness and divergence check of
+//!    every node ([`NodeLimits`]);
 //! 8. **record**: every k-th step (and the last one, at [`Simulation::finalize`]).
 //!
 //! Each stage runs its [`Stepper`]s in order: a single component, a component with internal
@@ -24,6 +25,7 @@ use std::time::{Duration, Instant};
 
 use super::assembly::{stage_index, Network, Stage, Stepper};
 use super::component::StepContext;
+use super::limits::{CheckLevel, NodeLimits};
 use super::metadata::{ComponentKind, Domain};
 use super::nodes::{Nodes, NodesRef};
 use super::recorder::Recorder;
@@ -70,6 +72,28 @@ pub enum SimulationError {
         stage: &'static str,
         /// What the hook said.
         message: String,
+    },
+    /// A node value passed its plausibility limit ([`NodeLimits`]): the run diverged without
+    /// (yet) reaching NaN.
+    #[error(
+        "simulation diverged at t = {time:.6e} s: {domain} `{quantity}` = {value:.3e} {unit} \
+         (beyond {limit:.1e} {unit}) at the node joining {components}"
+    )]
+    Diverged {
+        /// Simulation time [s] of the first step beyond the limit.
+        time: f64,
+        /// The node's domain.
+        domain: &'static str,
+        /// The quantity: `p`, `q`, `f`, `v`, `x` or `value`.
+        quantity: &'static str,
+        /// Its unit.
+        unit: &'static str,
+        /// Its value.
+        value: f64,
+        /// The limit.
+        limit: f64,
+        /// The ports at the node, `[a.P1, b.P2]`.
+        components: String,
     },
     /// A component's `finalize` failed.
     #[error("finalizing `{component}` failed at t = {time:.6e} s: {message}")]
@@ -200,9 +224,19 @@ pub struct Simulation {
     pub steps: u64,
     /// The recorder.
     pub recorder: Recorder,
-    /// Check node values for NaN every this many steps (1, the default: the reported time is
-    /// the first step with a non-finite value).
+    /// Check node values for NaN and for [`Simulation::limits`] every this many steps (1, the
+    /// default: the reported time is the first step with a non-finite or diverged value).
     pub check_every: u64,
+    /// Plausibility limits of node values: the divergence check (book:
+    /// model-files.md#stability-checks).
+    pub limits: NodeLimits,
+    /// What a value beyond [`Simulation::limits`] does: stop the run (the default) or warn
+    /// once and go on (NaN still stops it).
+    pub divergence_check: CheckLevel,
+    /// Warnings of the run so far (a divergence warned about).
+    pub warnings: Vec<String>,
+    /// A divergence was warned about: from then on only finiteness is checked.
+    divergence_warned: bool,
     /// Observers called every step.
     pub observers: Vec<Box<dyn Observer>>,
     /// Exchange hooks, called in order after the C and after the Q stage of every step.
@@ -220,6 +254,47 @@ pub struct Simulation {
     clock: StepTime,
     /// Set from outside (a signal handler) to stop [`Simulation::run_until`] at the next step.
     stop: Option<Arc<AtomicBool>>,
+}
+
+/// A mass the step does not resolve ([`Simulation::unresolved_masses`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnresolvedMass {
+    /// The component's name.
+    pub component: String,
+    /// Its mass [kg].
+    pub mass_kg: f64,
+    /// The stiffness acting on it, `ΣZc/Δt + k_own` [N/m].
+    pub stiffness_n_m: f64,
+    /// `ω·Δt`, above 1.
+    pub omega_dt: f64,
+    /// The step it is integrated with [s].
+    pub dt: f64,
+}
+
+impl std::fmt::Display for UnresolvedMass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let period_steps = 2.0 * std::f64::consts::PI / self.omega_dt;
+        let period_steps = if period_steps >= 0.1 {
+            format!("{period_steps:.2}")
+        } else {
+            format!("{period_steps:.2e}")
+        };
+        write!(
+            f,
+            "the step does not resolve `{}`: its mass {:.3e} kg against a stiffness of {:.3e} N/m \
+             oscillates with ω·Δt = {:.3e} (Δt = {:.3e} s, {} steps per period; it must be at \
+             most 1, about 6 steps per period)",
+            self.component, self.mass_kg, self.stiffness_n_m, self.omega_dt, self.dt, period_steps
+        )
+    }
+}
+
+impl UnresolvedMass {
+    /// The longest step that resolves the mass, `1/ω` (the stiffness of a TLM spring or
+    /// volume does not depend on the step).
+    pub fn longest_step_s(&self) -> f64 {
+        self.dt / self.omega_dt
+    }
 }
 
 /// Steps every stepper of a stage in order; `ctx.current` names the running instance (its
@@ -260,6 +335,10 @@ impl Simulation {
             steps: 0,
             recorder,
             check_every: 1,
+            limits: NodeLimits::default(),
+            divergence_check: CheckLevel::Error,
+            warnings: Vec::new(),
+            divergence_warned: false,
             observers: Vec::new(),
             hooks: Vec::new(),
             timing_every: 256,
@@ -404,7 +483,7 @@ impl Simulation {
             o.observe(time, &self.network);
         }
         if self.steps.is_multiple_of(self.check_every) {
-            self.check_finite()?;
+            self.check_nodes()?;
         }
         clock.lap(&mut self.stage_times.checks);
         if self.steps.is_multiple_of(self.recorder.every) {
@@ -418,6 +497,91 @@ impl Simulation {
         self.stage_times.steps = self.steps;
         Ok(())
     }
+    /// The masses whose oscillation against the C-type elements at their nodes the step does
+    /// not resolve, `ω·Δt > 1` (book: model-files.md#stability-checks; [`super::Inertia`]),
+    /// from the impedances the nodes hold now: call it after [`Simulation::initialize`].
+    /// Components stepped with internal steps are judged at their own step; batched (plugin)
+    /// components report no mass.
+    pub fn unresolved_masses(&self) -> Vec<UnresolvedMass> {
+        let net = &self.network;
+        let mut found = Vec::new();
+        for stage in &net.stages {
+            for (stepper, &first) in stage.steppers.iter().zip(&stage.first) {
+                let (inertia, dt) = match stepper {
+                    Stepper::Native(c) => (c.inertia(), net.dt),
+                    Stepper::Substepped(sub) => (sub.component.inertia(), sub.dt),
+                    Stepper::Batch(_) => (None, net.dt),
+                };
+                let Some(inertia) = inertia else { continue };
+                let zc: f64 = inertia.ports.iter().map(|&p| net.nodes[p].zc).sum();
+                let m = inertia.mass_kg;
+                // (ω·Δt)² = ΣZc·Δt/m + k_own·Δt²/m: the TLM elements' parasitic inertia
+                // ΣZc·Δt against the mass (at the network's step, which made their Zc), and the
+                // component's own spring at the step it integrates with.
+                let kappa = zc * net.dt / m + inertia.own_stiffness_n_m * dt * dt / m;
+                if kappa > 1.0 {
+                    found.push(UnresolvedMass {
+                        component: self.component_name(stage.kind, first),
+                        mass_kg: m,
+                        stiffness_n_m: zc / net.dt + inertia.own_stiffness_n_m,
+                        omega_dt: kappa.sqrt(),
+                        dt: net.dt,
+                    });
+                }
+            }
+        }
+        found
+    }
+
+    /// Fails when a node value is beyond [`Simulation::limits`] (diverged; a warning instead
+    /// with [`CheckLevel::Warning`], after which only finiteness is checked) or not finite
+    /// (unstable), naming the node's components.
+    pub fn check_nodes(&mut self) -> Result<(), SimulationError> {
+        let nodes = &self.network.nodes;
+        let fine = if self.divergence_warned {
+            nodes.all_finite()
+        } else {
+            nodes.within(&self.limits)
+        };
+        if fine {
+            return Ok(());
+        }
+        if let Some(b) = nodes.first_beyond(&self.limits) {
+            if nodes.all_finite() {
+                let error = SimulationError::Diverged {
+                    time: self.time,
+                    domain: b.domain.name(),
+                    quantity: b.quantity,
+                    unit: match b.quantity {
+                        "p" => "Pa",
+                        "q" => "m³/s",
+                        "f" => "N",
+                        "v" => "m/s",
+                        "x" => "m",
+                        _ => "",
+                    },
+                    value: b.value,
+                    limit: b.limit,
+                    components: format!(
+                        "[{}]",
+                        self.network.instances_at(b.domain, b.node).join(", ")
+                    ),
+                };
+                match self.divergence_check {
+                    CheckLevel::Error => return Err(error),
+                    CheckLevel::Warning => {
+                        self.divergence_warned = true;
+                        self.warnings.push(format!(
+                            "{error}; the run goes on ([simulation] divergence_check = \"warning\")"
+                        ));
+                        return Ok(());
+                    }
+                }
+            }
+        }
+        self.check_finite()
+    }
+
     /// Fails with the nodes and their components when any node value is not finite.
     pub fn check_finite(&self) -> Result<(), SimulationError> {
         if self.network.nodes.all_finite() {
@@ -508,7 +672,7 @@ impl Simulation {
             }
         }
         if result.is_ok() {
-            result = self.check_finite();
+            result = self.check_nodes();
         }
         let stats = RunStats {
             steps: self.steps - first,

@@ -1,0 +1,215 @@
+//! Plausibility limits of node values: the run-time divergence check (book:
+//! model-files.md#stability-checks).
+//!
+//! An unstable TLM network does not always reach NaN: a positive-feedback loop grows
+//! exponentially for a long time, a closed volume fed by a huge flow climbs to 1e28 Pa. A node
+//! value beyond a limit no percussion unit reaches (10 GPa, 10 km/s, …) stops the run as
+//! diverged, naming the node's components, the quantity and the time. The same pass finds
+//! non-finite values, so the check costs what the NaN check cost before.
+
+use serde::Deserialize;
+
+use super::nodes::NodeStore;
+
+/// The largest magnitude a node value may reach before the run counts as diverged, in SI
+/// units. `[simulation.limits]` of a model file overrides any of them.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NodeLimits {
+    /// Pressure |p| [Pa] (default 1e10 Pa = 10 GPa, a hundred times what hydraulic parts bear).
+    pub pressure_pa: f64,
+    /// Volume flow |q| [m³/s] (default 1e2 m³/s: 6 million l/min).
+    pub flow_m3_s: f64,
+    /// Force |F| [N] (default 1e12 N).
+    pub force_n: f64,
+    /// Velocity |v| [m/s] (default 1e4 m/s: 10 km/s).
+    pub velocity_m_s: f64,
+    /// Position |x| [m] (default 1e3 m: a kilometre of travel).
+    pub position_m: f64,
+    /// Signal value (any unit; default 1e15).
+    pub signal: f64,
+}
+
+impl Default for NodeLimits {
+    fn default() -> Self {
+        NodeLimits {
+            pressure_pa: 1e10,
+            flow_m3_s: 1e2,
+            force_n: 1e12,
+            velocity_m_s: 1e4,
+            position_m: 1e3,
+            signal: 1e15,
+        }
+    }
+}
+
+impl NodeLimits {
+    /// The limits by their model-file names, for validation and messages.
+    pub fn named(&self) -> [(&'static str, f64); 6] {
+        [
+            ("pressure_pa", self.pressure_pa),
+            ("flow_m3_s", self.flow_m3_s),
+            ("force_n", self.force_n),
+            ("velocity_m_s", self.velocity_m_s),
+            ("position_m", self.position_m),
+            ("signal", self.signal),
+        ]
+    }
+
+    /// The first limit that is not a positive number, by name.
+    pub fn invalid(&self) -> Option<&'static str> {
+        self.named()
+            .into_iter()
+            .find(|(_, v)| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+            .map(|(name, _)| name)
+    }
+}
+
+/// What a failed stability check does (`[simulation] step_check`, `divergence_check`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CheckLevel {
+    /// Refuse the model (step check) or stop the run (divergence check): the default.
+    #[default]
+    Error,
+    /// Warn and go on (for experts who know why their model looks this way).
+    Warning,
+}
+
+/// A node value beyond its limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Beyond {
+    /// `hydraulic`, `mechanical` or `signal`.
+    pub domain: super::Domain,
+    /// Node index in its domain.
+    pub node: usize,
+    /// The quantity: `p`, `q`, `f`, `v`, `x` or `value`.
+    pub quantity: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// The limit it passed.
+    pub limit: f64,
+}
+
+impl NodeStore {
+    /// True when every node value is finite and within `limits`: one branch-free pass (a NaN
+    /// fails every comparison, so it fails here too).
+    pub fn within(&self, limits: &NodeLimits) -> bool {
+        let mut ok = true;
+        for n in &self.hydraulic {
+            ok &= (n.p.abs() <= limits.pressure_pa)
+                & (n.q.abs() <= limits.flow_m3_s)
+                & n.c.is_finite()
+                & n.zc.is_finite();
+        }
+        for n in &self.mechanical {
+            ok &= (n.f.abs() <= limits.force_n)
+                & (n.v.abs() <= limits.velocity_m_s)
+                & (n.x.abs() <= limits.position_m)
+                & n.c.is_finite()
+                & n.zc.is_finite();
+        }
+        for s in &self.signal {
+            ok &= s.abs() <= limits.signal;
+        }
+        ok
+    }
+
+    /// The first finite node value beyond its limit (hydraulic, then mechanical, then signal
+    /// nodes), if any.
+    pub fn first_beyond(&self, limits: &NodeLimits) -> Option<Beyond> {
+        use super::Domain;
+        let beyond = |domain, node, quantity, value: f64, limit| {
+            (value.is_finite() && value.abs() > limit).then_some(Beyond {
+                domain,
+                node,
+                quantity,
+                value,
+                limit,
+            })
+        };
+        for (i, n) in self.hydraulic.iter().enumerate() {
+            let found = beyond(Domain::Hydraulic, i, "p", n.p, limits.pressure_pa)
+                .or_else(|| beyond(Domain::Hydraulic, i, "q", n.q, limits.flow_m3_s));
+            if found.is_some() {
+                return found;
+            }
+        }
+        for (i, n) in self.mechanical.iter().enumerate() {
+            let found = beyond(Domain::Mechanical, i, "f", n.f, limits.force_n)
+                .or_else(|| beyond(Domain::Mechanical, i, "v", n.v, limits.velocity_m_s))
+                .or_else(|| beyond(Domain::Mechanical, i, "x", n.x, limits.position_m));
+            if found.is_some() {
+                return found;
+            }
+        }
+        self.signal
+            .iter()
+            .enumerate()
+            .find_map(|(i, &s)| beyond(Domain::Signal, i, "value", s, limits.signal))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::nodes::{HydraulicNode, MechanicalNode};
+
+    #[test]
+    fn within_finds_values_beyond_their_limit_and_non_finite_ones() {
+        let limits = NodeLimits::default();
+        let mut store = NodeStore::default();
+        store.hydraulic.push(HydraulicNode {
+            p: 2e7,
+            q: 1e-3,
+            c: 2e7,
+            zc: 1e9,
+        });
+        store.mechanical.push(MechanicalNode {
+            f: 1e5,
+            v: 10.0,
+            x: 0.1,
+            c: 1e5,
+            zc: 1e4,
+            me: 10.0,
+        });
+        store.signal.push(3.0);
+        assert!(store.within(&limits));
+        assert_eq!(store.first_beyond(&limits), None);
+
+        store.mechanical[0].x = 5.7e29;
+        assert!(!store.within(&limits));
+        let b = store.first_beyond(&limits).unwrap();
+        assert_eq!((b.quantity, b.value, b.limit), ("x", 5.7e29, 1e3));
+        store.mechanical[0].x = 0.1;
+
+        store.hydraulic[0].p = 1e28;
+        assert_eq!(store.first_beyond(&limits).unwrap().quantity, "p");
+        store.hydraulic[0].p = 2e7;
+
+        // Non-finite values fail `within`, but are the NaN check's to report.
+        store.hydraulic[0].zc = f64::INFINITY;
+        assert!(!store.within(&limits));
+        assert_eq!(store.first_beyond(&limits), None);
+        store.hydraulic[0].zc = 1e9;
+        store.signal[0] = f64::NAN;
+        assert!(!store.within(&limits));
+        store.signal[0] = -2e15;
+        assert_eq!(store.first_beyond(&limits).unwrap().quantity, "value");
+    }
+
+    #[test]
+    fn a_limit_must_be_positive() {
+        let limits = NodeLimits {
+            velocity_m_s: -1.0,
+            ..Default::default()
+        };
+        assert_eq!(limits.invalid(), Some("velocity_m_s"));
+        let limits = NodeLimits {
+            signal: f64::NAN,
+            ..Default::default()
+        };
+        assert_eq!(limits.invalid(), Some("signal"));
+        assert_eq!(NodeLimits::default().invalid(), None);
+    }
+}
