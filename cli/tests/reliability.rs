@@ -1339,6 +1339,17 @@ fn a_step_that_does_not_resolve_a_mass_on_a_spring_is_a_located_error() {
         "{}",
         stderr(&o)
     );
+    // … at the step it is integrated with: ω·Δt = 1e6 · 2e-6 = 2 is refused, and with 4
+    // internal steps (ω·Δt/4 = 0.5) it passes.
+    let solo = |substeps: &str| {
+        format!(
+            "[simulation]\ntime_step_s = 2e-6\nstop_time_s = 1e-4\n[[component]]\nname = \"solo\"\n\
+             type = \"mechanical.mass\"\nparameters = {{ m = 1.0, k = 1e12 }}\n{substeps}"
+        )
+    };
+    assert_clean_failure(&check(&dir, "m.toml", &solo("")));
+    let o = check(&dir, "m.toml", &solo("substeps = 4\n"));
+    assert!(o.status.success(), "{}", stderr(&o));
 
     // As a warning the model runs, and the warning is in the summary.
     let warned = mass_spring(1e-3, 1e12, 1e-3, "step_check = \"warning\"");

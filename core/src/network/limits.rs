@@ -92,27 +92,55 @@ pub struct Beyond {
 }
 
 impl NodeStore {
-    /// True when every node value is finite and within `limits`: one branch-free pass (a NaN
-    /// fails every comparison, so it fails here too).
+    /// True when every node value is finite and within `limits`: one pass that sums the values
+    /// (a sum is finite only if every term is) and keeps the largest magnitude of each
+    /// quantity, as cheap per node as the finiteness check alone.
+    #[inline]
     pub fn within(&self, limits: &NodeLimits) -> bool {
-        let mut ok = true;
+        // `if b > a { b } else { a }` is one `maxsd`; NaN is the sums' to find.
+        #[inline(always)]
+        fn max(a: f64, b: f64) -> f64 {
+            if b > a {
+                b
+            } else {
+                a
+            }
+        }
+        let mut sum = [0.0_f64; 4];
+        let (mut p, mut q) = (0.0_f64, 0.0_f64);
         for n in &self.hydraulic {
-            ok &= (n.p.abs() <= limits.pressure_pa)
-                & (n.q.abs() <= limits.flow_m3_s)
-                & n.c.is_finite()
-                & n.zc.is_finite();
+            sum[0] += n.p;
+            sum[1] += n.q;
+            sum[2] += n.c;
+            sum[3] += n.zc;
+            p = max(p, n.p.abs());
+            q = max(q, n.q.abs());
         }
+        let (mut f, mut v, mut x) = (0.0_f64, 0.0_f64, 0.0_f64);
         for n in &self.mechanical {
-            ok &= (n.f.abs() <= limits.force_n)
-                & (n.v.abs() <= limits.velocity_m_s)
-                & (n.x.abs() <= limits.position_m)
-                & n.c.is_finite()
-                & n.zc.is_finite();
+            sum[0] += n.f + n.x;
+            sum[1] += n.v;
+            sum[2] += n.c;
+            sum[3] += n.zc;
+            f = max(f, n.f.abs());
+            v = max(v, n.v.abs());
+            x = max(x, n.x.abs());
         }
-        for s in &self.signal {
-            ok &= s.abs() <= limits.signal;
+        let mut signal = 0.0_f64;
+        for (k, s) in self.signal.iter().enumerate() {
+            sum[k % 4] += s;
+            signal = max(signal, s.abs());
         }
-        ok
+        // A finite sum that overflowed is rechecked value by value.
+        let finite =
+            (sum[0] + sum[1] + sum[2] + sum[3]).is_finite() || self.first_non_finite().is_none();
+        finite
+            && p <= limits.pressure_pa
+            && q <= limits.flow_m3_s
+            && f <= limits.force_n
+            && v <= limits.velocity_m_s
+            && x <= limits.position_m
+            && signal <= limits.signal
     }
 
     /// The first finite node value beyond its limit (hydraulic, then mechanical, then signal
