@@ -16,38 +16,31 @@ fn bench_ref200(c: &mut Criterion) {
     let model = Model::parse(REF200, "ref200.toml").expect("REF-200 parses");
     let mut group = c.benchmark_group("ref200");
     group.sample_size(10);
-    group.bench_function("0.4 s at 1 µs (with analysis and recording)", |b| {
-        b.iter_batched(
-            || model.build(&registry).expect("REF-200 builds"),
-            |mut built| {
-                built
-                    .simulation
-                    .run_until(built.stop_time_s, &mut |_| {})
-                    .expect("REF-200 runs");
-                built
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
     // The per-step node check (NaN and the divergence limits, book:
-    // model-files.md#stability-checks) is part of every step; its share is the difference.
-    group.bench_function("0.4 s at 1 µs, node check at the end only", |b| {
-        b.iter_batched(
-            || {
-                let mut built = model.build(&registry).expect("REF-200 builds");
-                built.simulation.check_every = u64::MAX;
-                built
-            },
-            |mut built| {
-                built
-                    .simulation
-                    .run_until(built.stop_time_s, &mut |_| {})
-                    .expect("REF-200 runs");
-                built
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
+    // model-files.md#stability-checks) is part of every step; the second case checks at the
+    // end only.
+    for (name, check_every) in [
+        ("0.4 s at 1 µs (with analysis and recording)", 1),
+        ("0.4 s at 1 µs, node check at the end only", u64::MAX),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter_batched(
+                || {
+                    let mut built = model.build(&registry).expect("REF-200 builds");
+                    built.simulation.check_every = check_every;
+                    built
+                },
+                |mut built| {
+                    built
+                        .simulation
+                        .run_until(built.stop_time_s, &mut |_| {})
+                        .expect("REF-200 runs");
+                    built
+                },
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
     group.finish();
 
     // The check itself on REF-200's nodes after a run: finiteness and the limits against

@@ -294,39 +294,11 @@ fn copy_rows(from: &Path, header: &[u8], rows: u64, to: &mut impl Write) -> std:
     Ok(())
 }
 
-/// Reads a CSV written by [`write_timeseries_csv`].
-pub fn read_timeseries_csv(path: &Path) -> Result<Recording, String> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let names: Vec<String> = r
-        .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .iter()
-        .map(String::from)
-        .collect();
-    let mut data = Vec::new();
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
-        for field in rec.iter() {
-            data.push(
-                field
-                    .trim()
-                    .parse::<f64>()
-                    .map_err(|e| format!("{} row {}: {e}", path.display(), i + 2))?,
-            );
-        }
-    }
-    Ok(Recording {
-        names,
-        data,
-        streamed_rows: 0,
-    })
-}
-
-/// Reads the rows of a `timeseries.csv` from time `from_s` on in bounded memory, for plots: at
-/// most `2·max_rows` rows are held whatever the file's length. Whenever that many are held,
-/// every other one is dropped and from then on only every second (fourth, …) row is kept, so
-/// the rows kept are evenly spaced: every `stride`-th row from the first one at or after
-/// `from_s`. Returns the rows and the stride (1: every row).
+/// Reads the rows of a CSV written by [`write_timeseries_csv`] from time `from_s` on in bounded
+/// memory, for plots: at most `2·max_rows` rows are held whatever the file's length. Whenever
+/// that many are held, every other one is dropped and from then on only every second (fourth,
+/// …) row is kept, so the rows kept are evenly spaced: every `stride`-th row from the first one
+/// at or after `from_s`. Returns the rows and the stride (1: every row).
 pub fn read_timeseries_csv_thinned(
     path: &Path,
     from_s: f64,

@@ -85,6 +85,8 @@ pub struct Beyond {
     pub node: usize,
     /// The quantity: `p`, `q`, `f`, `v`, `x` or `value`.
     pub quantity: &'static str,
+    /// Its SI unit (`Pa`, `m³/s`, `N`, `m/s`, `m`; none for a signal).
+    pub unit: &'static str,
     /// Its value.
     pub value: f64,
     /// The limit it passed.
@@ -147,26 +149,35 @@ impl NodeStore {
     /// nodes), if any.
     pub fn first_beyond(&self, limits: &NodeLimits) -> Option<Beyond> {
         use super::Domain;
-        let beyond = |domain, node, quantity, value: f64, limit| {
+        let beyond = |domain, node, (quantity, unit), value: f64, limit| {
             (value.is_finite() && value.abs() > limit).then_some(Beyond {
                 domain,
                 node,
                 quantity,
+                unit,
                 value,
                 limit,
             })
         };
         for (i, n) in self.hydraulic.iter().enumerate() {
-            let found = beyond(Domain::Hydraulic, i, "p", n.p, limits.pressure_pa)
-                .or_else(|| beyond(Domain::Hydraulic, i, "q", n.q, limits.flow_m3_s));
+            let found = beyond(Domain::Hydraulic, i, ("p", "Pa"), n.p, limits.pressure_pa)
+                .or_else(|| beyond(Domain::Hydraulic, i, ("q", "m³/s"), n.q, limits.flow_m3_s));
             if found.is_some() {
                 return found;
             }
         }
         for (i, n) in self.mechanical.iter().enumerate() {
-            let found = beyond(Domain::Mechanical, i, "f", n.f, limits.force_n)
-                .or_else(|| beyond(Domain::Mechanical, i, "v", n.v, limits.velocity_m_s))
-                .or_else(|| beyond(Domain::Mechanical, i, "x", n.x, limits.position_m));
+            let found = beyond(Domain::Mechanical, i, ("f", "N"), n.f, limits.force_n)
+                .or_else(|| {
+                    beyond(
+                        Domain::Mechanical,
+                        i,
+                        ("v", "m/s"),
+                        n.v,
+                        limits.velocity_m_s,
+                    )
+                })
+                .or_else(|| beyond(Domain::Mechanical, i, ("x", "m"), n.x, limits.position_m));
             if found.is_some() {
                 return found;
             }
@@ -174,7 +185,7 @@ impl NodeStore {
         self.signal
             .iter()
             .enumerate()
-            .find_map(|(i, &s)| beyond(Domain::Signal, i, "value", s, limits.signal))
+            .find_map(|(i, &s)| beyond(Domain::Signal, i, ("value", ""), s, limits.signal))
     }
 }
 

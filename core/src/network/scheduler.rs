@@ -552,14 +552,7 @@ impl Simulation {
                     time: self.time,
                     domain: b.domain.name(),
                     quantity: b.quantity,
-                    unit: match b.quantity {
-                        "p" => "Pa",
-                        "q" => "m³/s",
-                        "f" => "N",
-                        "v" => "m/s",
-                        "x" => "m",
-                        _ => "",
-                    },
+                    unit: b.unit,
                     value: b.value,
                     limit: b.limit,
                     components: format!(
