@@ -56,6 +56,37 @@ enum Command {
         /// time and `[restart]` may differ. Results go to `<folder>-continued` unless --out.
         #[arg(long, value_name = "FILE|DIR")]
         restart: Option<PathBuf>,
+        /// Couple to the structure of a `percussim serve` at ADDR (`tcp://HOST:PORT` or
+        /// `unix:PATH`) instead of running the structure in this process. Both load the same
+        /// model file; the structure's files are written by the server.
+        #[arg(long, value_name = "ADDR")]
+        remote_structure: Option<String>,
+        #[command(flatten)]
+        link: LinkOptions,
+    },
+    /// Serve the structure of a coupled model to a `percussim run --remote-structure ADDR` in
+    /// another process or on another machine, one run at a time.
+    Serve {
+        /// Coupled model file (TOML) with a [structure] and [[coupling]] tables.
+        model: PathBuf,
+        /// Where to listen: `tcp://HOST:PORT` or `unix:PATH`. Anything but loopback or a Unix
+        /// socket needs a shared token (PERCUSSIM_TOKEN or --token-file).
+        #[arg(long, value_name = "ADDR", default_value = commands::serve::DEFAULT_LISTEN)]
+        listen: String,
+        /// Override a parameter as `run --set` does (repeatable).
+        #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
+        set: Vec<String>,
+        /// Results folder of each served run (default: results/<model name>-server).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Serve one run, then exit (with an error if that run failed).
+        #[arg(long)]
+        once: bool,
+        /// Print nothing but the listening line and errors.
+        #[arg(long, short)]
+        quiet: bool,
+        #[command(flatten)]
+        link: LinkOptions,
     },
     /// Draw the plots of a results folder into DIR/plots/ (from timeseries.csv and summary.json).
     Plot {
@@ -117,6 +148,28 @@ enum Command {
     },
 }
 
+/// The link of a remote coupling (both ends).
+#[derive(clap::Args, Clone)]
+struct LinkOptions {
+    /// Seconds any one message may take to arrive (or to leave) before the run ends with a
+    /// timeout.
+    #[arg(long = "timeout", value_name = "S", default_value_t = 30.0)]
+    timeout_s: f64,
+    /// A file whose first line is the shared token (else the environment variable
+    /// PERCUSSIM_TOKEN; never on the command line).
+    #[arg(long, value_name = "FILE")]
+    token_file: Option<PathBuf>,
+}
+
+impl LinkOptions {
+    fn args(self) -> commands::serve::LinkArgs {
+        commands::serve::LinkArgs {
+            timeout_s: self.timeout_s,
+            token_file: self.token_file,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum PluginCommand {
     /// Write a ready plugin crate: Cargo.toml depending on this program's SDK source, the type's
@@ -166,7 +219,10 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if matches!(command, Command::Run { .. } | Command::Sweep { .. }) {
+    if matches!(
+        command,
+        Command::Run { .. } | Command::Sweep { .. } | Command::Serve { .. }
+    ) {
         // Ctrl-C and SIGTERM stop a run at its next step and keep what it recorded.
         if let Err(report) = interrupt::install() {
             eprintln!("{report:?}");
@@ -245,6 +301,8 @@ fn dispatch(command: Command) -> miette::Result<()> {
             quiet,
             no_plots,
             restart,
+            remote_structure,
+            link,
         } => commands::run::run(commands::run::RunArgs {
             model,
             set,
@@ -253,6 +311,25 @@ fn dispatch(command: Command) -> miette::Result<()> {
             quiet,
             no_plots,
             restart,
+            remote_structure,
+            link: link.args(),
+        }),
+        Command::Serve {
+            model,
+            listen,
+            set,
+            out,
+            once,
+            quiet,
+            link,
+        } => commands::serve::serve(commands::serve::ServeArgs {
+            model,
+            set,
+            listen,
+            out,
+            once,
+            quiet,
+            link: link.args(),
         }),
         Command::Plot { dir } => commands::plot::plot(&dir),
         Command::Sweep {

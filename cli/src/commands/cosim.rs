@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use miette::miette;
+use percussim_core::cosim::remote::{LinkCounters, RemoteReport, RemoteStructure};
 use percussim_core::cosim::{Coupler, CouplerReport};
 use percussim_core::model::{BuiltModel, Model};
 use serde_json::json;
@@ -37,9 +38,74 @@ pub fn couple(
     })
 }
 
-/// The coupler's report after a run, if the model was coupled.
+/// Connects the couplings of a built coupled model to the structure server at `address`
+/// (`--remote-structure`); refuses a model without couplings.
+pub fn attach_remote(
+    built: &mut BuiltModel,
+    model: &Model,
+    model_name: &str,
+    address: &percussim_core::cosim::remote::Address,
+    options: &percussim_core::cosim::remote::ClientOptions,
+) -> miette::Result<()> {
+    match RemoteStructure::of_model(built, model, model_name, address, options) {
+        Ok(Some(remote)) => {
+            built.simulation.add_hook(Box::new(remote));
+            Ok(())
+        }
+        Ok(None) => Err(miette!(
+            help = "--remote-structure couples a model's [[coupling]] tables to a structure server",
+            "{model_name} has no [[coupling]] tables"
+        )),
+        Err(e) => Err(miette!(
+            help = format!(
+                "start the server with `percussim serve MODEL --listen {address}`; both ends load the same model file"
+            ),
+            "{e}"
+        )),
+    }
+}
+
+/// The coupler's report after a run, if the model was coupled (in process, or by a structure
+/// server that answered at the end).
 pub fn report(built: &BuiltModel) -> Option<CouplerReport> {
-    built.simulation.hook::<Coupler>().map(Coupler::report)
+    built
+        .simulation
+        .hook::<Coupler>()
+        .map(Coupler::report)
+        .or_else(|| remote_report(built).map(|r| r.coupler.clone()))
+}
+
+/// The structure server's report after a remote run.
+pub fn remote_report(built: &BuiltModel) -> Option<&RemoteReport> {
+    built
+        .simulation
+        .hook::<RemoteStructure>()
+        .and_then(RemoteStructure::report)
+}
+
+/// What went over the wire, for `summary.json`.
+pub fn counters_json(c: &LinkCounters, steps: u64) -> serde_json::Value {
+    let per_step = |b: u64| (steps > 0).then(|| b as f64 / steps as f64);
+    json!({
+        "messages_sent": c.messages_sent,
+        "messages_received": c.messages_received,
+        "bytes_sent": c.bytes_sent,
+        "bytes_received": c.bytes_received,
+        "bytes_per_step": per_step(c.bytes_sent + c.bytes_received),
+    })
+}
+
+/// `summary.json`'s `"remote"` of a run coupled to a structure server.
+pub fn remote_entry(built: &BuiltModel) -> Option<serde_json::Value> {
+    let hook = built.simulation.hook::<RemoteStructure>()?;
+    let steps = hook.steps();
+    Some(json!({
+        "address": hook.address(),
+        "mode": "lock-step",
+        "network_steps": steps,
+        "server_results": hook.report().map(|r| r.server_results.clone()),
+        "link": counters_json(&hook.counters(), steps),
+    }))
 }
 
 /// `summary.json`'s `"coupling"` (one object per audited coupling, by name), `"cosim"` and

@@ -7,6 +7,7 @@ pub mod plot;
 pub mod report;
 pub mod restart;
 pub mod run;
+pub mod serve;
 pub mod structure_run;
 pub mod sweep;
 

@@ -25,6 +25,18 @@ pub struct RunArgs {
     pub no_plots: bool,
     /// Continue from this restart file (or the latest in this folder).
     pub restart: Option<PathBuf>,
+    /// Couple to the structure server at this address instead of running the structure here.
+    pub remote_structure: Option<String>,
+    /// The link's timeout and token (with `remote_structure`).
+    pub link: super::serve::LinkArgs,
+}
+
+/// Where the structure of a coupled run is: here, or at a structure server.
+pub struct RemoteArgs {
+    /// The server.
+    pub address: percussim_core::cosim::remote::Address,
+    /// Timeout, token, stop flag.
+    pub options: percussim_core::cosim::remote::ClientOptions,
 }
 
 fn default_out(model: Option<&Path>) -> PathBuf {
@@ -37,6 +49,18 @@ fn default_out(model: Option<&Path>) -> PathBuf {
 
 /// Runs a model and writes its results.
 pub fn run(args: RunArgs) -> miette::Result<()> {
+    let remote = match &args.remote_structure {
+        Some(a) => Some(RemoteArgs {
+            address: super::serve::address(a)?,
+            options: args.link.client()?,
+        }),
+        None => None,
+    };
+    if remote.is_some() && args.restart.is_some() {
+        return Err(miette!(
+            "--restart and --remote-structure together: a remote structure keeps its state on the server, which does not write restart files"
+        ));
+    }
     let mut model = super::load_model(args.model.as_deref())?;
     for s in &args.set {
         model.set_parameter(s).map_err(model_report)?;
@@ -69,6 +93,11 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         stop_time,
     )?;
     if model.file.structure.is_some() && model.file.component.is_empty() {
+        if remote.is_some() {
+            return Err(miette!(
+                "{model_name} is a structure without a network: --remote-structure couples a network to a structure server"
+            ));
+        }
         return super::structure_run::run_structure(
             &model,
             &registry,
@@ -84,7 +113,10 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
         &model_name,
         &registry,
         &out,
-        show_progress,
+        How {
+            show_progress,
+            remote: remote.as_ref(),
+        },
         Some(&mut restart),
         |notes| {
             for note in notes {
@@ -204,6 +236,15 @@ pub fn interrupted(sim: &percussim_core::network::Simulation, stop_time_s: f64) 
     sim.stop_requested() && sim.time < stop_time_s - 0.5 * sim.network.dt
 }
 
+/// How [`execute`] runs a model.
+#[derive(Default)]
+pub struct How<'a> {
+    /// Draw a progress bar on the terminal.
+    pub show_progress: bool,
+    /// Couple to a structure server instead of running the structure here.
+    pub remote: Option<&'a RemoteArgs>,
+}
+
 /// A finished (or stopped) run whose `timeseries.csv` and `summary.json` are written.
 pub struct Executed {
     /// The simulation as it ended.
@@ -226,16 +267,25 @@ pub fn execute(
     model_name: &str,
     registry: &Registry,
     out: &Path,
-    show_progress: bool,
+    how: How<'_>,
     mut restart: Option<&mut super::restart::Restart>,
     notes: impl FnOnce(&[String]),
 ) -> miette::Result<Executed> {
+    let How {
+        show_progress,
+        remote,
+    } = how;
     let mut built = model.build(registry).map_err(model_report)?;
     // One run at a time in a folder; an earlier run's outputs go before this one writes.
     let lock = crate::outdir::lock(out)?;
     crate::outdir::clean(out, &lock);
     notes(&built.notes);
-    super::cosim::attach(&mut built, model, out)?;
+    match remote {
+        Some(r) => {
+            super::cosim::attach_remote(&mut built, model, model_name, &r.address, &r.options)?
+        }
+        None => super::cosim::attach(&mut built, model, out)?,
+    }
     if let Some(r) = restart.as_deref() {
         super::restart::restore_network(&mut built.simulation, r)?;
     }
@@ -340,6 +390,9 @@ pub fn execute(
     }
     if let (Some(obj), Some(r)) = (summary.as_object_mut(), super::cosim::report(&built)) {
         obj.extend(super::cosim::summary_entries(&r));
+    }
+    if let (Some(obj), Some(r)) = (summary.as_object_mut(), super::cosim::remote_entry(&built)) {
+        obj.insert("remote".into(), r);
     }
     if let (Some(obj), Some(r)) = (summary.as_object_mut(), restart.as_deref()) {
         obj.insert("restart".into(), super::restart::summary_entry(r));

@@ -460,11 +460,18 @@ fn run_case(
             return fail(one_line(&model_report(e)));
         }
     }
-    let executed =
-        match super::run::execute(&model, model_name, registry, &out, false, None, |_notes| {}) {
-            Ok(x) => x,
-            Err(e) => return fail(one_line(&e)),
-        };
+    let executed = match super::run::execute(
+        &model,
+        model_name,
+        registry,
+        &out,
+        Default::default(),
+        None,
+        |_notes| {},
+    ) {
+        Ok(x) => x,
+        Err(e) => return fail(one_line(&e)),
+    };
     let mut summary = executed.summary;
     if let Some(obj) = summary.as_object_mut() {
         obj.insert("sweep".into(), sweep_info);

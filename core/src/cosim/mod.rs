@@ -29,15 +29,23 @@
 //!
 //! A [`CouplingPlan`] is what a model file's `[[coupling]]` tables resolve to (handles into the
 //! network and the structure, checked at build time); [`Coupler::new`] turns it and the
-//! structure into the hook.
+//! structure into the hook. The coupler is two halves joined by two flat vectors of numbers
+//! ([`ExchangeLayout`]): [`NetworkPorts`] reads and writes the network's nodes,
+//! [`StructureSide`] advances the structure. [`remote`] puts a socket between the halves, so
+//! that the structure runs in another process or on another machine.
 
 mod audit;
 mod coupler;
+mod exchange;
 mod plan;
+pub mod remote;
+mod structure_side;
 
 pub use audit::{CouplingAudit, CouplingKind};
-pub use coupler::{Coupler, CouplerReport};
+pub use coupler::Coupler;
+pub use exchange::{Direction, ExchangeLayout, NetworkPorts, Quantity};
 pub use plan::{
     choose_substeps, mean_position, Coupling, CouplingPlan, GapQuantity, SignalSource,
     SubstepChoice,
 };
+pub use structure_side::{CouplerReport, StructureSide};
