@@ -141,6 +141,12 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// FMI 2.0 co-simulation FMUs: `percussim fmu export [MODEL] --output NAME.fmu`,
+    /// `percussim fmu info FILE.fmu`.
+    Fmu {
+        #[command(subcommand)]
+        command: FmuCommand,
+    },
     /// Plugin authoring: `percussim plugin new NAME --kind component|contact|wear|gap`.
     Plugin {
         #[command(subcommand)]
@@ -168,6 +174,32 @@ impl LinkOptions {
             token_file: self.token_file,
         }
     }
+}
+
+#[derive(Subcommand)]
+enum FmuCommand {
+    /// Pack a network model (default: the embedded REF-200) into an FMI 2.0 co-simulation FMU:
+    /// its `[fmu]` table names the FMU's outputs and parameters.
+    Export {
+        /// Model file (TOML). Without it, the embedded reference model.
+        model: Option<PathBuf>,
+        /// The FMU file to write.
+        #[arg(long, short, value_name = "NAME.fmu")]
+        output: PathBuf,
+        /// The FMU library (default: `libpercussim_fmu.so` beside this program, or
+        /// PERCUSSIM_FMU_LIBRARY).
+        #[arg(long, value_name = "LIB")]
+        library: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Print an FMU's FMI version, model, GUID, binary and variables (causality, variability,
+    /// type, unit, start value).
+    Info {
+        /// The FMU file.
+        file: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -355,6 +387,18 @@ fn dispatch(command: Command) -> miette::Result<()> {
         }),
         Command::Check { model, set } => commands::check::check(&model, &set),
         Command::Components { format } => commands::components::components(format),
+        Command::Fmu {
+            command:
+                FmuCommand::Export {
+                    model,
+                    output,
+                    library,
+                    quiet,
+                },
+        } => commands::fmu::export(model.as_deref(), &output, library.as_deref(), quiet),
+        Command::Fmu {
+            command: FmuCommand::Info { file },
+        } => commands::fmu::info(&file),
         Command::Plugin {
             command: PluginCommand::New { name, kind, path },
         } => scaffold::new_plugin(&name, kind, path.as_deref()),

@@ -195,10 +195,23 @@ fn a_network_run_continued_from_a_restart_file_is_the_unsplit_run_bit_for_bit() 
 fn coupled_runs_continue_bit_for_bit_with_their_structure() {
     // The oil column (a cavity coupling) and REF-200 with its FE piston (cavities, mechanical
     // ports, signals).
-    for (name, at, stop) in [("oil_column", 5e-3, "1e-2"), ("ref200-rigid", 0.01, "0.02")] {
-        let dir = temp_dir(name);
+    // A lag of 16 steps keeps answers on their way across the restart (the ring).
+    let lag = "cosim.exchange_lag_steps=16";
+    for (name, at, stop, set) in [
+        ("oil_column", 5e-3, "1e-2", None),
+        ("ref200-rigid", 0.01, "0.02", None),
+        ("ref200-rigid", 0.01, "0.02", Some(lag)),
+    ] {
+        let dir = temp_dir(&format!(
+            "{name}{}",
+            if set.is_some() { "-lag" } else { "" }
+        ));
         let model = with_restart(&dir, name, at);
-        let (a, b) = split_and_continue(&dir, &model, &["--stop-time", stop]);
+        let mut args = vec!["--stop-time", stop];
+        if let Some(set) = set {
+            args.extend(["--set", set]);
+        }
+        let (a, b) = split_and_continue(&dir, &model, &args);
         assert_eq!(
             read(&a.join("timeseries.csv")),
             read(&b.join("timeseries.csv")),

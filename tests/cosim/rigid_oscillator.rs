@@ -95,3 +95,57 @@ fn rigid_piston_on_an_oil_column_oscillates_at_the_closed_form_frequency() {
     );
     assert_eq!(report.substeps, 1);
 }
+
+/// With an exchange lag of 16 steps the structure's answer reaches the chamber 16 µs late, as
+/// over a lossless line. Such a line of the chamber's impedance would hold 8 times the chamber's
+/// capacitance and make the column ring at a third of its frequency; the chamber takes the line
+/// into its impedance (book: theory/coupling.md#exchange-lag), so the closed-form period holds
+/// to 0.2 %, the amplitude to 0.05 % a run, and the coupling creates less than 0.05 % of the
+/// work through it.
+#[test]
+fn a_lagged_exchange_leaves_the_oil_columns_frequency_and_amplitude() {
+    let (built, report) = run(&format!("{MODEL}\n[cosim]\nexchange_lag_steps = 16\n"));
+    let sim = &built.simulation;
+    assert_eq!(
+        sim.hook::<percussim_core::cosim::Coupler>()
+            .unwrap()
+            .lag_steps(),
+        16
+    );
+    let t = column(sim, "time_s");
+    let v = column(sim, "column.V");
+    let x = column(sim, "x_piston.value");
+    let area = 2.0 * 2f64.sqrt() * R * R;
+    let v0 = v.iter().sum::<f64>() / v.len() as f64;
+    let omega = (BETA * area * area / (MASS * v0)).sqrt();
+    let up = upward_crossings(&t, &x, x[0]);
+    assert!(up.len() >= 3, "{} upward crossings", up.len());
+    let period = (up[up.len() - 1] - up[0]) / (up.len() - 1) as f64;
+    let expected = 2.0 * std::f64::consts::PI / omega;
+    assert!(
+        (period / expected - 1.0).abs() < 2e-3,
+        "period {period:e} s, closed form {expected:e} s"
+    );
+    let half_range = |a: &[f64]| {
+        let (hi, lo) = a
+            .iter()
+            .fold((f64::MIN, f64::MAX), |(h, l), &x| (h.max(x), l.min(x)));
+        0.5 * (hi - lo)
+    };
+    let at = |s: f64| t.iter().position(|&u| u >= s).unwrap();
+    let (first, last) = (
+        half_range(&x[at(up[0])..at(up[1])]),
+        half_range(&x[at(up[up.len() - 2])..at(up[up.len() - 1])]),
+    );
+    assert!(
+        (last / first - 1.0).abs() < 5e-4,
+        "amplitude {first:e} m in the first cycle, {last:e} m in the last"
+    );
+    let a = &report.audits[0];
+    assert!(
+        a.residual_relative.abs() < 5e-4,
+        "coupling residual {:e} J of {:e} J",
+        a.residual_j,
+        a.throughput_j
+    );
+}

@@ -75,6 +75,15 @@ pub fn report(built: &BuiltModel) -> Option<CouplerReport> {
         .or_else(|| remote_report(built).map(|r| r.coupler.clone()))
 }
 
+/// Network steps by which the structure's answers reach the network late, if coupled.
+pub fn lag_steps(built: &BuiltModel) -> Option<u64> {
+    let sim = &built.simulation;
+    sim.hook::<Coupler>().map(Coupler::lag_steps).or_else(|| {
+        sim.hook::<RemoteStructure>()
+            .map(RemoteStructure::lag_steps)
+    })
+}
+
 /// The structure server's report after a remote run.
 pub fn remote_report(built: &BuiltModel) -> Option<&RemoteReport> {
     built
@@ -101,7 +110,9 @@ pub fn remote_entry(built: &BuiltModel) -> Option<serde_json::Value> {
     let steps = hook.steps();
     Some(json!({
         "address": hook.address(),
-        "mode": "lock-step",
+        "mode": if hook.lag_steps() == 0 { "lock-step" } else { "pipelined" },
+        "exchange_lag_steps": hook.lag_steps(),
+        "steps_per_message": hook.batch_steps(),
         "network_steps": steps,
         "server_results": hook.report().map(|r| r.server_results.clone()),
         "link": counters_json(&hook.counters(), steps),

@@ -3,6 +3,7 @@
 pub mod check;
 pub mod components;
 pub mod cosim;
+pub mod fmu;
 pub mod plot;
 pub mod report;
 pub mod restart;

@@ -390,6 +390,10 @@ pub fn execute(
     }
     if let (Some(obj), Some(r)) = (summary.as_object_mut(), super::cosim::report(&built)) {
         obj.extend(super::cosim::summary_entries(&r));
+        if let Some(cosim) = obj.get_mut("cosim").and_then(|c| c.as_object_mut()) {
+            let lag = super::cosim::lag_steps(&built);
+            cosim.insert("exchange_lag_steps".into(), lag.into());
+        }
     }
     if let (Some(obj), Some(r)) = (summary.as_object_mut(), super::cosim::remote_entry(&built)) {
         obj.insert("remote".into(), r);

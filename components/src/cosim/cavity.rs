@@ -14,6 +14,14 @@
 //! p̄   = Σ (cᵢ + 2·Zc·qᵢ) / N,   cᵢ ← α·cᵢ + (1 − α)·(2·p̄ − cᵢ − 2·Zc·qᵢ)
 //! ```
 //!
+//! With an exchange lag of `L` network steps (`[cosim] exchange_lag_steps`, which the coupling
+//! fills into `wall_lag_steps`) the structure's answer reaches `W` as over a lossless line whose
+//! round trip is `L` steps; such a line of the chamber's impedance holds the capacitance
+//! `L·Δt/(2·Zc)` besides the chamber's. So the impedance is taken larger,
+//! `Zc = (N/(1 − α) + L)·β·Δt/(2·V)`, and the two add up to the chamber's `V/β` (book:
+//! theory/coupling.md#exchange-lag): the lag delays the wall's flow but leaves the oil's
+//! stiffness as it is.
+//!
 //! The volume follows the structure: integrating the wall flow gives back the structure cavity's
 //! volume change exactly (to round-off; the flow is centred on the structure's loads, so `V` is
 //! the mean of the cavity's volumes at the structure's last two steps), so rigid motion and the elastic breathing of the walls
@@ -72,6 +80,14 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
             "effective bulk modulus of the oil",
         ),
         ParamSpec::real("alpha", "-", 0.1, 0.0, 0.99, "numerical damping factor"),
+        ParamSpec::real(
+            "wall_lag_steps",
+            "-",
+            0.0,
+            0.0,
+            1e4,
+            "network steps by which the structure's answer reaches W late (filled in by the coupling from [cosim] exchange_lag_steps)",
+        ),
         ParamSpec::real("p0", "Pa", 1e5, 0.0, 1e10, "start pressure"),
         ParamSpec::real(
             "V_min",
@@ -115,8 +131,13 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     let n_external = ports.len();
     let mut all = ports;
     all.push(wall);
+    let alpha = setup.real("alpha")?;
+    // Zc = (N/(1−α) + L)·β·Δt/(2V) is N·β·Δt/(2·V_z·(1−α)) for the volume V_z = V·N/(N + L(1−α)).
+    let n = all.len() as f64;
+    let lag = setup.real("wall_lag_steps")?.round();
     Ok(Box::new(Cavity {
-        chamber: Chamber::new(all, setup.real("alpha")?),
+        impedance_volume: n / (n + lag * (1.0 - alpha)),
+        chamber: Chamber::new(all, alpha),
         n_external,
         wall,
         v: v0,
@@ -135,6 +156,10 @@ struct Cavity {
     wall: HydraulicPort,
     /// Volume of the step [m³].
     v: f64,
+    /// The fraction of `v` the chamber's impedance is computed from: 1 without a lag; with a lag
+    /// of `L` steps, `N/(N + L·(1 − α))`, so the lagged wall line's capacitance and the
+    /// chamber's add up to `V/β` (book: theory/coupling.md#exchange-lag).
+    impedance_volume: f64,
     v_min: f64,
     beta: f64,
     dt: f64,
@@ -150,8 +175,11 @@ impl Component for Cavity {
     }
 
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        self.chamber
-            .set_volume(self.v.max(self.v_min), self.beta, self.dt);
+        self.chamber.set_volume(
+            self.impedance_volume * self.v.max(self.v_min),
+            self.beta,
+            self.dt,
+        );
         self.chamber.initialize(ctx.nodes, self.p0);
         Ok(())
     }
@@ -159,8 +187,11 @@ impl Component for Cavity {
     fn step(&mut self, ctx: &mut StepContext<'_>) {
         // The wall flow of the last step is −dV/dt of the structure cavity.
         self.v -= ctx.nodes[self.wall].q * self.dt;
-        self.chamber
-            .set_volume(self.v.max(self.v_min), self.beta, self.dt);
+        self.chamber.set_volume(
+            self.impedance_volume * self.v.max(self.v_min),
+            self.beta,
+            self.dt,
+        );
         self.chamber.step(ctx.nodes);
     }
 

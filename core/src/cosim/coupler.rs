@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::audit::CouplingAudit;
-use super::exchange::{ExchangeLayout, NetworkPorts};
+use super::exchange::{ExchangeLayout, ExchangeRing, NetworkPorts};
 use super::plan::CouplingPlan;
 use super::structure_side::{CouplerReport, StructureSide};
 use crate::checkpoint::{NotCheckpointable, StateVisitor};
@@ -18,8 +18,10 @@ use crate::structure::{RunSettings, Structure};
 pub struct Coupler {
     side: StructureSide,
     ports: NetworkPorts,
-    to_structure: Vec<f64>,
-    to_network: Vec<f64>,
+    /// This step's numbers both ways, and (with a lag) those of the answers still due.
+    ring: ExchangeRing,
+    /// Network steps exchanged.
+    step: u64,
 }
 
 impl Coupler {
@@ -61,6 +63,7 @@ impl Coupler {
         output: Option<(&RunSettings, &Path)>,
     ) -> Result<Self, String> {
         let ports = NetworkPorts::new(plan.couplings.clone());
+        let lag = plan.lag_steps;
         let side = StructureSide::new(
             structure,
             plan,
@@ -68,12 +71,12 @@ impl Coupler {
             requested_structure_step_s,
             output,
         )?;
-        let layout = ExchangeLayout::of(ports.couplings());
+        let ring = ExchangeRing::new(&ExchangeLayout::of(ports.couplings()), lag);
         Ok(Coupler {
             side,
             ports,
-            to_structure: vec![0.0; layout.to_structure()],
-            to_network: vec![0.0; layout.to_network()],
+            ring,
+            step: 0,
         })
     }
 
@@ -90,6 +93,11 @@ impl Coupler {
     /// Structure sub-steps per network step.
     pub fn substeps(&self) -> u32 {
         self.side.substeps()
+    }
+
+    /// Network steps by which the structure's answer arrives late.
+    pub fn lag_steps(&self) -> u64 {
+        self.ring.lag()
     }
 
     /// The energy audits so far, settled with the structure's work as it is now.
@@ -109,16 +117,21 @@ impl ExchangeHook for Coupler {
     }
 
     fn after_c(&mut self, time: f64, nodes: &mut Nodes<'_>) -> Result<(), String> {
-        self.ports.gather(nodes, &mut self.to_structure);
-        self.side
-            .exchange(time, &self.to_structure, &mut self.to_network)?;
-        self.ports.scatter(&self.to_network, nodes);
+        let n = self.step;
+        self.ports.gather(nodes, self.ring.sent_mut(n));
+        let (sent, answer) = self.ring.both_mut(n);
+        self.side.exchange(time, sent, answer)?;
+        self.ring.deliver(&self.ports, n, nodes);
+        self.step += 1;
         Ok(())
     }
 
-    /// The structure side's state ([`StructureSide::checkpoint`]).
+    /// The structure side's state ([`StructureSide::checkpoint`]) and the answers still due.
     fn checkpoint(&mut self, s: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
-        self.side.checkpoint(s)
+        self.side.checkpoint(s)?;
+        s.u64(&mut self.step);
+        self.ring.checkpoint(s);
+        Ok(())
     }
 
     fn finalize(&mut self, _time: f64, _nodes: &NodesRef<'_>) -> Result<(), String> {

@@ -43,7 +43,7 @@ mod structure_side;
 
 pub use audit::{CouplingAudit, CouplingKind};
 pub use coupler::Coupler;
-pub use exchange::{Direction, ExchangeLayout, NetworkPorts, Quantity};
+pub use exchange::{Direction, ExchangeLayout, ExchangeRing, NetworkPorts, Quantity};
 pub use plan::{
     choose_substeps, mean_position, Coupling, CouplingPlan, GapQuantity, SignalSource,
     SubstepChoice,

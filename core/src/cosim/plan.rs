@@ -254,6 +254,9 @@ pub struct CouplingPlan {
     pub couplings: Vec<Coupling>,
     /// Structure sub-steps per network step.
     pub substeps: SubstepChoice,
+    /// Network steps by which the structure's answer reaches the network late (0: the step
+    /// it was asked in; book: theory/coupling.md#exchange-lag).
+    pub lag_steps: u32,
 }
 
 /// Mean position of `nodes` along `axis` [m].

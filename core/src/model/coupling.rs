@@ -4,6 +4,7 @@
 //! ```toml
 //! [cosim]
 //! structure_substeps = 4          # structure steps per network step (default: the fewest stable)
+//! exchange_lag_steps = 0          # network steps the structure's answer arrives late (default 0)
 //!
 //! [[coupling]]                    # a network chamber on a structure cavity
 //! kind = "cavity"
@@ -56,7 +57,15 @@ pub struct CosimSection {
     /// Structure steps per network step; default: the fewest that keep the structure stable.
     #[serde(default)]
     pub structure_substeps: Option<Spanned<u32>>,
+    /// Network steps by which the structure's answer reaches the network late: a lossless TLM
+    /// delay between the two that lets a remote structure run at the same time as the network
+    /// (book: theory/coupling.md#exchange-lag); default 0, at most [`MAX_EXCHANGE_LAG_STEPS`].
+    #[serde(default)]
+    pub exchange_lag_steps: Option<Spanned<u32>>,
 }
+
+/// The longest exchange lag a model may ask for, in network steps.
+pub const MAX_EXCHANGE_LAG_STEPS: u32 = 10_000;
 
 /// One `[[coupling]]`; which fields apply depends on `kind`.
 #[derive(Clone, Debug, Deserialize)]
@@ -320,8 +329,24 @@ impl Model {
         Ok(())
     }
 
-    /// Resolves the structure side of every `[[coupling]]` and fills the start values into the
-    /// network components' parameters.
+    /// `[cosim] exchange_lag_steps`, checked (default 0).
+    fn exchange_lag_steps(&self) -> Result<u32, ModelError> {
+        match &self.file.cosim.exchange_lag_steps {
+            Some(l) if *l.get_ref() > MAX_EXCHANGE_LAG_STEPS => Err(self.coupling_err(
+                span(l),
+                format!(
+                    "exchange_lag_steps = {}: at most {MAX_EXCHANGE_LAG_STEPS} network steps",
+                    l.get_ref()
+                ),
+                Some("a lag of a few network steps (8 to 64) hides a socket's round trip".into()),
+            )),
+            Some(l) => Ok(*l.get_ref()),
+            None => Ok(0),
+        }
+    }
+
+    /// Resolves the structure side of every `[[coupling]]` and fills the start values (and the
+    /// exchange lag) into the network components' parameters.
     pub(super) fn resolve_structure_side(
         &self,
         structure: &mut Structure,
@@ -396,6 +421,9 @@ impl Model {
                         ));
                     }
                     self.inject(spec, component, CAVITY_TYPE, "V_wall0", v0)?;
+                    // The chamber's line takes in the lag (book: theory/coupling.md#exchange-lag).
+                    let lag = self.exchange_lag_steps()?;
+                    self.inject(spec, component, CAVITY_TYPE, "wall_lag_steps", lag.into())?;
                     Pending::Cavity {
                         name: name_or(component.get_ref()),
                         component: component.clone(),
@@ -639,9 +667,11 @@ impl Model {
             Some(k) => SubstepChoice::Fixed(*k.get_ref()),
             None => SubstepChoice::Auto,
         };
+        let lag_steps = self.exchange_lag_steps()?;
         Ok(CouplingPlan {
             couplings,
             substeps,
+            lag_steps,
         })
     }
 

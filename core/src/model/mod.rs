@@ -27,6 +27,7 @@
 mod coupling;
 mod error;
 mod finite;
+mod fmu;
 mod overrides;
 
 use std::collections::BTreeMap;
@@ -36,8 +37,9 @@ use std::sync::Arc;
 use serde::Deserialize;
 use serde_spanned::Spanned;
 
-pub use coupling::{CosimSection, CouplingEntry, CAVITY_TYPE, SIGNAL_TYPE};
+pub use coupling::{CosimSection, CouplingEntry, CAVITY_TYPE, MAX_EXCHANGE_LAG_STEPS, SIGNAL_TYPE};
 pub use error::{ModelError, ModelErrorDetails};
+pub use fmu::{FmuInterface, FmuSection, FmuVariable, FmuVariableKind};
 
 use crate::analysis::hammer::HammerProbes;
 use crate::analysis::{EnergyAuditObserver, HammerAnalysisSpec, HammerObserver};
@@ -58,6 +60,9 @@ pub const TABLES: [&str; 6] = [
     "record",
     "model",
 ];
+
+/// The tables of [`TABLES`] a model file may leave out, which `--set` writes when it has none.
+pub const OPTIONAL_TABLES: [&str; 3] = ["cosim", "analysis", "record"];
 
 /// `[simulation]`: time step, stop time and recording interval.
 #[derive(Clone, Debug, Deserialize)]
@@ -266,6 +271,9 @@ pub struct ModelFile {
     /// `[restart]`: restart files written during the run.
     #[serde(default)]
     pub restart: crate::checkpoint::RestartSection,
+    /// `[fmu]`: the model's interface as an FMU (`percussim fmu export`).
+    #[serde(default)]
+    pub fmu: Option<FmuSection>,
 }
 
 /// `[plugins]`: plugin libraries to load before the model is built.
@@ -424,8 +432,9 @@ impl Model {
         };
         let is_component = self.file.component.iter().any(|c| c.name.get_ref() == comp);
         if !is_component && TABLES.contains(&comp) {
-            let edited = overrides::set_in_source(&self.source, target.trim(), value)
-                .map_err(|m| bad(m, None))?;
+            let edited =
+                overrides::set_in_source(&self.source, target.trim(), value, &OPTIONAL_TABLES)
+                    .map_err(|m| bad(m, None))?;
             let mut model = Model::parse(edited, self.path.clone())
                 .map_err(|e| e.with_help(Some(format!("after --set {assignment}"))))?;
             for s in &self.component_sets {
@@ -802,6 +811,16 @@ impl Model {
             .initialize()
             .map_err(|e| self.err(None, e.to_string(), None))?;
         let mut notes = notes;
+        if let Some(plan) = coupling.as_ref().filter(|p| p.lag_steps > 0) {
+            for c in &plan.couplings {
+                if let crate::cosim::Coupling::Mechanical { name, .. } = c {
+                    notes.push(format!(
+                        "warning: coupling `{name}`: exchange_lag_steps = {} adds a compliance of {}·Δt/(2·Zc) at its port (a mechanical port's line is not compensated; book: theory/coupling.md#exchange-lag)",
+                        plan.lag_steps, plan.lag_steps
+                    ));
+                }
+            }
+        }
         let step_check = sim
             .step_check
             .as_ref()

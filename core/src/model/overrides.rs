@@ -8,9 +8,15 @@ use toml_edit::{DocumentMut, Item, Value};
 /// `value` (TOML value syntax: a number, `true`, `"text"`, `[1, 2]`, `{ a = 1 }`) and returns the
 /// edited source. A key that meets an array of tables (`[[structure.material]]`) is followed by
 /// the `name` of one of its entries. The tables on the way must exist (a misspelt table is an
-/// error listing the keys there); the last key may be new. An integer given where the file has a
+/// error listing the keys there), but for a top-level table named in `creatable`, which is
+/// written when the file has none; the last key may be new. An integer given where the file has a
 /// floating-point number is written as one (`time_step_s=1e-6` and `=2` both work).
-pub(crate) fn set_in_source(source: &str, path: &str, value: &str) -> Result<String, String> {
+pub(crate) fn set_in_source(
+    source: &str,
+    path: &str,
+    value: &str,
+    creatable: &[&str],
+) -> Result<String, String> {
     let mut doc: DocumentMut = source
         .parse()
         .map_err(|e: toml_edit::TomlError| format!("the model file does not parse: {e}"))?;
@@ -35,6 +41,10 @@ pub(crate) fn set_in_source(source: &str, path: &str, value: &str) -> Result<Str
             format!("`{at}`")
         };
         let known = keys_of(item);
+        if i == 0 && creatable.contains(&key) && item.get(key).is_none_or(Item::is_none) {
+            // A table the file may leave out (`[cosim]`): `--set` writes it.
+            item[key] = toml_edit::table();
+        }
         let next = match item.get_mut(key) {
             Some(next) if !next.is_none() => next,
             _ => {
@@ -194,25 +204,31 @@ mesh = { kind = "block", divisions = [1, 1, 10] }
 
     #[test]
     fn edits_one_value_and_keeps_the_rest() {
-        let out = set_in_source(SRC, "simulation.time_step_s", "2e-6").unwrap();
+        let out = set_in_source(SRC, "simulation.time_step_s", "2e-6", &[]).unwrap();
         assert!(out.contains("time_step_s = 2e-6   # the step"), "{out}");
         assert_eq!(out.lines().count(), SRC.lines().count());
-        let out =
-            set_in_source(SRC, "structure.material.bronze.youngs_modulus_pa", "9e10").unwrap();
+        let out = set_in_source(
+            SRC,
+            "structure.material.bronze.youngs_modulus_pa",
+            "9e10",
+            &[],
+        )
+        .unwrap();
         assert!(out.contains("youngs_modulus_pa = 9e10"), "{out}");
         assert!(
             out.contains("youngs_modulus_pa = 2.1e11"),
             "the other material is kept"
         );
-        let out = set_in_source(SRC, "structure.threads", "2").unwrap();
+        let out = set_in_source(SRC, "structure.threads", "2", &[]).unwrap();
         let v: toml::Value = toml::from_str(&out).unwrap();
         assert_eq!(v["structure"]["threads"].as_integer(), Some(2));
         // An integer where the file has a float becomes a float.
-        let out = set_in_source(SRC, "simulation.stop_time_s", "1").unwrap();
+        let out = set_in_source(SRC, "simulation.stop_time_s", "1", &[]).unwrap();
         let v: toml::Value = toml::from_str(&out).unwrap();
         assert_eq!(v["simulation"]["stop_time_s"].as_float(), Some(1.0));
         // Into an inline table of an entry.
-        let out = set_in_source(SRC, "structure.part.bar.mesh.divisions", "[1, 1, 20]").unwrap();
+        let out =
+            set_in_source(SRC, "structure.part.bar.mesh.divisions", "[1, 1, 20]", &[]).unwrap();
         let v: toml::Value = toml::from_str(&out).unwrap();
         assert_eq!(
             v["structure"]["part"][0]["mesh"]["divisions"][2].as_integer(),
@@ -221,27 +237,38 @@ mesh = { kind = "block", divisions = [1, 1, 10] }
     }
 
     #[test]
+    fn an_optional_table_the_file_leaves_out_is_written() {
+        let out = set_in_source(SRC, "cosim.exchange_lag_steps", "16", &["cosim"]).unwrap();
+        let v: toml::Value = toml::from_str(&out).unwrap();
+        assert_eq!(v["cosim"]["exchange_lag_steps"].as_integer(), Some(16));
+        assert_eq!(v["structure"]["end_time_s"].as_float(), Some(1e-4));
+        // Not named as optional: still an error.
+        let e = set_in_source(SRC, "cosim.exchange_lag_steps", "16", &[]).unwrap_err();
+        assert!(e.contains("no `cosim`"), "{e}");
+    }
+
+    #[test]
     fn wrong_paths_say_what_is_there() {
-        let e = set_in_source(SRC, "structur.threads", "2").unwrap_err();
+        let e = set_in_source(SRC, "structur.threads", "2", &["cosim"]).unwrap_err();
         assert!(
             e.contains("no `structur`") && e.contains("simulation, structure"),
             "{e}"
         );
-        let e = set_in_source(SRC, "structure.material.brass.density_kg_m3", "1").unwrap_err();
+        let e = set_in_source(SRC, "structure.material.brass.density_kg_m3", "1", &[]).unwrap_err();
         assert!(
             e.contains("no entry named `brass`") && e.contains("steel, bronze"),
             "{e}"
         );
-        let e = set_in_source(SRC, "structure.material", "1").unwrap_err();
+        let e = set_in_source(SRC, "structure.material", "1", &[]).unwrap_err();
         assert!(e.contains("is a table"), "{e}");
-        let e = set_in_source(SRC, "structure.material.youngs_modulus_pa", "1").unwrap_err();
+        let e = set_in_source(SRC, "structure.material.youngs_modulus_pa", "1", &[]).unwrap_err();
         assert!(
             e.contains("name an entry") && e.contains("steel, bronze"),
             "{e}"
         );
-        let e = set_in_source(SRC, "simulation.time_step_s", "fast").unwrap_err();
+        let e = set_in_source(SRC, "simulation.time_step_s", "fast", &[]).unwrap_err();
         assert!(e.contains("not a TOML value"), "{e}");
-        let e = set_in_source(SRC, "simulation.time_step_s.x", "1").unwrap_err();
+        let e = set_in_source(SRC, "simulation.time_step_s.x", "1", &[]).unwrap_err();
         assert!(e.contains("is a value, not a table"), "{e}");
     }
 }

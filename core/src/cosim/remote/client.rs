@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use super::handshake::{wire_layout, ExchangeMode, Hello, Welcome, PROTOCOL_VERSION};
+use super::handshake::{wire_layout, Hello, Welcome, PROTOCOL_VERSION};
 use super::report::{read_report, RunStatus};
 use super::transport::Address;
 use super::wire::{BodyReader, FrameIo, LinkCounters, LinkError, MessageType};
 use crate::checkpoint::{NotCheckpointable, StateVisitor};
-use crate::cosim::exchange::{ExchangeLayout, NetworkPorts};
+use crate::cosim::exchange::{ExchangeLayout, ExchangeRing, NetworkPorts};
 use crate::cosim::plan::choose_substeps;
 use crate::cosim::CouplerReport;
 use crate::model::{BuiltModel, Model};
@@ -57,17 +57,27 @@ pub struct RemoteReport {
 
 /// A structure in another process or on another machine, coupled like the in-process
 /// [`Coupler`](crate::cosim::Coupler): after the C stage the coupled nodes' numbers go to the
-/// server, which answers with the structure's; in lock-step mode, one message each way per
-/// network step.
+/// server, which answers with the structure's. In lock-step (an exchange lag of 0) one message
+/// goes each way per network step, and the network waits for each answer. With a lag of `L`
+/// steps the answer to step `n` is due at step `n + L`: the numbers of `⌈(L+1)/2⌉` steps go in
+/// one message, and both processes compute at the same time (pipelined).
 pub struct RemoteStructure {
     name: String,
     address: String,
     ports: NetworkPorts,
     io: FrameIo,
-    to_structure: Vec<f64>,
-    to_network: Vec<f64>,
+    /// The numbers of the steps whose answers are not yet delivered, both ways.
+    ring: ExchangeRing,
+    /// Each step's end time, by ring slot.
+    times: Vec<f64>,
+    batch: u64,
     welcome: Welcome,
+    /// Steps gathered.
     step: u64,
+    /// Steps sent to the server.
+    sent: u64,
+    /// Steps the server has answered.
+    answered: u64,
     dt_network_s: f64,
     stop_time_s: f64,
     stop: Option<Arc<AtomicBool>>,
@@ -103,6 +113,7 @@ impl RemoteStructure {
             plan.substeps,
         )?;
         drop(structure);
+        let lag = plan.lag_steps;
         let ports = NetworkPorts::new(plan.couplings);
         let hello = Hello {
             version: PROTOCOL_VERSION,
@@ -111,7 +122,8 @@ impl RemoteStructure {
             dt_network_s: dt,
             start_time_s: built.simulation.time,
             stop_time_s: built.stop_time_s,
-            mode: ExchangeMode::LockStep,
+            lag_steps: lag,
+            batch_steps: lag.div_ceil(2).max(1).min(lag + 1),
             expected_substeps: k,
             expected_structure_step_s: dt / k as f64,
             layout: wire_layout(&ExchangeLayout::of(ports.couplings())),
@@ -167,16 +179,19 @@ impl RemoteStructure {
                 hello.expected_structure_step_s
             ));
         }
-        let layout = ExchangeLayout::of(ports.couplings());
+        let ring = ExchangeRing::new(&ExchangeLayout::of(ports.couplings()), hello.lag_steps);
         Ok(RemoteStructure {
             name: format!("structure server at {at}"),
             address: at,
-            to_structure: vec![0.0; layout.to_structure()],
-            to_network: vec![0.0; layout.to_network()],
+            times: vec![0.0; hello.lag_steps as usize + 1],
+            batch: hello.batch_steps as u64,
+            ring,
             ports,
             io,
             welcome,
             step: 0,
+            sent: 0,
+            answered: 0,
             dt_network_s: hello.dt_network_s,
             stop_time_s: hello.stop_time_s,
             stop: options.stop.clone(),
@@ -193,6 +208,20 @@ impl RemoteStructure {
     /// The server's report, once the run has ended and the server has answered.
     pub fn report(&self) -> Option<&RemoteReport> {
         self.report.as_ref()
+    }
+
+    fn ports_layout(&self) -> ExchangeLayout {
+        ExchangeLayout::of(self.ports.couplings())
+    }
+
+    /// Network steps by which the structure's answer arrives late (0: lock-step).
+    pub fn lag_steps(&self) -> u64 {
+        self.ring.lag()
+    }
+
+    /// Network steps per `Steps` message.
+    pub fn batch_steps(&self) -> u64 {
+        self.batch
     }
 
     /// The server's address.
@@ -215,25 +244,46 @@ impl RemoteStructure {
         format!("the structure server at {} {e}", self.address)
     }
 
-    fn exchange(&mut self, time: f64) -> Result<(), String> {
-        let (step, values) = (self.step, &self.to_structure);
+    /// Sends the gathered steps not yet sent, in one `Steps` message.
+    fn flush(&mut self) -> Result<(), String> {
+        let (first, count) = (self.sent, self.step - self.sent);
+        if count == 0 {
+            return Ok(());
+        }
+        let (ring, times, slots) = (&self.ring, &self.times, self.times.len() as u64);
         let sent = self.io.send(MessageType::Steps, |w| {
-            w.u64(step).u32(1).f64(time).f64s(values);
+            w.u64(first).u32(count as u32);
+            for m in first..first + count {
+                w.f64(times[(m % slots) as usize]).f64s(ring.both(m).0);
+            }
         });
         sent.map_err(|e| self.peer_says(e))?;
-        let answer = match self.io.recv() {
+        self.sent += count;
+        Ok(())
+    }
+
+    /// Reads the next message, which must be the `Results` of the steps after those answered;
+    /// keeps the answers in the ring.
+    fn receive(&mut self) -> Result<(), String> {
+        let (answered, sent) = (self.answered, self.sent);
+        let got = match self.io.recv() {
             Ok((MessageType::Results, body)) => {
                 let mut r = BodyReader::new(body, "Results");
+                let ring = &mut self.ring;
                 (|| {
                     let index = r.u64()?;
-                    let count = r.u32()?;
-                    if index != step || count != 1 {
+                    let count = r.u32()? as u64;
+                    if index != answered || count == 0 || index + count > sent {
                         return Err(LinkError::Garbage(format!(
-                            "a Results message for {count} step(s) from step {index}, where step {step} alone was due"
+                            "a Results message for {count} step(s) from step {index}, where the answers from step {answered} to at most step {} were due",
+                            sent.saturating_sub(1)
                         )));
                     }
-                    r.f64s(&mut self.to_network)?;
-                    r.end()
+                    for m in index..index + count {
+                        r.f64s(ring.both_mut(m).1)?;
+                    }
+                    r.end()?;
+                    Ok(count)
                 })()
             }
             Ok((MessageType::Fail, body)) => {
@@ -250,8 +300,34 @@ impl RemoteStructure {
             ))),
             Err(e) => Err(e),
         };
-        answer.map_err(|e| self.peer_says(e))?;
+        let count = got.map_err(|e| self.peer_says(e))?;
+        self.answered += count;
+        Ok(())
+    }
+
+    /// One network step: its numbers into the ring (and to the server when a message is
+    /// full or the run is at its end), then the answer due now into the nodes.
+    fn exchange(&mut self, time: f64, nodes: &mut Nodes<'_>) -> Result<(), String> {
+        let n = self.step;
+        self.ports.gather(nodes, self.ring.sent_mut(n));
+        let slots = self.times.len() as u64;
+        self.times[(n % slots) as usize] = time;
         self.step += 1;
+        let last = time >= self.stop_time_s - 0.5 * self.dt_network_s;
+        if self.step - self.sent >= self.batch || last {
+            self.flush()?;
+        }
+        let lag = self.ring.lag();
+        if n >= lag {
+            while self.answered <= n - lag {
+                if self.sent <= self.answered {
+                    // Nothing due can arrive before it is sent (a batch longer than lag + 1).
+                    self.flush()?;
+                }
+                self.receive()?;
+            }
+        }
+        self.ring.deliver(&self.ports, n, nodes);
         Ok(())
     }
 
@@ -267,6 +343,11 @@ impl RemoteStructure {
         } else {
             RunStatus::Failed
         };
+        // The server advances over every step taken, also those whose answers are not due.
+        self.flush()?;
+        while self.answered < self.sent {
+            self.receive()?;
+        }
         let sent = self.io.send(MessageType::Finish, |w| {
             w.f64(time).u8(status as u8);
         });
@@ -294,7 +375,10 @@ impl RemoteStructure {
             server_results,
             counters: self.io.counters,
             steps: self.step,
-            values_per_step: (self.to_structure.len(), self.to_network.len()),
+            values_per_step: (
+                self.ports_layout().to_structure(),
+                self.ports_layout().to_network(),
+            ),
         });
         self.io.connection().shutdown();
         Ok(())
@@ -310,10 +394,7 @@ impl ExchangeHook for RemoteStructure {
         if self.broken {
             return Err(format!("the link to {} is down", self.address));
         }
-        self.ports.gather(nodes, &mut self.to_structure);
-        self.exchange(time)?;
-        self.ports.scatter(&self.to_network, nodes);
-        Ok(())
+        self.exchange(time, nodes)
     }
 
     /// Tells the server how the run ended and takes its report ([`RemoteStructure::report`]).

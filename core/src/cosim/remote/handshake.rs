@@ -1,10 +1,11 @@
 //! The handshake (book: remote.md#handshake): the client's `Hello` states the protocol version,
-//! the token, the run (network step, start and stop time, exchange mode) and the coupling
+//! the token, the run (network step, start and stop time, lag and batch) and the coupling
 //! layout; the server checks all of it against its own model and answers `Welcome` (its
 //! structure step and sub-steps) or `Refuse` (the first difference, in words).
 
 use super::wire::{BodyReader, FrameWriter, LinkError};
 use crate::cosim::exchange::{Direction, ExchangeLayout};
+use crate::model::MAX_EXCHANGE_LAG_STEPS;
 
 /// The four bytes a `Hello` starts with.
 pub const MAGIC: [u8; 4] = *b"PCSM";
@@ -41,13 +42,6 @@ pub fn wire_layout(layout: &ExchangeLayout) -> Vec<WireQuantity> {
         .collect()
 }
 
-/// How the two ends take turns.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ExchangeMode {
-    /// One network step per message, each answered before the next: the reference.
-    LockStep,
-}
-
 /// The client's opening message.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Hello {
@@ -63,8 +57,11 @@ pub struct Hello {
     pub start_time_s: f64,
     /// The time the run stops at [s].
     pub stop_time_s: f64,
-    /// How the ends take turns.
-    pub mode: ExchangeMode,
+    /// Network steps by which the structure's answer may arrive late (0: lock-step, each step
+    /// answered before the next; book: theory/coupling.md#exchange-lag).
+    pub lag_steps: u32,
+    /// Network steps per `Steps` message (1 in lock-step, at most `lag_steps + 1`).
+    pub batch_steps: u32,
     /// The structure sub-steps the client's model expects (0: no expectation).
     pub expected_substeps: u32,
     /// The structure step the client's model expects [s] (0: no expectation).
@@ -83,9 +80,8 @@ impl Hello {
             .f64(self.dt_network_s)
             .f64(self.start_time_s)
             .f64(self.stop_time_s)
-            .u8(match self.mode {
-                ExchangeMode::LockStep => 0,
-            })
+            .u32(self.lag_steps)
+            .u32(self.batch_steps)
             .u32(self.expected_substeps)
             .f64(self.expected_structure_step_s)
             .u32(self.layout.len() as u32);
@@ -120,7 +116,8 @@ impl Hello {
                 dt_network_s: 0.0,
                 start_time_s: 0.0,
                 stop_time_s: 0.0,
-                mode: ExchangeMode::LockStep,
+                lag_steps: 0,
+                batch_steps: 1,
                 expected_substeps: 0,
                 expected_structure_step_s: 0.0,
                 layout: Vec::new(),
@@ -131,14 +128,16 @@ impl Hello {
         let dt_network_s = r.f64()?;
         let start_time_s = r.f64()?;
         let stop_time_s = r.f64()?;
-        let mode = match r.u8()? {
-            0 => ExchangeMode::LockStep,
-            m => {
-                return Err(LinkError::Garbage(format!(
-                    "a Hello with exchange mode {m}"
-                )))
-            }
-        };
+        let lag_steps = r.u32()?;
+        let batch_steps = r.u32()?;
+        if lag_steps > MAX_EXCHANGE_LAG_STEPS
+            || batch_steps == 0
+            || batch_steps as u64 > lag_steps as u64 + 1
+        {
+            return Err(LinkError::Garbage(format!(
+                "a Hello with {batch_steps} steps per message for a lag of {lag_steps} (expected a lag of at most {MAX_EXCHANGE_LAG_STEPS} and 1 to lag + 1 steps)"
+            )));
+        }
         let expected_substeps = r.u32()?;
         let expected_structure_step_s = r.f64()?;
         let n = r.u32()? as usize;
@@ -173,7 +172,8 @@ impl Hello {
             dt_network_s,
             start_time_s,
             stop_time_s,
-            mode,
+            lag_steps,
+            batch_steps,
             expected_substeps,
             expected_structure_step_s,
             layout,
@@ -285,7 +285,8 @@ mod tests {
             dt_network_s: 1e-6,
             start_time_s: 0.0,
             stop_time_s: 0.4,
-            mode: ExchangeMode::LockStep,
+            lag_steps: 8,
+            batch_steps: 4,
             expected_substeps: 3,
             expected_structure_step_s: 1e-6 / 3.0,
             layout: vec![

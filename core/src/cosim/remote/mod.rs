@@ -24,7 +24,7 @@ mod transport;
 pub mod wire;
 
 pub use client::{ClientOptions, RemoteReport, RemoteStructure};
-pub use handshake::{ExchangeMode, Hello, Welcome};
+pub use handshake::{Hello, Welcome};
 pub use report::RunStatus;
 pub use server::{serve_connection, ServedRun, Server, ServerOptions};
 pub use transport::{Address, Connection, Listener};

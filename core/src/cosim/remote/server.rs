@@ -150,6 +150,15 @@ impl Server {
     }
 }
 
+impl Drop for Server {
+    /// Removes a Unix socket's file (the accepting thread may outlive the server).
+    fn drop(&mut self) {
+        if let Some(p) = self.listener.socket_path() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 /// Reads the refused client's opening message (so that it reads the refusal rather than a
 /// reset), tells it why, and waits for it to close.
 fn refuse(conn: Connection, timeout: Duration, why: &str) {
@@ -214,7 +223,16 @@ pub fn serve_connection(
             }
         }
         Ok(None) => {}
-        Err(e) => {
+        Err(Ended::Told(e)) => {
+            run.status = RunStatus::Failed;
+            run.error = Some(e);
+        }
+        Err(Ended::Link(e)) => {
+            // Best effort: a client that can still read learns why.
+            let t = run.end_time_s;
+            let _ = io.send(MessageType::Fail, |w| {
+                w.f64(t).str(&e);
+            });
             run.status = RunStatus::Failed;
             run.error = Some(e);
         }
@@ -307,21 +325,33 @@ fn same_token(a: &[u8], b: &[u8]) -> bool {
     diff == 0
 }
 
+/// Why a step loop ended early.
+enum Ended {
+    /// The link failed (the client may not know).
+    Link(String),
+    /// The structure failed, and the client was told.
+    Told(String),
+}
+
 /// The exchanges until `Finish` (`Some(status)`), a `Fail` from the client or the stop flag
-/// (`None`, with `run.error` set), or a broken link (`Err`).
+/// (`None`, with `run.error` set), a broken link or a failed structure (`Err`).
 fn step_loop(
     io: &mut FrameIo,
     options: &ServerOptions,
     run: &mut ServedRun,
-) -> Result<Option<RunStatus>, String> {
+) -> Result<Option<RunStatus>, Ended> {
     let side = run.side.as_mut().expect("built in the handshake");
     let layout = side.layout();
-    let mut to_structure = vec![0.0; layout.to_structure()];
-    let mut to_network = vec![0.0; layout.to_network()];
+    let (n_in, n_out) = (layout.to_structure(), layout.to_network());
+    let batch = run.hello.as_ref().map_or(1, |h| h.batch_steps as u64);
+    // Sized for the largest message once (the Hello's batch is checked against its lag, which
+    // the model bounds): no allocation in the loop.
+    let mut incoming = Vec::with_capacity(batch as usize * (1 + n_in));
+    let mut answers = Vec::with_capacity(batch as usize * n_out);
     let peer = run.peer.clone();
     loop {
         let t = run.end_time_s;
-        let says = |e: LinkError| format!("the client {peer} {e} (at t = {t:.6e} s)");
+        let says = |e: LinkError| Ended::Link(format!("the client {peer} {e} (at t = {t:.6e} s)"));
         if options
             .stop
             .as_ref()
@@ -338,36 +368,43 @@ fn step_loop(
         let (kind, body) = io.recv().map_err(says)?;
         match kind {
             MessageType::Steps => {
+                // The steps' times and numbers, copied out of the frame (its buffer is also the
+                // one the answer is written through).
                 let mut r = BodyReader::new(body, "Steps");
+                let due = run.steps;
                 let parsed = (|| {
                     let index = r.u64()?;
-                    let count = r.u32()?;
-                    if index != run.steps || count != 1 {
+                    let count = r.u32()? as u64;
+                    if index != due || count == 0 || count > batch {
                         return Err(LinkError::Garbage(format!(
-                            "a Steps message for {count} step(s) from step {index}, where step {} alone was due",
-                            run.steps
+                            "a Steps message for {count} step(s) from step {index}, where step {due} and at most {batch} steps were due"
                         )));
                     }
-                    let time = r.f64()?;
-                    r.f64s(&mut to_structure)?;
+                    incoming.resize(count as usize * (1 + n_in), 0.0);
+                    r.f64s(&mut incoming)?;
                     r.end()?;
-                    Ok(time)
+                    Ok(count)
                 })();
-                let time = parsed.map_err(says)?;
-                if let Err(e) = side.exchange(time, &to_structure, &mut to_network) {
-                    let _ = io.send(MessageType::Fail, |w| {
-                        w.f64(time).str(&e);
-                    });
+                let count = parsed.map_err(says)?;
+                answers.resize(count as usize * n_out, 0.0);
+                for j in 0..count as usize {
+                    let step_in = &incoming[j * (1 + n_in)..(j + 1) * (1 + n_in)];
+                    let answer = &mut answers[j * n_out..(j + 1) * n_out];
+                    let time = step_in[0];
+                    if let Err(e) = side.exchange(time, &step_in[1..], answer) {
+                        let _ = io.send(MessageType::Fail, |w| {
+                            w.f64(time).str(&e);
+                        });
+                        run.end_time_s = time;
+                        return Err(Ended::Told(e));
+                    }
+                    run.steps += 1;
                     run.end_time_s = time;
-                    return Err(e);
                 }
-                let step = run.steps;
                 io.send(MessageType::Results, |w| {
-                    w.u64(step).u32(1).f64s(&to_network);
+                    w.u64(due).u32(count as u32).f64s(&answers);
                 })
                 .map_err(says)?;
-                run.steps += 1;
-                run.end_time_s = time;
             }
             MessageType::Finish => {
                 let mut r = BodyReader::new(body, "Finish");

@@ -99,6 +99,14 @@ impl Connection {
         }
     }
 
+    /// Makes reads and writes return at once (`WouldBlock`) when they cannot go on, or wait again.
+    pub fn set_nonblocking(&self, nonblocking: bool) -> io::Result<()> {
+        match self {
+            Connection::Tcp(s) => s.set_nonblocking(nonblocking),
+            Connection::Unix(s) => s.set_nonblocking(nonblocking),
+        }
+    }
+
     /// The peer, for messages.
     pub fn peer(&self) -> String {
         match self {
@@ -116,6 +124,27 @@ impl Connection {
             Connection::Tcp(s) => s.shutdown(std::net::Shutdown::Both),
             Connection::Unix(s) => s.shutdown(std::net::Shutdown::Both),
         };
+    }
+}
+
+impl Read for &Connection {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        match self {
+            Connection::Tcp(s) => (&*s).read(buf),
+            Connection::Unix(s) => (&*s).read(buf),
+        }
+    }
+}
+
+impl Write for &Connection {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match self {
+            Connection::Tcp(s) => (&*s).write(buf),
+            Connection::Unix(s) => (&*s).write(buf),
+        }
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
     }
 }
 

@@ -250,12 +250,25 @@ pub struct LinkCounters {
     pub bytes_received: u64,
 }
 
-/// A connection that sends and receives whole frames, each through a buffer that is reused
-/// (no allocation once the buffers have grown to the run's message size).
+/// How long a read or write that finds nothing to do keeps asking before it sleeps in the
+/// kernel. A process woken from its sleep by the peer's message takes tens of microseconds on a
+/// virtual machine, as long as several network steps; asking again for this long catches an
+/// answer that is on its way at the cost of one core's time, and a peer on another machine
+/// (whose answers take longer) costs no more than this per message.
+pub const SPIN_BEFORE_SLEEP: Duration = Duration::from_micros(200);
+
+/// A connection that sends and receives whole frames through buffers that are reused (no
+/// allocation once they have grown to the run's message size). Received bytes are read as
+/// they come, several frames in one system call where they have arrived; a read that finds
+/// nothing asks again for [`SPIN_BEFORE_SLEEP`] before it waits in the kernel, at most the
+/// timeout.
 pub struct FrameIo {
     conn: Connection,
     out: Vec<u8>,
-    inbox: Vec<u8>,
+    /// Bytes received: `rx[rx_start..rx_end]` are not yet taken.
+    rx: Vec<u8>,
+    rx_start: usize,
+    rx_end: usize,
     timeout: Option<Duration>,
     /// What went over the wire so far.
     pub counters: LinkCounters,
@@ -265,10 +278,13 @@ impl FrameIo {
     /// Frames over `conn`, each read or write waiting at most `timeout`.
     pub fn new(conn: Connection, timeout: Option<Duration>) -> io::Result<Self> {
         conn.set_timeout(timeout)?;
+        conn.set_nonblocking(true)?;
         Ok(FrameIo {
             conn,
             out: Vec::with_capacity(4096),
-            inbox: Vec::with_capacity(4096),
+            rx: vec![0; 64 << 10],
+            rx_start: 0,
+            rx_end: 0,
             timeout,
             counters: LinkCounters::default(),
         })
@@ -285,7 +301,8 @@ impl FrameIo {
         &self.conn
     }
 
-    /// Writes one frame of type `t` whose body `body` writes, in one system call.
+    /// Writes one frame of type `t` whose body `body` writes, in one system call where the
+    /// socket takes it whole.
     pub fn send(
         &mut self,
         t: MessageType,
@@ -297,9 +314,24 @@ impl FrameIo {
         let len = (self.out.len() - HEADER_BYTES) as u32;
         self.out[0..4].copy_from_slice(&len.to_le_bytes());
         self.out[4..6].copy_from_slice(&(t as u16).to_le_bytes());
-        self.conn
-            .write_all(&self.out)
-            .map_err(|e| io_error(e, self.timeout))?;
+        let mut done = 0;
+        while done < self.out.len() {
+            match self.conn.write(&self.out[done..]) {
+                Ok(0) => return Err(LinkError::Closed),
+                Ok(n) => done += n,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    // The peer's buffer is full: wait, at most the timeout, in the kernel.
+                    let n = blocking(&self.conn, |mut c| c.write(&self.out[done..]))
+                        .map_err(|e| io_error(e, self.timeout))?;
+                    if n == 0 {
+                        return Err(LinkError::Closed);
+                    }
+                    done += n;
+                }
+                Err(e) => return Err(io_error(e, self.timeout)),
+            }
+        }
         self.counters.messages_sent += 1;
         self.counters.bytes_sent += self.out.len() as u64;
         Ok(())
@@ -308,8 +340,7 @@ impl FrameIo {
     /// Reads one frame: its type and body. A type this protocol does not have, a body longer
     /// than [`MAX_BODY_BYTES`], or set flags are garbage; an end inside the frame is truncation.
     pub fn recv(&mut self) -> Result<(MessageType, &[u8]), LinkError> {
-        let mut header = [0u8; HEADER_BYTES];
-        let got = read_full(&mut self.conn, &mut header).map_err(|e| io_error(e, self.timeout))?;
+        let got = self.fill(HEADER_BYTES)?;
         if got == 0 {
             return Err(LinkError::Closed);
         }
@@ -319,13 +350,14 @@ impl FrameIo {
                 expected: HEADER_BYTES,
             });
         }
-        let len = u32::from_le_bytes([header[0], header[1], header[2], header[3]]) as usize;
-        let raw_type = u16::from_le_bytes([header[4], header[5]]);
-        let flags = u16::from_le_bytes([header[6], header[7]]);
+        let h = &self.rx[self.rx_start..self.rx_start + HEADER_BYTES];
+        let len = u32::from_le_bytes([h[0], h[1], h[2], h[3]]) as usize;
+        let raw_type = u16::from_le_bytes([h[4], h[5]]);
+        let flags = u16::from_le_bytes([h[6], h[7]]);
         let Some(t) = MessageType::from_u16(raw_type) else {
             return Err(LinkError::Garbage(format!(
                 "a frame of type {raw_type:#06x}, which this protocol does not have (the first bytes: {})",
-                hex(&header)
+                hex(h)
             )));
         };
         if flags != 0 || len > MAX_BODY_BYTES {
@@ -333,33 +365,77 @@ impl FrameIo {
                 "a {t:?} frame with flags {flags:#06x} and a body of {len} bytes (flags must be 0, the body at most {MAX_BODY_BYTES})"
             )));
         }
-        self.inbox.resize(len, 0);
-        let got =
-            read_full(&mut self.conn, &mut self.inbox).map_err(|e| io_error(e, self.timeout))?;
-        if got < len {
+        let got = self.fill(HEADER_BYTES + len)?;
+        if got < HEADER_BYTES + len {
             return Err(LinkError::Truncated {
-                got: HEADER_BYTES + got,
+                got,
                 expected: HEADER_BYTES + len,
             });
         }
+        let body = self.rx_start + HEADER_BYTES..self.rx_start + HEADER_BYTES + len;
+        self.rx_start = body.end;
         self.counters.messages_received += 1;
         self.counters.bytes_received += (HEADER_BYTES + len) as u64;
-        Ok((t, &self.inbox))
+        Ok((t, &self.rx[body]))
+    }
+
+    /// Reads until `need` bytes are waiting (`need` at most a header and [`MAX_BODY_BYTES`],
+    /// which the caller has checked) or the stream ends; the bytes waiting.
+    fn fill(&mut self, need: usize) -> Result<usize, LinkError> {
+        if self.rx_end - self.rx_start >= need {
+            return Ok(self.rx_end - self.rx_start);
+        }
+        if self.rx_start + need > self.rx.len() {
+            // Move what waits to the front, and grow the buffer to a frame larger than any yet.
+            self.rx.copy_within(self.rx_start..self.rx_end, 0);
+            self.rx_end -= self.rx_start;
+            self.rx_start = 0;
+            if need > self.rx.len() {
+                self.rx.resize(need, 0);
+            }
+        }
+        let mut asked_since: Option<std::time::Instant> = None;
+        while self.rx_end - self.rx_start < need {
+            match self.conn.read(&mut self.rx[self.rx_end..]) {
+                Ok(0) => break,
+                Ok(n) => self.rx_end += n,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    let since = *asked_since.get_or_insert_with(std::time::Instant::now);
+                    if since.elapsed() < SPIN_BEFORE_SLEEP {
+                        std::hint::spin_loop();
+                        continue;
+                    }
+                    let (conn, rx, end) = (&self.conn, &mut self.rx, self.rx_end);
+                    let n = blocking(conn, |mut c| c.read(&mut rx[end..]))
+                        .map_err(|e| io_error(e, self.timeout))?;
+                    if n == 0 {
+                        break;
+                    }
+                    self.rx_end += n;
+                    asked_since = None;
+                }
+                Err(e) => return Err(io_error(e, self.timeout)),
+            }
+        }
+        Ok(self.rx_end - self.rx_start)
     }
 }
 
-/// Reads until `buf` is full or the stream ends; the bytes read.
-fn read_full(r: &mut impl Read, buf: &mut [u8]) -> io::Result<usize> {
-    let mut got = 0;
-    while got < buf.len() {
-        match r.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
+/// Runs `op` on `conn` in blocking mode (its timeout applies), then makes it non-blocking again.
+fn blocking<T>(
+    conn: &Connection,
+    mut op: impl FnMut(&Connection) -> io::Result<T>,
+) -> io::Result<T> {
+    conn.set_nonblocking(false)?;
+    let result = loop {
+        match op(conn) {
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
+            r => break r,
         }
-    }
-    Ok(got)
+    };
+    conn.set_nonblocking(true)?;
+    result
 }
 
 fn hex(b: &[u8]) -> String {

@@ -1,0 +1,298 @@
+//! FMI 2.0 export (issue 15): `percussim fmu export` and `percussim fmu info` through the built
+//! binary, and FMPy (an independent importer, `pip install fmpy`; `.ci/run` installs it) checking
+//! the exported REF-200: `fmpy validate` finds no problem, and simulating it gives the numbers of
+//! `percussim run` at every communication point, bit for bit — also with a parameter set.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn percussim() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_percussim"));
+    cmd.env_remove("PERCUSSIM_PLUGIN_PATH")
+        .env_remove("PERCUSSIM_FMU_LIBRARY");
+    cmd
+}
+
+fn models() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../models")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("percussim-fmu-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn ok(o: Output) -> String {
+    assert!(o.status.success(), "{}{}", text(&o.stdout), text(&o.stderr));
+    text(&o.stdout)
+}
+
+fn failed(o: Output) -> String {
+    assert!(
+        !o.status.success(),
+        "expected a failure: {}",
+        text(&o.stdout)
+    );
+    text(&o.stderr)
+}
+
+fn export(model: Option<&Path>, fmu: &Path) -> Output {
+    let mut cmd = percussim();
+    cmd.args(["fmu", "export"]);
+    if let Some(m) = model {
+        cmd.arg(m);
+    }
+    cmd.arg("--output").arg(fmu).output().unwrap()
+}
+
+#[test]
+fn the_exported_ref200_declares_its_interface_with_the_models_values() {
+    let dir = temp_dir("info");
+    let fmu = dir.join("ref200.fmu");
+    // The embedded REF-200 (no model named).
+    let said = ok(export(None, &fmu));
+    assert!(
+        said.contains("model identifier ref200, 8 variables"),
+        "{said}"
+    );
+    let i = percussim_fmu::info::read(&fmu).unwrap();
+    assert_eq!(i.fmi_version, "2.0");
+    assert_eq!(i.model_name, "REF-200");
+    assert_eq!(i.cosimulation.as_deref(), Some("ref200"));
+    assert_eq!(
+        i.binary,
+        Some(("binaries/linux64/ref200.so".to_string(), true))
+    );
+    let source = std::fs::read_to_string(models().join("ref200.toml")).unwrap();
+    assert_eq!(i.guid, percussim_fmu::guid(&source));
+    let names: Vec<_> = i.variables.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "supply.p",
+            "piston_mass.x",
+            "piston_mass.v",
+            "hp.p",
+            "supply.q",
+            "piston.p1",
+            "piston.p2",
+            "spool_mass.x"
+        ]
+    );
+    let p = &i.variables[0];
+    assert_eq!(
+        (
+            p.value_reference,
+            p.causality.as_str(),
+            p.variability.as_str()
+        ),
+        (1, "parameter", "fixed")
+    );
+    // The model's value (`parameters = { p = 150e5 }`) and the component's unit.
+    assert_eq!(
+        (p.start.parse::<f64>().unwrap(), p.unit.as_str()),
+        (150e5, "Pa")
+    );
+    let q = &i.variables[4];
+    assert_eq!(
+        (q.causality.as_str(), q.unit.as_str(), q.start.as_str()),
+        ("output", "m^3/s", "")
+    );
+    // The CLI's listing.
+    let listed = ok(percussim()
+        .args(["fmu", "info"])
+        .arg(&fmu)
+        .output()
+        .unwrap());
+    assert!(listed.contains("8 variables"), "{listed}");
+    assert!(
+        listed.contains("supply.p") && listed.contains("15000000.0"),
+        "{listed}"
+    );
+}
+
+/// FMPy's verdict and comparison, or `None` when python3 with `fmpy` is not there and `CI` is
+/// not set (said on stderr; under `CI` that is a failure).
+fn fmpy_compare(
+    fmu: &Path,
+    series: &Path,
+    stop: &str,
+    start: &[&str],
+) -> Option<serde_json::Value> {
+    let has = Command::new("python3")
+        .args(["-c", "import fmpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set, and the FMPy check needs python3 with `pip install fmpy` (.ci/run installs it)"
+        );
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: the FMPy check (python3 with the `fmpy` package is not there; \
+             `python3 -m pip install fmpy` enables it, CI makes it mandatory)"
+        );
+        return None;
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/simulate.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(fmu)
+        .arg(series)
+        .args([stop, "1e-5"])
+        .args(start)
+        .output()
+        .unwrap();
+    let out = ok(o);
+    Some(serde_json::from_str(out.lines().last().unwrap_or("")).unwrap())
+}
+
+#[test]
+fn fmpy_validates_the_fmu_and_reproduces_percussim_run_bit_for_bit() {
+    let dir = temp_dir("fmpy");
+    let fmu = dir.join("ref200.fmu");
+    ok(export(Some(&models().join("ref200.toml")), &fmu));
+    for (case, set) in [("default", None), ("100 bar", Some("supply.p=100e5"))] {
+        let out = dir.join(case);
+        let mut run = percussim();
+        run.arg("run")
+            .arg(models().join("ref200.toml"))
+            .args(["--stop-time", "0.02", "--quiet", "--no-plots", "--out"])
+            .arg(&out);
+        if let Some(s) = set {
+            run.args(["--set", s]);
+        }
+        ok(run.output().unwrap());
+        let start: Vec<&str> = set.into_iter().collect();
+        let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "0.02", &start) else {
+            return;
+        };
+        assert_eq!(r["problems"], serde_json::json!([]), "fmpy validate: {r}");
+        // 0.02 s at 1e-5: 2 001 communication points, every one compared.
+        assert_eq!(r["points"], 2001, "{r}");
+        let diffs = r["max_abs_diff"].as_object().unwrap();
+        assert_eq!(diffs.len(), 7, "every output compared: {r}");
+        for (name, d) in diffs {
+            assert_eq!(d.as_f64(), Some(0.0), "{case}: {name} differs by {d}: {r}");
+        }
+    }
+}
+
+#[test]
+fn bad_models_and_bad_fmus_are_refused_with_what_is_wrong() {
+    let dir = temp_dir("bad");
+    let source = std::fs::read_to_string(models().join("ref200.toml")).unwrap();
+    let cut = source.find("\n[fmu]").expect("ref200.toml has [fmu]");
+
+    // No [fmu] table.
+    let none = dir.join("no-fmu.toml");
+    std::fs::write(&none, &source[..cut]).unwrap();
+    let e = failed(export(Some(&none), &dir.join("x.fmu")));
+    assert!(e.contains("no [fmu] table"), "{e}");
+    assert!(!dir.join("x.fmu").exists(), "no archive is left");
+
+    // An output that does not exist: the file, line and column, and what there is.
+    let wrong = dir.join("wrong-output.toml");
+    std::fs::write(
+        &wrong,
+        format!("{}\n[fmu]\noutputs = [\"piston_mass.y\"]\n", &source[..cut]),
+    )
+    .unwrap();
+    let e = failed(export(Some(&wrong), &dir.join("x.fmu")));
+    assert!(e.contains("wrong-output.toml:"), "{e}");
+    assert!(
+        e.contains("piston_mass.y") && e.contains("piston_mass.x"),
+        "{e}"
+    );
+
+    // A parameter that is not one, and one listed twice.
+    let p = dir.join("wrong-parameter.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "{}\n[fmu]\nparameters = [\"supply.pressure\"]\n",
+            &source[..cut]
+        ),
+    )
+    .unwrap();
+    let e = failed(export(Some(&p), &dir.join("x.fmu")));
+    assert!(
+        e.contains("has no parameter `pressure`") && e.contains("its parameters: p"),
+        "{e}"
+    );
+    std::fs::write(
+        &p,
+        format!(
+            "{}\n[fmu]\nparameters = [\"supply.p\", \"supply.p\"]\n",
+            &source[..cut]
+        ),
+    )
+    .unwrap();
+    let e = failed(export(Some(&p), &dir.join("x.fmu")));
+    assert!(e.contains("listed twice"), "{e}");
+
+    // A coupled model: not yet.
+    let e = failed(export(
+        Some(&models().join("oil_column.toml")),
+        &dir.join("x.fmu"),
+    ));
+    assert!(e.contains("[structure]"), "{e}");
+
+    // A library that is not there.
+    let o = percussim()
+        .args(["fmu", "export", "--output"])
+        .arg(dir.join("x.fmu"))
+        .args(["--library", "/nonexistent/lib.so"])
+        .output()
+        .unwrap();
+    assert!(failed(o).contains("/nonexistent/lib.so"));
+
+    // `fmu info` on what is not an FMU, an archive without a description, a broken description,
+    // and one without this platform's binary.
+    let info = |f: &Path| percussim().args(["fmu", "info"]).arg(f).output().unwrap();
+    let garbage = dir.join("garbage.fmu");
+    std::fs::write(&garbage, b"not a zip").unwrap();
+    assert!(failed(info(&garbage)).contains("is not an FMU"));
+    let zip_with = |name: &str, entries: &[(&str, &str)]| {
+        let path = dir.join(name);
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        for (n, body) in entries {
+            z.start_file(*n, zip::write::SimpleFileOptions::default())
+                .unwrap();
+            z.write_all(body.as_bytes()).unwrap();
+        }
+        z.finish().unwrap();
+        path
+    };
+    let empty = zip_with("empty.fmu", &[("resources/model.toml", "")]);
+    assert!(failed(info(&empty)).contains("has no modelDescription.xml"));
+    let broken = zip_with(
+        "broken.fmu",
+        &[(
+            "modelDescription.xml",
+            "<fmiModelDescription fmiVersion=\"2.0\"\n  modelName=\"m\">\n<oops a=1/>",
+        )],
+    );
+    let e = failed(info(&broken));
+    assert!(
+        e.contains("broken.fmu: modelDescription.xml: at line "),
+        "{e}"
+    );
+    let no_binary = zip_with(
+        "no-binary.fmu",
+        &[(
+            "modelDescription.xml",
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><CoSimulation modelIdentifier="m"/></fmiModelDescription>"#,
+        )],
+    );
+    let said = ok(info(&no_binary));
+    assert!(said.contains("binaries/linux64/m.so MISSING"), "{said}");
+}

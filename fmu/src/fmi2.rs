@@ -1,0 +1,691 @@
+//! The FMI 2.0 co-simulation C API (FMI 2.0.4, chapters 2 and 4): every `fmi2*` function the
+//! standard's header declares for co-simulation, exported unmangled from the cdylib.
+//!
+//! Each entry point runs its body under `catch_unwind`: a panic becomes `fmi2Fatal` and a
+//! message through the importer's logger, never an unwind across the C boundary. Functions the
+//! FMU does not support (FMU state, directional derivatives, input derivatives, asynchronous
+//! steps) answer `fmi2Error` with a message, as the flags in `modelDescription.xml` announce.
+
+#![allow(non_snake_case, non_camel_case_types)]
+// The C ABI hands raw pointers; every dereference is checked for null and documented below.
+#![allow(clippy::missing_safety_doc)]
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+
+use crate::instance::{Instance, Phase};
+
+/// `fmi2Status`.
+pub type fmi2Status = c_int;
+/// `fmi2OK`.
+pub const OK: fmi2Status = 0;
+/// `fmi2Warning`.
+pub const WARNING: fmi2Status = 1;
+/// `fmi2Discard`.
+pub const DISCARD: fmi2Status = 2;
+/// `fmi2Error`.
+pub const ERROR: fmi2Status = 3;
+/// `fmi2Fatal`.
+pub const FATAL: fmi2Status = 4;
+
+/// `fmi2ValueReference`.
+pub type fmi2ValueReference = c_uint;
+/// `fmi2Boolean`.
+pub type fmi2Boolean = c_int;
+/// `fmi2Component`.
+pub type fmi2Component = *mut c_void;
+/// `fmi2FMUstate`.
+pub type fmi2FMUstate = *mut c_void;
+
+/// `fmi2CallbackLogger`: `(env, instanceName, status, category, message, ...)`, printf-style.
+pub type fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(
+        env: *mut c_void,
+        instance_name: *const c_char,
+        status: fmi2Status,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    ),
+>;
+
+/// `fmi2CallbackFunctions`.
+#[repr(C)]
+pub struct fmi2CallbackFunctions {
+    /// The importer's logger.
+    pub logger: fmi2CallbackLogger,
+    /// `allocateMemory` (unused: the FMU allocates with Rust's allocator).
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    /// `freeMemory` (unused).
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    /// `stepFinished` (unused: steps are synchronous).
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, fmi2Status)>,
+    /// Handed back to the logger.
+    pub component_environment: *mut c_void,
+}
+
+/// What an instance handle points at: the instance and the importer's logger.
+struct Handle {
+    instance: Option<Instance>,
+    name: CString,
+    logger: fmi2CallbackLogger,
+    env: *mut c_void,
+    logging_on: bool,
+}
+
+impl Handle {
+    /// Sends `message` to the importer's logger (always for errors; otherwise when logging is on).
+    fn log(&self, status: fmi2Status, message: &str) {
+        if status == OK && !self.logging_on {
+            return;
+        }
+        let Some(logger) = self.logger else { return };
+        let category = match status {
+            OK => c"logAll",
+            WARNING => c"logStatusWarning",
+            DISCARD => c"logStatusDiscard",
+            ERROR => c"logStatusError",
+            _ => c"logStatusFatal",
+        };
+        let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the importer gave this logger for this instance; "%s" with one C string.
+        unsafe {
+            logger(
+                self.env,
+                self.name.as_ptr(),
+                status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                text.as_ptr(),
+            )
+        };
+    }
+}
+
+/// Runs `body` on the instance behind `c`: a null handle is `fmi2Error`; an `Err` is logged as
+/// `fmi2Error` naming `call`; a panic is `fmi2Fatal` (and the instance is failed).
+fn with_instance(
+    c: fmi2Component,
+    call: &str,
+    body: impl FnOnce(&mut Instance) -> Result<fmi2Status, String>,
+) -> fmi2Status {
+    if c.is_null() {
+        return ERROR;
+    }
+    // SAFETY: a non-null component is a handle this library returned from fmi2Instantiate and
+    // the importer has not freed (FMI 2.0: the component is valid until fmi2FreeInstance).
+    let handle = unsafe { &mut *(c as *mut Handle) };
+    let Some(instance) = handle.instance.as_mut() else {
+        handle.log(ERROR, &format!("{call}: the instance is not usable"));
+        return ERROR;
+    };
+    match catch_unwind(AssertUnwindSafe(|| body(instance))) {
+        Ok(Ok(status)) => status,
+        Ok(Err(message)) => {
+            handle.log(ERROR, &format!("{call}: {message}"));
+            ERROR
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "a panic".into());
+            if let Some(i) = handle.instance.as_mut() {
+                i.phase = Phase::Failed;
+            }
+            handle.log(FATAL, &format!("{call}: internal error: {what}"));
+            FATAL
+        }
+    }
+}
+
+/// The path of a `file:` URI (`file:///a/b`, `file:/a/b`, `file://localhost/a/b`), decoded.
+fn path_of_uri(uri: &str) -> Result<PathBuf, String> {
+    let rest = uri
+        .strip_prefix("file://localhost")
+        .or_else(|| uri.strip_prefix("file://"))
+        .or_else(|| uri.strip_prefix("file:"))
+        .ok_or_else(|| format!("the resource location `{uri}` is not a file: URI"))?;
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("");
+            if let Ok(b) = u8::from_str_radix(hex, 16) {
+                out.push(b);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(bytes[i]);
+        i += 1;
+    }
+    Ok(PathBuf::from(String::from_utf8_lossy(&out).into_owned()))
+}
+
+/// A C string argument, or `""` for null.
+unsafe fn text(s: *const c_char) -> String {
+    if s.is_null() {
+        String::new()
+    } else {
+        // SAFETY: FMI strings are NUL-terminated; the caller checked for null.
+        unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+    }
+}
+
+/// `fmi2GetTypesPlatform`.
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+/// `fmi2GetVersion`.
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// `fmi2SetDebugLogging`: turns the logging of `OK` messages on or off (errors are always
+/// logged).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    _n_categories: usize,
+    _categories: *const *const c_char,
+) -> fmi2Status {
+    if c.is_null() {
+        return ERROR;
+    }
+    // SAFETY: as in `with_instance`.
+    let handle = unsafe { &mut *(c as *mut Handle) };
+    handle.logging_on = logging_on != 0;
+    OK
+}
+
+/// `fmi2Instantiate`: reads `resources/model.toml` under `resource_location`, checks the GUID
+/// against it and builds the model once. Returns null (after logging why) on any failure.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: *const c_char,
+    fmu_type: c_int,
+    fmu_guid: *const c_char,
+    resource_location: *const c_char,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    // SAFETY: null-checked; FMI strings are NUL-terminated.
+    let (name, guid, location) =
+        unsafe { (text(instance_name), text(fmu_guid), text(resource_location)) };
+    let (logger, env) = if functions.is_null() {
+        (None, std::ptr::null_mut())
+    } else {
+        // SAFETY: the importer's callback struct, valid for the instance's life.
+        let f = unsafe { &*functions };
+        (f.logger, f.component_environment)
+    };
+    let mut handle = Box::new(Handle {
+        instance: None,
+        name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
+        logger,
+        env,
+        logging_on: logging_on != 0,
+    });
+    let made = catch_unwind(AssertUnwindSafe(|| -> Result<Instance, String> {
+        if fmu_type != 1 {
+            return Err(format!(
+                "fmuType {fmu_type}: this FMU is for co-simulation (fmi2CoSimulation = 1) only"
+            ));
+        }
+        let dir = path_of_uri(&location)?;
+        let path = dir.join("model.toml");
+        let source = std::fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read the FMU's model {}: {e}", path.display()))?;
+        let own = crate::guid(&source);
+        if guid != own {
+            return Err(format!(
+                "the instantiation token (GUID) {guid} is not this FMU's ({own}): the modelDescription.xml and resources/model.toml are from different exports"
+            ));
+        }
+        let model = percussim_core::model::Model::parse(source, path.display().to_string())
+            .map_err(|e| format!("the FMU's model does not parse: {e}"))?;
+        Instance::new(model)
+    }));
+    match made {
+        Ok(Ok(instance)) => {
+            handle.instance = Some(instance);
+            Box::into_raw(handle) as fmi2Component
+        }
+        Ok(Err(message)) => {
+            handle.log(ERROR, &format!("fmi2Instantiate: {message}"));
+            std::ptr::null_mut()
+        }
+        Err(_) => {
+            handle.log(FATAL, "fmi2Instantiate: internal error (a panic)");
+            std::ptr::null_mut()
+        }
+    }
+}
+
+/// `fmi2FreeInstance`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    if !c.is_null() {
+        // SAFETY: a handle from fmi2Instantiate, freed once (FMI 2.0: no use after this call).
+        let handle = unsafe { Box::from_raw(c as *mut Handle) };
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(handle)));
+    }
+}
+
+/// `fmi2SetupExperiment`: the start time must be 0; tolerance and stop time are not used.
+#[no_mangle]
+pub extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: f64,
+    start_time: f64,
+    _stop_time_defined: fmi2Boolean,
+    _stop_time: f64,
+) -> fmi2Status {
+    with_instance(c, "fmi2SetupExperiment", |i| {
+        i.setup(start_time)?;
+        Ok(OK)
+    })
+}
+
+/// `fmi2EnterInitializationMode`.
+#[no_mangle]
+pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2EnterInitializationMode", |i| {
+        if i.phase != Phase::Instantiated {
+            return Err(format!("called in phase {:?}", i.phase));
+        }
+        i.phase = Phase::Initializing;
+        Ok(OK)
+    })
+}
+
+/// `fmi2ExitInitializationMode`: builds the model with the parameters as set.
+#[no_mangle]
+pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2ExitInitializationMode", |i| {
+        if i.phase != Phase::Initializing {
+            return Err(format!("called in phase {:?}", i.phase));
+        }
+        if let Err(e) = i.build() {
+            i.phase = Phase::Failed;
+            return Err(e);
+        }
+        i.phase = Phase::Stepping;
+        Ok(OK)
+    })
+}
+
+/// `fmi2Terminate`.
+#[no_mangle]
+pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2Terminate", |i| {
+        i.terminate()?;
+        Ok(OK)
+    })
+}
+
+/// `fmi2Reset`: back to the state after instantiation.
+#[no_mangle]
+pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    with_instance(c, "fmi2Reset", |i| {
+        i.reset();
+        Ok(OK)
+    })
+}
+
+/// Reads `n` value references and writes each into `out` through `put`.
+unsafe fn for_each_reference(
+    vr: *const fmi2ValueReference,
+    n: usize,
+    mut each: impl FnMut(usize, fmi2ValueReference) -> Result<(), String>,
+) -> Result<(), String> {
+    if n == 0 {
+        return Ok(());
+    }
+    if vr.is_null() {
+        return Err("a null value-reference array".into());
+    }
+    // SAFETY: the importer passes `n` value references (FMI 2.0, 2.1.7).
+    let refs = unsafe { std::slice::from_raw_parts(vr, n) };
+    for (k, &r) in refs.iter().enumerate() {
+        each(k, r)?;
+    }
+    Ok(())
+}
+
+/// `fmi2GetReal`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut f64,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetReal", |i| {
+        if n > 0 && value.is_null() {
+            return Err("a null value array".into());
+        }
+        // SAFETY: `value` holds `n` reals (FMI 2.0, 2.1.7), checked non-null.
+        unsafe {
+            for_each_reference(vr, n, |k, r| {
+                *value.add(k) = i.get(r)?;
+                Ok(())
+            })?
+        };
+        Ok(OK)
+    })
+}
+
+/// `fmi2SetReal`: parameters, before initialisation ends.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const f64,
+) -> fmi2Status {
+    with_instance(c, "fmi2SetReal", |i| {
+        if n > 0 && value.is_null() {
+            return Err("a null value array".into());
+        }
+        // SAFETY: `value` holds `n` reals, checked non-null.
+        unsafe { for_each_reference(vr, n, |k, r| i.set(r, *value.add(k)))? };
+        Ok(OK)
+    })
+}
+
+/// The FMU has only real variables: integer, boolean and string references do not exist.
+fn no_such_variables(
+    c: fmi2Component,
+    call: &str,
+    vr: *const fmi2ValueReference,
+    n: usize,
+) -> fmi2Status {
+    with_instance(c, call, |_| {
+        if n == 0 {
+            return Ok(OK);
+        }
+        // SAFETY: `vr` holds `n` references when non-null.
+        let first = if vr.is_null() { 0 } else { unsafe { *vr } };
+        Err(format!(
+            "value reference {first}: this FMU has real variables only"
+        ))
+    })
+}
+
+/// `fmi2GetInteger`.
+#[no_mangle]
+pub extern "C" fn fmi2GetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    _value: *mut c_int,
+) -> fmi2Status {
+    no_such_variables(c, "fmi2GetInteger", vr, n)
+}
+
+/// `fmi2GetBoolean`.
+#[no_mangle]
+pub extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    _value: *mut fmi2Boolean,
+) -> fmi2Status {
+    no_such_variables(c, "fmi2GetBoolean", vr, n)
+}
+
+/// `fmi2GetString`.
+#[no_mangle]
+pub extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    _value: *mut *const c_char,
+) -> fmi2Status {
+    no_such_variables(c, "fmi2GetString", vr, n)
+}
+
+/// `fmi2SetInteger`.
+#[no_mangle]
+pub extern "C" fn fmi2SetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    _value: *const c_int,
+) -> fmi2Status {
+    no_such_variables(c, "fmi2SetInteger", vr, n)
+}
+
+/// `fmi2SetBoolean`.
+#[no_mangle]
+pub extern "C" fn fmi2SetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    _value: *const fmi2Boolean,
+) -> fmi2Status {
+    no_such_variables(c, "fmi2SetBoolean", vr, n)
+}
+
+/// `fmi2SetString`.
+#[no_mangle]
+pub extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    _value: *const *const c_char,
+) -> fmi2Status {
+    no_such_variables(c, "fmi2SetString", vr, n)
+}
+
+/// A function the FMU does not support (its capability flag is false).
+fn unsupported(c: fmi2Component, call: &str) -> fmi2Status {
+    with_instance(c, call, |_| {
+        Err("not supported by this FMU (see its capability flags)".into())
+    })
+}
+
+/// `fmi2GetFMUstate` (not supported: `canGetAndSetFMUstate="false"`).
+#[no_mangle]
+pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, _state: *mut fmi2FMUstate) -> fmi2Status {
+    unsupported(c, "fmi2GetFMUstate")
+}
+
+/// `fmi2SetFMUstate` (not supported).
+#[no_mangle]
+pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, _state: fmi2FMUstate) -> fmi2Status {
+    unsupported(c, "fmi2SetFMUstate")
+}
+
+/// `fmi2FreeFMUstate` (not supported).
+#[no_mangle]
+pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, _state: *mut fmi2FMUstate) -> fmi2Status {
+    unsupported(c, "fmi2FreeFMUstate")
+}
+
+/// `fmi2SerializedFMUstateSize` (not supported).
+#[no_mangle]
+pub extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    _state: fmi2FMUstate,
+    _size: *mut usize,
+) -> fmi2Status {
+    unsupported(c, "fmi2SerializedFMUstateSize")
+}
+
+/// `fmi2SerializeFMUstate` (not supported).
+#[no_mangle]
+pub extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    _state: fmi2FMUstate,
+    _bytes: *mut c_char,
+    _size: usize,
+) -> fmi2Status {
+    unsupported(c, "fmi2SerializeFMUstate")
+}
+
+/// `fmi2DeSerializeFMUstate` (not supported).
+#[no_mangle]
+pub extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    _bytes: *const c_char,
+    _size: usize,
+    _state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsupported(c, "fmi2DeSerializeFMUstate")
+}
+
+/// `fmi2GetDirectionalDerivative` (not supported: `providesDirectionalDerivative="false"`).
+#[no_mangle]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    _unknown: *const fmi2ValueReference,
+    _n_unknown: usize,
+    _known: *const fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const f64,
+    _dv_unknown: *mut f64,
+) -> fmi2Status {
+    unsupported(c, "fmi2GetDirectionalDerivative")
+}
+
+/// `fmi2SetRealInputDerivatives` (not supported: `canInterpolateInputs="false"`).
+#[no_mangle]
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _n: usize,
+    _order: *const c_int,
+    _value: *const f64,
+) -> fmi2Status {
+    unsupported(c, "fmi2SetRealInputDerivatives")
+}
+
+/// `fmi2GetRealOutputDerivatives` (not supported: `maxOutputDerivativeOrder="0"`).
+#[no_mangle]
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _n: usize,
+    _order: *const c_int,
+    _value: *mut f64,
+) -> fmi2Status {
+    unsupported(c, "fmi2GetRealOutputDerivatives")
+}
+
+/// `fmi2DoStep`: the model's steps from `current` to `current + h` (a whole number of them).
+#[no_mangle]
+pub extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    current: f64,
+    h: f64,
+    _no_set_state_prior: fmi2Boolean,
+) -> fmi2Status {
+    with_instance(c, "fmi2DoStep", |i| {
+        if i.phase != Phase::Stepping {
+            return Err(format!("called in phase {:?}", i.phase));
+        }
+        if let Err(e) = i.do_step(current, h) {
+            i.phase = Phase::Failed;
+            return Err(e);
+        }
+        Ok(OK)
+    })
+}
+
+/// `fmi2CancelStep` (steps are synchronous: nothing to cancel).
+#[no_mangle]
+pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    unsupported(c, "fmi2CancelStep")
+}
+
+/// `fmi2GetStatus` (no asynchronous steps: `fmi2Discard` per the standard).
+#[no_mangle]
+pub extern "C" fn fmi2GetStatus(c: fmi2Component, _kind: c_int, _value: *mut c_int) -> fmi2Status {
+    with_instance(c, "fmi2GetStatus", |_| Ok(DISCARD))
+}
+
+/// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` (kind 2) is the time reached.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut f64,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetRealStatus", |i| {
+        if kind != 2 || value.is_null() {
+            return Ok(DISCARD);
+        }
+        // SAFETY: checked non-null; one real.
+        unsafe { *value = i.time() };
+        Ok(OK)
+    })
+}
+
+/// `fmi2GetIntegerStatus` (none).
+#[no_mangle]
+pub extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    _kind: c_int,
+    _value: *mut c_int,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetIntegerStatus", |_| Ok(DISCARD))
+}
+
+/// `fmi2GetBooleanStatus`: `fmi2Terminated` (kind 3) is false, the model runs as far as stepped.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetBooleanStatus", |_| {
+        if kind != 3 || value.is_null() {
+            return Ok(DISCARD);
+        }
+        // SAFETY: checked non-null; one boolean.
+        unsafe { *value = 0 };
+        Ok(OK)
+    })
+}
+
+/// `fmi2GetStringStatus` (none).
+#[no_mangle]
+pub extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    _kind: c_int,
+    _value: *mut *const c_char,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetStringStatus", |_| Ok(DISCARD))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::path_of_uri;
+    use std::path::PathBuf;
+
+    #[test]
+    fn file_uris_become_paths() {
+        assert_eq!(
+            path_of_uri("file:///tmp/a%20b/resources").unwrap(),
+            PathBuf::from("/tmp/a b/resources")
+        );
+        assert_eq!(path_of_uri("file:/x/y").unwrap(), PathBuf::from("/x/y"));
+        assert_eq!(
+            path_of_uri("file://localhost/x").unwrap(),
+            PathBuf::from("/x")
+        );
+        assert!(path_of_uri("http://x").is_err());
+    }
+}

@@ -1,0 +1,225 @@
+//! One FMU instance: its model, its parameters, its built simulation and where it is in the
+//! FMI 2.0 co-simulation state machine (book: fmi.md#the-instance).
+
+use percussim_core::model::{BuiltModel, FmuInterface, FmuVariableKind, Model};
+use percussim_core::network::recorder::read_probe;
+
+/// Where an instance is in its life (FMI 2.0, section 4.2.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// After `fmi2Instantiate` (and `fmi2Reset`): parameters may be set.
+    Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    Initializing,
+    /// Stepping.
+    Stepping,
+    /// After `fmi2Terminate`.
+    Terminated,
+    /// A step or a call failed: only reading values, `fmi2Reset` and `fmi2FreeInstance` remain.
+    Failed,
+}
+
+/// An FMU instance.
+pub struct Instance {
+    /// The model, as in the FMU's resources.
+    model: Model,
+    /// The interface, resolved once at instantiation (its parameters' indices and the outputs'
+    /// names hold for every build of the model).
+    pub interface: FmuInterface,
+    /// The current value of every interface variable (parameters as set, outputs as last read).
+    values: Vec<f64>,
+    /// The simulation, built when initialisation ends.
+    built: Option<BuiltModel>,
+    /// Where the instance is.
+    pub phase: Phase,
+    /// The start time the importer set up.
+    start_time: f64,
+}
+
+impl Instance {
+    /// An instance of `model`: it is built once here, so that a model that cannot be built or
+    /// an `[fmu]` entry that does not resolve fails at instantiation, with the model's message.
+    pub fn new(model: Model) -> Result<Instance, String> {
+        let built = model
+            .build(&crate::registry())
+            .map_err(|e| format!("the FMU's model does not build: {e}"))?;
+        let interface = model
+            .fmu_interface(&built)
+            .map_err(|e| format!("the FMU's [fmu] interface: {e}"))?;
+        let values = interface.variables.iter().map(|v| v.start).collect();
+        Ok(Instance {
+            model,
+            interface,
+            values,
+            built: None,
+            phase: Phase::Instantiated,
+            start_time: 0.0,
+        })
+    }
+
+    /// Back to the state after instantiation (parameters at their start values).
+    pub fn reset(&mut self) {
+        self.values = self.interface.variables.iter().map(|v| v.start).collect();
+        self.built = None;
+        self.phase = Phase::Instantiated;
+        self.start_time = 0.0;
+    }
+
+    /// `fmi2SetupExperiment`: the model starts at time 0 and runs as far as the importer steps.
+    pub fn setup(&mut self, start_time: f64) -> Result<(), String> {
+        if start_time != 0.0 {
+            return Err(format!(
+                "a start time of {start_time} s: a percussim model starts at 0 s"
+            ));
+        }
+        self.start_time = start_time;
+        Ok(())
+    }
+
+    /// The network step [s] (from the model; before the build, the model's `[simulation]`).
+    fn network_step(&self) -> f64 {
+        match &self.built {
+            Some(b) => b.simulation.network.dt,
+            None => self
+                .model
+                .file
+                .simulation
+                .as_ref()
+                .map_or(f64::NAN, |s| *s.time_step_s.get_ref()),
+        }
+    }
+
+    /// `fmi2ExitInitializationMode`: builds the model with the parameters as set.
+    pub fn build(&mut self) -> Result<(), String> {
+        let mut model = self.model.clone();
+        for (v, value) in self.interface.variables.iter().zip(&self.values) {
+            if let FmuVariableKind::Parameter { .. } = v.kind {
+                model
+                    .set_parameter(&format!("{}={value:e}", v.name))
+                    .map_err(|e| format!("parameter {}: {e}", v.name))?;
+            }
+        }
+        let built = model
+            .build(&crate::registry())
+            .map_err(|e| format!("the model does not build with these parameters: {e}"))?;
+        // The outputs' probes of this build (the same names resolve to the same places).
+        let interface = model.fmu_interface(&built).map_err(|e| e.to_string())?;
+        self.interface = FmuInterface {
+            variables: self
+                .interface
+                .variables
+                .iter()
+                .zip(interface.variables)
+                .map(|(old, new)| percussim_core::model::FmuVariable {
+                    start: old.start,
+                    ..new
+                })
+                .collect(),
+        };
+        self.built = Some(built);
+        self.read_outputs();
+        Ok(())
+    }
+
+    fn read_outputs(&mut self) {
+        let Some(built) = &self.built else { return };
+        let network = &built.simulation.network;
+        for (v, value) in self.interface.variables.iter().zip(self.values.iter_mut()) {
+            if let FmuVariableKind::Output(probe) = &v.kind {
+                *value = read_probe(network, probe);
+            }
+        }
+    }
+
+    /// The value of variable `vr`.
+    pub fn get(&self, vr: u32) -> Result<f64, String> {
+        let i = self.index(vr)?;
+        Ok(self.values[i])
+    }
+
+    /// Sets parameter `vr` (before initialisation ends).
+    pub fn set(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        let i = self.index(vr)?;
+        let v = &self.interface.variables[i];
+        match v.kind {
+            FmuVariableKind::Output(_) => Err(format!("{} is an output: it cannot be set", v.name)),
+            FmuVariableKind::Parameter { .. } => {
+                if !matches!(self.phase, Phase::Instantiated | Phase::Initializing) {
+                    return Err(format!(
+                        "parameter {} is fixed once initialisation has ended",
+                        v.name
+                    ));
+                }
+                if !value.is_finite() {
+                    return Err(format!(
+                        "parameter {} = {value}: not a finite number",
+                        v.name
+                    ));
+                }
+                self.values[i] = value;
+                Ok(())
+            }
+        }
+    }
+
+    fn index(&self, vr: u32) -> Result<usize, String> {
+        self.interface
+            .by_reference(vr)
+            .map(|v| v.value_reference as usize - 1)
+            .ok_or_else(|| {
+                format!(
+                    "no variable with value reference {vr} (the FMU has 1 to {})",
+                    self.interface.variables.len()
+                )
+            })
+    }
+
+    /// `fmi2DoStep`: the network steps from `time` to `time + h`, which must be a whole number
+    /// of network steps.
+    pub fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
+        let dt = self.network_step();
+        let Some(built) = self.built.as_mut() else {
+            return Err("fmi2DoStep before initialisation ended".into());
+        };
+        let now = built.simulation.time;
+        if (time - now).abs() > 1e-9 * dt.max(now.abs()) + 1e-12 * dt {
+            return Err(format!(
+                "fmi2DoStep from t = {time} s, but the model is at t = {now} s"
+            ));
+        }
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(format!("a communication step of {h} s"));
+        }
+        let steps = (h / dt).round();
+        if (steps * dt - h).abs() > 1e-9 * h.max(dt) {
+            return Err(format!(
+                "a communication step of {h} s is not a whole number of the model's steps of {dt} s"
+            ));
+        }
+        for _ in 0..steps as u64 {
+            if let Err(e) = built.simulation.step() {
+                let at = built.simulation.time;
+                self.read_outputs();
+                return Err(format!("the model failed at t = {at} s: {e}"));
+            }
+        }
+        self.read_outputs();
+        Ok(())
+    }
+
+    /// The time the model has reached [s].
+    pub fn time(&self) -> f64 {
+        self.built
+            .as_ref()
+            .map_or(self.start_time, |b| b.simulation.time)
+    }
+
+    /// `fmi2Terminate`: the model's components and hooks finish (their files, if any).
+    pub fn terminate(&mut self) -> Result<(), String> {
+        self.phase = Phase::Terminated;
+        match self.built.as_mut() {
+            Some(b) => b.simulation.finalize().map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
+}

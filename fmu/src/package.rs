@@ -1,0 +1,148 @@
+//! `percussim fmu export`: a model as an FMI 2.0 co-simulation FMU (book: fmi.md#the-archive).
+//!
+//! The archive holds `modelDescription.xml`, the FMU library (this crate's cdylib) as
+//! `binaries/linux64/<modelIdentifier>.so`, and the model file as `resources/model.toml`, which
+//! the library reads when it is instantiated.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use percussim_core::model::Model;
+
+use crate::description::{model_description, model_identifier, DescriptionInfo};
+
+/// The FMU library's file name as cargo builds it.
+pub const LIBRARY_FILE: &str = "libpercussim_fmu.so";
+
+/// Where the FMU library is: `PERCUSSIM_FMU_LIBRARY`, else beside the running program (as cargo
+/// lays out `target/<profile>/` — the program, and the library in `deps/`).
+pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf, String> {
+    if let Some(p) = explicit {
+        return if p.is_file() {
+            Ok(p.to_path_buf())
+        } else {
+            Err(format!("the FMU library {} does not exist", p.display()))
+        };
+    }
+    if let Some(p) = std::env::var_os("PERCUSSIM_FMU_LIBRARY") {
+        let p = PathBuf::from(p);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(format!(
+                "PERCUSSIM_FMU_LIBRARY names {}, which does not exist",
+                p.display()
+            ))
+        };
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    let candidates = [
+        dir.join(LIBRARY_FILE),
+        dir.join("deps").join(LIBRARY_FILE),
+        dir.join("..").join(LIBRARY_FILE),
+        dir.join("..").join("deps").join(LIBRARY_FILE),
+    ];
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .ok_or_else(|| {
+            format!(
+                "cannot find the FMU library {LIBRARY_FILE} beside {} (looked in {}); build it with `cargo build --release -p percussim-fmu`, or name it with --library or PERCUSSIM_FMU_LIBRARY",
+                exe.display(),
+                candidates
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}
+
+/// What an export wrote.
+#[derive(Clone, Debug)]
+pub struct Exported {
+    /// The FMU's `modelIdentifier`.
+    pub model_identifier: String,
+    /// Its GUID.
+    pub guid: String,
+    /// Parameters and outputs.
+    pub variables: usize,
+    /// The archive's size in bytes.
+    pub bytes: u64,
+}
+
+/// Packs `model` (whose file stem names the FMU's library) into the FMU archive `output`, with
+/// the FMU library at `library`. The model is built once to resolve its `[fmu]` interface and
+/// its start values; the archive is written under a temporary name and renamed into place.
+pub fn export(
+    model: &Model,
+    stem: &str,
+    library: &Path,
+    output: &Path,
+) -> Result<Exported, String> {
+    let registry = crate::registry();
+    let built = model.build(&registry).map_err(|e| e.to_string())?;
+    if built.structure.is_some() || built.coupling.is_some() {
+        return Err(
+            "a model with a [structure] cannot be exported yet: only network models are (FMI export of coupled structures is planned)"
+                .into(),
+        );
+    }
+    let interface = model.fmu_interface(&built).map_err(|e| e.to_string())?;
+    if interface.variables.is_empty() {
+        return Err(
+            "the model has no [fmu] table (or an empty one): list its outputs and parameters, e.g. [fmu] outputs = [\"piston_mass.x\"], parameters = [\"supply.p\"]"
+                .into(),
+        );
+    }
+    let model_identifier = model_identifier(stem);
+    let guid = crate::guid(&model.source);
+    let info = DescriptionInfo {
+        model_name: model
+            .file
+            .model
+            .name
+            .clone()
+            .unwrap_or_else(|| stem.to_string()),
+        description: model.file.model.description.clone().unwrap_or_default(),
+        guid: guid.clone(),
+        model_identifier: model_identifier.clone(),
+        step_size_s: built.simulation.network.dt,
+        stop_time_s: built.stop_time_s,
+    };
+    let xml = model_description(&info, &interface);
+    let binary = std::fs::read(library)
+        .map_err(|e| format!("cannot read the FMU library {}: {e}", library.display()))?;
+
+    let dir = output.parent().filter(|d| !d.as_os_str().is_empty());
+    let dir = dir.unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let tmp = tempfile::NamedTempFile::new_in(dir)
+        .map_err(|e| format!("cannot write into {}: {e}", dir.display()))?;
+    {
+        let mut zip = zip::ZipWriter::new(tmp.as_file());
+        let deflated = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        let mut put = |name: &str, bytes: &[u8]| -> Result<(), String> {
+            zip.start_file(name, deflated)
+                .and_then(|_| zip.write_all(bytes).map_err(Into::into))
+                .map_err(|e| format!("cannot write {name} into {}: {e}", output.display()))
+        };
+        put("modelDescription.xml", xml.as_bytes())?;
+        put(&format!("binaries/linux64/{model_identifier}.so"), &binary)?;
+        put("resources/model.toml", model.source.as_bytes())?;
+        zip.finish()
+            .map_err(|e| format!("cannot finish {}: {e}", output.display()))?;
+    }
+    tmp.persist(output)
+        .map_err(|e| format!("cannot write {}: {e}", output.display()))?;
+    let bytes = std::fs::metadata(output).map(|m| m.len()).unwrap_or(0);
+    Ok(Exported {
+        model_identifier,
+        guid,
+        variables: interface.variables.len(),
+        bytes,
+    })
+}
