@@ -141,7 +141,7 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
-    /// FMI 2.0 co-simulation FMUs: `percussim fmu export [MODEL] --output NAME.fmu`,
+    /// FMI 2.0 and 3.0 co-simulation FMUs: `percussim fmu export [MODEL] --output NAME.fmu`,
     /// `percussim fmu info FILE.fmu`.
     Fmu {
         #[command(subcommand)]
@@ -178,7 +178,7 @@ impl LinkOptions {
 
 #[derive(Subcommand)]
 enum FmuCommand {
-    /// Pack a network model (default: the embedded REF-200) into an FMI 2.0 co-simulation FMU:
+    /// Pack a network model (default: the embedded REF-200) into an FMI 2.0 or 3.0 co-simulation FMU:
     /// its `[fmu]` table names the FMU's outputs and parameters.
     Export {
         /// Model file (TOML). Without it, the embedded reference model.
@@ -186,6 +186,9 @@ enum FmuCommand {
         /// The FMU file to write.
         #[arg(long, short, value_name = "NAME.fmu")]
         output: PathBuf,
+        /// FMI version: 2 (FMI 2.0) or 3 (FMI 3.0).
+        #[arg(long, value_name = "2|3", default_value_t = 2)]
+        fmi: u8,
         /// The FMU library (default: `libpercussim_fmu.so` beside this program, or
         /// PERCUSSIM_FMU_LIBRARY).
         #[arg(long, value_name = "LIB")]
@@ -392,10 +395,11 @@ fn dispatch(command: Command) -> miette::Result<()> {
                 FmuCommand::Export {
                     model,
                     output,
+                    fmi,
                     library,
                     quiet,
                 },
-        } => commands::fmu::export(model.as_deref(), &output, library.as_deref(), quiet),
+        } => commands::fmu::export(model.as_deref(), &output, library.as_deref(), fmi, quiet),
         Command::Fmu {
             command: FmuCommand::Info { file },
         } => commands::fmu::info(&file),

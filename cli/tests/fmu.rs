@@ -1,7 +1,8 @@
-//! FMI 2.0 export (issue 15): `percussim fmu export` and `percussim fmu info` through the built
-//! binary, and FMPy (an independent importer, `pip install fmpy`; `.ci/run` installs it) checking
-//! the exported REF-200: `fmpy validate` finds no problem, and simulating it gives the numbers of
-//! `percussim run` at every communication point, bit for bit — also with a parameter set.
+//! FMI 2.0 and 3.0 export (issue 15): `percussim fmu export` and `percussim fmu info` through the
+//! built binary, and FMPy (an independent importer, `pip install fmpy`; `.ci/run` installs it)
+//! checking the exported REF-200: `fmpy validate` finds no problem, and simulating it gives the
+//! numbers of `percussim run` at every communication point, bit for bit — also with a parameter
+//! set.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -126,20 +127,7 @@ fn fmpy_compare(
     stop: &str,
     start: &[&str],
 ) -> Option<serde_json::Value> {
-    let has = Command::new("python3")
-        .args(["-c", "import fmpy"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !has {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI is set, and the FMPy check needs python3 with `pip install fmpy` (.ci/run installs it)"
-        );
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED: the FMPy check (python3 with the `fmpy` package is not there; \
-             `python3 -m pip install fmpy` enables it, CI makes it mandatory)"
-        );
+    if !python_has("fmpy", "the FMPy check") {
         return None;
     }
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/simulate.py");
@@ -156,11 +144,35 @@ fn fmpy_compare(
 }
 
 #[test]
-fn fmpy_validates_the_fmu_and_reproduces_percussim_run_bit_for_bit() {
+fn fmpy_validates_the_fmi2_and_fmi3_fmus_and_they_reproduce_percussim_run_bit_for_bit() {
     let dir = temp_dir("fmpy");
-    let fmu = dir.join("ref200.fmu");
-    ok(export(Some(&models().join("ref200.toml")), &fmu));
-    for (case, set) in [("default", None), ("100 bar", Some("supply.p=100e5"))] {
+    let fmu2 = dir.join("ref200.fmu");
+    ok(export(Some(&models().join("ref200.toml")), &fmu2));
+    let fmu3 = dir.join("ref200-fmi3.fmu");
+    let said = ok(percussim()
+        .args(["fmu", "export", "--fmi", "3", "--output"])
+        .arg(&fmu3)
+        .output()
+        .unwrap());
+    assert!(said.contains("FMI 3.0 co-simulation"), "{said}");
+    let i = percussim_fmu::info::read(&fmu3).unwrap();
+    assert_eq!(i.fmi_version, "3.0");
+    assert_eq!(
+        i.binary,
+        Some(("binaries/x86_64-linux/ref200.so".to_string(), true))
+    );
+    assert_eq!(
+        (
+            i.variables[0].name.as_str(),
+            i.variables[0].causality.as_str()
+        ),
+        ("time", "independent")
+    );
+    for (case, set, fmu) in [
+        ("default", None, &fmu2),
+        ("100 bar", Some("supply.p=100e5"), &fmu2),
+        ("fmi3 100 bar", Some("supply.p=100e5"), &fmu3),
+    ] {
         let out = dir.join(case);
         let mut run = percussim();
         run.arg("run")
@@ -172,7 +184,7 @@ fn fmpy_validates_the_fmu_and_reproduces_percussim_run_bit_for_bit() {
         }
         ok(run.output().unwrap());
         let start: Vec<&str> = set.into_iter().collect();
-        let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "0.02", &start) else {
+        let Some(r) = fmpy_compare(fmu, &out.join("timeseries.csv"), "0.02", &start) else {
             return;
         };
         assert_eq!(r["problems"], serde_json::json!([]), "fmpy validate: {r}");
@@ -183,6 +195,64 @@ fn fmpy_validates_the_fmu_and_reproduces_percussim_run_bit_for_bit() {
         for (name, d) in diffs {
             assert_eq!(d.as_f64(), Some(0.0), "{case}: {name} differs by {d}: {r}");
         }
+    }
+}
+
+/// Whether python3 has `module`; when not, `CI` must not be set (said on stderr).
+fn python_has(module: &str, check: &str) -> bool {
+    let has = Command::new("python3")
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set, and {check} needs python3 with `pip install {module}` (.ci/run installs it)"
+        );
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: {check} (python3 with the `{module}` package is not there; CI makes it mandatory)"
+        );
+    }
+    has
+}
+
+#[test]
+fn libcosim_runs_the_fmi2_fmu_to_percussim_runs_numbers() {
+    if !python_has("libcosimpy", "the libcosim check") {
+        return;
+    }
+    let dir = temp_dir("libcosim");
+    let fmu = dir.join("ref200.fmu");
+    ok(export(Some(&models().join("ref200.toml")), &fmu));
+    let out = dir.join("run");
+    ok(percussim()
+        .arg("run")
+        .arg(models().join("ref200.toml"))
+        .args(["--stop-time", "0.02", "--quiet", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/libcosim.py");
+    let said = ok(Command::new("python3")
+        .arg(script)
+        .arg(&fmu)
+        .arg(out.join("timeseries.csv"))
+        .arg("0.02")
+        .output()
+        .unwrap());
+    // libcosim logs to stdout too: the result is the line of JSON.
+    let line = said
+        .lines()
+        .find(|l| l.starts_with('{'))
+        .expect("a JSON line");
+    let r: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(r["time"], 0.02, "{r}");
+    let diffs = r["diff"].as_object().unwrap();
+    assert_eq!(diffs.len(), 7, "{r}");
+    for (name, d) in diffs {
+        assert_eq!(d.as_f64(), Some(0.0), "{name} differs by {d}: {r}");
     }
 }
 
@@ -245,6 +315,14 @@ fn bad_models_and_bad_fmus_are_refused_with_what_is_wrong() {
         &dir.join("x.fmu"),
     ));
     assert!(e.contains("[structure]"), "{e}");
+
+    // An FMI version percussim does not write.
+    let o = percussim()
+        .args(["fmu", "export", "--fmi", "1", "--output"])
+        .arg(dir.join("x.fmu"))
+        .output()
+        .unwrap();
+    assert!(failed(o).contains("FMI version 1"));
 
     // A library that is not there.
     let o = percussim()

@@ -135,6 +135,97 @@ pub fn model_description(info: &DescriptionInfo, interface: &FmuInterface) -> St
     x
 }
 
+/// The FMI 3.0 description of `interface`: the independent variable `time` (value reference
+/// 0), then the parameters and outputs as in [`model_description`], as `<Float64>` variables;
+/// the outputs under `<Output>` and `<InitialUnknown>`.
+pub fn model_description_3(info: &DescriptionInfo, interface: &FmuInterface) -> String {
+    let mut x = String::new();
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="{}" instantiationToken="{}" description="{}" generationTool="percussim {}" variableNamingConvention="structured">"#,
+        esc(&info.model_name),
+        esc(&info.guid),
+        esc(&info.description),
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        x,
+        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="false" canSerializeFMUState="false" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" fixedInternalStepSize="{}" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>"#,
+        esc(&info.model_identifier),
+        real(info.step_size_s)
+    );
+    let units: BTreeSet<&str> = std::iter::once("s")
+        .chain(
+            interface
+                .variables
+                .iter()
+                .map(|v| v.unit.as_str())
+                .filter(|u| !u.is_empty()),
+        )
+        .collect();
+    let _ = writeln!(x, "  <UnitDefinitions>");
+    for u in &units {
+        let _ = writeln!(x, r#"    <Unit name="{}"/>"#, esc(u));
+    }
+    let _ = writeln!(x, "  </UnitDefinitions>");
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
+        real(info.stop_time_s),
+        real(info.step_size_s)
+    );
+    let _ = writeln!(x, "  <ModelVariables>");
+    let _ = writeln!(
+        x,
+        r#"    <Float64 name="time" valueReference="0" description="simulation time" causality="independent" variability="continuous" unit="s"/>"#
+    );
+    for v in &interface.variables {
+        let unit = if v.unit.is_empty() {
+            String::new()
+        } else {
+            format!(r#" unit="{}""#, esc(&v.unit))
+        };
+        match v.kind {
+            FmuVariableKind::Parameter { .. } => {
+                let _ = writeln!(
+                    x,
+                    r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="parameter" variability="fixed" initial="exact" start="{}"{unit}/>"#,
+                    esc(&v.name),
+                    v.value_reference,
+                    esc(&v.description),
+                    real(v.start)
+                );
+            }
+            FmuVariableKind::Output(_) => {
+                let _ = writeln!(
+                    x,
+                    r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="output" variability="continuous"{unit}/>"#,
+                    esc(&v.name),
+                    v.value_reference,
+                    esc(&v.description)
+                );
+            }
+        }
+    }
+    let _ = writeln!(x, "  </ModelVariables>");
+    let _ = writeln!(x, "  <ModelStructure>");
+    let outputs: Vec<u32> = interface
+        .variables
+        .iter()
+        .filter(|v| matches!(v.kind, FmuVariableKind::Output(_)))
+        .map(|v| v.value_reference)
+        .collect();
+    for tag in ["Output", "InitialUnknown"] {
+        for vr in &outputs {
+            let _ = writeln!(x, r#"    <{tag} valueReference="{vr}"/>"#);
+        }
+    }
+    let _ = writeln!(x, "  </ModelStructure>");
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}
+
 /// A C identifier from a model's file stem: other characters become `_`, a leading digit is
 /// prefixed with `m_`.
 pub fn model_identifier(stem: &str) -> String {

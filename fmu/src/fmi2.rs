@@ -10,25 +10,14 @@
 // The C ABI hands raw pointers; every dereference is checked for null and documented below.
 #![allow(clippy::missing_safety_doc)]
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::PathBuf;
+use std::ffi::{c_char, c_int, c_uint, c_void};
 
-use crate::instance::{Instance, Phase};
+use crate::handle::{for_each_reference, path_of_uri, text, with_instance, Fmi2Logger, Logger};
+pub use crate::handle::{DISCARD, ERROR, FATAL, OK, WARNING};
+use crate::instance::Phase;
 
 /// `fmi2Status`.
 pub type fmi2Status = c_int;
-/// `fmi2OK`.
-pub const OK: fmi2Status = 0;
-/// `fmi2Warning`.
-pub const WARNING: fmi2Status = 1;
-/// `fmi2Discard`.
-pub const DISCARD: fmi2Status = 2;
-/// `fmi2Error`.
-pub const ERROR: fmi2Status = 3;
-/// `fmi2Fatal`.
-pub const FATAL: fmi2Status = 4;
-
 /// `fmi2ValueReference`.
 pub type fmi2ValueReference = c_uint;
 /// `fmi2Boolean`.
@@ -39,16 +28,7 @@ pub type fmi2Component = *mut c_void;
 pub type fmi2FMUstate = *mut c_void;
 
 /// `fmi2CallbackLogger`: `(env, instanceName, status, category, message, ...)`, printf-style.
-pub type fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(
-        env: *mut c_void,
-        instance_name: *const c_char,
-        status: fmi2Status,
-        category: *const c_char,
-        message: *const c_char,
-        ...
-    ),
->;
+pub type fmi2CallbackLogger = Fmi2Logger;
 
 /// `fmi2CallbackFunctions`.
 #[repr(C)]
@@ -63,117 +43,6 @@ pub struct fmi2CallbackFunctions {
     pub step_finished: Option<unsafe extern "C" fn(*mut c_void, fmi2Status)>,
     /// Handed back to the logger.
     pub component_environment: *mut c_void,
-}
-
-/// What an instance handle points at: the instance and the importer's logger.
-struct Handle {
-    instance: Option<Instance>,
-    name: CString,
-    logger: fmi2CallbackLogger,
-    env: *mut c_void,
-    logging_on: bool,
-}
-
-impl Handle {
-    /// Sends `message` to the importer's logger (always for errors; otherwise when logging is on).
-    fn log(&self, status: fmi2Status, message: &str) {
-        if status == OK && !self.logging_on {
-            return;
-        }
-        let Some(logger) = self.logger else { return };
-        let category = match status {
-            OK => c"logAll",
-            WARNING => c"logStatusWarning",
-            DISCARD => c"logStatusDiscard",
-            ERROR => c"logStatusError",
-            _ => c"logStatusFatal",
-        };
-        let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        // SAFETY: the importer gave this logger for this instance; "%s" with one C string.
-        unsafe {
-            logger(
-                self.env,
-                self.name.as_ptr(),
-                status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                text.as_ptr(),
-            )
-        };
-    }
-}
-
-/// Runs `body` on the instance behind `c`: a null handle is `fmi2Error`; an `Err` is logged as
-/// `fmi2Error` naming `call`; a panic is `fmi2Fatal` (and the instance is failed).
-fn with_instance(
-    c: fmi2Component,
-    call: &str,
-    body: impl FnOnce(&mut Instance) -> Result<fmi2Status, String>,
-) -> fmi2Status {
-    if c.is_null() {
-        return ERROR;
-    }
-    // SAFETY: a non-null component is a handle this library returned from fmi2Instantiate and
-    // the importer has not freed (FMI 2.0: the component is valid until fmi2FreeInstance).
-    let handle = unsafe { &mut *(c as *mut Handle) };
-    let Some(instance) = handle.instance.as_mut() else {
-        handle.log(ERROR, &format!("{call}: the instance is not usable"));
-        return ERROR;
-    };
-    match catch_unwind(AssertUnwindSafe(|| body(instance))) {
-        Ok(Ok(status)) => status,
-        Ok(Err(message)) => {
-            handle.log(ERROR, &format!("{call}: {message}"));
-            ERROR
-        }
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "a panic".into());
-            if let Some(i) = handle.instance.as_mut() {
-                i.phase = Phase::Failed;
-            }
-            handle.log(FATAL, &format!("{call}: internal error: {what}"));
-            FATAL
-        }
-    }
-}
-
-/// The path of a `file:` URI (`file:///a/b`, `file:/a/b`, `file://localhost/a/b`), decoded.
-fn path_of_uri(uri: &str) -> Result<PathBuf, String> {
-    let rest = uri
-        .strip_prefix("file://localhost")
-        .or_else(|| uri.strip_prefix("file://"))
-        .or_else(|| uri.strip_prefix("file:"))
-        .ok_or_else(|| format!("the resource location `{uri}` is not a file: URI"))?;
-    let bytes = rest.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("");
-            if let Ok(b) = u8::from_str_radix(hex, 16) {
-                out.push(b);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(bytes[i]);
-        i += 1;
-    }
-    Ok(PathBuf::from(String::from_utf8_lossy(&out).into_owned()))
-}
-
-/// A C string argument, or `""` for null.
-unsafe fn text(s: *const c_char) -> String {
-    if s.is_null() {
-        String::new()
-    } else {
-        // SAFETY: FMI strings are NUL-terminated; the caller checked for null.
-        unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
-    }
 }
 
 /// `fmi2GetTypesPlatform`.
@@ -191,23 +60,21 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 /// `fmi2SetDebugLogging`: turns the logging of `OK` messages on or off (errors are always
 /// logged).
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetDebugLogging(
+pub extern "C" fn fmi2SetDebugLogging(
     c: fmi2Component,
     logging_on: fmi2Boolean,
     _n_categories: usize,
     _categories: *const *const c_char,
 ) -> fmi2Status {
-    if c.is_null() {
-        return ERROR;
-    }
-    // SAFETY: as in `with_instance`.
-    let handle = unsafe { &mut *(c as *mut Handle) };
-    handle.logging_on = logging_on != 0;
-    OK
+    crate::handle::set_logging(c, logging_on != 0)
 }
 
-/// `fmi2Instantiate`: reads `resources/model.toml` under `resource_location`, checks the GUID
-/// against it and builds the model once. Returns null (after logging why) on any failure.
+/// `fmi2Instantiate`: reads `resources/model.toml` under `resource_location` (a `file:` URI),
+/// checks the GUID against it and builds the model once. Returns null (after logging why) on
+/// any failure.
+///
+/// # Safety
+/// The strings are null or NUL-terminated; `functions` is null or valid for the instance's life.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
     instance_name: *const c_char,
@@ -228,57 +95,31 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let f = unsafe { &*functions };
         (f.logger, f.component_environment)
     };
-    let mut handle = Box::new(Handle {
-        instance: None,
-        name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
-        logger,
-        env,
-        logging_on: logging_on != 0,
-    });
-    let made = catch_unwind(AssertUnwindSafe(|| -> Result<Instance, String> {
-        if fmu_type != 1 {
-            return Err(format!(
-                "fmuType {fmu_type}: this FMU is for co-simulation (fmi2CoSimulation = 1) only"
-            ));
-        }
-        let dir = path_of_uri(&location)?;
-        let path = dir.join("model.toml");
-        let source = std::fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read the FMU's model {}: {e}", path.display()))?;
-        let own = crate::guid(&source);
-        if guid != own {
-            return Err(format!(
-                "the instantiation token (GUID) {guid} is not this FMU's ({own}): the modelDescription.xml and resources/model.toml are from different exports"
-            ));
-        }
-        let model = percussim_core::model::Model::parse(source, path.display().to_string())
-            .map_err(|e| format!("the FMU's model does not parse: {e}"))?;
-        Instance::new(model)
-    }));
-    match made {
-        Ok(Ok(instance)) => {
-            handle.instance = Some(instance);
-            Box::into_raw(handle) as fmi2Component
-        }
-        Ok(Err(message)) => {
-            handle.log(ERROR, &format!("fmi2Instantiate: {message}"));
-            std::ptr::null_mut()
-        }
-        Err(_) => {
-            handle.log(FATAL, "fmi2Instantiate: internal error (a panic)");
-            std::ptr::null_mut()
-        }
-    }
+    let name = std::ffi::CString::new(name.replace('\0', " ")).unwrap_or_default();
+    let resources = if fmu_type != 1 {
+        Err(format!(
+            "fmuType {fmu_type}: this FMU is for co-simulation (fmi2CoSimulation = 1) only"
+        ))
+    } else {
+        path_of_uri(&location)
+    };
+    crate::handle::instantiate(
+        "fmi2Instantiate",
+        Logger::Fmi2(logger, env, name),
+        logging_on != 0,
+        &guid,
+        resources,
+    )
 }
 
 /// `fmi2FreeInstance`.
+///
+/// # Safety
+/// `c` is null or an instance of this library not freed before.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    if !c.is_null() {
-        // SAFETY: a handle from fmi2Instantiate, freed once (FMI 2.0: no use after this call).
-        let handle = unsafe { Box::from_raw(c as *mut Handle) };
-        let _ = catch_unwind(AssertUnwindSafe(move || drop(handle)));
-    }
+    // SAFETY: as the caller promises.
+    unsafe { crate::handle::free(c) }
 }
 
 /// `fmi2SetupExperiment`: the start time must be 0; tolerance and stop time are not used.
@@ -341,26 +182,6 @@ pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
         i.reset();
         Ok(OK)
     })
-}
-
-/// Reads `n` value references and writes each into `out` through `put`.
-unsafe fn for_each_reference(
-    vr: *const fmi2ValueReference,
-    n: usize,
-    mut each: impl FnMut(usize, fmi2ValueReference) -> Result<(), String>,
-) -> Result<(), String> {
-    if n == 0 {
-        return Ok(());
-    }
-    if vr.is_null() {
-        return Err("a null value-reference array".into());
-    }
-    // SAFETY: the importer passes `n` value references (FMI 2.0, 2.1.7).
-    let refs = unsafe { std::slice::from_raw_parts(vr, n) };
-    for (k, &r) in refs.iter().enumerate() {
-        each(k, r)?;
-    }
-    Ok(())
 }
 
 /// `fmi2GetReal`.
@@ -668,24 +489,4 @@ pub extern "C" fn fmi2GetStringStatus(
     _value: *mut *const c_char,
 ) -> fmi2Status {
     with_instance(c, "fmi2GetStringStatus", |_| Ok(DISCARD))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::path_of_uri;
-    use std::path::PathBuf;
-
-    #[test]
-    fn file_uris_become_paths() {
-        assert_eq!(
-            path_of_uri("file:///tmp/a%20b/resources").unwrap(),
-            PathBuf::from("/tmp/a b/resources")
-        );
-        assert_eq!(path_of_uri("file:/x/y").unwrap(), PathBuf::from("/x/y"));
-        assert_eq!(
-            path_of_uri("file://localhost/x").unwrap(),
-            PathBuf::from("/x")
-        );
-        assert!(path_of_uri("http://x").is_err());
-    }
 }

@@ -1,20 +1,19 @@
 //! percussim models as FMI 2.0 co-simulation FMUs (book: fmi.md).
 //!
-//! - [`fmi2`]: the FMU's shared library — the `fmi2*` C functions, each catching panics and
-//!   reporting through the importer's logger. The library reads its model from the FMU's
-//!   `resources/model.toml` when it is instantiated.
+//! - [`fmi2`], [`fmi3`]: the FMU's shared library — the `fmi2*` and `fmi3*` C functions, each
+//!   catching panics and reporting through the importer's logger. The library reads its model
+//!   from the FMU's `resources/model.toml` when it is instantiated.
 //! - [`description`]: the `modelDescription.xml` of a model's `[fmu]` interface.
 //! - [`package`]: `percussim fmu export` — the FMU archive.
 //! - [`info`]: `percussim fmu info` — an FMU's variables, read from its archive.
 
 pub mod description;
 pub mod fmi2;
+pub mod fmi3;
+mod handle;
 pub mod info;
 mod instance;
 pub mod package;
-
-/// The FMI version this crate exports.
-pub const FMI_VERSION: &str = "2.0";
 
 /// The registry every FMU builds its model with: the built-in components.
 fn registry() -> percussim_core::registry::Registry {

@@ -1,15 +1,27 @@
 //! `percussim fmu export`: a model as an FMI 2.0 co-simulation FMU (book: fmi.md#the-archive).
 //!
-//! The archive holds `modelDescription.xml`, the FMU library (this crate's cdylib) as
-//! `binaries/linux64/<modelIdentifier>.so`, and the model file as `resources/model.toml`, which
-//! the library reads when it is instantiated.
+//! The archive holds `modelDescription.xml`, the FMU library (this crate's cdylib, which
+//! exports both the FMI 2.0 and the 3.0 functions) as `binaries/linux64/<modelIdentifier>.so`
+//! (FMI 2.0) or `binaries/x86_64-linux/<modelIdentifier>.so` (FMI 3.0), and the model file as
+//! `resources/model.toml`, which the library reads when it is instantiated.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use percussim_core::model::Model;
 
-use crate::description::{model_description, model_identifier, DescriptionInfo};
+use crate::description::{
+    model_description, model_description_3, model_identifier, DescriptionInfo,
+};
+
+/// The FMI version of an export.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0: `binaries/linux64/`.
+    Fmi2,
+    /// FMI 3.0: `binaries/x86_64-linux/`.
+    Fmi3,
+}
 
 /// The FMU library's file name as cargo builds it.
 pub const LIBRARY_FILE: &str = "libpercussim_fmu.so";
@@ -73,7 +85,7 @@ pub struct Exported {
     pub bytes: u64,
 }
 
-/// Packs `model` (whose file stem names the FMU's library) into the FMU archive `output`, with
+/// Packs `model` (whose file stem names the FMU's library) into the FMI `fmi` archive `output`, with
 /// the FMU library at `library`. The model is built once to resolve its `[fmu]` interface and
 /// its start values; the archive is written under a temporary name and renamed into place.
 pub fn export(
@@ -81,6 +93,7 @@ pub fn export(
     stem: &str,
     library: &Path,
     output: &Path,
+    fmi: FmiVersion,
 ) -> Result<Exported, String> {
     let registry = crate::registry();
     let built = model.build(&registry).map_err(|e| e.to_string())?;
@@ -112,7 +125,10 @@ pub fn export(
         step_size_s: built.simulation.network.dt,
         stop_time_s: built.stop_time_s,
     };
-    let xml = model_description(&info, &interface);
+    let (xml, platform) = match fmi {
+        FmiVersion::Fmi2 => (model_description(&info, &interface), "linux64"),
+        FmiVersion::Fmi3 => (model_description_3(&info, &interface), "x86_64-linux"),
+    };
     let binary = std::fs::read(library)
         .map_err(|e| format!("cannot read the FMU library {}: {e}", library.display()))?;
 
@@ -131,7 +147,10 @@ pub fn export(
                 .map_err(|e| format!("cannot write {name} into {}: {e}", output.display()))
         };
         put("modelDescription.xml", xml.as_bytes())?;
-        put(&format!("binaries/linux64/{model_identifier}.so"), &binary)?;
+        put(
+            &format!("binaries/{platform}/{model_identifier}.so"),
+            &binary,
+        )?;
         put("resources/model.toml", model.source.as_bytes())?;
         zip.finish()
             .map_err(|e| format!("cannot finish {}: {e}", output.display()))?;

@@ -1,17 +1,28 @@
-//! `percussim fmu export` and `percussim fmu info`: models as FMI 2.0 co-simulation FMUs (book:
-//! fmi.md).
+//! `percussim fmu export` and `percussim fmu info`: models as FMI 2.0 and 3.0 co-simulation FMUs
+//! (book: fmi.md).
 
 use std::path::Path;
 
 use miette::miette;
 
-/// `percussim fmu export [MODEL] --output NAME.fmu [--library LIB]`.
+/// `percussim fmu export [MODEL] --output NAME.fmu [--fmi 2|3] [--library LIB]`.
 pub fn export(
     model: Option<&Path>,
     output: &Path,
     library: Option<&Path>,
+    fmi: u8,
     quiet: bool,
 ) -> miette::Result<()> {
+    let version = match fmi {
+        2 => percussim_fmu::package::FmiVersion::Fmi2,
+        3 => percussim_fmu::package::FmiVersion::Fmi3,
+        other => {
+            return Err(miette!(
+                help = "--fmi 2 or --fmi 3",
+                "FMI version {other}: percussim exports FMI 2.0 and 3.0"
+            ))
+        }
+    };
     let m = super::load_model(model)?;
     if !m.file.plugins.paths.is_empty() {
         return Err(miette!(
@@ -24,16 +35,18 @@ pub fn export(
         .and_then(|p| p.file_stem())
         .map_or("ref200".to_string(), |s| s.to_string_lossy().into_owned());
     let library = percussim_fmu::package::find_library(library).map_err(|e| miette!("{e}"))?;
-    let done = percussim_fmu::package::export(&m, &stem, &library, output).map_err(|e| {
-        miette!(
-            help = "the model's [fmu] table lists the FMU's outputs and parameters (book: fmi.md)",
-            "cannot export {}: {e}",
-            m.path
-        )
-    })?;
+    let done =
+        percussim_fmu::package::export(&m, &stem, &library, output, version).map_err(|e| {
+            miette!(
+                help =
+                    "the model's [fmu] table lists the FMU's outputs and parameters (book: fmi.md)",
+                "cannot export {}: {e}",
+                m.path
+            )
+        })?;
     if !quiet {
         println!(
-            "wrote {}: FMI 2.0 co-simulation, model identifier {}, {} variables, GUID {}, {:.1} MB",
+            "wrote {}: FMI {fmi}.0 co-simulation, model identifier {}, {} variables, GUID {}, {:.1} MB",
             output.display(),
             done.model_identifier,
             done.variables,
