@@ -218,6 +218,37 @@ fn python_has(module: &str, check: &str) -> bool {
 }
 
 #[test]
+fn an_fmu_with_an_input_validates_in_both_versions() {
+    if !python_has("fmpy", "the FMPy check") {
+        return;
+    }
+    let dir = temp_dir("input");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu/tests/models/gain.toml");
+    for fmi in ["2", "3"] {
+        let fmu = dir.join(format!("gain{fmi}.fmu"));
+        ok(percussim()
+            .args(["fmu", "export"])
+            .arg(&model)
+            .args(["--fmi", fmi, "--output"])
+            .arg(&fmu)
+            .output()
+            .unwrap());
+        let i = percussim_fmu::info::read(&fmu).unwrap();
+        let input = i.variables.iter().find(|v| v.name == "command").unwrap();
+        assert_eq!(
+            (input.causality.as_str(), input.start.as_str()),
+            ("input", "1.5")
+        );
+        let said = ok(Command::new("python3")
+            .args(["-m", "fmpy", "validate"])
+            .arg(&fmu)
+            .output()
+            .unwrap());
+        assert!(said.contains("No problems found"), "FMI {fmi}: {said}");
+    }
+}
+
+#[test]
 fn libcosim_runs_the_fmi2_fmu_to_percussim_runs_numbers() {
     if !python_has("libcosimpy", "the libcosim check") {
         return;

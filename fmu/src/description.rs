@@ -45,7 +45,8 @@ fn real(x: f64) -> String {
 }
 
 /// The description of `interface`: parameters (`causality="parameter"`, `variability="fixed"`,
-/// `initial="exact"`, their start values the model's), then outputs (`causality="output"`,
+/// `initial="exact"`, their start values the model's), inputs (`causality="input"`, their
+/// `value0` as start), then outputs (`causality="output"`,
 /// `variability="continuous"`, calculated), each with its unit; the outputs under
 /// `<Outputs>` and `<InitialUnknowns>`.
 pub fn model_description(info: &DescriptionInfo, interface: &FmuInterface) -> String {
@@ -95,6 +96,16 @@ pub fn model_description(info: &DescriptionInfo, interface: &FmuInterface) -> St
                 let _ = writeln!(
                     x,
                     r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="parameter" variability="fixed" initial="exact"><Real start="{}"{unit}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    v.value_reference,
+                    esc(&v.description),
+                    real(v.start)
+                );
+            }
+            FmuVariableKind::Input { .. } => {
+                let _ = writeln!(
+                    x,
+                    r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="input" variability="continuous"><Real start="{}"{unit}/></ScalarVariable>"#,
                     esc(&v.name),
                     v.value_reference,
                     esc(&v.description),
@@ -191,6 +202,16 @@ pub fn model_description_3(info: &DescriptionInfo, interface: &FmuInterface) -> 
                 let _ = writeln!(
                     x,
                     r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="parameter" variability="fixed" initial="exact" start="{}"{unit}/>"#,
+                    esc(&v.name),
+                    v.value_reference,
+                    esc(&v.description),
+                    real(v.start)
+                );
+            }
+            FmuVariableKind::Input { .. } => {
+                let _ = writeln!(
+                    x,
+                    r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="input" variability="continuous" start="{}"{unit}/>"#,
                     esc(&v.name),
                     v.value_reference,
                     esc(&v.description),

@@ -117,8 +117,22 @@ impl Instance {
                 .collect(),
         };
         self.built = Some(built);
+        self.write_inputs();
         self.read_outputs();
         Ok(())
+    }
+
+    /// Writes the inputs' values into their signal nodes.
+    fn write_inputs(&mut self) {
+        let Some(built) = self.built.as_mut() else {
+            return;
+        };
+        let signals = &mut built.simulation.network.nodes.signal;
+        for (v, value) in self.interface.variables.iter().zip(&self.values) {
+            if let FmuVariableKind::Input { node } = v.kind {
+                signals[node as usize] = *value;
+            }
+        }
     }
 
     fn read_outputs(&mut self) {
@@ -137,12 +151,23 @@ impl Instance {
         Ok(self.values[i])
     }
 
-    /// Sets parameter `vr` (before initialisation ends).
+    /// Sets parameter `vr` (before initialisation ends) or input `vr` (any time before the
+    /// instance terminates; it holds from the next step on).
     pub fn set(&mut self, vr: u32, value: f64) -> Result<(), String> {
         let i = self.index(vr)?;
         let v = &self.interface.variables[i];
         match v.kind {
             FmuVariableKind::Output(_) => Err(format!("{} is an output: it cannot be set", v.name)),
+            FmuVariableKind::Input { .. } => {
+                if matches!(self.phase, Phase::Terminated | Phase::Failed) {
+                    return Err(format!("input {} set after the run ended", v.name));
+                }
+                if !value.is_finite() {
+                    return Err(format!("input {} = {value}: not a finite number", v.name));
+                }
+                self.values[i] = value;
+                Ok(())
+            }
             FmuVariableKind::Parameter { .. } => {
                 if !matches!(self.phase, Phase::Instantiated | Phase::Initializing) {
                     return Err(format!(
@@ -174,14 +199,13 @@ impl Instance {
             })
     }
 
-    /// `fmi2DoStep`: the network steps from `time` to `time + h`, which must be a whole number
-    /// of network steps.
+    /// A communication step: the inputs as set go into their nodes, then the network steps from
+    /// `time` to `time + h`, which must be a whole number of network steps.
     pub fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
         let dt = self.network_step();
-        let Some(built) = self.built.as_mut() else {
-            return Err("fmi2DoStep before initialisation ended".into());
+        let Some(now) = self.built.as_ref().map(|b| b.simulation.time) else {
+            return Err("a step before initialisation ended".into());
         };
-        let now = built.simulation.time;
         if (time - now).abs() > 1e-9 * dt.max(now.abs()) + 1e-12 * dt {
             return Err(format!(
                 "fmi2DoStep from t = {time} s, but the model is at t = {now} s"
@@ -196,6 +220,10 @@ impl Instance {
                 "a communication step of {h} s is not a whole number of the model's steps of {dt} s"
             ));
         }
+        self.write_inputs();
+        let Some(built) = self.built.as_mut() else {
+            return Err("a step before initialisation ended".into());
+        };
         for _ in 0..steps as u64 {
             if let Err(e) = built.simulation.step() {
                 let at = built.simulation.time;

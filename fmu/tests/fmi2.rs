@@ -264,3 +264,48 @@ fn misuse_is_an_error_that_names_the_call() {
     // SAFETY: freed once.
     unsafe { fmi2FreeInstance(c) };
 }
+
+#[test]
+fn an_input_set_between_steps_drives_the_model() {
+    let source = include_str!("models/gain.toml");
+    let (_dir, uri) = resources("input", source);
+    let cb = callbacks();
+    let c = instantiate(&percussim_fmu::guid(source), &uri, &cb);
+    assert!(!c.is_null(), "{}", logged_since(0));
+    // 1 command (input, value0 = 1.5), 2 gain.out.
+    assert_eq!(get(c, 1), 1.5);
+    start(c);
+    assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 1), OK);
+    assert_eq!(get(c, 2), 3.0);
+    // SAFETY: one reference, one value.
+    assert_eq!(
+        unsafe { fmi2SetReal(c, [1].as_ptr(), 1, [4.0].as_ptr()) },
+        OK
+    );
+    assert_eq!(fmi2DoStep(c, 1e-3, 2e-3, 1), OK);
+    assert_eq!((get(c, 1), get(c, 2)), (4.0, 8.0));
+    let n = log_len();
+    // SAFETY: one reference, one value.
+    assert_eq!(
+        unsafe { fmi2SetReal(c, [1].as_ptr(), 1, [f64::NAN].as_ptr()) },
+        ERROR
+    );
+    assert!(logged_since(n).contains("not a finite number"));
+    // SAFETY: freed once.
+    unsafe { fmi2FreeInstance(c) };
+
+    // An input that is not a signal.input.
+    let model = percussim_core::model::Model::parse(
+        source.replace("inputs = [\"command\"]", "inputs = [\"gain\"]"),
+        "gain.toml",
+    )
+    .unwrap();
+    let built = model
+        .build(&percussim_components::builtin_registry())
+        .unwrap();
+    let e = model.fmu_interface(&built).unwrap_err().to_string();
+    assert!(
+        e.contains("`gain` is a signal.gain, not a signal.input") && e.contains("command"),
+        "{e}"
+    );
+}

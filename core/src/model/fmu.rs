@@ -4,12 +4,14 @@
 //! [fmu]
 //! outputs = ["piston_mass.x", "piston_mass.v", "hp.p", "supply.q"]   # recordable variables
 //! parameters = ["supply.p"]                                          # component parameters
+//! inputs = ["valve_command"]                                         # signal.input components
 //! ```
 //!
 //! Outputs are named as the recorded variables are (`comp.variable`, `comp.port.variable`, a
-//! signal port `comp.port`); parameters as `--set` names them (`comp.parameter`, a real number).
-//! [`Model::fmu_interface`] resolves them against a built model and numbers them: parameters
-//! first, then outputs, from value reference 1 (0 is the time).
+//! signal port `comp.port`); parameters as `--set` names them (`comp.parameter`, a real number);
+//! inputs are `signal.input` components, whose output the importer sets. [`Model::fmu_interface`]
+//! resolves them against a built model and numbers them from value reference 1: parameters, then
+//! inputs, then outputs.
 
 use std::ops::Range;
 
@@ -31,7 +33,13 @@ pub struct FmuSection {
     /// Real component parameters (`comp.parameter`) shown as FMU parameters.
     #[serde(default)]
     pub parameters: Vec<Spanned<String>>,
+    /// `signal.input` components shown as FMU inputs.
+    #[serde(default)]
+    pub inputs: Vec<Spanned<String>>,
 }
+
+/// The component type an FMU input must be.
+pub const FMU_INPUT_TYPE: &str = "signal.input";
 
 /// What an FMU variable is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,6 +50,11 @@ pub enum FmuVariableKind {
         instance: usize,
         /// The parameter, by its index in the component's parameters.
         index: usize,
+    },
+    /// A signal node the importer sets (a `signal.input`'s output).
+    Input {
+        /// The signal node.
+        node: u32,
     },
     /// A value read from the network after every communication step.
     Output(Probe),
@@ -67,7 +80,7 @@ pub struct FmuVariable {
 /// A model's FMU interface, resolved against its built network.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FmuInterface {
-    /// Parameters, then outputs.
+    /// Parameters, then inputs, then outputs.
     pub variables: Vec<FmuVariable>,
 }
 
@@ -163,6 +176,56 @@ impl Model {
                 description: spec.description.to_string(),
                 start,
                 kind: FmuVariableKind::Parameter { instance, index },
+            });
+        }
+        for input in &section.inputs {
+            check_new(input)?;
+            let name = input.get_ref();
+            let err = |m: String, h: Option<String>| {
+                ModelError::at(&self.path, &self.source, span(input), m, h)
+            };
+            let inputs_there = || {
+                let names: Vec<&str> = network
+                    .instances
+                    .iter()
+                    .filter(|m| m.info.type_name == FMU_INPUT_TYPE)
+                    .map(|m| m.name.as_str())
+                    .collect();
+                Some(if names.is_empty() {
+                    format!("the model has no {FMU_INPUT_TYPE} component: add one and drive the input's users from its `out`")
+                } else {
+                    format!("{FMU_INPUT_TYPE} components: {}", names.join(", "))
+                })
+            };
+            let Some(meta) = network.instance(name) else {
+                return Err(err(
+                    format!("FMU input `{name}`: no component named `{name}`"),
+                    inputs_there(),
+                ));
+            };
+            if meta.info.type_name != FMU_INPUT_TYPE {
+                return Err(err(
+                    format!(
+                        "FMU input `{name}` is a {}, not a {FMU_INPUT_TYPE}",
+                        meta.info.type_name
+                    ),
+                    inputs_there(),
+                ));
+            }
+            let Ok(Probe::Signal { node }) = resolve_probe(network, &format!("{name}.out")) else {
+                return Err(err(format!("FMU input `{name}` has no output node"), None));
+            };
+            let start = match meta.params.first() {
+                Some(ParamValue::Real(v)) => *v,
+                _ => 0.0,
+            };
+            variables.push(FmuVariable {
+                name: name.clone(),
+                value_reference: variables.len() as u32 + 1,
+                unit: String::new(),
+                description: format!("input `{name}` ({FMU_INPUT_TYPE})"),
+                start,
+                kind: FmuVariableKind::Input { node },
             });
         }
         for o in &section.outputs {
