@@ -3,7 +3,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
-use percussim_core::model::{FmuInterface, FmuVariableKind};
+use percussim_core::model::{FmuInterface, FmuVariable, FmuVariableKind};
 
 /// What the description says besides the variables.
 #[derive(Clone, Debug)]
@@ -86,42 +86,13 @@ pub fn model_description(info: &DescriptionInfo, interface: &FmuInterface) -> St
     );
     let _ = writeln!(x, "  <ModelVariables>");
     for v in &interface.variables {
-        let unit = if v.unit.is_empty() {
-            String::new()
-        } else {
-            format!(r#" unit="{}""#, esc(&v.unit))
-        };
-        match v.kind {
-            FmuVariableKind::Parameter { .. } => {
-                let _ = writeln!(
-                    x,
-                    r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="parameter" variability="fixed" initial="exact"><Real start="{}"{unit}/></ScalarVariable>"#,
-                    esc(&v.name),
-                    v.value_reference,
-                    esc(&v.description),
-                    real(v.start)
-                );
-            }
-            FmuVariableKind::Input { .. } => {
-                let _ = writeln!(
-                    x,
-                    r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="input" variability="continuous"><Real start="{}"{unit}/></ScalarVariable>"#,
-                    esc(&v.name),
-                    v.value_reference,
-                    esc(&v.description),
-                    real(v.start)
-                );
-            }
-            FmuVariableKind::Output(_) => {
-                let _ = writeln!(
-                    x,
-                    r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="output" variability="continuous"><Real{unit}/></ScalarVariable>"#,
-                    esc(&v.name),
-                    v.value_reference,
-                    esc(&v.description)
-                );
-            }
-        }
+        let _ = writeln!(
+            x,
+            r#"    <ScalarVariable {}><Real{}{}/></ScalarVariable>"#,
+            attributes(v),
+            start(v),
+            unit(v)
+        );
     }
     let _ = writeln!(x, "  </ModelVariables>");
     let _ = writeln!(x, "  <ModelStructure>");
@@ -192,42 +163,13 @@ pub fn model_description_3(info: &DescriptionInfo, interface: &FmuInterface) -> 
         r#"    <Float64 name="time" valueReference="0" description="simulation time" causality="independent" variability="continuous" unit="s"/>"#
     );
     for v in &interface.variables {
-        let unit = if v.unit.is_empty() {
-            String::new()
-        } else {
-            format!(r#" unit="{}""#, esc(&v.unit))
-        };
-        match v.kind {
-            FmuVariableKind::Parameter { .. } => {
-                let _ = writeln!(
-                    x,
-                    r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="parameter" variability="fixed" initial="exact" start="{}"{unit}/>"#,
-                    esc(&v.name),
-                    v.value_reference,
-                    esc(&v.description),
-                    real(v.start)
-                );
-            }
-            FmuVariableKind::Input { .. } => {
-                let _ = writeln!(
-                    x,
-                    r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="input" variability="continuous" start="{}"{unit}/>"#,
-                    esc(&v.name),
-                    v.value_reference,
-                    esc(&v.description),
-                    real(v.start)
-                );
-            }
-            FmuVariableKind::Output(_) => {
-                let _ = writeln!(
-                    x,
-                    r#"    <Float64 name="{}" valueReference="{}" description="{}" causality="output" variability="continuous"{unit}/>"#,
-                    esc(&v.name),
-                    v.value_reference,
-                    esc(&v.description)
-                );
-            }
-        }
+        let _ = writeln!(
+            x,
+            r#"    <Float64 {}{}{}/>"#,
+            attributes(v),
+            start(v),
+            unit(v)
+        );
     }
     let _ = writeln!(x, "  </ModelVariables>");
     let _ = writeln!(x, "  <ModelStructure>");
@@ -245,6 +187,39 @@ pub fn model_description_3(info: &DescriptionInfo, interface: &FmuInterface) -> 
     let _ = writeln!(x, "  </ModelStructure>");
     let _ = writeln!(x, "</fmiModelDescription>");
     x
+}
+
+/// A variable's attributes both versions write alike: name, value reference, description,
+/// causality, variability (and `initial="exact"` for a parameter).
+fn attributes(v: &FmuVariable) -> String {
+    let (causality, variability) = match v.kind {
+        FmuVariableKind::Parameter { .. } => ("parameter", r#"fixed" initial="exact"#),
+        FmuVariableKind::Input { .. } => ("input", "continuous"),
+        FmuVariableKind::Output(_) => ("output", "continuous"),
+    };
+    format!(
+        r#"name="{}" valueReference="{}" description="{}" causality="{causality}" variability="{variability}""#,
+        esc(&v.name),
+        v.value_reference,
+        esc(&v.description)
+    )
+}
+
+/// ` start="…"` for a parameter or an input (an output's start is calculated).
+fn start(v: &FmuVariable) -> String {
+    match v.kind {
+        FmuVariableKind::Output(_) => String::new(),
+        _ => format!(r#" start="{}""#, real(v.start)),
+    }
+}
+
+/// ` unit="…"`, or nothing for a pure number.
+fn unit(v: &FmuVariable) -> String {
+    if v.unit.is_empty() {
+        String::new()
+    } else {
+        format!(r#" unit="{}""#, esc(&v.unit))
+    }
 }
 
 /// A C identifier from a model's file stem: other characters become `_`, a leading digit is

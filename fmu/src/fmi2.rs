@@ -14,7 +14,6 @@ use std::ffi::{c_char, c_int, c_uint, c_void};
 
 use crate::handle::{for_each_reference, path_of_uri, text, with_instance, Fmi2Logger, Logger};
 pub use crate::handle::{DISCARD, ERROR, FATAL, OK, WARNING};
-use crate::instance::Phase;
 
 /// `fmi2Status`.
 pub type fmi2Status = c_int;
@@ -142,10 +141,7 @@ pub extern "C" fn fmi2SetupExperiment(
 #[no_mangle]
 pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
     with_instance(c, "fmi2EnterInitializationMode", |i| {
-        if i.phase != Phase::Instantiated {
-            return Err(format!("called in phase {:?}", i.phase));
-        }
-        i.phase = Phase::Initializing;
+        i.enter_initialization()?;
         Ok(OK)
     })
 }
@@ -154,14 +150,7 @@ pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
 #[no_mangle]
 pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
     with_instance(c, "fmi2ExitInitializationMode", |i| {
-        if i.phase != Phase::Initializing {
-            return Err(format!("called in phase {:?}", i.phase));
-        }
-        if let Err(e) = i.build() {
-            i.phase = Phase::Failed;
-            return Err(e);
-        }
-        i.phase = Phase::Stepping;
+        i.exit_initialization()?;
         Ok(OK)
     })
 }
@@ -414,13 +403,7 @@ pub extern "C" fn fmi2DoStep(
     _no_set_state_prior: fmi2Boolean,
 ) -> fmi2Status {
     with_instance(c, "fmi2DoStep", |i| {
-        if i.phase != Phase::Stepping {
-            return Err(format!("called in phase {:?}", i.phase));
-        }
-        if let Err(e) = i.do_step(current, h) {
-            i.phase = Phase::Failed;
-            return Err(e);
-        }
+        i.step(current, h)?;
         Ok(OK)
     })
 }

@@ -15,7 +15,6 @@ use crate::handle::{
     for_each_reference, instantiate, set_logging, text, with_instance, Fmi3Logger, Logger, ERROR,
     OK,
 };
-use crate::instance::Phase;
 
 /// `fmi3Instance`.
 pub type fmi3Instance = *mut c_void;
@@ -89,12 +88,11 @@ pub extern "C" fn fmi3InstantiateModelExchange(
     instance_environment: *mut c_void,
     log_message: Fmi3Logger,
 ) -> fmi3Instance {
-    instantiate(
+    co_simulation_only(
         "fmi3InstantiateModelExchange",
-        Logger::Fmi3(log_message, instance_environment),
         logging_on,
-        "",
-        Err("this FMU is for co-simulation only".into()),
+        instance_environment,
+        log_message,
     )
 }
 
@@ -109,9 +107,24 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
     instance_environment: *mut c_void,
     log_message: Fmi3Logger,
 ) -> fmi3Instance {
-    instantiate(
+    co_simulation_only(
         "fmi3InstantiateScheduledExecution",
-        Logger::Fmi3(log_message, instance_environment),
+        logging_on,
+        instance_environment,
+        log_message,
+    )
+}
+
+/// Refuses an instantiation of another kind than co-simulation: logs why, returns null.
+fn co_simulation_only(
+    call: &str,
+    logging_on: bool,
+    env: *mut c_void,
+    log: Fmi3Logger,
+) -> fmi3Instance {
+    instantiate(
+        call,
+        Logger::Fmi3(log, env),
         logging_on,
         "",
         Err("this FMU is for co-simulation only".into()),
@@ -139,11 +152,8 @@ pub extern "C" fn fmi3EnterInitializationMode(
     _stop_time: f64,
 ) -> fmi3Status {
     with_instance(instance, "fmi3EnterInitializationMode", |i| {
-        if i.phase != Phase::Instantiated {
-            return Err(format!("called in phase {:?}", i.phase));
-        }
         i.setup(start_time)?;
-        i.phase = Phase::Initializing;
+        i.enter_initialization()?;
         Ok(OK)
     })
 }
@@ -153,14 +163,7 @@ pub extern "C" fn fmi3EnterInitializationMode(
 #[no_mangle]
 pub extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
     with_instance(instance, "fmi3ExitInitializationMode", |i| {
-        if i.phase != Phase::Initializing {
-            return Err(format!("called in phase {:?}", i.phase));
-        }
-        if let Err(e) = i.build() {
-            i.phase = Phase::Failed;
-            return Err(e);
-        }
-        i.phase = Phase::Stepping;
+        i.exit_initialization()?;
         Ok(OK)
     })
 }
@@ -259,10 +262,7 @@ pub unsafe extern "C" fn fmi3DoStep(
     last_successful_time: *mut f64,
 ) -> fmi3Status {
     with_instance(instance, "fmi3DoStep", |i| {
-        if i.phase != Phase::Stepping {
-            return Err(format!("called in phase {:?}", i.phase));
-        }
-        let result = i.do_step(current, h);
+        let result = i.step(current, h);
         // SAFETY: each out-pointer null-checked.
         unsafe {
             for flag in [event_handling_needed, terminate_simulation, early_return] {
@@ -274,10 +274,7 @@ pub unsafe extern "C" fn fmi3DoStep(
                 *last_successful_time = i.time();
             }
         }
-        if let Err(e) = result {
-            i.phase = Phase::Failed;
-            return Err(e);
-        }
+        result?;
         Ok(OK)
     })
 }

@@ -76,21 +76,44 @@ impl Instance {
         Ok(())
     }
 
-    /// The network step [s] (from the model; before the build, the model's `[simulation]`).
-    fn network_step(&self) -> f64 {
-        match &self.built {
-            Some(b) => b.simulation.network.dt,
-            None => self
-                .model
-                .file
-                .simulation
-                .as_ref()
-                .map_or(f64::NAN, |s| *s.time_step_s.get_ref()),
+    /// Initialisation begins (parameters may still be set).
+    pub fn enter_initialization(&mut self) -> Result<(), String> {
+        if self.phase != Phase::Instantiated {
+            return Err(format!("called in phase {:?}", self.phase));
         }
+        self.phase = Phase::Initializing;
+        Ok(())
     }
 
-    /// `fmi2ExitInitializationMode`: builds the model with the parameters as set.
-    pub fn build(&mut self) -> Result<(), String> {
+    /// Initialisation ends: the model is built with the parameters as set, and steps next (a
+    /// model that does not build fails the instance).
+    pub fn exit_initialization(&mut self) -> Result<(), String> {
+        if self.phase != Phase::Initializing {
+            return Err(format!("called in phase {:?}", self.phase));
+        }
+        if let Err(e) = self.build() {
+            self.phase = Phase::Failed;
+            return Err(e);
+        }
+        self.phase = Phase::Stepping;
+        Ok(())
+    }
+
+    /// One communication step, in the stepping phase ([`Instance::do_step`]); a failed step
+    /// fails the instance.
+    pub fn step(&mut self, time: f64, h: f64) -> Result<(), String> {
+        if self.phase != Phase::Stepping {
+            return Err(format!("called in phase {:?}", self.phase));
+        }
+        let result = self.do_step(time, h);
+        if result.is_err() {
+            self.phase = Phase::Failed;
+        }
+        result
+    }
+
+    /// Builds the model with the parameters as set.
+    fn build(&mut self) -> Result<(), String> {
         let mut model = self.model.clone();
         for (v, value) in self.interface.variables.iter().zip(&self.values) {
             if let FmuVariableKind::Parameter { .. } = v.kind {
@@ -201,9 +224,12 @@ impl Instance {
 
     /// A communication step: the inputs as set go into their nodes, then the network steps from
     /// `time` to `time + h`, which must be a whole number of network steps.
-    pub fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
-        let dt = self.network_step();
-        let Some(now) = self.built.as_ref().map(|b| b.simulation.time) else {
+    fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
+        let Some((now, dt)) = self
+            .built
+            .as_ref()
+            .map(|b| (b.simulation.time, b.simulation.network.dt))
+        else {
             return Err("a step before initialisation ended".into());
         };
         if (time - now).abs() > 1e-9 * dt.max(now.abs()) + 1e-12 * dt {
