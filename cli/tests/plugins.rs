@@ -87,7 +87,11 @@ connections = [["supply.P1", "orifice.P1"], ["orifice.P2", "chamber.P1"]]
 "#;
 
 fn check_with_plugin(lib: &Path, verbose: bool) -> Output {
-    let dir = temp_dir("check");
+    // A folder of its own per call: the tests run in parallel, and a shared one was emptied by
+    // one test while another read its model.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = temp_dir(&format!("check-{n}"));
     let model = dir.join("model.toml");
     std::fs::write(&model, TABULATED).unwrap();
     let mut cmd = percussim();
