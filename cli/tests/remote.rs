@@ -294,11 +294,17 @@ fn wait_for(path: &Path) {
     thread::sleep(Duration::from_millis(300));
 }
 
+/// The stderr of a process that ended with exit code 1 (a failed run or a refusal).
+fn failed_stderr(o: &Output) -> String {
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    e
+}
+
 /// The client's run failed with one message naming the server and the time, and kept its
 /// results: a time series with rows and `"status": "failed"`.
 fn assert_client_failed(o: &Output, out: &Path, address: &str, what: &str) {
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    let err = failed_stderr(o);
     assert!(err.contains(what), "expected `{what}`: {err}");
     assert!(err.contains(address), "the server is named: {err}");
     assert!(err.contains("at t = "), "the time is named: {err}");
@@ -317,8 +323,7 @@ fn assert_client_failed(o: &Output, out: &Path, address: &str, what: &str) {
 fn assert_server_failed(server: Served, what: &str) {
     let out = server.out.clone();
     let o = server.finish();
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    let err = failed_stderr(&o);
     assert!(err.contains(what), "expected `{what}`: {err}");
     let s = summary(&out.join("summary.json"));
     assert_eq!(s["status"], "failed", "{s}");
@@ -496,8 +501,7 @@ fn garbage_and_truncated_messages_end_both_runs_naming_them() {
         let server_is_told = matches!(fault, Fault::Garbage) && to_server;
         if to_server {
             // The server saw the fault; the client learns that its server failed or went away.
-            let e = text(&o.stderr);
-            assert_eq!(o.status.code(), Some(1), "{e}");
+            let e = failed_stderr(&o);
             assert_eq!(summary(&out.join("summary.json"))["status"], "failed");
             assert_server_failed(server, what);
             if server_is_told {
@@ -523,8 +527,7 @@ fn another_protocol_version_or_coupling_layout_is_refused_by_name() {
         LIMIT,
         "the client",
     );
-    let e = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = failed_stderr(&o);
     assert!(
         e.contains("refused the run: the client speaks protocol version 99, this server 1"),
         "{e}"
@@ -546,8 +549,7 @@ fn another_protocol_version_or_coupling_layout_is_refused_by_name() {
         LIMIT,
         "the client",
     );
-    let e = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = failed_stderr(&o);
     assert!(e.contains("the coupling layouts differ"), "{e}");
     assert!(
         e.contains("signal coupling `v_piston`: value"),
@@ -569,8 +571,7 @@ fn a_second_client_is_refused_while_a_run_is_served() {
         LIMIT,
         "the second client",
     );
-    let e = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = failed_stderr(&o);
     assert!(
         e.contains("refused the run: the server is serving a coupled run for tcp://127.0.0.1:"),
         "{e}"
@@ -591,8 +592,7 @@ fn beyond_loopback_the_server_needs_a_token_and_checks_it() {
         .args(["--listen", "tcp://0.0.0.0:0", "--once"])
         .output()
         .unwrap();
-    let e = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = failed_stderr(&o);
     assert!(
         e.contains("needs a shared token (PERCUSSIM_TOKEN or --token-file FILE)"),
         "{e}"

@@ -65,25 +65,7 @@ pub fn model_description(info: &DescriptionInfo, interface: &FmuInterface) -> St
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>"#,
         esc(&info.model_identifier)
     );
-    let units: BTreeSet<&str> = interface
-        .variables
-        .iter()
-        .map(|v| v.unit.as_str())
-        .filter(|u| !u.is_empty())
-        .collect();
-    if !units.is_empty() {
-        let _ = writeln!(x, "  <UnitDefinitions>");
-        for u in &units {
-            let _ = writeln!(x, r#"    <Unit name="{}"/>"#, esc(u));
-        }
-        let _ = writeln!(x, "  </UnitDefinitions>");
-    }
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
-        real(info.stop_time_s),
-        real(info.step_size_s)
-    );
+    units_and_experiment(&mut x, info, interface, None);
     let _ = writeln!(x, "  <ModelVariables>");
     for v in &interface.variables {
         let _ = writeln!(
@@ -137,26 +119,7 @@ pub fn model_description_3(info: &DescriptionInfo, interface: &FmuInterface) -> 
         esc(&info.model_identifier),
         real(info.step_size_s)
     );
-    let units: BTreeSet<&str> = std::iter::once("s")
-        .chain(
-            interface
-                .variables
-                .iter()
-                .map(|v| v.unit.as_str())
-                .filter(|u| !u.is_empty()),
-        )
-        .collect();
-    let _ = writeln!(x, "  <UnitDefinitions>");
-    for u in &units {
-        let _ = writeln!(x, r#"    <Unit name="{}"/>"#, esc(u));
-    }
-    let _ = writeln!(x, "  </UnitDefinitions>");
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
-        real(info.stop_time_s),
-        real(info.step_size_s)
-    );
+    units_and_experiment(&mut x, info, interface, Some("s"));
     let _ = writeln!(x, "  <ModelVariables>");
     let _ = writeln!(
         x,
@@ -187,6 +150,34 @@ pub fn model_description_3(info: &DescriptionInfo, interface: &FmuInterface) -> 
     let _ = writeln!(x, "  </ModelStructure>");
     let _ = writeln!(x, "</fmiModelDescription>");
     x
+}
+
+/// `<UnitDefinitions>` (every unit the variables use, and `extra`) and `<DefaultExperiment>`
+/// (the model's stop time and network step), alike in both versions.
+fn units_and_experiment(
+    x: &mut String,
+    info: &DescriptionInfo,
+    interface: &FmuInterface,
+    extra: Option<&str>,
+) {
+    let units: BTreeSet<&str> = extra
+        .into_iter()
+        .chain(interface.variables.iter().map(|v| v.unit.as_str()))
+        .filter(|u| !u.is_empty())
+        .collect();
+    if !units.is_empty() {
+        let _ = writeln!(x, "  <UnitDefinitions>");
+        for u in &units {
+            let _ = writeln!(x, r#"    <Unit name="{}"/>"#, esc(u));
+        }
+        let _ = writeln!(x, "  </UnitDefinitions>");
+    }
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
+        real(info.stop_time_s),
+        real(info.step_size_s)
+    );
 }
 
 /// A variable's attributes both versions write alike: name, value reference, description,

@@ -199,11 +199,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     n_values: usize,
 ) -> fmi3Status {
     with_instance(instance, "fmi3GetFloat64", |i| {
-        if n_values != n_vr || (n_vr > 0 && values.is_null()) {
-            return Err(format!(
-                "{n_values} values for {n_vr} scalar variables (a null array?)"
-            ));
-        }
+        scalar_values(n_vr, n_values, values.is_null())?;
         // SAFETY: as the caller promises, checked non-null.
         unsafe {
             for_each_reference(vr, n_vr, |k, r| {
@@ -213,6 +209,16 @@ pub unsafe extern "C" fn fmi3GetFloat64(
         };
         Ok(OK)
     })
+}
+
+/// Scalar variables take one value each, in an array that is there.
+fn scalar_values(n_vr: usize, n_values: usize, null: bool) -> Result<(), String> {
+    if n_values != n_vr || (n_vr > 0 && null) {
+        return Err(format!(
+            "{n_values} values for {n_vr} scalar variables (a null array?)"
+        ));
+    }
+    Ok(())
 }
 
 /// `fmi3SetFloat64`: parameters, before initialisation ends.
@@ -228,11 +234,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     n_values: usize,
 ) -> fmi3Status {
     with_instance(instance, "fmi3SetFloat64", |i| {
-        if n_values != n_vr || (n_vr > 0 && values.is_null()) {
-            return Err(format!(
-                "{n_values} values for {n_vr} scalar variables (a null array?)"
-            ));
-        }
+        scalar_values(n_vr, n_values, values.is_null())?;
         // SAFETY: as the caller promises, checked non-null.
         unsafe {
             for_each_reference(vr, n_vr, |k, r| {

@@ -8,7 +8,6 @@
 //! TLM delay). The block itself computes nothing; `value0` (filled in by the coupling from the
 //! structure at the start) is the output before the first step.
 
-use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
 use percussim_core::registry::ComponentRegistration;
 
@@ -31,36 +30,5 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     variables: &[VariableSpec::new("value", "", "the structure's value")],
 };
 
-inventory::submit! { ComponentRegistration::new(&INFO, create) }
-
-fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
-    Ok(Box::new(StructureSignal {
-        out: setup.signal_required("out")?,
-        value0: setup.real("value0")?,
-    }))
-}
-
-struct StructureSignal {
-    out: SignalPort,
-    value0: f64,
-}
-
-impl Component for StructureSignal {
-    /// Nothing changes while stepping: nothing to save (book: model-files.md#restart-files).
-    fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
-        Ok(())
-    }
-
-    fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        ctx.nodes[self.out] = self.value0;
-        Ok(())
-    }
-    fn step(&mut self, _ctx: &mut StepContext<'_>) {}
-
-    fn bind_variable(&self, name: &str) -> Option<VariableId> {
-        (name == "value").then_some(VariableId(0))
-    }
-    fn read_variable(&self, _id: VariableId, nodes: &NodesRef) -> f64 {
-        nodes[self.out]
-    }
-}
+// The block is a signal its host writes, as `signal.input`: the host is the coupling.
+inventory::submit! { ComponentRegistration::new(&INFO, crate::signal::input::create) }

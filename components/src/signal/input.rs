@@ -31,19 +31,21 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
 
 inventory::submit! { ComponentRegistration::new(&INFO, create) }
 
-fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
-    Ok(Box::new(Input {
+/// A signal whose node a host writes: `value0` at the start, then left alone. Also the body of
+/// `cosim.structure_signal`, whose host is the signal coupling.
+pub(crate) fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    Ok(Box::new(HeldSignal {
         out: setup.signal_required("out")?,
         value0: setup.real("value0")?,
     }))
 }
 
-struct Input {
+struct HeldSignal {
     out: SignalPort,
     value0: f64,
 }
 
-impl Component for Input {
+impl Component for HeldSignal {
     /// The value lives in the node, which the network's checkpoint keeps (book:
     /// model-files.md#restart-files).
     fn checkpoint(&mut self, _: &mut StateVisitor<'_>) -> Result<(), NotCheckpointable> {
@@ -57,4 +59,12 @@ impl Component for Input {
 
     /// Leaves the node as the host wrote it.
     fn step(&mut self, _ctx: &mut StepContext<'_>) {}
+
+    /// `value` (declared by `cosim.structure_signal`): the node's value.
+    fn bind_variable(&self, name: &str) -> Option<VariableId> {
+        (name == "value").then_some(VariableId(0))
+    }
+    fn read_variable(&self, _id: VariableId, nodes: &NodesRef) -> f64 {
+        nodes[self.out]
+    }
 }
