@@ -94,7 +94,7 @@ fn the_exported_ref200_declares_its_interface_with_the_models_values() {
             p.causality.as_str(),
             p.variability.as_str()
         ),
-        (1, "parameter", "fixed")
+        (1, "parameter", "tunable")
     );
     // The model's value (`parameters = { p = 150e5 }`) and the component's unit.
     assert_eq!(
@@ -218,33 +218,44 @@ fn python_has(module: &str, check: &str) -> bool {
 }
 
 #[test]
-fn an_fmu_with_an_input_validates_in_both_versions() {
+fn fmus_with_inputs_tunable_parameters_and_tlm_ports_validate_in_both_versions() {
     if !python_has("fmpy", "the FMPy check") {
         return;
     }
     let dir = temp_dir("input");
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu/tests/models/gain.toml");
-    for fmi in ["2", "3"] {
-        let fmu = dir.join(format!("gain{fmi}.fmu"));
-        ok(percussim()
-            .args(["fmu", "export"])
-            .arg(&model)
-            .args(["--fmi", fmi, "--output"])
-            .arg(&fmu)
-            .output()
-            .unwrap());
-        let i = percussim_fmu::info::read(&fmu).unwrap();
-        let input = i.variables.iter().find(|v| v.name == "command").unwrap();
-        assert_eq!(
-            (input.causality.as_str(), input.start.as_str()),
-            ("input", "1.5")
-        );
-        let said = ok(Command::new("python3")
-            .args(["-m", "fmpy", "validate"])
-            .arg(&fmu)
-            .output()
-            .unwrap());
-        assert!(said.contains("No problems found"), "FMI {fmi}: {said}");
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu/tests/models");
+    for (name, variable, causality, variability, start) in [
+        ("gain", "command", "input", "continuous", "1.5"),
+        ("tlm_ports", "tank.p", "parameter", "tunable", "300000.0"),
+        ("tlm_ports", "line_end.Zc", "input", "continuous", "0.0"),
+    ] {
+        for fmi in ["2", "3"] {
+            let fmu = dir.join(format!("{name}{fmi}.fmu"));
+            ok(percussim()
+                .args(["fmu", "export"])
+                .arg(models.join(format!("{name}.toml")))
+                .args(["--fmi", fmi, "--output"])
+                .arg(&fmu)
+                .output()
+                .unwrap());
+            let i = percussim_fmu::info::read(&fmu).unwrap();
+            let v = i.variables.iter().find(|v| v.name == variable).unwrap();
+            assert_eq!(
+                (v.causality.as_str(), v.variability.as_str()),
+                (causality, variability),
+                "FMI {fmi}: {variable}"
+            );
+            assert_eq!(v.start.parse::<f64>(), start.parse::<f64>(), "{variable}");
+            let said = ok(Command::new("python3")
+                .args(["-m", "fmpy", "validate"])
+                .arg(&fmu)
+                .output()
+                .unwrap());
+            assert!(
+                said.contains("No problems found"),
+                "{name} FMI {fmi}: {said}"
+            );
+        }
     }
 }
 

@@ -185,7 +185,8 @@ fn units_and_experiment(
 fn attributes(v: &FmuVariable) -> String {
     let (causality, variability) = match v.kind {
         FmuVariableKind::Parameter { .. } => ("parameter", r#"fixed" initial="exact"#),
-        FmuVariableKind::Input { .. } => ("input", "continuous"),
+        FmuVariableKind::Tunable { .. } => ("parameter", r#"tunable" initial="exact"#),
+        FmuVariableKind::Input(_) => ("input", "continuous"),
         FmuVariableKind::Output(_) => ("output", "continuous"),
     };
     format!(

@@ -2,7 +2,7 @@
 //! FMI 2.0 co-simulation state machine (book: fmi.md#the-instance).
 
 use percussim_core::model::{BuiltModel, FmuInterface, FmuVariableKind, Model};
-use percussim_core::network::recorder::read_probe;
+use percussim_core::network::recorder::{read_probe, write_probe, Probe};
 
 /// Where an instance is in its life (FMI 2.0, section 4.2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,12 +40,9 @@ impl Instance {
     /// An instance of `model`: it is built once here, so that a model that cannot be built or
     /// an `[fmu]` entry that does not resolve fails at instantiation, with the model's message.
     pub fn new(model: Model) -> Result<Instance, String> {
-        let built = model
-            .build(&crate::registry())
-            .map_err(|e| format!("the FMU's model does not build: {e}"))?;
-        let interface = model
-            .fmu_interface(&built)
-            .map_err(|e| format!("the FMU's [fmu] interface: {e}"))?;
+        let (_, interface) = model
+            .build_fmu(&crate::registry())
+            .map_err(|e| format!("the FMU's model or its [fmu] interface: {e}"))?;
         let values = interface.variables.iter().map(|v| v.start).collect();
         Ok(Instance {
             model,
@@ -115,18 +112,19 @@ impl Instance {
     /// Builds the model with the parameters as set.
     fn build(&mut self) -> Result<(), String> {
         let mut model = self.model.clone();
+        // Parameters, and the values inputs and tunable parameters start with (so that the
+        // model initialises with them, as it steps with them after).
         for (v, value) in self.interface.variables.iter().zip(&self.values) {
-            if let FmuVariableKind::Parameter { .. } = v.kind {
+            if let Some(parameter) = &v.start_parameter {
                 model
-                    .set_parameter(&format!("{}={value:e}", v.name))
-                    .map_err(|e| format!("parameter {}: {e}", v.name))?;
+                    .set_parameter(&format!("{parameter}={value:e}"))
+                    .map_err(|e| format!("{}: {e}", v.name))?;
             }
         }
-        let built = model
-            .build(&crate::registry())
-            .map_err(|e| format!("the model does not build with these parameters: {e}"))?;
         // The outputs' probes of this build (the same names resolve to the same places).
-        let interface = model.fmu_interface(&built).map_err(|e| e.to_string())?;
+        let (built, interface) = model
+            .build_fmu(&crate::registry())
+            .map_err(|e| format!("the model does not build with these parameters: {e}"))?;
         self.interface = FmuInterface {
             variables: self
                 .interface
@@ -145,15 +143,21 @@ impl Instance {
         Ok(())
     }
 
-    /// Writes the inputs' values into their signal nodes.
+    /// Writes the inputs' and tunable parameters' values into their nodes.
     fn write_inputs(&mut self) {
         let Some(built) = self.built.as_mut() else {
             return;
         };
-        let signals = &mut built.simulation.network.nodes.signal;
+        let network = &mut built.simulation.network;
         for (v, value) in self.interface.variables.iter().zip(&self.values) {
-            if let FmuVariableKind::Input { node } = v.kind {
-                signals[node as usize] = *value;
+            match &v.kind {
+                FmuVariableKind::Tunable { node } => {
+                    write_probe(network, &Probe::Signal { node: *node }, *value);
+                }
+                FmuVariableKind::Input(probe) => {
+                    write_probe(network, probe, *value);
+                }
+                _ => {}
             }
         }
     }
@@ -174,22 +178,15 @@ impl Instance {
         Ok(self.values[i])
     }
 
-    /// Sets parameter `vr` (before initialisation ends) or input `vr` (any time before the
-    /// instance terminates; it holds from the next step on).
+    /// Sets parameter `vr` (before initialisation ends), or tunable parameter or input `vr`
+    /// (any time before the instance terminates; it holds from the next step on). The value must
+    /// be finite and inside the variable's range.
     pub fn set(&mut self, vr: u32, value: f64) -> Result<(), String> {
         let i = self.index(vr)?;
         let v = &self.interface.variables[i];
-        match v.kind {
-            FmuVariableKind::Output(_) => Err(format!("{} is an output: it cannot be set", v.name)),
-            FmuVariableKind::Input { .. } => {
-                if matches!(self.phase, Phase::Terminated | Phase::Failed) {
-                    return Err(format!("input {} set after the run ended", v.name));
-                }
-                if !value.is_finite() {
-                    return Err(format!("input {} = {value}: not a finite number", v.name));
-                }
-                self.values[i] = value;
-                Ok(())
+        let what = match v.kind {
+            FmuVariableKind::Output(_) => {
+                return Err(format!("{} is an output: it cannot be set", v.name))
             }
             FmuVariableKind::Parameter { .. } => {
                 if !matches!(self.phase, Phase::Instantiated | Phase::Initializing) {
@@ -198,16 +195,32 @@ impl Instance {
                         v.name
                     ));
                 }
-                if !value.is_finite() {
-                    return Err(format!(
-                        "parameter {} = {value}: not a finite number",
-                        v.name
-                    ));
-                }
-                self.values[i] = value;
-                Ok(())
+                "parameter"
             }
+            FmuVariableKind::Tunable { .. } | FmuVariableKind::Input(_) => {
+                let what = if matches!(v.kind, FmuVariableKind::Tunable { .. }) {
+                    "tunable parameter"
+                } else {
+                    "input"
+                };
+                if matches!(self.phase, Phase::Terminated | Phase::Failed) {
+                    return Err(format!("{what} {} set after the run ended", v.name));
+                }
+                what
+            }
+        };
+        if !value.is_finite() {
+            return Err(format!("{what} {} = {value}: not a finite number", v.name));
         }
+        let (min, max) = v.range;
+        if !(min..=max).contains(&value) {
+            return Err(format!(
+                "{what} {} = {value}: outside its range [{min}, {max}]",
+                v.name
+            ));
+        }
+        self.values[i] = value;
+        Ok(())
     }
 
     fn index(&self, vr: u32) -> Result<usize, String> {

@@ -96,14 +96,13 @@ pub fn export(
     fmi: FmiVersion,
 ) -> Result<Exported, String> {
     let registry = crate::registry();
-    let built = model.build(&registry).map_err(|e| e.to_string())?;
+    let (built, interface) = model.build_fmu(&registry).map_err(|e| e.to_string())?;
     if built.structure.is_some() || built.coupling.is_some() {
         return Err(
             "a model with a [structure] cannot be exported yet: only network models are (FMI export of coupled structures is planned)"
                 .into(),
         );
     }
-    let interface = model.fmu_interface(&built).map_err(|e| e.to_string())?;
     if interface.variables.is_empty() {
         return Err(
             "the model has no [fmu] table (or an empty one): list its outputs and parameters, e.g. [fmu] outputs = [\"piston_mass.x\"], parameters = [\"supply.p\"]"

@@ -251,12 +251,18 @@ fn misuse_is_an_error_that_names_the_call() {
         ERROR
     );
     assert!(logged_since(n).contains("piston_mass.x is an output"));
+    // supply.p is tunable, within its range [0, 1e10] Pa.
     // SAFETY: one reference, one value.
     assert_eq!(
-        unsafe { fmi2SetReal(c, [1].as_ptr(), 1, [1.0].as_ptr()) },
+        unsafe { fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()) },
         ERROR
     );
-    assert!(logged_since(n).contains("fixed once initialisation has ended"));
+    assert!(
+        logged_since(n)
+            .contains("tunable parameter supply.p = -1: outside its range [0, 10000000000]"),
+        "{}",
+        logged_since(n)
+    );
     assert_eq!(fmi2GetFMUstate(c, std::ptr::null_mut()), ERROR);
     assert!(logged_since(n).contains("fmi2GetFMUstate: not supported"));
     // A null handle.
@@ -300,12 +306,140 @@ fn an_input_set_between_steps_drives_the_model() {
         "gain.toml",
     )
     .unwrap();
-    let built = model
-        .build(&percussim_components::builtin_registry())
-        .unwrap();
-    let e = model.fmu_interface(&built).unwrap_err().to_string();
+    let Err(e) = model.build_fmu(&percussim_components::builtin_registry()) else {
+        panic!("an input that is not a signal.input is refused");
+    };
+    let e = e.to_string();
     assert!(
         e.contains("`gain` is a signal.gain, not a signal.input") && e.contains("command"),
+        "{e}"
+    );
+}
+
+fn set(c: fmi2Component, vr: u32, value: f64) -> fmi2Status {
+    // SAFETY: one reference, one value.
+    unsafe { fmi2SetReal(c, [vr].as_ptr(), 1, [value].as_ptr()) }
+}
+
+/// Relative difference.
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn tlm_ports_answer_in_closed_form_and_tunable_parameters_change_between_steps() {
+    let source = include_str!("models/tlm_ports.toml");
+    let (_dir, uri) = resources("tlm", source);
+    let cb = callbacks();
+    let c = instantiate(&percussim_fmu::guid(source), &uri, &cb);
+    assert!(!c.is_null(), "{}", logged_since(0));
+    // 1 orifice.Kc, 2 tank.p (tunable), 3 line_end.c, 4 line_end.Zc, 5 rod_end.c, 6 rod_end.Zc,
+    // 7 line_end.p, 8 line_end.q, 9 rod_end.f, 10 rod_end.v, 11 rod_end.x.
+    assert_eq!(
+        (get(c, 1), get(c, 2), get(c, 3), get(c, 4)),
+        (1e-10, 3e5, 1e5, 0.0)
+    );
+    let (kc, zc, wave) = (2e-10, 1e9, 20e5);
+    let (z_rod, f_rod, m) = (20.0, 50.0, 2.0);
+    for (vr, v) in [(1, kc), (3, wave), (4, zc), (5, f_rod), (6, z_rod)] {
+        assert_eq!(set(c, vr, v), OK, "{}", logged_since(0));
+    }
+    start(c);
+    // The orifice between the line (c, Zc) and the tank: the node flow out of the model is
+    // q = Kc·(p_tank − c)/(1 + Kc·Zc), and p = c + Zc·q (Hopsan's laminar orifice, closed form).
+    let hydraulic = |c: fmi2Component, p_tank: f64| {
+        let q = kc * (p_tank - wave) / (1.0 + kc * zc);
+        assert!(rel(get(c, 8), q) < 1e-12, "q {} against {q}", get(c, 8));
+        assert!(rel(get(c, 7), wave + zc * q) < 1e-12, "p {}", get(c, 7));
+    };
+    assert_eq!(fmi2DoStep(c, 0.0, 1e-4, 1), OK, "{}", logged_since(0));
+    hydraulic(c, 3e5);
+    // The tank pressure tuned between steps holds from the next step.
+    assert_eq!(set(c, 2, 50e5), OK, "{}", logged_since(0));
+    assert_eq!(get(c, 2), 50e5);
+    assert_eq!(fmi2DoStep(c, 1e-4, 1e-3, 1), OK, "{}", logged_since(0));
+    hydraulic(c, 50e5);
+    // The mass pushed by F = c + Zc·v through the port: m·dv/dt = −(c + Zc·v) from rest, so
+    // v = −(c/Zc)·(1 − e^(−t/τ)), x = −(c/Zc)·(t − τ·(1 − e^(−t/τ))), τ = m/Zc = 0.1 s.
+    assert_eq!(fmi2DoStep(c, 1.1e-3, 0.1989, 1), OK, "{}", logged_since(0));
+    let (t, tau, v_end) = (0.2, m / z_rod, -f_rod / z_rod);
+    let v = v_end * (1.0 - (-t / tau).exp());
+    let x = v_end * (t - tau * (1.0 - (-t / tau).exp()));
+    assert!(rel(get(c, 10), v) < 1e-5, "v {} against {v}", get(c, 10));
+    assert!(rel(get(c, 11), x) < 1e-4, "x {} against {x}", get(c, 11));
+    assert!(
+        (get(c, 9) - (f_rod + z_rod * get(c, 10))).abs() < 1e-9,
+        "F = c + Zc·v at the port"
+    );
+    // A fixed parameter is fixed; an impedance is not negative; a tunable parameter stays in
+    // its range.
+    let n = log_len();
+    assert_eq!(set(c, 1, 1e-9), ERROR);
+    assert!(logged_since(n).contains("orifice.Kc is fixed once initialisation has ended"));
+    assert_eq!(set(c, 4, -1.0), ERROR);
+    assert!(logged_since(n).contains("input line_end.Zc = -1: outside its range [0, inf]"));
+    assert_eq!(set(c, 2, 2e10), ERROR);
+    assert!(logged_since(n).contains("tank.p = 20000000000: outside its range"));
+    assert_eq!(fmi2Terminate(c), OK);
+    // SAFETY: freed once.
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn an_effort_flow_port_takes_the_pressure_and_answers_the_flow() {
+    // The hydraulic port of tlm_ports as an effort-in, flow-out port: no impedance input, and
+    // the orifice sees the pressure set, q = Kc·(p_tank − p).
+    let source = include_str!("models/tlm_ports.toml").replace(
+        "tlm = [\"line_end\", \"rod_end\"]",
+        "tlm = [\"rod_end\"]\neffort_flow = [\"line_end\"]",
+    );
+    let model = percussim_core::model::Model::parse(source.clone(), "effort_flow.toml").unwrap();
+    let (_, interface) = model
+        .build_fmu(&percussim_components::builtin_registry())
+        .unwrap();
+    let vr = |name: &str| {
+        interface
+            .variables
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .value_reference
+    };
+    assert!(interface.variables.iter().all(|v| v.name != "line_end.Zc"));
+    let (p, q) = (vr("line_end.p"), vr("line_end.q"));
+    let (_dir, uri) = resources("effort_flow", &source);
+    let cb = callbacks();
+    let c = instantiate(&percussim_fmu::guid(&source), &uri, &cb);
+    assert!(!c.is_null(), "{}", logged_since(0));
+    assert_eq!(get(c, p), 1e5, "the start pressure c0");
+    start(c);
+    for (k, pressure) in [(0, 10e5), (1, 2e5)] {
+        assert_eq!(set(c, p, pressure), OK, "{}", logged_since(0));
+        assert_eq!(fmi2DoStep(c, k as f64 * 1e-4, 1e-4, 1), OK);
+        let expected = 1e-10 * (3e5 - pressure);
+        assert!(
+            rel(get(c, q), expected) < 1e-12,
+            "q {} against {expected}",
+            get(c, q)
+        );
+    }
+    assert_eq!(fmi2Terminate(c), OK);
+    // SAFETY: freed once.
+    unsafe { fmi2FreeInstance(c) };
+    // An effort-in port has no impedance to start from.
+    let with_zc = source.replace(
+        "parameters = { c0 = 1e5 }",
+        "parameters = { c0 = 1e5, Zc0 = 1e9 }",
+    );
+    let Err(e) = percussim_core::model::Model::parse(with_zc, "zc.toml")
+        .unwrap()
+        .build_fmu(&percussim_components::builtin_registry())
+    else {
+        panic!("an effort-flow port with an impedance is refused");
+    };
+    assert!(
+        e.to_string()
+            .contains("effort–flow port `line_end` has Zc0 = 1000000000"),
         "{e}"
     );
 }

@@ -4,6 +4,7 @@ pub mod accumulator;
 pub mod check_valve;
 pub mod control_edge;
 pub mod flow_source;
+pub mod interface_c;
 pub mod laminar_orifice;
 pub mod line;
 pub mod piston;

@@ -1,8 +1,8 @@
 //! `hydraulic.pressure_source` (C): an ideal pressure source.
 //!
 //! `c = p`, `Zc = 0` at its port (Hopsan's HydraulicPressureSourceC), so the node pressure equals
-//! the source pressure whatever the flow. The pressure is the parameter `p`, or the signal `p_in`
-//! when connected.
+//! the source pressure whatever the flow. The pressure is the parameter `p` (drivable, and so
+//! tunable in an exported FMU), or the signal `p_in` when connected.
 
 use percussim_core::checkpoint::{NotCheckpointable, StateVisitor};
 use percussim_core::network::*;
@@ -17,14 +17,7 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
         PortSpec::power("P1", Domain::Hydraulic, "pressure port"),
         PortSpec::optional_signal_in("p_in", "pressure [Pa]; overrides `p` when connected"),
     ],
-    params: &[ParamSpec::real(
-        "p",
-        "Pa",
-        1e5,
-        0.0,
-        1e10,
-        "source pressure",
-    )],
+    params: &[ParamSpec::real("p", "Pa", 1e5, 0.0, 1e10, "source pressure").drivable()],
     variables: &[
         VariableSpec::new("p", "Pa", "source pressure"),
         VariableSpec::new(
@@ -46,21 +39,22 @@ fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
     Ok(Box::new(PressureSource {
         port: setup.hydraulic("P1")?,
         p_in: setup.signal("p_in")?,
-        p: setup.real("p")?,
+        p_param: setup.driven("p")?,
+        p: 0.0,
     }))
 }
 
 struct PressureSource {
     port: HydraulicPort,
     p_in: Option<SignalPort>,
+    p_param: DrivenParam,
+    /// The pressure of the current step.
     p: f64,
 }
 
 impl PressureSource {
+    /// Writes `c = p`, `Zc = 0` for the pressure `self.p` of this step.
     fn write(&mut self, nodes: &mut Nodes) {
-        if let Some(s) = self.p_in {
-            self.p = nodes[s];
-        }
         let n = &mut nodes[self.port];
         n.c = self.p;
         n.zc = 0.0;
@@ -75,11 +69,19 @@ impl Component for PressureSource {
     }
 
     fn initialize(&mut self, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.p = match self.p_in {
+            Some(s) => ctx.nodes[s],
+            None => self.p_param.initial(&ctx.nodes.as_ref())?,
+        };
         self.write(ctx.nodes);
         ctx.nodes[self.port].p = self.p;
         Ok(())
     }
     fn step(&mut self, ctx: &mut StepContext<'_>) {
+        self.p = match self.p_in {
+            Some(s) => ctx.nodes[s],
+            None => self.p_param.get(ctx),
+        };
         self.write(ctx.nodes);
     }
     fn bind_variable(&self, name: &str) -> Option<VariableId> {

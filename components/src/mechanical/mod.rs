@@ -6,6 +6,7 @@
 pub mod damper;
 pub mod fixed;
 pub mod force_source;
+pub mod interface_c;
 pub mod mass;
 pub mod position_sensor;
 pub mod spring;

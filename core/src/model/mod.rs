@@ -39,7 +39,9 @@ use serde_spanned::Spanned;
 
 pub use coupling::{CosimSection, CouplingEntry, CAVITY_TYPE, MAX_EXCHANGE_LAG_STEPS, SIGNAL_TYPE};
 pub use error::{ModelError, ModelErrorDetails};
-pub use fmu::{FmuInterface, FmuSection, FmuVariable, FmuVariableKind, FMU_INPUT_TYPE};
+pub use fmu::{
+    FmuInterface, FmuSection, FmuVariable, FmuVariableKind, FMU_INPUT_TYPE, FMU_INTERFACE_TYPES,
+};
 
 use crate::analysis::hammer::HammerProbes;
 use crate::analysis::{EnergyAuditObserver, HammerAnalysisSpec, HammerObserver};

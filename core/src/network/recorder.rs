@@ -129,6 +129,25 @@ pub fn read_probe(network: &Network, probe: &Probe) -> f64 {
     }
 }
 
+/// Writes `value` into the node field `probe` names (a host setting an input, as an FMU's
+/// importer does); a component variable cannot be written, and is left as it is (false).
+pub fn write_probe(network: &mut Network, probe: &Probe, value: f64) -> bool {
+    let nodes = &mut network.nodes;
+    match *probe {
+        Probe::Hydraulic { node, field } => {
+            let n = &mut nodes.hydraulic[node as usize];
+            *[&mut n.p, &mut n.q, &mut n.c, &mut n.zc][field as usize] = value;
+        }
+        Probe::Mechanical { node, field } => {
+            let n = &mut nodes.mechanical[node as usize];
+            *[&mut n.f, &mut n.v, &mut n.x, &mut n.c, &mut n.zc][field as usize] = value;
+        }
+        Probe::Signal { node } => nodes.signal[node as usize] = value,
+        Probe::Variable(_) => return false,
+    }
+    true
+}
+
 /// Recorded time series: one row per recorded step, time first.
 ///
 /// A recorder that streams ([`Recorder::stream_to`]) keeps only its last rows here: the first
