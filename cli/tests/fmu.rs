@@ -2,7 +2,8 @@
 //! built binary, and FMPy (an independent importer, `pip install fmpy`; `.ci/run` installs it)
 //! checking the exported REF-200: `fmpy validate` finds no problem, and simulating it gives the
 //! numbers of `percussim run` at every communication point, bit for bit — also with a parameter
-//! set.
+//! set; libcosim runs it too; and REF-200 cut into two TLM FMUs, joined by a Python master
+//! (`tests/fmu/tlm_master.py`), reproduces the uncut model.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -415,4 +416,237 @@ fn bad_models_and_bad_fmus_are_refused_with_what_is_wrong() {
     );
     let said = ok(info(&no_binary));
     assert!(said.contains("binaries/linux64/m.so MISSING"), "{said}");
+}
+
+/// The line joining the two halves of REF-200 in the TLM check: 10 µs of 10 mm hose, so that its
+/// delay is one communication step of the master. Zc = ρ·a/A, a = √(β/ρ) (book: theory/tlm.md).
+const HOSE_DELAY_S: f64 = 1e-5;
+const HOSE_D_M: f64 = 10e-3;
+const OIL_RHO: f64 = 870.0;
+const OIL_BETA: f64 = 1.4e9;
+
+/// REF-200 with a hose between the restrictor and a fitting before the HP node (`uncut`), and the
+/// same cut in the middle of the hose into a pump half (supply, restrictor, TLM port `pump_port`)
+/// and a hammer half (TLM port `hammer_port`, fitting, the rest).
+fn ref200_cut_at_the_hp_line() -> (String, String, String) {
+    use toml_edit::{value, Array, DocumentMut, Item, Table};
+    let source = std::fs::read_to_string(models().join("ref200.toml")).unwrap();
+    let wave_speed = (OIL_BETA / OIL_RHO).sqrt();
+    let table = |pairs: &[(&str, Item)]| {
+        let mut t = Table::new();
+        for (k, v) in pairs {
+            t[*k] = v.clone();
+        }
+        t
+    };
+    let component = |name: &str, kind: &str, parameters: &[(&str, f64)]| {
+        let mut p = toml_edit::InlineTable::new();
+        for (k, v) in parameters {
+            p.insert(*k, (*v).into());
+        }
+        table(&[
+            ("name", value(name)),
+            ("type", value(kind)),
+            ("parameters", value(p)),
+        ])
+    };
+    let fitting = component(
+        "fitting",
+        "hydraulic.turbulent_orifice",
+        &[
+            ("A", 7.853982e-5),
+            ("Cq", 0.65),
+            ("rho", OIL_RHO),
+            ("p_cr", 1e4),
+        ],
+    );
+    let port = |name: &str| {
+        let zc = OIL_RHO * wave_speed / (std::f64::consts::PI * HOSE_D_M * HOSE_D_M / 4.0);
+        component(name, "hydraulic.interface_c", &[("c0", 150e5), ("Zc0", zc)])
+    };
+    let pairs = |list: &[(&str, &str)]| {
+        let mut a = Array::new();
+        for (x, y) in list {
+            a.push(Array::from_iter([*x, *y]));
+        }
+        a
+    };
+    let strings = |list: &[&str]| value(Array::from_iter(list.iter().copied()));
+    let components = |doc: &mut DocumentMut| {
+        doc["component"]
+            .as_array_of_tables_mut()
+            .unwrap()
+            .iter()
+            .map(|t| t["name"].as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+    };
+    let connections = |doc: &DocumentMut| -> Vec<(String, String)> {
+        doc["network"]["connections"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| {
+                let c = c.as_array().unwrap();
+                let s = |i: usize| c.get(i).unwrap().as_str().unwrap().to_string();
+                (s(0), s(1))
+            })
+            .collect()
+    };
+    let set_connections = |doc: &mut DocumentMut, list: Vec<(String, String)>| {
+        let list: Vec<(&str, &str)> = list.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
+        doc["network"]["connections"] = value(pairs(&list));
+    };
+    let hp_feed = ("restrictor.P2".to_string(), "hp.P1".to_string());
+
+    // The uncut model: restrictor → hose → fitting → HP.
+    let mut uncut: DocumentMut = source.parse().unwrap();
+    assert!(components(&mut uncut).contains(&"restrictor".to_string()));
+    let tables = uncut["component"].as_array_of_tables_mut().unwrap();
+    tables.push(component(
+        "hose",
+        "hydraulic.line",
+        &[
+            ("L", wave_speed * HOSE_DELAY_S),
+            ("d", HOSE_D_M),
+            ("beta", OIL_BETA),
+            ("rho", OIL_RHO),
+            ("p0", 150e5),
+        ],
+    ));
+    tables.push(fitting.clone());
+    let mut list = connections(&uncut);
+    let at = list
+        .iter()
+        .position(|c| *c == hp_feed)
+        .expect("restrictor → HP");
+    list.splice(
+        at..=at,
+        [
+            ("restrictor.P2", "hose.P1"),
+            ("hose.P2", "fitting.P1"),
+            ("fitting.P2", "hp.P1"),
+        ]
+        .map(|(a, b)| (a.to_string(), b.to_string())),
+    );
+    set_connections(&mut uncut, list.clone());
+    uncut.remove("fmu");
+
+    // The hammer half: everything but the supply and the restrictor, the hose's end as a TLM port.
+    let mut hammer: DocumentMut = uncut.to_string().parse().unwrap();
+    let pump_side = ["supply", "restrictor", "hose"];
+    hammer["component"]
+        .as_array_of_tables_mut()
+        .unwrap()
+        .retain(|t| !pump_side.contains(&t["name"].as_str().unwrap()));
+    hammer["component"]
+        .as_array_of_tables_mut()
+        .unwrap()
+        .push(port("hammer_port"));
+    let on_pump_side = |(a, b): &(String, String)| {
+        [a, b]
+            .iter()
+            .any(|e| pump_side.iter().any(|c| e.starts_with(&format!("{c}."))))
+    };
+    let mut list: Vec<_> = list.into_iter().filter(|c| !on_pump_side(c)).collect();
+    list.insert(0, ("hammer_port.P1".into(), "fitting.P1".into()));
+    set_connections(&mut hammer, list);
+    hammer.remove("analysis");
+    hammer["record"]["variables"] = strings(&["piston_mass.x", "piston_mass.v", "hp.p"]);
+    hammer["fmu"] = Item::Table(table(&[
+        (
+            "outputs",
+            strings(&["piston_mass.x", "piston_mass.v", "hp.p"]),
+        ),
+        ("tlm", strings(&["hammer_port"])),
+    ]));
+    hammer["model"]["name"] = value("REF-200 hammer half");
+
+    // The pump half: the supply and the restrictor, the hose's other end as a TLM port.
+    let mut pump: DocumentMut = uncut.to_string().parse().unwrap();
+    pump["component"]
+        .as_array_of_tables_mut()
+        .unwrap()
+        .retain(|t| ["supply", "restrictor"].contains(&t["name"].as_str().unwrap()));
+    pump["component"]
+        .as_array_of_tables_mut()
+        .unwrap()
+        .push(port("pump_port"));
+    set_connections(
+        &mut pump,
+        vec![
+            ("supply.P1".into(), "restrictor.P1".into()),
+            ("restrictor.P2".into(), "pump_port.P1".into()),
+        ],
+    );
+    pump.remove("analysis");
+    pump["record"]["variables"] = strings(&["supply.q"]);
+    pump["fmu"] = Item::Table(table(&[
+        ("outputs", strings(&["supply.q"])),
+        ("tlm", strings(&["pump_port"])),
+    ]));
+    pump["model"]["name"] = value("REF-200 pump half");
+    (uncut.to_string(), pump.to_string(), hammer.to_string())
+}
+
+#[test]
+fn two_tlm_fmus_joined_by_a_python_master_reproduce_the_uncut_ref200() {
+    let dir = temp_dir("tlm");
+    let (uncut, pump, hammer) = ref200_cut_at_the_hp_line();
+    for (name, text) in [("uncut", &uncut), ("pump", &pump), ("hammer", &hammer)] {
+        std::fs::write(dir.join(format!("{name}.toml")), text).unwrap();
+    }
+    let out = dir.join("uncut");
+    ok(percussim()
+        .arg("run")
+        .arg(dir.join("uncut.toml"))
+        .args(["--quiet", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    for half in ["pump", "hammer"] {
+        ok(export(
+            Some(&dir.join(format!("{half}.toml"))),
+            &dir.join(format!("{half}.fmu")),
+        ));
+    }
+    if !python_has("fmpy", "the TLM master") {
+        return;
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/tlm_master.py");
+    let said = ok(Command::new("python3")
+        .arg(script)
+        .arg(dir.join("pump.fmu"))
+        .arg(dir.join("hammer.fmu"))
+        .arg(out.join("timeseries.csv"))
+        .args(["0.4", &format!("{HOSE_DELAY_S:e}")])
+        .output()
+        .unwrap());
+    let r: serde_json::Value = serde_json::from_str(said.trim()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let number = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap_or(f64::NAN);
+    let relative = |a: f64, b: f64| (a - b).abs() / b.abs();
+    // The script's impact finder, on the uncut model's recorded series, agrees with percussim's
+    // analysis (which sees every step): the same impacts, frequency and energy to 0.1 %.
+    let uncut = &r["uncut"];
+    assert!(number(&summary, "n_impacts") >= 5.0, "{summary}");
+    assert_eq!(uncut["n_impacts"], summary["n_impacts"], "{r}");
+    for key in ["impact_frequency_Hz", "impact_energy_J"] {
+        let e = relative(number(uncut, key), number(&summary, key));
+        assert!(e < 1e-3, "{key}: the script's {uncut} against {summary}");
+    }
+    // The two FMUs joined by the master: the uncut model's impacts within 0.5 % (issue 15).
+    let master = &r["master"];
+    assert_eq!(master["n_impacts"], uncut["n_impacts"], "{r}");
+    for key in ["impact_frequency_Hz", "impact_energy_J"] {
+        let e = relative(number(master, key), number(uncut, key));
+        assert!(
+            e < 5e-3,
+            "{key}: the master's {master} against the uncut {uncut}"
+        );
+        let _ = writeln!(
+            std::io::stderr(),
+            "TLM master {key}: {e:.2e} relative to uncut"
+        );
+    }
 }
