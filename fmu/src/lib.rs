@@ -6,11 +6,13 @@
 //! - [`description`]: the `modelDescription.xml` of a model's `[fmu]` interface.
 //! - [`package`]: `percussim fmu export` — the FMU archive.
 //! - [`info`]: `percussim fmu info` — an FMU's variables, read from its archive.
+//! - [`import`]: FMI 2.0 co-simulation FMUs from elsewhere, loaded and stepped.
 
 pub mod description;
 pub mod fmi2;
 pub mod fmi3;
 mod handle;
+pub mod import;
 pub mod info;
 mod instance;
 pub mod package;
