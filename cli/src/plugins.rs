@@ -80,7 +80,7 @@ fn seen_before(loaded: &mut HashSet<PathBuf>, path: &Path) -> bool {
 /// The built-in registry plus every plugin named for this run (for `model`, when given); a
 /// library named more than once is loaded once.
 pub fn registry(model: Option<&Model>) -> miette::Result<Registry> {
-    let mut registry = percussim_components::builtin_registry();
+    let mut registry = percussim_fmu::import::component::builtin_registry_with_import();
     let mut loaded = HashSet::new();
     let from_env = plugins_from_env().map_err(|e| report(&e))?;
     for path in from_env.iter().chain(&args().plugins) {

@@ -233,7 +233,7 @@ fn check_accepts_a_good_model() {
 
 #[test]
 fn components_lists_every_builtin_in_each_format() {
-    let registry = percussim_components::builtin_registry();
+    let registry = percussim_fmu::import::component::builtin_registry_with_import();
     // Component types, then the structure law types.
     let n = registry.len() + registry.laws().count();
     assert!(registry.law("archard").is_some() && registry.law("cylinder_fit").is_some());
@@ -257,7 +257,7 @@ fn components_lists_every_builtin_in_each_format() {
 /// (the README says it does; it listed ports and parameters only).
 #[test]
 fn components_text_lists_the_recordable_variables() {
-    let registry = percussim_components::builtin_registry();
+    let registry = percussim_fmu::import::component::builtin_registry_with_import();
     let text = percussim().args(["components"]).output().unwrap();
     assert!(text.status.success());
     let text = String::from_utf8_lossy(&text.stdout);

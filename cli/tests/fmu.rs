@@ -696,3 +696,123 @@ fn an_exported_fmu_imported_again_steps_as_its_model() {
         let _ = i.terminate();
     }
 }
+
+/// A sine through a low-pass filter, natively or with the filter as an exported FMU.
+const FILTER_NATIVE: &str = r#"
+[model]
+name = "filter_native"
+[simulation]
+time_step_s = 1e-4
+stop_time_s = 0.2
+[[component]]
+name = "wave"
+type = "signal.sine"
+parameters = { amplitude = 2.0, frequency = 25.0, offset = 0.5 }
+[[component]]
+name = "filter"
+type = "signal.low_pass"
+parameters = { f_c = 40.0 }
+[network]
+connections = [["wave.out", "filter.in"]]
+[record]
+variables = ["filter.out"]
+"#;
+
+#[test]
+fn an_exported_fmu_imported_into_another_model_reproduces_the_native_result_in_both_versions() {
+    let dir = temp_dir("reimport");
+    // The filter alone, exported: its input `u` drives the low-pass.
+    let inner = r#"
+[model]
+name = "filter"
+[simulation]
+time_step_s = 1e-4
+stop_time_s = 0.2
+[[component]]
+name = "u"
+type = "signal.input"
+[[component]]
+name = "filter"
+type = "signal.low_pass"
+parameters = { f_c = 40.0 }
+[network]
+connections = [["u.out", "filter.in"]]
+[fmu]
+inputs = ["u"]
+outputs = ["filter.out"]
+"#;
+    std::fs::write(dir.join("filter.toml"), inner).unwrap();
+    ok(export(
+        Some(&dir.join("filter.toml")),
+        &dir.join("filter.fmu"),
+    ));
+    ok(percussim()
+        .args(["fmu", "export"])
+        .arg(dir.join("filter.toml"))
+        .args(["--fmi", "3", "--output"])
+        .arg(dir.join("filter3.fmu"))
+        .output()
+        .unwrap());
+    // The outer model names the FMU relative to its own folder.
+    let outer = FILTER_NATIVE
+        .replace("name = \"filter_native\"", "name = \"filter_imported\"")
+        .replace(
+            "type = \"signal.low_pass\"\nparameters = { f_c = 40.0 }",
+            "type = \"fmi.cosim\"\nparameters = { file = \"filter.fmu\" }",
+        )
+        .replace("filter.in", "filter.u")
+        .replace("\"filter.out\"", "\"filter.filter_out\"");
+    std::fs::write(dir.join("native.toml"), FILTER_NATIVE).unwrap();
+    std::fs::write(dir.join("imported.toml"), &outer).unwrap();
+    std::fs::write(
+        dir.join("imported3.toml"),
+        outer.replace("filter.fmu", "filter3.fmu"),
+    )
+    .unwrap();
+    let mut series = Vec::new();
+    for (name, column) in [
+        ("native", "filter.out"),
+        ("imported", "filter.filter_out"),
+        ("imported3", "filter.filter_out"),
+    ] {
+        let out = dir.join(format!("{name}-run"));
+        ok(percussim()
+            .current_dir(std::env::temp_dir())
+            .arg("run")
+            .arg(dir.join(format!("{name}.toml")))
+            .args(["--quiet", "--no-plots", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap());
+        let mut reader = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
+        let j = reader.headers().unwrap().iter().position(|h| h == column);
+        let j = j.unwrap_or_else(|| panic!("no {column}"));
+        let values: Vec<f64> = reader
+            .records()
+            .map(|r| r.unwrap()[j].parse().unwrap())
+            .collect();
+        series.push(values);
+    }
+    assert_eq!(series[0].len(), 2001);
+    assert_eq!(
+        series[0], series[1],
+        "the imported filter against the native one"
+    );
+    assert_eq!(
+        series[0], series[2],
+        "the imported FMI 3.0 filter against the native one"
+    );
+    assert!(series[0].iter().any(|v| v.abs() > 1.0), "the filter moves");
+    // An FMI 3.0 call the FMU fails names the FMI 3.0 call and carries the FMU's message.
+    let fmu = percussim_fmu::import::ImportedFmu::open(&dir.join("filter3.fmu")).unwrap();
+    let mut i = fmu.instantiate("three", false).unwrap();
+    i.setup_experiment(0.0).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.exit_initialization_mode().unwrap();
+    let e = i.do_step(0.0, 0.5e-4).unwrap_err();
+    assert!(
+        e.contains("(instance `three`): fmi3DoStep failed, fmi3Error: error")
+            && e.contains("is not a whole number of the model's steps"),
+        "{e}"
+    );
+}

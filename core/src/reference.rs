@@ -48,7 +48,11 @@ pub fn component_reference_markdown(registry: &Registry) -> String {
             reg.origin,
             info.description
         );
-        s += "| port | domain | role | required | description |\n|---|---|---|---|---|\n";
+        if info.ports.is_empty() {
+            s += "Its ports are each instance's own (the description says which).\n";
+        } else {
+            s += "| port | domain | role | required | description |\n|---|---|---|---|---|\n";
+        }
         for p in info.ports.iter() {
             let multi = if p.multi { " (multiport)" } else { "" };
             s += &format!(

@@ -213,3 +213,130 @@ fn bad_fmus_and_failing_calls_are_errors_that_name_what_is_wrong() {
         "{e}"
     );
 }
+
+/// A model around the lag FMU: a constant input `u` into `fmi.cosim`, whose output is recorded.
+fn lag_model(fmu: &Path, every: u32, start: &str) -> String {
+    format!(
+        r#"
+[model]
+name = "lag_import"
+
+[simulation]
+time_step_s = 1e-4
+stop_time_s = 0.03
+record_interval_s = 1e-4
+
+[[component]]
+name = "u"
+type = "signal.constant"
+parameters = {{ value = 3.0 }}
+
+[[component]]
+name = "lag"
+type = "fmi.cosim"
+parameters = {{ file = "{}", every = {every}, start = "{start}" }}
+
+[network]
+connections = [["u.out", "lag.u"]]
+
+[record]
+variables = ["lag.y"]
+"#,
+        fmu.display()
+    )
+}
+
+/// Builds a model with the program's registry (the built-in components and `fmi.cosim`).
+fn build(source: &str, name: &str) -> Result<percussim_core::model::BuiltModel, String> {
+    let registry = percussim_fmu::import::component::builtin_registry_with_import();
+    percussim_core::model::Model::parse(source, name)
+        .and_then(|m| m.build(&registry))
+        .map_err(|e| e.to_string())
+}
+
+#[test]
+fn fmi_cosim_runs_a_foreign_fmu_in_a_model_every_step_or_every_kth() {
+    let dir = temp_dir("component");
+    compile_lag(&dir);
+    let fmu = lag_fmu(&dir, "lag", &description());
+    for every in [1, 5] {
+        let mut built = build(&lag_model(&fmu, every, "k = 2, tau = 0.01"), "lag.toml").unwrap();
+        built
+            .simulation
+            .run_until(built.stop_time_s, &mut |_| {})
+            .unwrap();
+        let r = &built.simulation.recorder.recording;
+        let (t, y) = (
+            r.column_by_name("time_s").unwrap(),
+            r.column_by_name("lag.y").unwrap(),
+        );
+        assert_eq!(y.len(), 301);
+        // The FMU steps over every·Δt from the step that starts at a multiple of it; its output
+        // holds until the next call: after step n (time t = nΔt), the FMU has reached
+        // ceil(n/every)·every·Δt, y = k·u·(1 − e^(−T/τ)) there.
+        let mut worst: f64 = 0.0;
+        for (ti, yi) in t.iter().zip(&y).skip(1) {
+            let n = (ti / 1e-4).round() as u64;
+            let reached = n.div_ceil(every as u64) * every as u64;
+            let exact = 6.0 * (1.0 - (-(reached as f64 * 1e-4) / 0.01).exp());
+            worst = worst.max((yi - exact).abs() / exact);
+        }
+        assert!(
+            worst < 1e-12,
+            "every = {every}: {worst:e} from the closed form"
+        );
+    }
+}
+
+#[test]
+fn fmi_cosim_refuses_bad_setups_and_stops_the_run_where_the_fmu_fails() {
+    let dir = temp_dir("component-bad");
+    compile_lag(&dir);
+    let fmu = lag_fmu(&dir, "lag", &description());
+    let refused = |source: String| build(&source, "bad.toml").err().expect("refused");
+    let e = refused(lag_model(&fmu, 1, "speed = 2"));
+    assert!(
+        e.contains("no variable `speed`") && e.contains("bad.toml"),
+        "{e}"
+    );
+    let e = refused(lag_model(&fmu, 1, "k = fast"));
+    assert!(
+        e.contains("`start`: `fast` in `k = fast` is not a number"),
+        "{e}"
+    );
+    let e = refused(lag_model(&fmu, 1, "y = 1"));
+    assert!(
+        e.contains("`y` has causality `output` and type Real"),
+        "{e}"
+    );
+    let e = refused(lag_model(&dir.join("nowhere.fmu"), 1, ""));
+    assert!(
+        e.contains("nowhere.fmu") && e.contains("cannot open"),
+        "{e}"
+    );
+    let e = refused(lag_model(&fmu, 1, "").replace("lag.u", "lag.v"));
+    assert!(e.contains("`v`"), "{e}");
+
+    // fail_after = 2 ms: the run stops at the step that calls the failing doStep, with the
+    // FMU's message, and what was recorded before stays.
+    let mut built = build(&lag_model(&fmu, 1, "fail_after = 2e-3"), "lag.toml").unwrap();
+    let e = built
+        .simulation
+        .run_until(built.stop_time_s, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fmi2DoStep failed, fmi2Error")
+            && e.contains("failing as asked")
+            && e.contains("lag"),
+        "{e}"
+    );
+    let r = &built.simulation.recorder.recording;
+    let t = r.column_by_name("time_s").unwrap();
+    assert!(
+        (19..=21).contains(&t.len()) && (t[t.len() - 1] - 2e-3).abs() < 2e-4,
+        "recorded up to the failure: {} rows, last {}",
+        t.len(),
+        t[t.len() - 1]
+    );
+}

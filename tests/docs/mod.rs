@@ -237,7 +237,7 @@ fn toml_blocks(text: &str) -> Vec<String> {
 #[test]
 fn component_reference_is_the_generated_one() {
     let generated = percussim_core::reference::component_reference_markdown(
-        &percussim_components::builtin_registry(),
+        &percussim_fmu::import::component::builtin_registry_with_import(),
     );
     let path = root().join("sdk-docs/src/components.md");
     let written = std::fs::read_to_string(&path).expect("components.md");

@@ -322,6 +322,12 @@ pub struct BuiltModel {
     pub coupling: Option<crate::cosim::CouplingPlan>,
 }
 
+/// A component's text parameter that names a file: `file`, or a name ending in `_file`. Its
+/// value is taken from the model file's directory when relative (book: model-files.md).
+pub fn is_file_parameter(name: &str) -> bool {
+    name == "file" || name.ends_with("_file")
+}
+
 impl Model {
     /// The plugin libraries of `[plugins] paths`, absolute (relative entries are taken from the
     /// model file's directory). Load them into the registry before [`Model::build`]; see
@@ -494,6 +500,19 @@ impl Model {
         Ok(())
     }
 
+    /// `path` as written in the model file, taken from the model file's directory when it is
+    /// relative (an embedded model's directory is the working directory).
+    pub fn model_relative(&self, path: &str) -> String {
+        let written = std::path::Path::new(path);
+        if path.is_empty() || written.is_absolute() {
+            return path.to_string();
+        }
+        let base = std::path::Path::new(&self.path)
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        base.join(written).display().to_string()
+    }
+
     /// The network description for assembly.
     pub fn network_spec(&self) -> NetworkSpec {
         let span = |r: Range<usize>| if r.is_empty() { None } else { Some(r) };
@@ -520,6 +539,9 @@ impl Model {
                             let value = match v.get_ref() {
                                 ParamToml::Real(x) => ParamValue::Real(*x),
                                 ParamToml::Array(a) => ParamValue::Array(a.clone()),
+                                ParamToml::Text(t) if is_file_parameter(k.get_ref()) => {
+                                    ParamValue::Text(self.model_relative(t))
+                                }
                                 ParamToml::Text(t) => ParamValue::Text(t.clone()),
                             };
                             let s = span(v.span()).or(span(k.span()));

@@ -28,6 +28,15 @@ pub type DoStep = unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> 
 /// `fmi2FreeInstance`.
 pub type FreeInstance = unsafe extern "C" fn(fmi2Component);
 
+/// One symbol, copied out of the library (it stays loaded as long as the API is used). `T` must
+/// be the standard's signature of the named function.
+pub(super) fn symbol<T: Copy>(library: &libloading::Library, name: &str) -> Result<T, String> {
+    // SAFETY: the callers name each function with its signature in the FMI standard.
+    unsafe { library.get::<T>(name.as_bytes()) }
+        .map(|s| *s)
+        .map_err(|e| format!("its library has no `{name}`: {e}"))
+}
+
 /// The functions, resolved once when the FMU is opened.
 pub struct Fmi2Api {
     pub instantiate: Instantiate,
@@ -44,13 +53,6 @@ pub struct Fmi2Api {
 impl Fmi2Api {
     /// Resolves the functions in `library`; a missing one is an error naming it.
     pub fn resolve(library: &libloading::Library) -> Result<Fmi2Api, String> {
-        /// One symbol, copied out of the library (it stays loaded as long as the API is used).
-        fn symbol<T: Copy>(library: &libloading::Library, name: &str) -> Result<T, String> {
-            // SAFETY: the type is the FMI 2.0 standard's signature of the named function.
-            unsafe { library.get::<T>(name.as_bytes()) }
-                .map(|s| *s)
-                .map_err(|e| format!("its library has no `{name}`: {e}"))
-        }
         Ok(Fmi2Api {
             instantiate: symbol(library, "fmi2Instantiate")?,
             setup_experiment: symbol(library, "fmi2SetupExperiment")?,

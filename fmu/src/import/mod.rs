@@ -1,17 +1,20 @@
-//! Importing FMI 2.0 co-simulation FMUs (book: fmi.md#importing-fmus): [`ImportedFmu::open`]
-//! unpacks an archive, reads its `modelDescription.xml` and loads its binary for this platform;
+//! Importing FMI 2.0 and 3.0 co-simulation FMUs (book: fmi.md#importing-fmus):
+//! [`ImportedFmu::open`] unpacks an archive, reads its `modelDescription.xml` and loads its
+//! binary for this platform;
 //! [`ImportedFmu::instantiate`] makes an [`FmuInstance`] that sets and gets real variables and
 //! steps.
 //!
 //! Every failure is an error naming the FMU and the call or the variable: a file that is not
 //! there or not a ZIP archive, a missing or malformed description, a description without
-//! co-simulation, a missing binary (listing the binaries the archive has), a missing `fmi2*`
-//! function, an instantiation the FMU refuses, and a call that returns `fmi2Error` or
-//! `fmi2Fatal` (with the messages the FMU logged). The FMU's own messages reach the caller
-//! through [`FmuInstance::take_messages`]; the logger that collects them is C
-//! (`src/import/logger.c`), since an FMU logs printf-style.
+//! co-simulation, a missing binary (listing the binaries the archive has), a missing `fmi2*` or
+//! `fmi3*` function, an instantiation the FMU refuses, and a call that returns an error or fatal
+//! status (with the messages the FMU logged). The FMU's own messages reach the caller through
+//! [`FmuInstance::take_messages`]; FMI 2.0's logger that collects them is C
+//! (`src/import/logger.c`), since an FMI 2.0 FMU logs printf-style.
 
+pub mod component;
 mod fmi2_api;
+mod fmi3_api;
 mod instance;
 
 use std::io::Read as _;
@@ -22,9 +25,12 @@ pub use instance::FmuInstance;
 
 use crate::info::{FmuInfo, VariableInfo};
 use fmi2_api::Fmi2Api;
+use fmi3_api::Fmi3Api;
 
-/// The platform folder of an FMI 2.0 archive's binaries, and the library's suffix.
+/// The platform folder of an FMI 2.0 and of an FMI 3.0 archive's binaries, and the library's
+/// suffix.
 const FMI2_PLATFORM: &str = "linux64";
+const FMI3_PLATFORM: &str = "x86_64-linux";
 const LIBRARY_SUFFIX: &str = ".so";
 /// The largest archive entry unpacked (an FMU's binary and resources are megabytes).
 const MAX_ENTRY_BYTES: u64 = 4 << 30;
@@ -38,8 +44,8 @@ pub struct ImportedFmu {
     info: FmuInfo,
     /// The co-simulation model identifier (the binary's name).
     model_identifier: String,
-    /// The `fmi2*` functions, resolved once.
-    api: Fmi2Api,
+    /// The `fmi2*` or `fmi3*` functions, resolved once.
+    api: Api,
     /// The library the functions live in (kept loaded while `api` is used).
     _library: libloading::Library,
     /// The unpacked archive (its `resources/` is the instances' resource location).
@@ -55,18 +61,27 @@ impl std::fmt::Debug for ImportedFmu {
     }
 }
 
+/// The functions of the FMI version the FMU implements.
+enum Api {
+    Fmi2(Fmi2Api),
+    Fmi3(Fmi3Api),
+}
+
 impl ImportedFmu {
     /// Opens the FMU at `path`: reads its description, unpacks it into a temporary folder and
-    /// loads its FMI 2.0 co-simulation binary for this platform.
+    /// loads its FMI 2.0 or 3.0 co-simulation binary for this platform.
     pub fn open(path: &Path) -> Result<Arc<ImportedFmu>, String> {
         let at = path.display().to_string();
         let info = crate::info::read(path)?;
-        if info.fmi_version != "2.0" {
-            return Err(format!(
-                "{at}: FMI {} — only FMI 2.0 FMUs can be imported yet",
-                info.fmi_version
-            ));
-        }
+        let fmi3 = match info.fmi_version.as_str() {
+            "2.0" => false,
+            v if v.starts_with("3.") => true,
+            v => {
+                return Err(format!(
+                    "{at}: FMI {v}: FMI 2.0 and 3.0 FMUs can be imported"
+                ))
+            }
+        };
         let Some(model_identifier) = info.cosimulation.clone() else {
             return Err(format!(
                 "{at}: the FMU has no <CoSimulation> (model exchange FMUs cannot be imported)"
@@ -78,7 +93,7 @@ impl ImportedFmu {
             .map_err(|e| format!("{at}: cannot make a folder to unpack it in: {e}"))?;
         unpack(path, unpacked.path()).map_err(|e| format!("{at}: {e}"))?;
         let binary = Path::new("binaries")
-            .join(FMI2_PLATFORM)
+            .join(if fmi3 { FMI3_PLATFORM } else { FMI2_PLATFORM })
             .join(format!("{model_identifier}{LIBRARY_SUFFIX}"));
         let library_path = unpacked.path().join(&binary);
         if !library_path.is_file() {
@@ -92,7 +107,12 @@ impl ImportedFmu {
         // chose to run, as a plugin is.
         let library = unsafe { libloading::Library::new(&library_path) }
             .map_err(|e| format!("{at}: cannot load {}: {e}", binary.display()))?;
-        let api = Fmi2Api::resolve(&library).map_err(|e| format!("{at}: {e}"))?;
+        let api = if fmi3 {
+            Fmi3Api::resolve(&library).map(Api::Fmi3)
+        } else {
+            Fmi2Api::resolve(&library).map(Api::Fmi2)
+        }
+        .map_err(|e| format!("{at}: {e}"))?;
         Ok(Arc::new(ImportedFmu {
             path: path.to_path_buf(),
             info,
@@ -139,12 +159,14 @@ impl ImportedFmu {
             })
     }
 
-    /// The `file:` URI of the unpacked `resources/` folder.
-    fn resource_uri(&self) -> String {
-        format!(
-            "file://{}",
-            self.unpacked.path().join("resources").display()
-        )
+    /// The unpacked `resources/` folder as the FMU's version wants it: FMI 2.0 a `file:` URI,
+    /// FMI 3.0 a path with a trailing separator.
+    fn resource_location(&self) -> String {
+        let folder = self.unpacked.path().join("resources");
+        match self.api {
+            Api::Fmi2(_) => format!("file://{}", folder.display()),
+            Api::Fmi3(_) => format!("{}/", folder.display()),
+        }
     }
 }
 
