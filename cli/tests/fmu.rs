@@ -816,3 +816,83 @@ outputs = ["filter.out"]
         "{e}"
     );
 }
+
+#[test]
+fn an_imported_tlm_fmu_is_the_q_side_of_its_node_as_the_native_components_are() {
+    // REF-200 with the hose (as the TLM master test builds it), and the same with its supply and
+    // restrictor replaced by the exported pump half under fmi.cosim_tlm at the hose's end: the
+    // FMU takes the hose's c and Zc each step and answers p and q, as the restrictor did.
+    use toml_edit::{value, Array, DocumentMut};
+    let dir = temp_dir("tlm-import");
+    let (uncut, pump, _) = ref200_cut_at_the_hp_line();
+    std::fs::write(dir.join("uncut.toml"), &uncut).unwrap();
+    std::fs::write(dir.join("pump.toml"), &pump).unwrap();
+    ok(export(Some(&dir.join("pump.toml")), &dir.join("pump.fmu")));
+    let mut doc: DocumentMut = uncut.parse().unwrap();
+    let pump_side = ["supply", "restrictor"];
+    let tables = doc["component"].as_array_of_tables_mut().unwrap();
+    tables.retain(|t| !pump_side.contains(&t["name"].as_str().unwrap()));
+    let mut fmu = toml_edit::Table::new();
+    fmu["name"] = value("pump");
+    fmu["type"] = value("fmi.cosim_tlm");
+    let mut parameters = toml_edit::InlineTable::new();
+    parameters.insert("file", "pump.fmu".into());
+    fmu["parameters"] = value(parameters);
+    tables.push(fmu);
+    let mut connections = Array::new();
+    connections.push(Array::from_iter(["pump.pump_port", "hose.P1"]));
+    for c in doc["network"]["connections"].as_array().unwrap() {
+        let ends: Vec<&str> = c
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_str().unwrap())
+            .collect();
+        if !ends
+            .iter()
+            .any(|e| pump_side.iter().any(|p| e.starts_with(&format!("{p}."))))
+        {
+            connections.push(Array::from_iter(ends));
+        }
+    }
+    doc["network"]["connections"] = value(connections);
+    doc.remove("analysis");
+    let kept = [
+        "piston_mass.x",
+        "piston_mass.v",
+        "hp.p",
+        "piston.p1",
+        "spool_mass.x",
+    ];
+    doc["record"]["variables"] = value(Array::from_iter(kept));
+    std::fs::write(dir.join("imported.toml"), doc.to_string()).unwrap();
+    let mut runs = Vec::new();
+    for name in ["uncut", "imported"] {
+        let out = dir.join(format!("{name}-run"));
+        ok(percussim()
+            .arg("run")
+            .arg(dir.join(format!("{name}.toml")))
+            .args(["--stop-time", "0.1", "--quiet", "--no-plots", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap());
+        let mut reader = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
+        let headers = reader.headers().unwrap().clone();
+        let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+        runs.push((headers, rows));
+    }
+    let column = |run: &(csv::StringRecord, Vec<csv::StringRecord>), name: &str| -> Vec<f64> {
+        let j = run.0.iter().position(|h| h == name).unwrap();
+        run.1.iter().map(|r| r[j].parse().unwrap()).collect()
+    };
+    for name in kept {
+        let (native, imported) = (column(&runs[0], name), column(&runs[1], name));
+        assert_eq!(native.len(), 10_001, "{name}");
+        assert_eq!(
+            native, imported,
+            "{name}: the imported pump against the native one"
+        );
+    }
+    let x = column(&runs[0], "piston_mass.x");
+    assert!(x.iter().any(|&v| v > 0.02), "the piston moves");
+}

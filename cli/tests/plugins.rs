@@ -476,3 +476,66 @@ fn a_plugin_without_types_is_a_warning() {
     let (_, stderr) = text(&out);
     assert!(!stderr.contains("registers no types"), "{stderr}");
 }
+
+#[test]
+fn a_model_with_plugin_components_exports_as_an_fmu_that_carries_its_plugins() {
+    // The tabulated orifice model as an FMU: the export packs the plugin library into the
+    // archive, so the FMU runs where the library is not (here: after it is deleted), and its
+    // chamber pressure is percussim run's, bit for bit.
+    let dir = temp_dir("fmu-export");
+    std::fs::create_dir_all(dir.join("libs")).unwrap();
+    std::fs::copy(
+        plugin("tabulated-orifice"),
+        dir.join("libs/libtabulated.so"),
+    )
+    .unwrap();
+    let model = dir.join("tabulated.toml");
+    std::fs::write(
+        &model,
+        format!(
+            "[plugins]\npaths = [\"libs/libtabulated.so\"]\n{TABULATED}\n[fmu]\noutputs = [\"chamber.p\"]\n"
+        ),
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let out = percussim()
+        .args(["run", "--quiet", "--no-plots", "--out"])
+        .arg(&run)
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out).1);
+    let fmu_path = dir.join("tabulated.fmu");
+    let out = percussim()
+        .args(["fmu", "export"])
+        .arg(&model)
+        .arg("--output")
+        .arg(&fmu_path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out).1);
+    std::fs::remove_dir_all(dir.join("libs")).unwrap();
+
+    let fmu = percussim_fmu::import::ImportedFmu::open(&fmu_path).unwrap();
+    let p = fmu.variable("chamber.p").unwrap().value_reference;
+    let mut i = fmu.instantiate("tabulated", false).unwrap();
+    i.setup_experiment(0.0).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.exit_initialization_mode().unwrap();
+    for k in 0..10 {
+        i.do_step(k as f64 * 1e-4, 1e-4).unwrap();
+    }
+    let mut value = [0.0];
+    i.get_real(&[p], &mut value).unwrap();
+    let series = std::fs::read_to_string(run.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let j = header.iter().position(|h| *h == "chamber.p").unwrap();
+    let last: Vec<&str> = series.lines().last().unwrap().split(',').collect();
+    assert_eq!(last[0].parse::<f64>().unwrap(), 1e-3);
+    assert_eq!(
+        value[0],
+        last[j].parse::<f64>().unwrap(),
+        "chamber.p at 1 ms"
+    );
+    assert!(value[0] > 1.5e5, "the chamber fills: {}", value[0]);
+}

@@ -157,7 +157,9 @@ pub fn instantiate(
         }
         let model = percussim_core::model::Model::parse(source, path.display().to_string())
             .map_err(|e| format!("the FMU's model does not parse: {e}"))?;
-        Instance::new(model)
+        let registry =
+            crate::package::registry_with_packed_plugins(path.parent().unwrap_or(&path))?;
+        Instance::new(model, registry)
     }));
     match made {
         Ok(Ok(instance)) => {

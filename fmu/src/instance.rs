@@ -3,6 +3,7 @@
 
 use percussim_core::model::{BuiltModel, FmuInterface, FmuVariableKind, Model};
 use percussim_core::network::recorder::{read_probe, write_probe, Probe};
+use percussim_core::registry::Registry;
 
 /// Where an instance is in its life (FMI 2.0, section 4.2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,6 +24,8 @@ pub enum Phase {
 pub struct Instance {
     /// The model, as in the FMU's resources.
     model: Model,
+    /// The component types it is built with: the built-in ones and the FMU's plugins.
+    registry: Registry,
     /// The interface, resolved once at instantiation (its parameters' indices and the outputs'
     /// names hold for every build of the model).
     pub interface: FmuInterface,
@@ -37,15 +40,17 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// An instance of `model`: it is built once here, so that a model that cannot be built or
-    /// an `[fmu]` entry that does not resolve fails at instantiation, with the model's message.
-    pub fn new(model: Model) -> Result<Instance, String> {
+    /// An instance of `model`, built with the component types of `registry`: it is built once
+    /// here, so that a model that cannot be built or an `[fmu]` entry that does not resolve
+    /// fails at instantiation, with the model's message.
+    pub fn new(model: Model, registry: Registry) -> Result<Instance, String> {
         let (_, interface) = model
-            .build_fmu(&crate::registry())
+            .build_fmu(&registry)
             .map_err(|e| format!("the FMU's model or its [fmu] interface: {e}"))?;
         let values = interface.variables.iter().map(|v| v.start).collect();
         Ok(Instance {
             model,
+            registry,
             interface,
             values,
             built: None,
@@ -123,7 +128,7 @@ impl Instance {
         }
         // The outputs' probes of this build (the same names resolve to the same places).
         let (built, interface) = model
-            .build_fmu(&crate::registry())
+            .build_fmu(&self.registry)
             .map_err(|e| format!("the model does not build with these parameters: {e}"))?;
         self.interface = FmuInterface {
             variables: self

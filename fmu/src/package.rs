@@ -9,6 +9,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use percussim_core::model::Model;
+use percussim_core::registry::Registry;
 
 use crate::description::{
     model_description, model_description_3, model_identifier, DescriptionInfo,
@@ -27,7 +28,7 @@ pub enum FmiVersion {
 pub const LIBRARY_FILE: &str = "libpercussim_fmu.so";
 
 /// Where the FMU library is: `PERCUSSIM_FMU_LIBRARY`, else beside the running program (as cargo
-/// lays out `target/<profile>/` — the program, and the library in `deps/`).
+/// lays out `target/<profile>/` — the program, and the library in `deps/`), the newest found.
 pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf, String> {
     if let Some(p) = explicit {
         return if p.is_file() {
@@ -55,10 +56,13 @@ pub fn find_library(explicit: Option<&Path>) -> Result<PathBuf, String> {
         dir.join("..").join(LIBRARY_FILE),
         dir.join("..").join("deps").join(LIBRARY_FILE),
     ];
+    // The newest: cargo refreshes `deps/` whenever the CLI is built, the copy beside the program
+    // only when the library's own package is, so the copy can be stale.
     candidates
         .iter()
-        .find(|p| p.is_file())
-        .cloned()
+        .filter_map(|p| Some((std::fs::metadata(p).ok()?.modified().ok()?, p)))
+        .max_by_key(|(modified, _)| *modified)
+        .map(|(_, p)| p.clone())
         .ok_or_else(|| {
             format!(
                 "cannot find the FMU library {LIBRARY_FILE} beside {} (looked in {}); build it with `cargo build --release -p percussim-fmu`, or name it with --library or PERCUSSIM_FMU_LIBRARY",
@@ -85,6 +89,52 @@ pub struct Exported {
     pub bytes: u64,
 }
 
+/// The folder under `resources/` that holds the model's plugin libraries.
+pub const PLUGIN_FOLDER: &str = "plugins";
+
+/// The model's `[plugins] paths` as they go into the archive: `resources/plugins/<k>-<file>`, `k`
+/// the entry's index (so the FMU loads them in the model's order).
+fn packed_plugins(model: &Model) -> Result<Vec<(String, PathBuf)>, String> {
+    model
+        .plugin_paths()
+        .into_iter()
+        .enumerate()
+        .map(|(k, path)| {
+            let file = path
+                .file_name()
+                .ok_or_else(|| format!("plugin path {} names no file", path.display()))?;
+            Ok((format!("{k}-{}", file.to_string_lossy()), path))
+        })
+        .collect()
+}
+
+/// The registry an FMU builds its model with: the built-in components and the plugins packed
+/// in `resources/plugins/` (found beside `resources/model.toml`), loaded in their order. The
+/// model's own `[plugins] paths` are not used inside the FMU: they name files on the machine
+/// that exported it.
+pub fn registry_with_packed_plugins(resources: &Path) -> Result<Registry, String> {
+    let mut registry = crate::registry();
+    let folder = resources.join(PLUGIN_FOLDER);
+    let Ok(entries) = std::fs::read_dir(&folder) else {
+        return Ok(registry);
+    };
+    let mut libraries: Vec<(usize, PathBuf)> = entries
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let k = name.split_once('-')?.0.parse().ok()?;
+            Some((k, e.path()))
+        })
+        .collect();
+    libraries.sort();
+    for (_, library) in libraries {
+        registry
+            .load_plugin(&library)
+            .map_err(|e| format!("the FMU's plugin {}: {e}", library.display()))?;
+    }
+    Ok(registry)
+}
+
 /// Packs `model` (whose file stem names the FMU's library) into the FMI `fmi` archive `output`, with
 /// the FMU library at `library`. The model is built once to resolve its `[fmu]` interface and
 /// its start values; the archive is written under a temporary name and renamed into place.
@@ -95,7 +145,11 @@ pub fn export(
     output: &Path,
     fmi: FmiVersion,
 ) -> Result<Exported, String> {
-    let registry = crate::registry();
+    let mut registry = crate::registry();
+    model
+        .load_plugins(&mut registry)
+        .map_err(|e| e.to_string())?;
+    let plugins = packed_plugins(model)?;
     let (built, interface) = model.build_fmu(&registry).map_err(|e| e.to_string())?;
     if built.structure.is_some() || built.coupling.is_some() {
         return Err(
@@ -151,6 +205,11 @@ pub fn export(
             &binary,
         )?;
         put("resources/model.toml", model.source.as_bytes())?;
+        for (name, path) in &plugins {
+            let bytes = std::fs::read(path)
+                .map_err(|e| format!("cannot read the plugin {}: {e}", path.display()))?;
+            put(&format!("resources/{PLUGIN_FOLDER}/{name}"), &bytes)?;
+        }
         zip.finish()
             .map_err(|e| format!("cannot finish {}: {e}", output.display()))?;
     }

@@ -316,6 +316,11 @@ fn fmi_cosim_refuses_bad_setups_and_stops_the_run_where_the_fmu_fails() {
     );
     let e = refused(lag_model(&fmu, 1, "").replace("lag.u", "lag.v"));
     assert!(e.contains("`v`"), "{e}");
+    let e = refused(lag_model(&fmu, 1, "").replace("\"fmi.cosim\"", "\"fmi.cosim_tlm\""));
+    assert!(
+        e.contains("lag.fmu has no TLM port") && e.contains("use fmi.cosim"),
+        "{e}"
+    );
 
     // fail_after = 2 ms: the run stops at the step that calls the failing doStep, with the
     // FMU's message, and what was recorded before stays.

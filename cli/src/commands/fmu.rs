@@ -24,13 +24,6 @@ pub fn export(
         }
     };
     let m = super::load_model(model)?;
-    if !m.file.plugins.paths.is_empty() {
-        return Err(miette!(
-            help = "the FMU builds its model with the built-in components only",
-            "{} loads plugins ([plugins] paths): a model with plugin components cannot be exported yet",
-            m.path
-        ));
-    }
     let stem = model
         .and_then(|p| p.file_stem())
         .map_or("ref200".to_string(), |s| s.to_string_lossy().into_owned());
