@@ -193,6 +193,10 @@ enum FmuCommand {
         /// PERCUSSIM_FMU_LIBRARY).
         #[arg(long, value_name = "LIB")]
         library: Option<PathBuf>,
+        /// A coupled model's structure runs at this `percussim serve` (`tcp://HOST:PORT` or
+        /// `unix:PATH`) instead of inside the FMU: the FMU is a thin client of it.
+        #[arg(long, value_name = "ADDR")]
+        remote_structure: Option<String>,
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
@@ -397,9 +401,17 @@ fn dispatch(command: Command) -> miette::Result<()> {
                     output,
                     fmi,
                     library,
+                    remote_structure,
                     quiet,
                 },
-        } => commands::fmu::export(model.as_deref(), &output, library.as_deref(), fmi, quiet),
+        } => commands::fmu::export(
+            model.as_deref(),
+            &output,
+            library.as_deref(),
+            fmi,
+            remote_structure.as_deref(),
+            quiet,
+        ),
         Command::Fmu {
             command: FmuCommand::Info { file },
         } => commands::fmu::info(&file),

@@ -352,12 +352,38 @@ fn bad_models_and_bad_fmus_are_refused_with_what_is_wrong() {
     let e = failed(export(Some(&p), &dir.join("x.fmu")));
     assert!(e.contains("listed twice"), "{e}");
 
-    // A coupled model: not yet.
-    let e = failed(export(
-        Some(&models().join("oil_column.toml")),
-        &dir.join("x.fmu"),
-    ));
-    assert!(e.contains("[structure]"), "{e}");
+    // A structure beside a network without couplings: nothing would step it.
+    let uncoupled = dir.join("uncoupled.toml");
+    std::fs::write(
+        &uncoupled,
+        std::fs::read_to_string(models().join("bar_impact.toml")).unwrap()
+            + "\n[[component]]\nname = \"k\"\ntype = \"signal.constant\"\n\n[fmu]\noutputs = [\"k.out\"]\n",
+    )
+    .unwrap();
+    let e = failed(export(Some(&uncoupled), &dir.join("x.fmu")));
+    assert!(e.contains("no [[coupling]] between them"), "{e}");
+    // A thin client of a model without couplings.
+    let e = failed(
+        percussim()
+            .args(["fmu", "export"])
+            .arg(models().join("ref200.toml"))
+            .args(["--remote-structure", "tcp://127.0.0.1:9", "--output"])
+            .arg(dir.join("x.fmu"))
+            .output()
+            .unwrap(),
+    );
+    assert!(
+        e.contains("--remote-structure: the model has no [[coupling]] tables"),
+        "{e}"
+    );
+    let e = failed(
+        percussim()
+            .args(["fmu", "export", "--remote-structure", "nowhere", "--output"])
+            .arg(dir.join("x.fmu"))
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("nowhere"), "{e}");
 
     // An FMI version percussim does not write.
     let o = percussim()
@@ -895,4 +921,245 @@ fn an_imported_tlm_fmu_is_the_q_side_of_its_node_as_the_native_components_are() 
     }
     let x = column(&runs[0], "piston_mass.x");
     assert!(x.iter().any(|&v| v > 0.02), "the piston moves");
+}
+
+/// One hexahedron, 0.01 m on a side, in Gmsh MSH 4.1 ASCII.
+const ONE_HEX_MSH: &str = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n0 0 0 1\n\
+1 0 0 0 0.01 0.01 0.01 0 0\n$EndEntities\n$Nodes\n1 8 1 8\n3 1 0 8\n1\n2\n3\n4\n5\n6\n7\n8\n\
+0 0 0\n0.01 0 0\n0.01 0.01 0\n0 0.01 0\n0 0 0.01\n0.01 0 0.01\n0.01 0.01 0.01\n0 0.01 0.01\n\
+$EndNodes\n$Elements\n1 1 1 1\n3 1 5 1\n1 1 2 3 4 5 6 7 8\n$EndElements\n";
+
+#[test]
+fn a_coupled_structure_exports_as_an_fmu_with_a_tlm_port_that_fmpy_validates_and_reproduces() {
+    // models/oil_column.toml (a rigid FE piston on an oil column, cavity coupling) with its plug
+    // replaced by a TLM port behind an inlet orifice: the FE piston as a component with a
+    // hydraulic port. In both FMI versions, FMPy validates it and, with the port's start values
+    // (100 bar, no impedance), reproduces `percussim run` at every point, bit for bit.
+    let dir = temp_dir("coupled");
+    let source = std::fs::read_to_string(models().join("oil_column.toml")).unwrap();
+    let plug = "name = \"plug\"\ntype = \"hydraulic.flow_source\"\nparameters = { q = 0.0 }";
+    assert!(source.contains(plug));
+    let model = source
+        .replace(
+            plug,
+            "name = \"port\"\ntype = \"hydraulic.interface_c\"\nparameters = { c0 = 10e6 }\n\n\
+             [[component]]\nname = \"inlet\"\ntype = \"hydraulic.laminar_orifice\"\n\
+             parameters = { Kc = 1e-12 }",
+        )
+        .replace(
+            "connections = [[\"plug.P1\", \"column.P1\"]]",
+            "connections = [[\"port.P1\", \"inlet.P1\"], [\"inlet.P2\", \"column.P1\"]]",
+        )
+        .replace("stop_time_s = 10e-3", "stop_time_s = 2e-3")
+        .replace("record_interval_s = 1e-6", "record_interval_s = 1e-5")
+        + "\n[fmu]\noutputs = [\"column.p\", \"column.V\", \"x_piston.value\"]\ntlm = [\"port\"]\n"
+        // A fixed block from a Gmsh file beside the model, away from the column: the FMU must
+        // carry the file to build the structure.
+        + "\n[[structure.part]]\nname = \"block\"\nmaterial = \"steel\"\n\
+           mesh = { kind = \"gmsh\", file = \"meshes/block.msh\" }\n\
+           offset_m = [1.0, 0.0, 0.0]\nrigid = true\nrigid_fixed = true\n";
+    let path = dir.join("oil_column_port.toml");
+    std::fs::write(&path, &model).unwrap();
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(dir.join("meshes/block.msh"), ONE_HEX_MSH).unwrap();
+    let out = dir.join("run");
+    ok(percussim()
+        .arg("run")
+        .arg(&path)
+        .args(["--quiet", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    // A mesh file outside the model's folder cannot be carried.
+    let outside = dir.join("outside.toml");
+    std::fs::write(&outside, model.replace("meshes/block.msh", "../block.msh")).unwrap();
+    let e = failed(export(Some(&outside), &dir.join("outside.fmu")));
+    assert!(
+        e.contains("`../block.msh` is not inside the model file's folder"),
+        "{e}"
+    );
+    for fmi in ["2", "3"] {
+        let fmu = dir.join(format!("oil_column{fmi}.fmu"));
+        ok(percussim()
+            .args(["fmu", "export"])
+            .arg(&path)
+            .args(["--fmi", fmi, "--output"])
+            .arg(&fmu)
+            .output()
+            .unwrap());
+        let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "2e-3", &[]) else {
+            return;
+        };
+        assert_eq!(
+            r["problems"],
+            serde_json::json!([]),
+            "FMI {fmi}: fmpy validate: {r}"
+        );
+        assert_eq!(r["points"], 201, "{r}");
+        let diffs = r["max_abs_diff"].as_object().unwrap();
+        assert_eq!(diffs.len(), 3, "every output compared: {r}");
+        for (name, d) in diffs {
+            assert_eq!(
+                d.as_f64(),
+                Some(0.0),
+                "FMI {fmi}: {name} differs by {d}: {r}"
+            );
+        }
+    }
+
+    // The thin client: the FMU exported with --remote-structure couples to a `percussim serve`
+    // of the same model, which runs the structure; the numbers are the same.
+    use std::io::BufRead;
+    let mut server = percussim()
+        .arg("serve")
+        .arg(&path)
+        .args([
+            "--listen",
+            "tcp://127.0.0.1:0",
+            "--once",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.join("server"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let address = line
+        .trim()
+        .rsplit_once("listening on ")
+        .map(|(_, a)| a.to_string())
+        .unwrap_or_else(|| panic!("the server did not start: {line}"));
+    let fmu = dir.join("oil_column_remote.fmu");
+    ok(percussim()
+        .args(["fmu", "export"])
+        .arg(&path)
+        .args(["--remote-structure", &address, "--output"])
+        .arg(&fmu)
+        .output()
+        .unwrap());
+    let r = fmpy_compare(&fmu, &out.join("timeseries.csv"), "2e-3", &[]);
+    let served = server.wait_with_output().unwrap();
+    let r = r.expect("fmpy is there: it was above");
+    assert!(
+        served.status.success(),
+        "the server: {}",
+        text(&served.stderr)
+    );
+    assert_eq!(r["points"], 201, "{r}");
+    for (name, d) in r["max_abs_diff"].as_object().unwrap() {
+        assert_eq!(d.as_f64(), Some(0.0), "remote: {name} differs by {d}: {r}");
+    }
+    // Nobody at the address any more: the FMU cannot initialise, and says where it looked.
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/simulate.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(&fmu)
+        .arg(out.join("timeseries.csv"))
+        .args(["2e-3", "1e-5"])
+        .output()
+        .unwrap();
+    let said = format!("{}{}", text(&o.stdout), text(&o.stderr));
+    assert!(
+        !o.status.success() && said.contains(&format!("the structure server at {address}")),
+        "a thin client without its server: {said}"
+    );
+}
+
+#[test]
+fn an_fmus_tlm_port_can_be_a_mechanical_coupling_of_the_structure() {
+    // fmu/tests/models/rod_coupled.toml: a rigid FE rod (2 kg) whose mechanical coupling binds
+    // the model's TLM port itself, so the FE part is the Q side of the FMU's port. Behind c0 = 50 N
+    // and Zc0 = 20 N s/m it answers in closed form (within one network step of lag),
+    // m dv/dt = −(c + Zc·v) from rest:
+    // v = −(c/Zc)(1 − e^(−t/τ)), x = −(c/Zc)(t − τ(1 − e^(−t/τ))), τ = m/Zc = 0.1 s, F = c + Zc·v.
+    let dir = temp_dir("rod");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu/tests/models/rod_coupled.toml");
+    let out = dir.join("run");
+    ok(percussim()
+        .arg("run")
+        .arg(&model)
+        .args(["--quiet", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let mut reader = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let at = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (jt, jf, jv, jx) = (
+        at("time_s"),
+        at("rod_end.P1.f"),
+        at("rod_end.P1.v"),
+        at("rod_end.P1.x"),
+    );
+    let (c, zc, tau) = (50.0, 20.0, 0.1);
+    let mut rows = 0;
+    for row in reader.records().map(|r| r.unwrap()).skip(10) {
+        let value = |j: usize| row[j].parse::<f64>().unwrap();
+        let t = value(jt);
+        let v = -(c / zc) * (1.0 - (-t / tau).exp());
+        let x = -(c / zc) * (t - tau * (1.0 - (-t / tau).exp()));
+        // The coupling's exchange is explicit: the rod answers up to one network step (Δt =
+        // 1e-5 s) behind the closed form, so the error is at most |dv/dt|·Δt (|v|·Δt for x).
+        let dv_dt = (c / zc) / tau * (-t / tau).exp();
+        assert!(
+            (value(jv) - v).abs() < dv_dt * 1e-5,
+            "v at {t}: {} against {v}",
+            value(jv)
+        );
+        assert!(
+            (value(jx) - x).abs() < v.abs() * 1e-5,
+            "x at {t}: {} against {x}",
+            value(jx)
+        );
+        assert!(
+            (value(jf) - (c + zc * value(jv))).abs() < 1e-9,
+            "F = c + Zc·v at {t}"
+        );
+        rows += 1;
+    }
+    assert_eq!(rows, 191);
+    for fmi in ["2", "3"] {
+        let fmu = dir.join(format!("rod{fmi}.fmu"));
+        ok(percussim()
+            .args(["fmu", "export"])
+            .arg(&model)
+            .args(["--fmi", fmi, "--output"])
+            .arg(&fmu)
+            .output()
+            .unwrap());
+        let i = percussim_fmu::info::read(&fmu).unwrap();
+        let names: Vec<_> = i.variables.iter().map(|v| v.name.as_str()).collect();
+        for port_variable in [
+            "rod_end.c",
+            "rod_end.Zc",
+            "rod_end.f",
+            "rod_end.v",
+            "rod_end.x",
+        ] {
+            assert!(names.contains(&port_variable), "FMI {fmi}: {names:?}");
+        }
+        let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "0.2", &[]) else {
+            return;
+        };
+        assert_eq!(
+            r["problems"],
+            serde_json::json!([]),
+            "FMI {fmi}: fmpy validate: {r}"
+        );
+        assert_eq!(r["points"], 201, "{r}");
+        let diffs = r["max_abs_diff"].as_object().unwrap();
+        assert_eq!(diffs.len(), 2, "{r}");
+        for (name, d) in diffs {
+            assert_eq!(
+                d.as_f64(),
+                Some(0.0),
+                "FMI {fmi}: {name} differs by {d}: {r}"
+            );
+        }
+    }
 }

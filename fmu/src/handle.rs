@@ -157,9 +157,10 @@ pub fn instantiate(
         }
         let model = percussim_core::model::Model::parse(source, path.display().to_string())
             .map_err(|e| format!("the FMU's model does not parse: {e}"))?;
-        let registry =
-            crate::package::registry_with_packed_plugins(path.parent().unwrap_or(&path))?;
-        Instance::new(model, registry)
+        let resources = path.parent().unwrap_or(&path);
+        let registry = crate::package::registry_with_packed_plugins(resources)?;
+        let remote = crate::package::remote_structure_of(resources)?;
+        Instance::new(model, registry, remote)
     }));
     match made {
         Ok(Ok(instance)) => {

@@ -26,6 +26,8 @@ pub struct Instance {
     model: Model,
     /// The component types it is built with: the built-in ones and the FMU's plugins.
     registry: Registry,
+    /// The structure server a coupled model's structure runs at (`None`: in this process).
+    remote_structure: Option<String>,
     /// The interface, resolved once at instantiation (its parameters' indices and the outputs'
     /// names hold for every build of the model).
     pub interface: FmuInterface,
@@ -43,7 +45,11 @@ impl Instance {
     /// An instance of `model`, built with the component types of `registry`: it is built once
     /// here, so that a model that cannot be built or an `[fmu]` entry that does not resolve
     /// fails at instantiation, with the model's message.
-    pub fn new(model: Model, registry: Registry) -> Result<Instance, String> {
+    pub fn new(
+        model: Model,
+        registry: Registry,
+        remote_structure: Option<String>,
+    ) -> Result<Instance, String> {
         let (_, interface) = model
             .build_fmu(&registry)
             .map_err(|e| format!("the FMU's model or its [fmu] interface: {e}"))?;
@@ -51,6 +57,7 @@ impl Instance {
         Ok(Instance {
             model,
             registry,
+            remote_structure,
             interface,
             values,
             built: None,
@@ -127,9 +134,35 @@ impl Instance {
             }
         }
         // The outputs' probes of this build (the same names resolve to the same places).
-        let (built, interface) = model
+        let (mut built, interface) = model
             .build_fmu(&self.registry)
             .map_err(|e| format!("the model does not build with these parameters: {e}"))?;
+        // A coupled model's structure steps in this process, coupled as in `percussim run`
+        // (without its result files), or at the structure server the FMU was exported for
+        // (`--remote-structure`; the token, if the server asks for one, from PERCUSSIM_TOKEN).
+        match &self.remote_structure {
+            None => {
+                if let Some(coupler) =
+                    percussim_core::cosim::Coupler::of_model(&mut built, &model, None)
+                        .map_err(|e| format!("cannot couple the structure: {e}"))?
+                {
+                    built.simulation.add_hook(Box::new(coupler));
+                }
+            }
+            Some(address) => {
+                use percussim_core::cosim::remote::{Address, ClientOptions, RemoteStructure};
+                let address = Address::parse(address).map_err(|e| e.to_string())?;
+                let options = ClientOptions {
+                    token: std::env::var("PERCUSSIM_TOKEN").ok(),
+                    ..ClientOptions::default()
+                };
+                let remote =
+                    RemoteStructure::of_model(&mut built, &model, &model.path, &address, &options)
+                        .map_err(|e| format!("the structure server at {address}: {e}"))?
+                        .ok_or("a thin-client FMU of a model without [[coupling]] tables")?;
+                built.simulation.add_hook(Box::new(remote));
+            }
+        }
         self.interface = FmuInterface {
             variables: self
                 .interface

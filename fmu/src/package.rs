@@ -89,6 +89,20 @@ pub struct Exported {
     pub bytes: u64,
 }
 
+/// The file under `resources/` that names the structure server of a thin-client FMU.
+pub const REMOTE_STRUCTURE_FILE: &str = "remote-structure";
+
+/// The structure server a thin-client FMU couples to: the address in `resources/remote-structure`
+/// (`None` when the FMU runs its structure itself).
+pub fn remote_structure_of(resources: &Path) -> Result<Option<String>, String> {
+    let path = resources.join(REMOTE_STRUCTURE_FILE);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => Ok(Some(text.trim().to_string())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(format!("cannot read {}: {e}", path.display())),
+    }
+}
+
 /// The folder under `resources/` that holds the model's plugin libraries.
 pub const PLUGIN_FOLDER: &str = "plugins";
 
@@ -106,6 +120,47 @@ fn packed_plugins(model: &Model) -> Result<Vec<(String, PathBuf)>, String> {
             Ok((format!("{k}-{}", file.to_string_lossy()), path))
         })
         .collect()
+}
+
+/// The Gmsh files of the structure's parts as they go into the archive: at their path under
+/// `resources/`, so that the FMU's `resources/model.toml` finds them where the model file found
+/// them. A path that leaves the model file's folder (absolute, or with `..`) cannot be packed so.
+fn packed_meshes(model: &Model) -> Result<Vec<(String, PathBuf)>, String> {
+    let Some(structure) = &model.file.structure else {
+        return Ok(Vec::new());
+    };
+    let mut meshes = Vec::new();
+    for part in &structure.get_ref().part {
+        let percussim_core::structure::input::MeshToml::Gmsh { file, .. } = &part.mesh else {
+            continue;
+        };
+        let written = Path::new(file);
+        let inside = written.components().all(|c| {
+            matches!(
+                c,
+                std::path::Component::Normal(_) | std::path::Component::CurDir
+            )
+        });
+        if !inside {
+            return Err(format!(
+                "part `{}`: its mesh file `{file}` is not inside the model file's folder, so the FMU cannot carry it at the same place; put the mesh beside the model (or below it)",
+                part.name
+            ));
+        }
+        let name = written
+            .components()
+            .filter_map(|c| match c {
+                std::path::Component::Normal(n) => Some(n.to_string_lossy().into_owned()),
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+            .join("/");
+        // Two parts may share a file; it goes in once.
+        if !meshes.iter().any(|(n, _)| *n == name) {
+            meshes.push((name, PathBuf::from(model.model_relative(file))));
+        }
+    }
+    Ok(meshes)
 }
 
 /// The registry an FMU builds its model with: the built-in components and the plugins packed
@@ -144,16 +199,24 @@ pub fn export(
     library: &Path,
     output: &Path,
     fmi: FmiVersion,
+    remote_structure: Option<&str>,
 ) -> Result<Exported, String> {
     let mut registry = crate::registry();
     model
         .load_plugins(&mut registry)
         .map_err(|e| e.to_string())?;
     let plugins = packed_plugins(model)?;
+    let meshes = packed_meshes(model)?;
     let (built, interface) = model.build_fmu(&registry).map_err(|e| e.to_string())?;
-    if built.structure.is_some() || built.coupling.is_some() {
+    if remote_structure.is_some() && built.coupling.is_none() {
         return Err(
-            "a model with a [structure] cannot be exported yet: only network models are (FMI export of coupled structures is planned)"
+            "--remote-structure: the model has no [[coupling]] tables, so no structure to serve"
+                .into(),
+        );
+    }
+    if built.structure.is_some() && built.coupling.is_none() {
+        return Err(
+            "the model's [structure] is not coupled to its network: an FMU steps a network, and a coupled structure with it ([[coupling]] tables; book: fmi.md)"
                 .into(),
         );
     }
@@ -205,6 +268,17 @@ pub fn export(
             &binary,
         )?;
         put("resources/model.toml", model.source.as_bytes())?;
+        if let Some(address) = remote_structure {
+            put(
+                &format!("resources/{REMOTE_STRUCTURE_FILE}"),
+                format!("{address}\n").as_bytes(),
+            )?;
+        }
+        for (name, path) in &meshes {
+            let bytes = std::fs::read(path)
+                .map_err(|e| format!("cannot read the mesh {}: {e}", path.display()))?;
+            put(&format!("resources/{name}"), &bytes)?;
+        }
         for (name, path) in &plugins {
             let bytes = std::fs::read(path)
                 .map_err(|e| format!("cannot read the plugin {}: {e}", path.display()))?;

@@ -5,14 +5,19 @@ use std::path::Path;
 
 use miette::miette;
 
-/// `percussim fmu export [MODEL] --output NAME.fmu [--fmi 2|3] [--library LIB]`.
+/// `percussim fmu export [MODEL] --output NAME.fmu [--fmi 2|3] [--library LIB]
+/// [--remote-structure ADDR]`.
 pub fn export(
     model: Option<&Path>,
     output: &Path,
     library: Option<&Path>,
     fmi: u8,
+    remote_structure: Option<&str>,
     quiet: bool,
 ) -> miette::Result<()> {
+    if let Some(address) = remote_structure {
+        super::serve::address(address)?;
+    }
     let version = match fmi {
         2 => percussim_fmu::package::FmiVersion::Fmi2,
         3 => percussim_fmu::package::FmiVersion::Fmi3,
@@ -29,14 +34,15 @@ pub fn export(
         .map_or("ref200".to_string(), |s| s.to_string_lossy().into_owned());
     let library = percussim_fmu::package::find_library(library).map_err(|e| miette!("{e}"))?;
     let done =
-        percussim_fmu::package::export(&m, &stem, &library, output, version).map_err(|e| {
-            miette!(
+        percussim_fmu::package::export(&m, &stem, &library, output, version, remote_structure)
+            .map_err(|e| {
+                miette!(
                 help =
                     "the model's [fmu] table lists the FMU's outputs and parameters (book: fmi.md)",
                 "cannot export {}: {e}",
                 m.path
             )
-        })?;
+            })?;
     if !quiet {
         println!(
             "wrote {}: FMI {fmi}.0 co-simulation, model identifier {}, {} variables, GUID {}, {:.1} MB",
