@@ -204,6 +204,25 @@ fn bad_fmus_and_failing_calls_are_errors_that_name_what_is_wrong() {
         "{e}"
     );
 
+    // fmi2Fatal: an error that says so, and the instance refuses every call after it (and is
+    // not freed, as the standard allows no call after it).
+    let mut i = fmu.instantiate("fatal", false).unwrap();
+    i.setup_experiment(0.0).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.set_real(&[vr("fail_after")], &[-1e-3]).unwrap();
+    i.exit_initialization_mode().unwrap();
+    i.do_step(0.0, 1e-3).unwrap();
+    let e = i.do_step(1e-3, 1e-3).unwrap_err();
+    assert!(
+        e.contains("fmi2DoStep failed, fmi2Fatal") && e.contains("failing fatally as asked"),
+        "{e}"
+    );
+    let e = i.get_real(&[vr("y")], &mut y).unwrap_err();
+    assert!(
+        e.contains("fmi2GetReal after the FMU failed fatally"),
+        "{e}"
+    );
+
     // A variable that does not exist.
     let e = fmu.variable("speed").unwrap_err();
     assert!(
@@ -343,5 +362,51 @@ fn fmi_cosim_refuses_bad_setups_and_stops_the_run_where_the_fmu_fails() {
         "recorded up to the failure: {} rows, last {}",
         t.len(),
         t[t.len() - 1]
+    );
+}
+
+#[test]
+fn fmpy_finds_the_foreign_fmu_valid_and_steps_it_to_the_same_closed_form() {
+    // The foreign FMU is a fair test of the importer only if it is a correct FMU: FMPy (an
+    // independent importer; CI installs it) validates it and simulates it to the closed form.
+    let has = Command::new("python3")
+        .args(["-c", "import fmpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set, and this check needs fmpy"
+        );
+        eprintln!("SKIPPED: python3 with fmpy is not there (CI makes it mandatory)");
+        return;
+    }
+    let dir = temp_dir("fmpy");
+    compile_lag(&dir);
+    let fmu = lag_fmu(&dir, "lag", &description());
+    let script = "import sys, math\n\
+from fmpy import simulate_fmu\n\
+from fmpy.validation import validate_fmu\n\
+problems = validate_fmu(sys.argv[1])\n\
+r = simulate_fmu(sys.argv[1], stop_time=0.05, output_interval=1e-3, start_values={'u': 3.0})\n\
+exact = 6.0 * (1.0 - math.exp(-0.05 / 0.01))\n\
+print(len(problems), abs(r['y'][-1] - exact) / exact)\n";
+    let out = Command::new("python3")
+        .args(["-c", script])
+        .arg(&fmu)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let last: Vec<&str> = said.lines().last().unwrap().split(' ').collect();
+    assert_eq!(last[0], "0", "fmpy validate found problems: {said}");
+    let error: f64 = last[1].parse().unwrap();
+    assert!(
+        error < 1e-12,
+        "FMPy's y(0.05) against the closed form: {error:e}"
     );
 }

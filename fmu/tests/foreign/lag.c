@@ -7,7 +7,8 @@
  *   y(t + h) = k*u + (y(t) - k*u) * exp(-h / tau).
  *
  * Value references: 0 k (parameter), 1 tau (parameter), 2 y0 (parameter), 3 fail_after (parameter:
- * fmi2DoStep answers fmi2Error once t >= fail_after; 0 = never), 4 u (input), 5 y (output).
+ * fmi2DoStep answers fmi2Error once t >= fail_after, fmi2Fatal once t >= -fail_after for a
+ * negative one; 0 = never), 4 u (input), 5 y (output).
  * The few FMI 2.0 types it needs are declared here; the standard's headers are not needed. */
 #include <math.h>
 #include <stdio.h>
@@ -119,6 +120,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_pr
     Lag *m = c;
     (void)no_prior;
     if (m->v[3] > 0.0 && t >= m->v[3]) return fail(m, fmi2Error, "lag: failing as asked (fail_after)");
+    if (m->v[3] < 0.0 && t >= -m->v[3])
+        return fail(m, fmi2Fatal, "lag: failing fatally as asked (fail_after < 0)");
     double target = m->v[0] * m->v[4];
     m->v[5] = target + (m->v[5] - target) * exp(-h / m->v[1]);
     m->time = t + h;

@@ -9,7 +9,7 @@
     <ScalarVariable name="k" valueReference="0" causality="parameter" variability="fixed" initial="exact" description="gain"><Real start="2.0"/></ScalarVariable>
     <ScalarVariable name="tau" valueReference="1" causality="parameter" variability="fixed" initial="exact" description="time constant"><Real start="0.01" unit="s"/></ScalarVariable>
     <ScalarVariable name="y0" valueReference="2" causality="parameter" variability="fixed" initial="exact" description="start output"><Real start="0.0"/></ScalarVariable>
-    <ScalarVariable name="fail_after" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="doStep fails from this time on (0: never)"><Real start="0.0" unit="s"/></ScalarVariable>
+    <ScalarVariable name="fail_after" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="doStep fails from this time on with fmi2Error (a negative time: with fmi2Fatal from its magnitude on; 0: never)"><Real start="0.0" unit="s"/></ScalarVariable>
     <ScalarVariable name="u" valueReference="4" causality="input" variability="continuous" description="input"><Real start="1.0"/></ScalarVariable>
     <ScalarVariable name="y" valueReference="5" causality="output" variability="continuous" initial="exact" description="output"><Real start="0.0"/></ScalarVariable>
   </ModelVariables>
