@@ -54,6 +54,40 @@ fn export(model: Option<&Path>, fmu: &Path) -> Output {
     cmd.arg("--output").arg(fmu).output().unwrap()
 }
 
+/// `percussim fmu export MODEL --fmi FMI --output FMU`, which must succeed.
+fn export_version(model: &Path, fmi: &str, fmu: &Path) {
+    ok(percussim()
+        .args(["fmu", "export"])
+        .arg(model)
+        .args(["--fmi", fmi, "--output"])
+        .arg(fmu)
+        .output()
+        .unwrap());
+}
+
+/// `percussim run MODEL --quiet --no-plots --out OUT` with `extra` arguments, which must succeed.
+fn run_into(model: &Path, out: &Path, extra: &[&str]) {
+    ok(percussim()
+        .arg("run")
+        .arg(model)
+        .args(["--quiet", "--no-plots", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap());
+}
+
+/// The column `name` of a results CSV.
+fn column(series: &Path, name: &str) -> Vec<f64> {
+    let mut reader = csv::Reader::from_path(series).unwrap();
+    let j = reader.headers().unwrap().iter().position(|h| h == name);
+    let j = j.unwrap_or_else(|| panic!("{} has no column {name}", series.display()));
+    reader
+        .records()
+        .map(|r| r.unwrap()[j].parse().unwrap())
+        .collect()
+}
+
 #[test]
 fn the_exported_ref200_declares_its_interface_with_the_models_values() {
     let dir = temp_dir("info");
@@ -232,13 +266,7 @@ fn fmus_with_inputs_tunable_parameters_and_tlm_ports_validate_in_both_versions()
     ] {
         for fmi in ["2", "3"] {
             let fmu = dir.join(format!("{name}{fmi}.fmu"));
-            ok(percussim()
-                .args(["fmu", "export"])
-                .arg(models.join(format!("{name}.toml")))
-                .args(["--fmi", fmi, "--output"])
-                .arg(&fmu)
-                .output()
-                .unwrap());
+            export_version(&models.join(format!("{name}.toml")), fmi, &fmu);
             let i = percussim_fmu::info::read(&fmu).unwrap();
             let v = i.variables.iter().find(|v| v.name == variable).unwrap();
             assert_eq!(
@@ -269,13 +297,11 @@ fn libcosim_runs_the_fmi2_fmu_to_percussim_runs_numbers() {
     let fmu = dir.join("ref200.fmu");
     ok(export(Some(&models().join("ref200.toml")), &fmu));
     let out = dir.join("run");
-    ok(percussim()
-        .arg("run")
-        .arg(models().join("ref200.toml"))
-        .args(["--stop-time", "0.02", "--quiet", "--no-plots", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap());
+    run_into(
+        &models().join("ref200.toml"),
+        &out,
+        &["--stop-time", "0.02"],
+    );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/libcosim.py");
     let said = ok(Command::new("python3")
         .arg(script)
@@ -622,13 +648,7 @@ fn two_tlm_fmus_joined_by_a_python_master_reproduce_the_uncut_ref200() {
         std::fs::write(dir.join(format!("{name}.toml")), text).unwrap();
     }
     let out = dir.join("uncut");
-    ok(percussim()
-        .arg("run")
-        .arg(dir.join("uncut.toml"))
-        .args(["--quiet", "--no-plots", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap());
+    run_into(&dir.join("uncut.toml"), &out, &[]);
     for half in ["pump", "hammer"] {
         ok(export(
             Some(&dir.join(format!("{half}.toml"))),
@@ -772,13 +792,7 @@ outputs = ["filter.out"]
         Some(&dir.join("filter.toml")),
         &dir.join("filter.fmu"),
     ));
-    ok(percussim()
-        .args(["fmu", "export"])
-        .arg(dir.join("filter.toml"))
-        .args(["--fmi", "3", "--output"])
-        .arg(dir.join("filter3.fmu"))
-        .output()
-        .unwrap());
+    export_version(&dir.join("filter.toml"), "3", &dir.join("filter3.fmu"));
     // The outer model names the FMU relative to its own folder.
     let outer = FILTER_NATIVE
         .replace("name = \"filter_native\"", "name = \"filter_imported\"")
@@ -802,22 +816,8 @@ outputs = ["filter.out"]
         ("imported3", "filter.filter_out"),
     ] {
         let out = dir.join(format!("{name}-run"));
-        ok(percussim()
-            .current_dir(std::env::temp_dir())
-            .arg("run")
-            .arg(dir.join(format!("{name}.toml")))
-            .args(["--quiet", "--no-plots", "--out"])
-            .arg(&out)
-            .output()
-            .unwrap());
-        let mut reader = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
-        let j = reader.headers().unwrap().iter().position(|h| h == column);
-        let j = j.unwrap_or_else(|| panic!("no {column}"));
-        let values: Vec<f64> = reader
-            .records()
-            .map(|r| r.unwrap()[j].parse().unwrap())
-            .collect();
-        series.push(values);
+        run_into(&dir.join(format!("{name}.toml")), &out, &[]);
+        series.push(self::column(&out.join("timeseries.csv"), column));
     }
     assert_eq!(series[0].len(), 2001);
     assert_eq!(
@@ -892,34 +892,24 @@ fn an_imported_tlm_fmu_is_the_q_side_of_its_node_as_the_native_components_are() 
     ];
     doc["record"]["variables"] = value(Array::from_iter(kept));
     std::fs::write(dir.join("imported.toml"), doc.to_string()).unwrap();
-    let mut runs = Vec::new();
-    for name in ["uncut", "imported"] {
+    let series = ["uncut", "imported"].map(|name| {
         let out = dir.join(format!("{name}-run"));
-        ok(percussim()
-            .arg("run")
-            .arg(dir.join(format!("{name}.toml")))
-            .args(["--stop-time", "0.1", "--quiet", "--no-plots", "--out"])
-            .arg(&out)
-            .output()
-            .unwrap());
-        let mut reader = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
-        let headers = reader.headers().unwrap().clone();
-        let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
-        runs.push((headers, rows));
-    }
-    let column = |run: &(csv::StringRecord, Vec<csv::StringRecord>), name: &str| -> Vec<f64> {
-        let j = run.0.iter().position(|h| h == name).unwrap();
-        run.1.iter().map(|r| r[j].parse().unwrap()).collect()
-    };
+        run_into(
+            &dir.join(format!("{name}.toml")),
+            &out,
+            &["--stop-time", "0.1"],
+        );
+        out.join("timeseries.csv")
+    });
     for name in kept {
-        let (native, imported) = (column(&runs[0], name), column(&runs[1], name));
+        let (native, imported) = (column(&series[0], name), column(&series[1], name));
         assert_eq!(native.len(), 10_001, "{name}");
         assert_eq!(
             native, imported,
             "{name}: the imported pump against the native one"
         );
     }
-    let x = column(&runs[0], "piston_mass.x");
+    let x = column(&series[0], "piston_mass.x");
     assert!(x.iter().any(|&v| v > 0.02), "the piston moves");
 }
 
@@ -963,13 +953,7 @@ fn a_coupled_structure_exports_as_an_fmu_with_a_tlm_port_that_fmpy_validates_and
     std::fs::create_dir_all(dir.join("meshes")).unwrap();
     std::fs::write(dir.join("meshes/block.msh"), ONE_HEX_MSH).unwrap();
     let out = dir.join("run");
-    ok(percussim()
-        .arg("run")
-        .arg(&path)
-        .args(["--quiet", "--no-plots", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap());
+    run_into(&path, &out, &[]);
     // A mesh file outside the model's folder cannot be carried.
     let outside = dir.join("outside.toml");
     std::fs::write(&outside, model.replace("meshes/block.msh", "../block.msh")).unwrap();
@@ -980,13 +964,7 @@ fn a_coupled_structure_exports_as_an_fmu_with_a_tlm_port_that_fmpy_validates_and
     );
     for fmi in ["2", "3"] {
         let fmu = dir.join(format!("oil_column{fmi}.fmu"));
-        ok(percussim()
-            .args(["fmu", "export"])
-            .arg(&path)
-            .args(["--fmi", fmi, "--output"])
-            .arg(&fmu)
-            .output()
-            .unwrap());
+        export_version(&path, fmi, &fmu);
         let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "2e-3", &[]) else {
             return;
         };
@@ -1080,58 +1058,37 @@ fn an_fmus_tlm_port_can_be_a_mechanical_coupling_of_the_structure() {
     let dir = temp_dir("rod");
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu/tests/models/rod_coupled.toml");
     let out = dir.join("run");
-    ok(percussim()
-        .arg("run")
-        .arg(&model)
-        .args(["--quiet", "--no-plots", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap());
-    let mut reader = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
-    let headers = reader.headers().unwrap().clone();
-    let at = |name: &str| headers.iter().position(|h| h == name).unwrap();
-    let (jt, jf, jv, jx) = (
-        at("time_s"),
-        at("rod_end.P1.f"),
-        at("rod_end.P1.v"),
-        at("rod_end.P1.x"),
-    );
+    run_into(&model, &out, &[]);
+    let series = out.join("timeseries.csv");
+    let [time, f, v, x] = ["time_s", "rod_end.P1.f", "rod_end.P1.v", "rod_end.P1.x"]
+        .map(|name| column(&series, name));
     let (c, zc, tau) = (50.0, 20.0, 0.1);
     let mut rows = 0;
-    for row in reader.records().map(|r| r.unwrap()).skip(10) {
-        let value = |j: usize| row[j].parse::<f64>().unwrap();
-        let t = value(jt);
-        let v = -(c / zc) * (1.0 - (-t / tau).exp());
-        let x = -(c / zc) * (t - tau * (1.0 - (-t / tau).exp()));
+    // From the first recorded step on (at t = 0 both are at rest).
+    for k in 1..time.len() {
+        let t = time[k];
+        let v_exact = -(c / zc) * (1.0 - (-t / tau).exp());
+        let x_exact = -(c / zc) * (t - tau * (1.0 - (-t / tau).exp()));
         // The coupling's exchange is explicit: the rod answers up to one network step (Δt =
         // 1e-5 s) behind the closed form, so the error is at most |dv/dt|·Δt (|v|·Δt for x).
         let dv_dt = (c / zc) / tau * (-t / tau).exp();
         assert!(
-            (value(jv) - v).abs() < dv_dt * 1e-5,
-            "v at {t}: {} against {v}",
-            value(jv)
+            (v[k] - v_exact).abs() < dv_dt * 1e-5,
+            "v at {t}: {} against {v_exact}",
+            v[k]
         );
         assert!(
-            (value(jx) - x).abs() < v.abs() * 1e-5,
-            "x at {t}: {} against {x}",
-            value(jx)
+            (x[k] - x_exact).abs() < v_exact.abs() * 1e-5,
+            "x at {t}: {} against {x_exact}",
+            x[k]
         );
-        assert!(
-            (value(jf) - (c + zc * value(jv))).abs() < 1e-9,
-            "F = c + Zc·v at {t}"
-        );
+        assert!((f[k] - (c + zc * v[k])).abs() < 1e-9, "F = c + Zc·v at {t}");
         rows += 1;
     }
-    assert_eq!(rows, 191);
+    assert_eq!(rows, 200);
     for fmi in ["2", "3"] {
         let fmu = dir.join(format!("rod{fmi}.fmu"));
-        ok(percussim()
-            .args(["fmu", "export"])
-            .arg(&model)
-            .args(["--fmi", fmi, "--output"])
-            .arg(&fmu)
-            .output()
-            .unwrap());
+        export_version(&model, fmi, &fmu);
         let i = percussim_fmu::info::read(&fmu).unwrap();
         let names: Vec<_> = i.variables.iter().map(|v| v.name.as_str()).collect();
         for port_variable in [
