@@ -222,14 +222,24 @@ fn fmpy_validates_the_fmi2_and_fmi3_fmus_and_they_reproduce_percussim_run_bit_fo
         let Some(r) = fmpy_compare(fmu, &out.join("timeseries.csv"), "0.02", &start) else {
             return;
         };
-        assert_eq!(r["problems"], serde_json::json!([]), "fmpy validate: {r}");
         // 0.02 s at 1e-5: 2 001 communication points, every one compared.
-        assert_eq!(r["points"], 2001, "{r}");
-        let diffs = r["max_abs_diff"].as_object().unwrap();
-        assert_eq!(diffs.len(), 7, "every output compared: {r}");
-        for (name, d) in diffs {
-            assert_eq!(d.as_f64(), Some(0.0), "{case}: {name} differs by {d}: {r}");
-        }
+        assert_fmpy_reproduces(&r, 2001, 7, case);
+    }
+}
+
+/// FMPy's verdict of `fmpy_compare`: no validation problem, `points` communication points
+/// compared, `outputs` outputs compared at each, and every one the same number as in the run.
+fn assert_fmpy_reproduces(r: &serde_json::Value, points: u64, outputs: usize, case: &str) {
+    assert_eq!(
+        r["problems"],
+        serde_json::json!([]),
+        "{case}: fmpy validate: {r}"
+    );
+    assert_eq!(r["points"], points, "{case}: {r}");
+    let diffs = r["max_abs_diff"].as_object().unwrap();
+    assert_eq!(diffs.len(), outputs, "{case}: every output compared: {r}");
+    for (name, d) in diffs {
+        assert_eq!(d.as_f64(), Some(0.0), "{case}: {name} differs by {d}: {r}");
     }
 }
 
@@ -968,21 +978,7 @@ fn a_coupled_structure_exports_as_an_fmu_with_a_tlm_port_that_fmpy_validates_and
         let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "2e-3", &[]) else {
             return;
         };
-        assert_eq!(
-            r["problems"],
-            serde_json::json!([]),
-            "FMI {fmi}: fmpy validate: {r}"
-        );
-        assert_eq!(r["points"], 201, "{r}");
-        let diffs = r["max_abs_diff"].as_object().unwrap();
-        assert_eq!(diffs.len(), 3, "every output compared: {r}");
-        for (name, d) in diffs {
-            assert_eq!(
-                d.as_f64(),
-                Some(0.0),
-                "FMI {fmi}: {name} differs by {d}: {r}"
-            );
-        }
+        assert_fmpy_reproduces(&r, 201, 3, &format!("FMI {fmi}"));
     }
 
     // The thin client: the FMU exported with --remote-structure couples to a `percussim serve`
@@ -1028,10 +1024,7 @@ fn a_coupled_structure_exports_as_an_fmu_with_a_tlm_port_that_fmpy_validates_and
         "the server: {}",
         text(&served.stderr)
     );
-    assert_eq!(r["points"], 201, "{r}");
-    for (name, d) in r["max_abs_diff"].as_object().unwrap() {
-        assert_eq!(d.as_f64(), Some(0.0), "remote: {name} differs by {d}: {r}");
-    }
+    assert_fmpy_reproduces(&r, 201, 3, "the thin client");
     // Nobody at the address any more: the FMU cannot initialise, and says where it looked.
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu/simulate.py");
     let o = Command::new("python3")
@@ -1103,20 +1096,6 @@ fn an_fmus_tlm_port_can_be_a_mechanical_coupling_of_the_structure() {
         let Some(r) = fmpy_compare(&fmu, &out.join("timeseries.csv"), "0.2", &[]) else {
             return;
         };
-        assert_eq!(
-            r["problems"],
-            serde_json::json!([]),
-            "FMI {fmi}: fmpy validate: {r}"
-        );
-        assert_eq!(r["points"], 201, "{r}");
-        let diffs = r["max_abs_diff"].as_object().unwrap();
-        assert_eq!(diffs.len(), 2, "{r}");
-        for (name, d) in diffs {
-            assert_eq!(
-                d.as_f64(),
-                Some(0.0),
-                "FMI {fmi}: {name} differs by {d}: {r}"
-            );
-        }
+        assert_fmpy_reproduces(&r, 201, 2, &format!("FMI {fmi}"));
     }
 }
