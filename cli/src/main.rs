@@ -51,6 +51,10 @@ enum Command {
         /// Do not draw `plots/*.png` (a hammer run draws them by default).
         #[arg(long)]
         no_plots: bool,
+        /// Start the structure from the linear static equilibrium under its loads at t = 0 (a
+        /// feed-force pre-stress), as `static_preload = true` in its `[structure]` does.
+        #[arg(long)]
+        static_preload: bool,
         /// Continue a run from a restart file, or from the latest one in a folder (a results
         /// folder or its `restart/`). The model must be the one that wrote it; only the stop
         /// time and `[restart]` may differ. Results go to `<folder>-continued` unless --out.
@@ -97,7 +101,13 @@ enum Command {
     ///
     /// Example, the four running conditions of Andersson (2022), Table 2 (150/100 bar × 6.0/5.4 mm restrictor):
     /// percussim sweep --grid supply.p=150e5,100e5 --grid restrictor.A=2.827433e-5,2.290221e-5
+    ///
+    /// On a cluster: `--shard I/N` per job of a job array and `percussim sweep merge`, or
+    /// `mpirun -np N percussim sweep ... --mpi`.
+    #[command(args_conflicts_with_subcommands = true)]
     Sweep {
+        #[command(subcommand)]
+        command: Option<SweepCommand>,
         /// Model file (TOML). Without it, the embedded reference model.
         model: Option<PathBuf>,
         /// A swept parameter and its values: `component.parameter=v1,v2,...` (repeatable; the
@@ -126,6 +136,15 @@ enum Command {
         /// Run a grid of more than 100 000 cases (refused without it).
         #[arg(long, short)]
         yes: bool,
+        /// Run only every N-th case, from case I (0 ≤ I < N), into --out with its sweep.json;
+        /// `percussim sweep merge` joins the N shards' folders.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<commands::sweep::Shard>,
+        /// Hand the cases out to the ranks of an MPI job (`mpirun -np N percussim sweep ...
+        /// --mpi`): rank 0 dispatches, the others run one case at a time; --out must be on a
+        /// file system every rank sees. Needs a percussim built with `--features mpi`.
+        #[arg(long)]
+        mpi: bool,
     },
     /// Parse, validate and assemble a model without running it.
     Check {
@@ -174,6 +193,26 @@ impl LinkOptions {
             token_file: self.token_file,
         }
     }
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Join the folders of a sweep's shards (`--shard I/N`) into one sweep folder with the
+    /// tables the whole sweep writes.
+    Merge {
+        /// The shards' folders (each holds a sweep.json).
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        /// The merged sweep's folder (the case folders are hard-linked, or copied, into it).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Merge even when some cases are in none of the folders (they show as not run).
+        #[arg(long)]
+        partial: bool,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -334,17 +373,23 @@ fn dispatch(command: Command) -> miette::Result<()> {
     match command {
         Command::Run {
             model,
-            set,
+            mut set,
             out,
             stop_time,
             quiet,
             no_plots,
+            static_preload,
             restart,
             remote_structure,
             link,
         } => commands::run::run(commands::run::RunArgs {
             model,
-            set,
+            set: {
+                if static_preload {
+                    set.push("structure.static_preload=true".into());
+                }
+                set
+            },
             out,
             stop_time,
             quiet,
@@ -372,6 +417,22 @@ fn dispatch(command: Command) -> miette::Result<()> {
         }),
         Command::Plot { dir } => commands::plot::plot(&dir),
         Command::Sweep {
+            command:
+                Some(SweepCommand::Merge {
+                    dirs,
+                    out,
+                    partial,
+                    quiet,
+                }),
+            ..
+        } => commands::sweep::merge(commands::sweep::MergeArgs {
+            dirs,
+            out,
+            partial,
+            quiet,
+        }),
+        Command::Sweep {
+            command: None,
             model,
             grid,
             set,
@@ -381,6 +442,8 @@ fn dispatch(command: Command) -> miette::Result<()> {
             no_plots,
             quiet,
             yes,
+            shard,
+            mpi,
         } => commands::sweep::sweep(commands::sweep::SweepArgs {
             model,
             grid,
@@ -391,6 +454,8 @@ fn dispatch(command: Command) -> miette::Result<()> {
             no_plots,
             quiet,
             yes,
+            shard,
+            mpi,
         }),
         Command::Check { model, set } => commands::check::check(&model, &set),
         Command::Components { format } => commands::components::components(format),

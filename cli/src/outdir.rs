@@ -23,6 +23,7 @@ const TOP_FILES: &[&str] = &[
     "summary.json",
     "sweep.csv",
     "sweep.md",
+    "sweep.json",
     "sweep_power.png",
 ];
 
@@ -93,7 +94,12 @@ fn has_our_summary(dir: &Path) -> bool {
 
 /// A plot file name `percussim run` or `percussim plot` writes.
 fn is_plot(name: &str) -> bool {
-    crate::commands::plot::PLOT_FILES.contains(&name)
+    crate::commands::plot::PLOT_FILES.contains(&name) || is_radiation_plot(name)
+}
+
+/// The band-spectrum plot of a `"radiation"` history, `erp_<name>.png`.
+pub fn is_radiation_plot(name: &str) -> bool {
+    name.starts_with("erp_") && name.ends_with(".png")
 }
 
 /// A file name in `structure/` that the structure writer makes.
@@ -103,8 +109,10 @@ fn is_structure_file(name: &str) -> bool {
         .and_then(|n| n.strip_suffix(".vtu"))
         .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
     let wear = name.starts_with("wear_") && name.ends_with(".csv");
+    let bands = name.starts_with("erp_") && name.ends_with("_bands.csv");
     frame
         || wear
+        || bands
         || matches!(
             name,
             "history.csv" | "energy.csv" | "energy_report.txt" | "gaps.csv" | "structure.pvd"

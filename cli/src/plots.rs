@@ -428,6 +428,66 @@ fn draw_bars_inner(path: &Path, spec: &BarChart) -> Result<(), Box<dyn std::erro
     Ok(())
 }
 
+/// Draws a band spectrum — one level [dB] per band centre frequency [Hz], on a logarithmic
+/// frequency axis — into a PNG (atomically): the ERP of a `"radiation"` history.
+pub fn draw_band_levels(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    bands: &[(f64, f64)],
+) -> Result<(), String> {
+    ensure_font()?;
+    draw_atomically(path, |tmp| {
+        draw_band_levels_inner(tmp, title, y_label, bands).map_err(|e| plot_err(path, e))
+    })
+}
+
+fn draw_band_levels_inner(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    bands: &[(f64, f64)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let finite: Vec<(f64, f64)> = bands
+        .iter()
+        .copied()
+        .filter(|(f, l)| f.is_finite() && *f > 0.0 && l.is_finite())
+        .collect();
+    let f_lo = bands.iter().map(|b| b.0).fold(f64::INFINITY, f64::min) / 1.3;
+    let f_hi = bands.iter().map(|b| b.0).fold(0.0, f64::max) * 1.3;
+    let (mut lo, mut hi) = padded_range(finite.iter().map(|(_, l)| l));
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+        (lo, hi) = (lo - 10.0, hi + 10.0);
+    }
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FAMILY, 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((f_lo.max(1e-3)..f_hi.max(1.0)).log_scale(), lo..hi)?;
+    chart
+        .configure_mesh()
+        .x_desc("one-third-octave band centre frequency [Hz]")
+        .y_desc(y_label)
+        .x_label_formatter(&|f| format!("{f:.0}"))
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(205, 205, 205))
+        .draw()?;
+    let c = color(0);
+    chart.draw_series(LineSeries::new(finite.iter().copied(), c.stroke_width(2)))?;
+    chart.draw_series(
+        finite
+            .iter()
+            .map(|&(f, l)| Circle::new((f, l), 4, c.filled())),
+    )?;
+    root.present()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

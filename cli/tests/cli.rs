@@ -895,3 +895,172 @@ fn version_verbose_names_the_interface_layout_and_sources() {
         format!("percussim {}\n", env!("CARGO_PKG_VERSION"))
     );
 }
+
+/// A structure run with a `"radiation"` history: a block in rigid harmonic motion at 2 kHz
+/// (every node's velocity prescribed through a sine table); the run writes the ERP columns, the
+/// band spectrum with its peak in the 2 kHz band, and draws it as `plots/erp_housing.png`.
+#[test]
+fn a_radiation_history_writes_the_erp_spectrum_and_its_plot() {
+    let dir = temp_dir("erp");
+    let (f, cycles) = (2000.0, 40.0);
+    let points: Vec<String> = (0..=(400.0 * cycles) as usize)
+        .map(|i| {
+            let t = i as f64 / (400.0 * f);
+            format!("[{t:e}, {:e}]", (2.0 * std::f64::consts::PI * f * t).sin())
+        })
+        .collect();
+    let model = format!(
+        r#"
+[structure]
+end_time_s = {end:e}
+history_interval_s = 1e-5
+vtu = {{ enabled = false }}
+
+[[structure.material]]
+name = "steel"
+youngs_modulus_pa = 2.1e11
+poisson_ratio = 0.0
+density_kg_m3 = 7850.0
+
+[[structure.part]]
+name = "housing"
+material = "steel"
+mesh = {{ kind = "block", size_m = [0.02, 0.02, 0.05], divisions = [1, 1, 5] }}
+
+[[structure.constraint]]
+kind = "velocity"
+node_set = "housing.all"
+dofs = "xyz"
+velocity_m_s = [0.0, 0.0, 0.1]
+scale = [{points}]
+
+[[structure.history]]
+kind = "radiation"
+name = "housing"
+surface = "housing.zmax"
+spectrum_min_hz = 200.0
+spectrum_max_hz = 20000.0
+"#,
+        end = cycles / f,
+        points = points.join(", ")
+    );
+    let path = dir.join("erp.toml");
+    std::fs::write(&path, model).unwrap();
+    let out = dir.join("out");
+    let o = percussim()
+        .arg("run")
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let history = std::fs::read_to_string(out.join("structure/history.csv")).unwrap();
+    assert!(history.starts_with("time_s,housing.erp_w,housing.erp_level_db\n"));
+    let bands = read_csv(&out.join("structure/erp_housing_bands.csv"));
+    let erp = column(&bands, "erp_w");
+    let peak = bands[1..]
+        .iter()
+        .max_by(|a, b| {
+            let v = |r: &Vec<String>| r[erp].parse::<f64>().unwrap();
+            v(a).total_cmp(&v(b))
+        })
+        .unwrap();
+    let centre: f64 = peak[0].parse().unwrap();
+    assert!(
+        (centre / 1995.26 - 1.0).abs() < 1e-3,
+        "peak band {centre} Hz"
+    );
+    assert_png(&out.join("plots/erp_housing.png"));
+}
+
+/// `percussim run --static-preload` starts a structure-only model from the static equilibrium
+/// under its loads at t = 0: the run prints it, `summary.json` records it (the end of a bar
+/// pressed by `p` moves `pL/E`), and the explicit run stays at rest; a model whose structure is
+/// free to move gets an error that says so.
+#[test]
+fn static_preload_starts_a_structure_at_rest_under_its_loads() {
+    let dir = temp_dir("preload");
+    let model = |support: &str| {
+        format!(
+            r#"
+[structure]
+end_time_s = 2e-5
+vtu = {{ enabled = false }}
+
+[[structure.material]]
+name = "steel"
+youngs_modulus_pa = 2.1e11
+poisson_ratio = 0.3
+density_kg_m3 = 7850.0
+
+[[structure.part]]
+name = "bar"
+material = "steel"
+mesh = {{ kind = "block", size_m = [0.02, 0.02, 0.2], divisions = [2, 2, 10] }}
+
+[[structure.load]]
+kind = "pressure"
+segment_set = "bar.zmax"
+pressure_pa = 5.0e7
+{support}
+"#
+        )
+    };
+    let held = r#"
+[[structure.constraint]]
+kind = "symmetry"
+node_set = "bar.xmin"
+axis = "x"
+
+[[structure.constraint]]
+kind = "symmetry"
+node_set = "bar.ymin"
+axis = "y"
+
+[[structure.constraint]]
+kind = "symmetry"
+node_set = "bar.zmin"
+axis = "z"
+"#;
+    let path = dir.join("bar.toml");
+    std::fs::write(&path, model(held)).unwrap();
+    let out = dir.join("out");
+    let o = percussim()
+        .args(["run", "--static-preload", "--out"])
+        .arg(&out)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("static preload: "), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let preload = &summary["structure"]["static_preload"];
+    let u_max = preload["max_displacement_m"].as_f64().unwrap();
+    // The corner of the loaded end: axial pL/E and lateral ν·p·a/E (a = 0.02 m).
+    let (axial, lateral): (f64, f64) = (5.0e7 * 0.2 / 2.1e11, 0.3 * 5.0e7 * 0.02 / 2.1e11);
+    let expected = (axial * axial + 2.0 * lateral * lateral).sqrt();
+    assert!(
+        (u_max - expected).abs() < 1e-9 * expected,
+        "{u_max} vs {expected}"
+    );
+    let kinetic = summary["structure"]["energy"]["kinetic_j"]
+        .as_f64()
+        .unwrap();
+    let stored = preload["stored_energy_j"].as_f64().unwrap();
+    assert!(kinetic < 1e-9 * stored, "{kinetic} vs {stored}");
+
+    // Without supports: a clear error, naming the cause.
+    std::fs::write(&path, model("")).unwrap();
+    let o = percussim()
+        .args(["run", "--static-preload", "--out"])
+        .arg(&out)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(stderr.contains("rigid body"), "{stderr}");
+}

@@ -956,7 +956,7 @@ fn sweep_jobs_are_clamped_to_the_cases() {
     );
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     assert!(
-        md.contains("2 cases (2 × supply.p), 0 failed; 2 parallel jobs"),
+        md.contains("2 cases (2 × supply.p), 0 failed.\nRan as 2 parallel jobs"),
         "{md}"
     );
 }

@@ -108,6 +108,9 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
             "timeseries.csv is long: one row in {stride} of the part shown is drawn"
         ));
     }
+    let (erp, notes) = radiation_plots(dir);
+    report.files.extend(erp);
+    report.notes.extend(notes);
     // Plots of ours this pass did not draw are an earlier run's: they would mislead.
     for name in PLOT_FILES {
         let path = plots.join(name);
@@ -411,6 +414,75 @@ fn generic_plots(plots: &Path, model: &str, rec: &Recording) -> Result<PlotRepor
     )?;
     report.files.push(path);
     Ok(report)
+}
+
+/// Draws `plots/erp_<name>.png` — the band levels of `structure/erp_<name>_bands.csv`, the ERP
+/// spectrum of each `"radiation"` history — and removes earlier ones this run did not write.
+/// Returns the files drawn and notes on the ones that could not be.
+pub fn radiation_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
+    let (mut files, mut notes) = (Vec::new(), Vec::new());
+    let plots = dir.join("plots");
+    let names: Vec<String> = std::fs::read_dir(dir.join("structure"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.strip_prefix("erp_")?
+                .strip_suffix("_bands.csv")
+                .map(String::from)
+        })
+        .collect();
+    for name in names {
+        let csv = dir.join("structure").join(format!("erp_{name}_bands.csv"));
+        let bands = match read_band_levels(&csv) {
+            Ok(b) => b,
+            Err(e) => {
+                notes.push(e);
+                continue;
+            }
+        };
+        if let Err(e) = std::fs::create_dir_all(&plots) {
+            notes.push(format!("cannot create {}: {e}", plots.display()));
+            break;
+        }
+        let png = plots.join(format!("erp_{name}.png"));
+        let title = format!("Equivalent radiated power of {name}, one-third-octave bands");
+        match crate::plots::draw_band_levels(&png, &title, "ERP level [dB re 1 pW]", &bands) {
+            Ok(()) => files.push(png),
+            Err(e) => notes.push(e),
+        }
+    }
+    for entry in std::fs::read_dir(&plots).into_iter().flatten().flatten() {
+        let path = entry.path();
+        let n = entry.file_name().to_string_lossy().into_owned();
+        if crate::outdir::is_radiation_plot(&n) && !files.contains(&path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+    (files, notes)
+}
+
+/// (band centre [Hz], ERP level [dB]) per row of an `erp_<name>_bands.csv`.
+fn read_band_levels(path: &Path) -> Result<Vec<(f64, f64)>, String> {
+    let mut reader =
+        csv::Reader::from_path(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut bands = Vec::new();
+    for (i, row) in reader.records().enumerate() {
+        let row = row.map_err(|e| format!("{}: {e}", path.display()))?;
+        let number = |k: usize| row.get(k).and_then(|v| v.trim().parse::<f64>().ok());
+        match (number(0), number(4)) {
+            (Some(f), Some(level)) => bands.push((f, level)),
+            _ => {
+                return Err(format!(
+                    "{}:{}: expected a band centre and a level",
+                    path.display(),
+                    i + 2
+                ))
+            }
+        }
+    }
+    Ok(bands)
 }
 
 #[cfg(test)]

@@ -104,6 +104,7 @@ pub fn run(args: RunArgs) -> miette::Result<()> {
             &model_name,
             &out,
             args.quiet,
+            args.no_plots,
             &mut restart,
         );
     }

@@ -20,6 +20,7 @@ pub fn run_structure(
     model_name: &str,
     out: &Path,
     quiet: bool,
+    no_plots: bool,
     restart: &mut super::restart::Restart,
 ) -> miette::Result<()> {
     let built = model.build(registry).map_err(model_report)?;
@@ -118,9 +119,22 @@ pub fn run_structure(
                     "{model_name}: structure, {} nodes, {} elements, {} steps of {:.3e} s (stable {:.3e} s) to t = {:.3e} s in {wall:.3} s wall",
                     s.nodes, s.elements, s.steps, s.time_step_s, s.stable_time_step_s, s.end_time_s
                 );
+                if let Some(p) = &s.static_preload {
+                    println!("{p}");
+                }
                 for w in &s.warnings {
                     eprintln!("warning: {w}");
                 }
+            }
+            if !no_plots {
+                // The ERP band spectra, the only plots of a structure run; a plot that cannot
+                // be drawn is a note, not a failed run.
+                let (_, notes) = super::plot::radiation_plots(out);
+                for note in notes {
+                    eprintln!("warning: plots: {note}");
+                }
+            }
+            if !quiet {
                 println!("results: {}", out.display());
             }
             Ok(())

@@ -132,6 +132,10 @@ pub struct StructureSection {
     /// Tied contacts (a slave node set glued to a master segment set).
     #[serde(default)]
     pub tie: Vec<TieToml>,
+    /// Start from the linear static equilibrium under the loads at t = 0 (a feed-force
+    /// pre-stress): [`Structure::apply_static_preload`]. Default `false`.
+    #[serde(default)]
+    pub static_preload: bool,
 }
 
 /// `[[structure.curve]]`: a named load curve (LS-DYNA's `*DEFINE_CURVE`), the piecewise linear
@@ -888,6 +892,33 @@ pub enum HistoryToml {
         /// Plane normal.
         normal: [f64; 3],
     },
+    /// Equivalent radiated power of a surface (the radiated noise indicator).
+    Radiation {
+        /// Column prefix.
+        name: String,
+        /// Segment set of the radiating surface (`"part.set"`).
+        surface: String,
+        /// Density of the air [kg/m³] (default 1.204, 20 °C).
+        #[serde(default = "air_density")]
+        air_density_kg_m3: f64,
+        /// Speed of sound in the air [m/s] (default 343.2, 20 °C).
+        #[serde(default = "air_sound_speed")]
+        sound_speed_m_s: f64,
+        /// Lowest one-third-octave band of the spectrum [Hz] (default 50).
+        #[serde(default)]
+        spectrum_min_hz: Option<f64>,
+        /// Highest band [Hz] (default 10 000, or the highest the time step samples).
+        #[serde(default)]
+        spectrum_max_hz: Option<f64>,
+    },
+}
+
+fn air_density() -> f64 {
+    super::radiation::AIR_DENSITY_KG_M3
+}
+
+fn air_sound_speed() -> f64 {
+    super::radiation::AIR_SOUND_SPEED_M_S
 }
 
 fn axis_index(s: &str) -> Result<usize, StructureError> {
@@ -1488,6 +1519,9 @@ impl StructureSection {
         let mut s = b.build()?;
         s.warnings.extend(warnings);
         s.resolve_history(&self.run_settings().history)?; // fail at build time on bad names
+        if self.static_preload {
+            s.apply_static_preload()?;
+        }
         Ok(s)
     }
 
@@ -1543,6 +1577,21 @@ impl StructureSection {
                     part: part.clone(),
                     point_m: *point_m,
                     normal: *normal,
+                },
+                HistoryToml::Radiation {
+                    name,
+                    surface,
+                    air_density_kg_m3,
+                    sound_speed_m_s,
+                    spectrum_min_hz,
+                    spectrum_max_hz,
+                } => HistorySpec::Radiation {
+                    name: name.clone(),
+                    surface: surface.clone(),
+                    air_density_kg_m3: *air_density_kg_m3,
+                    sound_speed_m_s: *sound_speed_m_s,
+                    spectrum_min_hz: *spectrum_min_hz,
+                    spectrum_max_hz: *spectrum_max_hz,
                 },
             })
             .collect::<Vec<_>>();

@@ -71,6 +71,8 @@ pub mod mesher;
 pub mod model;
 pub mod oil_film;
 pub mod output;
+pub mod preload;
+pub mod radiation;
 pub mod rigid;
 mod schedule;
 pub mod section;
@@ -96,6 +98,7 @@ pub use oil_film::{FilmRules, OilFilmLaw, Separation, SqueezeFilm, SqueezeFormul
 pub use output::{
     HistorySpec, Recorded, RunSettings, StructureSummary, StructureWriter, WrittenFiles,
 };
+pub use preload::PreloadReport;
 pub use section::SectionSelection;
 pub use solver::Structure;
 pub use state::{Cavity, Clock, PartInfo, TieSummary};

@@ -64,6 +64,9 @@ pub struct Structure {
     /// Element schedule and thread pool.
     pub(crate) exec: Execution,
     pub(crate) warnings: Vec<String>,
+    /// What the static preload found, when the initial state is one
+    /// ([`Structure::apply_static_preload`]).
+    pub(crate) preload: Option<super::preload::PreloadReport>,
 }
 
 /// Work and energy sums of a node chunk.
@@ -354,7 +357,7 @@ impl Structure {
 
     /// Phase 2: pressure loads and cavities (cavity rule of Andersson (2022), Section 4.2.1: a segment is
     /// loaded only while its centroid lies inside the cavity's axial interval).
-    fn calc_pressure_loads(&mut self) {
+    pub(crate) fn calc_pressure_loads(&mut self) {
         let t = self.clock.time;
         for l in &mut self.loads.pressure {
             let p = l.pressure.at(t);
@@ -438,7 +441,7 @@ impl Structure {
     }
 
     /// Node forces: the loads' `force·scale(t)` and the coupling's node-set forces.
-    fn calc_point_loads(&mut self) {
+    pub(crate) fn calc_point_loads(&mut self) {
         let t = self.clock.time;
         for l in &mut self.loads.node_forces {
             let f = scale(l.force_per_node, l.scale.at(t));

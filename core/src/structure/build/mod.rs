@@ -133,6 +133,7 @@ fn finish(
         clock: Clock::new(a.step.dt, a.step.stable, a.step.stable_limit),
         energy: EnergyLedger::new(np),
         warnings: Vec::new(),
+        preload: None,
     };
     s.compute_kinetic_energy_now();
     s.energy.initial_energy = s.energy.ke_part.iter().sum();

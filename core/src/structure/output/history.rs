@@ -16,6 +16,8 @@ pub(crate) enum Channel {
     Element(usize),
     Reaction(Vec<u32>, [f64; 3]),
     Contact(usize),
+    /// The segments of a radiating surface and the air's `ρc`.
+    Radiation(Vec<[u32; 4]>, f64),
 }
 
 /// Appends the columns `<name>.<q>` for each `q` to the CSV header.
@@ -153,6 +155,31 @@ impl Structure {
                     let _ = write!(header, ",{name}.sigma_n_pa");
                     ch.push(Channel::Section(sel));
                 }
+                HistorySpec::Radiation {
+                    name,
+                    surface,
+                    air_density_kg_m3: rho,
+                    sound_speed_m_s: c,
+                    ..
+                } => {
+                    for (key, v) in [("air_density_kg_m3", rho), ("sound_speed_m_s", c)] {
+                        if !(v.is_finite() && *v > 0.0) {
+                            return Err(StructureError::invalid(
+                                format!("history '{name}': {key}"),
+                                format!("{v} must be a positive number"),
+                            ));
+                        }
+                    }
+                    let segments = self.segment_set(surface)?.to_vec();
+                    if segments.is_empty() {
+                        return Err(StructureError::invalid(
+                            format!("history '{name}'"),
+                            format!("the surface '{surface}' has no segments"),
+                        ));
+                    }
+                    columns(&mut header, name, &["erp_w", "erp_level_db"]);
+                    ch.push(Channel::Radiation(segments, rho * c));
+                }
             }
         }
         header.push('\n');
@@ -215,6 +242,11 @@ impl Structure {
                     for v in f.iter().chain(&m) {
                         let _ = write!(out, ",{v:e}");
                     }
+                }
+                Channel::Radiation(segments, rho_c) => {
+                    let erp = self.equivalent_radiated_power_w(segments, *rho_c);
+                    let level = super::super::radiation::power_level_db(erp);
+                    let _ = write!(out, ",{erp:e},{level:e}");
                 }
                 Channel::Contact(c) => {
                     let (f, normal, friction) = self.contact_force(*c);

@@ -76,6 +76,23 @@ pub enum HistorySpec {
         /// Plane normal.
         normal: [f64; 3],
     },
+    /// Equivalent radiated power `ρc·Σ A·v_n²` of a segment set and its sound power level
+    /// (book: structure.md#radiated-noise-indicator).
+    Radiation {
+        /// Column prefix.
+        name: String,
+        /// Segment set (`"part.set"`).
+        surface: String,
+        /// Air density [kg/m³].
+        air_density_kg_m3: f64,
+        /// Speed of sound [m/s].
+        sound_speed_m_s: f64,
+        /// Lowest one-third-octave band of `structure/erp_<name>_bands.csv` [Hz] (default 50).
+        spectrum_min_hz: Option<f64>,
+        /// Highest band [Hz] (default 10 000, or the highest the time step samples at five
+        /// samples per period).
+        spectrum_max_hz: Option<f64>,
+    },
 }
 
 /// Run settings: how long to run and what to write ([`Structure::run_with`], [`StructureWriter`]).
@@ -123,6 +140,9 @@ pub struct StructureSummary {
     /// Deformable-element cycles per wall-clock second of the steps alone (output time not
     /// counted).
     pub element_cycles_per_s: f64,
+    /// What the static preload found, when the run started from one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub static_preload: Option<crate::structure::PreloadReport>,
 }
 
 /// Mass facts of one part.
@@ -325,6 +345,7 @@ impl Structure {
             output_wall_time_s: 0.0,
             element_cycles_per_s: (self.clock.steps - steps0) as f64 * deformable as f64
                 / wall_s.max(1e-9),
+            static_preload: self.preload.clone(),
         }
     }
 }

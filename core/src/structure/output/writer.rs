@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::results::{write_atomically, AtomicFile};
 
 use super::super::error::StructureError;
+use super::super::radiation::{power_level_db, RadiationSpectrum};
 use super::super::solver::Structure;
 use super::history::Channel;
 use super::report::{energy_row, format_energy_report};
@@ -76,6 +77,8 @@ pub struct StructureWriter {
     /// Per contact with a wear law: its index and file.
     wear: Vec<(usize, Csv)>,
     gaps: Option<Csv>,
+    /// Per `"radiation"` history: its name and band accumulator, written at the end.
+    spectra: Vec<(String, RadiationSpectrum)>,
     frames: Vec<(f64, String)>,
     vtu: VtuOptions,
     files: Vec<PathBuf>,
@@ -166,6 +169,7 @@ impl StructureWriter {
             files.push(PathBuf::from("structure/gaps.csv"));
         }
         let dt = s.clock.dt;
+        let spectra = radiation_spectra(s, settings, dt)?;
         let hist_every = settings
             .history_interval_s
             .map_or(1, |h| ((h / dt).round() as u64).max(1));
@@ -182,6 +186,7 @@ impl StructureWriter {
             energy,
             wear,
             gaps,
+            spectra,
             frames: Vec::new(),
             vtu: settings.vtu.clone(),
             files,
@@ -236,6 +241,9 @@ impl StructureWriter {
         s: &Structure,
         gaps_ok: bool,
     ) -> Result<Recorded, StructureError> {
+        for (_, spectrum) in &mut self.spectra {
+            spectrum.accumulate(s);
+        }
         let k = self.k(s);
         let mut done = Recorded::default();
         if k % self.hist_every == 0 {
@@ -338,6 +346,23 @@ impl StructureWriter {
         if let Some(csv) = self.gaps {
             csv.commit()?;
         }
+        for (name, spectrum) in &self.spectra {
+            let file = format!("erp_{name}_bands.csv");
+            let path = self.dir.join(&file);
+            let mut text = String::from("band_centre_hz,lower_hz,upper_hz,erp_w,erp_level_db\n");
+            for (f, lo, hi, erp) in spectrum.bands() {
+                let _ = writeln!(
+                    text,
+                    "{f:.6e},{lo:.6e},{hi:.6e},{erp:e},{:e}",
+                    power_level_db(erp)
+                );
+            }
+            io(
+                &path,
+                write_atomically(&path, |f| f.write_all(text.as_bytes())),
+            )?;
+            self.files.push(PathBuf::from("structure").join(file));
+        }
         let report = s.energy_report();
         let rep_path = self.dir.join("energy_report.txt");
         io(
@@ -353,4 +378,40 @@ impl StructureWriter {
             warnings: self.warnings,
         })
     }
+}
+
+/// The band accumulators of the `"radiation"` histories (book:
+/// structure.md#radiated-noise-indicator): bands from `spectrum_min_hz` (50 Hz) to
+/// `spectrum_max_hz` (10 kHz, lowered to what the step `dt` samples when not given).
+fn radiation_spectra(
+    s: &Structure,
+    settings: &RunSettings,
+    dt: f64,
+) -> Result<Vec<(String, RadiationSpectrum)>, StructureError> {
+    let mut spectra = Vec::new();
+    for h in &settings.history {
+        if let super::HistorySpec::Radiation {
+            name,
+            surface,
+            air_density_kg_m3,
+            sound_speed_m_s,
+            spectrum_min_hz,
+            spectrum_max_hz,
+        } = h
+        {
+            let f_min = spectrum_min_hz.unwrap_or(50.0);
+            let f_max = spectrum_max_hz.unwrap_or_else(|| 10_000f64.min(0.2 / dt).max(f_min));
+            let segments = s.segment_set(surface)?.to_vec();
+            let spectrum = RadiationSpectrum::new(
+                segments,
+                air_density_kg_m3 * sound_speed_m_s,
+                f_min,
+                f_max,
+                dt,
+            )
+            .map_err(|e| StructureError::invalid(format!("history '{name}'"), e))?;
+            spectra.push((name.clone(), spectrum));
+        }
+    }
+    Ok(spectra)
 }

@@ -23,8 +23,17 @@ use percussim_core::registry::Registry;
 use percussim_core::results::{write_atomically, write_json, AtomicFile};
 use rayon::prelude::*;
 
+use serde::{Deserialize, Serialize};
+
 use crate::diagnostics::model_report;
+
+#[cfg(feature = "mpi")]
+mod mpi;
+mod nan_as_null;
+pub mod shard;
+
 use crate::plots::{draw_bars, BarChart};
+pub use shard::{merge, MergeArgs, Shard};
 
 /// Arguments of `percussim sweep`.
 pub struct SweepArgs {
@@ -38,6 +47,10 @@ pub struct SweepArgs {
     pub quiet: bool,
     /// Run a grid larger than [`ASK_ABOVE`] cases.
     pub yes: bool,
+    /// Run only this shard's cases and write them for [`merge`] (`--shard I/N`).
+    pub shard: Option<Shard>,
+    /// Hand the cases out to the ranks of an MPI job (`--mpi`; feature `mpi`).
+    pub mpi: bool,
 }
 
 /// Above this many cases a sweep says how many it is about to run.
@@ -220,21 +233,35 @@ pub fn case_dir_name(index: usize, axes: &[Axis], combo: &[usize]) -> String {
     name
 }
 
-/// The summary values a sweep tabulates.
-#[derive(Clone, Debug, Default)]
+/// The summary values a sweep tabulates. In `sweep.json` (and between MPI ranks) a NaN is
+/// `null`, and every number reads back bit for bit.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct CaseValues {
+    #[serde(with = "nan_as_null")]
     pub n_impacts: f64,
+    #[serde(with = "nan_as_null")]
     pub frequency_hz: f64,
+    #[serde(with = "nan_as_null")]
     pub impact_energy_j: f64,
+    #[serde(with = "nan_as_null")]
     pub impact_velocity_m_s: f64,
+    #[serde(with = "nan_as_null")]
     pub stroke_m: f64,
+    #[serde(with = "nan_as_null")]
     pub supply_flow_lpm: f64,
+    #[serde(with = "nan_as_null")]
     pub hp_min_pa: f64,
+    #[serde(with = "nan_as_null")]
     pub hp_max_pa: f64,
+    #[serde(with = "nan_as_null")]
     pub power_in_w: f64,
+    #[serde(with = "nan_as_null")]
     pub power_out_w: f64,
+    #[serde(with = "nan_as_null")]
     pub efficiency: f64,
+    #[serde(with = "nan_as_null")]
     pub audit_residual_relative: f64,
+    #[serde(with = "nan_as_null")]
     pub wall_time_s: f64,
 }
 
@@ -305,7 +332,8 @@ impl CaseValues {
 }
 
 /// How a case ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum CaseStatus {
     /// Ran to its stop time.
     Completed,
@@ -330,8 +358,10 @@ impl CaseStatus {
 }
 
 /// How one case ended.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CaseResult {
+    /// The case's number in the whole grid (its row in `sweep.csv`).
+    pub index: usize,
     /// Folder name under the sweep folder.
     pub dir: String,
     /// Value index per axis.
@@ -436,6 +466,7 @@ fn run_case(
         });
         let _ = write_json(&out.join("summary.json"), &summary);
         CaseResult {
+            index,
             dir: dir.clone(),
             combo: combo.to_vec(),
             status: CaseStatus::Failed,
@@ -447,6 +478,7 @@ fn run_case(
     if crate::interrupt::requested() {
         // Interrupted before this case started: nothing of it is written.
         return CaseResult {
+            index,
             dir: dir.clone(),
             combo: combo.to_vec(),
             status: CaseStatus::NotRun,
@@ -497,6 +529,7 @@ fn run_case(
         Err(e) => (CaseStatus::Failed, Some(e.to_string())),
     };
     CaseResult {
+        index,
         dir,
         combo: combo.to_vec(),
         values: CaseValues::from_run(executed.hammer.as_ref(), wall_time_s),
@@ -506,8 +539,27 @@ fn run_case(
     }
 }
 
-/// `percussim sweep`.
-pub fn sweep(args: SweepArgs) -> miette::Result<()> {
+/// A sweep ready to run: the model with every `--set`, its plugins and the grid.
+pub(crate) struct Study {
+    /// The model every case starts from.
+    pub model: Model,
+    /// The model's name in the tables (its path, or the embedded model's name).
+    pub model_name: String,
+    /// Component types, with the model's plugins.
+    pub registry: Registry,
+    /// The `--grid` axes.
+    pub axes: Vec<Axis>,
+    /// Every case's value index per axis, in case order.
+    pub combos: Vec<Vec<usize>>,
+    /// A warning for a big grid, shown once.
+    pub size_warning: Option<String>,
+    /// What a shard's `sweep.json` records to tell its sweep from another.
+    pub identity: shard::StudyIdentity,
+}
+
+/// Parses the grid, loads the model and its plugins and checks the axes: everything a rank or a
+/// shard does before its first case, and nothing that writes.
+pub(crate) fn prepare(args: &SweepArgs) -> miette::Result<Study> {
     let axes = parse_grid(&args.grid).map_err(|e| miette!("{e}"))?;
     // Counted before a case is made: a huge grid is refused or announced.
     let size_warning = check_grid_size(&axes, args.yes).map_err(|e| miette!("{e}"))?;
@@ -527,39 +579,118 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     }
     let registry = crate::plugins::registry(Some(&model))?;
     check_axes(&model, &axes, &registry)?;
-    let cases = case_count(&axes) as usize;
-    let (jobs, jobs_note) = job_count(args.jobs, cases).map_err(|e| miette!("{e}"))?;
+    let model_name = args
+        .model
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
+    let identity = shard::StudyIdentity::new(&model, &axes, &args.set, args.stop_time);
+    let combos = cartesian(&axes);
+    Ok(Study {
+        model,
+        model_name,
+        registry,
+        axes,
+        combos,
+        size_warning,
+        identity,
+    })
+}
+
+impl Study {
+    /// Runs case `index` into its folder under `out`. A panic in the case is a failed case, so
+    /// that one bad case never takes a study (or an MPI rank) down.
+    pub(crate) fn run(&self, index: usize, out: &Path, plots: bool) -> CaseResult {
+        let combo = &self.combos[index];
+        let run = std::panic::AssertUnwindSafe(|| {
+            run_case(
+                &self.model,
+                &self.model_name,
+                &self.registry,
+                &self.axes,
+                combo,
+                index,
+                out,
+                plots,
+            )
+        });
+        std::panic::catch_unwind(run).unwrap_or_else(|payload| {
+            let what = payload
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| payload.downcast_ref::<&str>().copied())
+                .unwrap_or("a panic");
+            CaseResult {
+                index,
+                dir: case_dir_name(index, &self.axes, combo),
+                combo: combo.clone(),
+                status: CaseStatus::Failed,
+                error: Some(format!("the case panicked: {what}")),
+                values: CaseValues::missing(),
+                hammer: false,
+            }
+        })
+    }
+
+    /// The result of a case that was never started.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn not_run(&self, index: usize) -> CaseResult {
+        CaseResult {
+            index,
+            dir: case_dir_name(index, &self.axes, &self.combos[index]),
+            combo: self.combos[index].clone(),
+            status: CaseStatus::NotRun,
+            error: Some("not run: the sweep was interrupted".into()),
+            values: CaseValues::missing(),
+            hammer: false,
+        }
+    }
+}
+
+/// A progress bar of `total` cases on a terminal, hidden otherwise (and with `quiet`).
+pub(crate) fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cases (eta {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// `percussim sweep`: every case, or one shard's (`--shard I/N`), on this machine's cores or on
+/// the ranks of an MPI job (`--mpi`).
+pub fn sweep(args: SweepArgs) -> miette::Result<()> {
+    if args.mpi {
+        #[cfg(feature = "mpi")]
+        return mpi::sweep(args);
+        #[cfg(not(feature = "mpi"))]
+        return Err(miette!(
+            help = "build it with `cargo build --release -p percussim --features mpi` (needs Open \
+                    MPI and libclang), or run the study as a job array with --shard I/N",
+            "--mpi: this percussim was built without MPI"
+        ));
+    }
+    let study = prepare(&args)?;
+    let cases = shard::selected(args.shard, study.combos.len());
+    let (jobs, jobs_note) = job_count(args.jobs, cases.len().max(1)).map_err(|e| miette!("{e}"))?;
     if !args.quiet {
-        if let Some(w) = &size_warning {
+        if let Some(w) = &study.size_warning {
             eprintln!("warning: {w}");
         }
         if let Some(n) = &jobs_note {
             eprintln!("note: {n}");
         }
     }
-    let model_name = args
-        .model
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|| super::DEFAULT_MODEL_NAME.into());
     // One sweep at a time in a folder; an earlier sweep's tables and cases go first.
     let lock = crate::outdir::lock(&args.out)?;
     crate::outdir::clean(&args.out, &lock);
 
-    let combos = cartesian(&axes);
-    let total = combos.len();
-    let bar = if !args.quiet && std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new(total as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cases (eta {eta}) {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(cases.len(), args.quiet);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -567,20 +698,10 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         .wrap_err("cannot start the worker threads")?;
     let start = Instant::now();
     let results: Vec<CaseResult> = pool.install(|| {
-        combos
+        cases
             .par_iter()
-            .enumerate()
-            .map(|(i, combo)| {
-                let r = run_case(
-                    &model,
-                    &model_name,
-                    &registry,
-                    &axes,
-                    combo,
-                    i,
-                    &args.out,
-                    !args.no_plots,
-                );
+            .map(|&i| {
+                let r = study.run(i, &args.out, !args.no_plots);
                 if let (CaseStatus::Failed, Some(e)) = (r.status, &r.error) {
                     bar.println(format!("{}: failed: {e}", r.dir));
                 }
@@ -590,33 +711,56 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
             .collect()
     });
     bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
+    let ran = RanAs {
+        how: format!("{jobs} parallel jobs"),
+        wall_s: start.elapsed().as_secs_f64(),
+    };
+    finish(&study, &args, results, ran, !bar.is_hidden())
+}
 
-    let reference = analysis::reference_case(&study_cases(&results));
-    let norm = normalise(&results, reference);
-    let csv_path = args.out.join("sweep.csv");
-    write_csv(&csv_path, &axes, &results, &norm)
-        .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;
-    let md = markdown(&model_name, &axes, &results, &norm, reference, jobs, wall);
-    let md_path = args.out.join("sweep.md");
-    write_atomically(&md_path, |f| f.write_all(md.as_bytes()))
-        .map_err(|e| miette!("cannot write {e}"))?;
-    let png = args.out.join("sweep_power.png");
-    if let Some(r) = reference {
-        if let Err(e) = draw_power_bars(&png, &axes, &results, &norm, r) {
-            eprintln!("warning: {e}");
-        }
-    }
+/// How a sweep ran, for its table's header and its `sweep.json`.
+pub(crate) struct RanAs {
+    /// `2 parallel jobs`, `MPI: 3 ranks`, `merged from 4 shards`.
+    pub how: String,
+    /// Wall time [s].
+    pub wall_s: f64,
+}
 
+/// Writes what a sweep (or one shard of it) ran: `sweep.json` always; for a whole sweep also
+/// `sweep.csv`, `sweep.md` and `sweep_power.png`, printing the table. Reports an interruption,
+/// and fails when every case failed.
+pub(crate) fn finish(
+    study: &Study,
+    args: &SweepArgs,
+    results: Vec<CaseResult>,
+    ran: RanAs,
+    bar_shown: bool,
+) -> miette::Result<()> {
+    let manifest = shard::Manifest::new(study, args.shard, &ran, results);
+    manifest.write(&args.out)?;
+    let results = &manifest.cases;
+    let total = results.len();
     let failed = results
         .iter()
         .filter(|c| c.status == CaseStatus::Failed)
         .count();
-    if !args.quiet {
-        print!("{md}");
-        println!("\nresults: {}", args.out.display());
+    if let Some(shard) = args.shard {
+        if !args.quiet {
+            println!(
+                "shard {shard}: {total} of the sweep's {} cases, {failed} failed; join the shards' \
+                 folders with `percussim sweep merge DIR... --out DIR`\nresults: {}",
+                study.combos.len(),
+                args.out.display()
+            );
+        }
+    } else {
+        let md = write_tables(&args.out, &study.model_name, &study.axes, results, &ran)?;
+        if !args.quiet {
+            print!("{md}");
+            println!("\nresults: {}", args.out.display());
+        }
     }
-    if failed > 0 && !args.quiet && bar.is_hidden() {
+    if failed > 0 && !args.quiet && !bar_shown {
         for c in results.iter().filter(|c| c.status == CaseStatus::Failed) {
             eprintln!("{}: failed: {}", c.dir, c.error.as_deref().unwrap_or(""));
         }
@@ -634,13 +778,53 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
         );
         return Ok(());
     }
-    if failed == total {
+    if failed == total && total > 0 {
         return Err(miette!(
-            help = format!("see {} for each case's error", md_path.display()),
-            "all {total} cases of the sweep failed"
+            help = format!(
+                "see {} for each case's error",
+                args.out
+                    .join(if args.shard.is_some() {
+                        "sweep.json"
+                    } else {
+                        "sweep.md"
+                    })
+                    .display()
+            ),
+            "all {total} cases of {} failed",
+            match args.shard {
+                Some(shard) => format!("shard {shard}"),
+                None => "the sweep".into(),
+            }
         ));
     }
     Ok(())
+}
+
+/// Writes `sweep.csv`, `sweep.md` and `sweep_power.png` of a whole sweep's `cases` (in case
+/// order) into `out`; returns the Markdown table.
+pub(crate) fn write_tables(
+    out: &Path,
+    model_name: &str,
+    axes: &[Axis],
+    cases: &[CaseResult],
+    ran: &RanAs,
+) -> miette::Result<String> {
+    let reference = analysis::reference_case(&study_cases(cases));
+    let norm = normalise(cases, reference);
+    let csv_path = out.join("sweep.csv");
+    write_csv(&csv_path, axes, cases, &norm)
+        .map_err(|e| miette!("cannot write {}: {e}", csv_path.display()))?;
+    let md = markdown(model_name, axes, cases, &norm, reference, ran);
+    let md_path = out.join("sweep.md");
+    write_atomically(&md_path, |f| f.write_all(md.as_bytes()))
+        .map_err(|e| miette!("cannot write {e}"))?;
+    let png = out.join("sweep_power.png");
+    if let Some(r) = reference {
+        if let Err(e) = draw_power_bars(&png, axes, cases, &norm, r) {
+            eprintln!("warning: {e}");
+        }
+    }
+    Ok(md)
 }
 
 /// A CSV number: shortest round-trip form, empty for NaN.
@@ -685,9 +869,9 @@ fn write_csv(
         .map(String::from),
     );
     w.write_record(&header)?;
-    for (i, (c, n)) in cases.iter().zip(norm).enumerate() {
+    for (c, n) in cases.iter().zip(norm) {
         let v = &c.values;
-        let mut row: Vec<String> = vec![i.to_string(), c.dir.clone(), c.status.name().into()];
+        let mut row: Vec<String> = vec![c.index.to_string(), c.dir.clone(), c.status.name().into()];
         row.extend(axes.iter().zip(&c.combo).map(|(a, &j)| num(a.values[j].1)));
         let nz = |f: fn(&Normalised) -> f64| n.as_ref().map_or(String::new(), |n| num(f(n)));
         row.extend([
@@ -731,19 +915,20 @@ fn markdown(
     cases: &[CaseResult],
     norm: &[Option<Normalised>],
     reference: Option<usize>,
-    jobs: usize,
-    wall_s: f64,
+    ran: &RanAs,
 ) -> String {
     let count = |s: CaseStatus| cases.iter().filter(|c| c.status == s).count();
     let mut s = format!("# Parameter study: {model_name}\n\n");
     s += &format!(
-        "{} cases ({}), {} failed; {jobs} parallel jobs, {wall_s:.1} s wall.\n",
+        "{} cases ({}), {} failed.\nRan as {}, {:.1} s wall.\n",
         cases.len(),
         axes.iter()
             .map(|a| format!("{} × {}", a.values.len(), a.target))
             .collect::<Vec<_>>()
             .join(", "),
-        count(CaseStatus::Failed)
+        count(CaseStatus::Failed),
+        ran.how,
+        ran.wall_s
     );
     let (stopped, not_run) = (count(CaseStatus::Interrupted), count(CaseStatus::NotRun));
     if stopped + not_run > 0 {
@@ -772,9 +957,9 @@ fn markdown(
     s += &"---:|".repeat(axes.len());
     s += &"---:|".repeat(15);
     s += "---|\n";
-    for (i, (c, n)) in cases.iter().zip(norm).enumerate() {
+    for (c, n) in cases.iter().zip(norm) {
         let v = &c.values;
-        s += &format!("| {i} |");
+        s += &format!("| {} |", c.index);
         for (a, &j) in axes.iter().zip(&c.combo) {
             s += &format!(" {} |", a.values[j].0);
         }
@@ -805,8 +990,8 @@ fn markdown(
         );
     }
     s += "\nEach case's results (timeseries.csv, summary.json, plots/) are in its folder:\n\n";
-    for (i, c) in cases.iter().enumerate() {
-        s += &format!("- case {i}: `{}/`\n", c.dir);
+    for c in cases {
+        s += &format!("- case {}: `{}/`\n", c.index, c.dir);
     }
     s
 }
@@ -820,9 +1005,8 @@ fn draw_power_bars(
 ) -> Result<(), String> {
     let categories = cases
         .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let mut label = format!("case {i}");
+        .map(|c| {
+            let mut label = format!("case {}", c.index);
             if c.status != CaseStatus::Completed {
                 label.push_str(&format!(" ({})", c.status.name()));
             }
@@ -955,6 +1139,7 @@ mod tests {
     #[test]
     fn normalisation_of_the_reference_is_exactly_one() {
         let case = |p_in: f64, p_out: f64, error: Option<&str>| CaseResult {
+            index: 0,
             dir: String::new(),
             combo: vec![],
             status: if error.is_some() {
