@@ -1,14 +1,15 @@
 //! The static preload's cost against the explicit step it saves: a steel block of 20 × 20 × 20
 //! hexes (9 261 nodes, 26 460 free dofs) clamped at one end under an end pressure, its linear
 //! static solve (assembly, sparse Cholesky, installing the state) against one explicit step of
-//! the same model — the ratio is how many steps of dynamic relaxation the solve costs.
+//! the same model — the ratio is how many steps of dynamic relaxation the solve costs. (The
+//! default viscous hourglass form: the step costs the same with either form.)
 //!
 //! `cargo bench -p percussim-core --bench preload`
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use percussim_core::structure::{
-    mesher, ConstraintSpec, HourglassForm, IntegrationParameters, LoadSpec, Material, PartOptions,
-    Structure, StructureBuilder, TimeFunction, DOF_XYZ,
+    mesher, ConstraintSpec, IntegrationParameters, LoadSpec, Material, PartOptions, Structure,
+    StructureBuilder, TimeFunction, DOF_XYZ,
 };
 
 const N: usize = 20;
@@ -18,11 +19,8 @@ fn clamped_block() -> Structure {
     let mut b = StructureBuilder::new(IntegrationParameters::default());
     b.add_material(Material::new("steel", 2.1e11, 0.3, 7850.0))
         .unwrap();
-    let opts = PartOptions {
-        hourglass: HourglassForm::Stiffness,
-        ..Default::default()
-    };
-    b.add_part("block", "steel", mesh, opts).unwrap();
+    b.add_part("block", "steel", mesh, PartOptions::default())
+        .unwrap();
     b.add_constraint(ConstraintSpec::Fixed {
         node_set: "block.zmin".into(),
         dofs: DOF_XYZ,
