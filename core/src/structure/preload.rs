@@ -27,9 +27,9 @@ use faer::prelude::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Side;
 
-use super::element::{volume_derivatives, GAMMA};
 use super::error::StructureError;
 use super::solver::Structure;
+use super::stable_step::ElementStiffness;
 use super::state::GROUND;
 
 /// What the preload solve found.
@@ -87,35 +87,6 @@ impl Assembly {
             self.triplets.push(Triplet::new(r, c, v));
         }
     }
-}
-
-/// The element's `b_a` (relative to its centroid) and volume in the initial configuration.
-fn element_gradients(pos0: &[[f64; 3]], conn: &[u32; 8]) -> ([[f64; 8]; 3], [[f64; 8]; 3], f64) {
-    let mut c = [0.0; 3];
-    for &n in conn {
-        for k in 0..3 {
-            c[k] += 0.125 * pos0[n as usize][k];
-        }
-    }
-    let x: [f64; 8] = std::array::from_fn(|a| pos0[conn[a] as usize][0] - c[0]);
-    let y: [f64; 8] = std::array::from_fn(|a| pos0[conn[a] as usize][1] - c[1]);
-    let z: [f64; 8] = std::array::from_fn(|a| pos0[conn[a] as usize][2] - c[2]);
-    let (bx, by, bz) = volume_derivatives(&x, &y, &z);
-    let mut vol = 0.0;
-    for a in 0..8 {
-        vol += x[a] * bx[a] + y[a] * by[a] + z[a] * bz[a];
-    }
-    ([bx, by, bz], [x, y, z], vol / 3.0)
-}
-
-/// The four hourglass shape vectors `γ_α = Γ_α − (1/V)(Γ_α·x_i)·b_i` (FB 1981, Eq. 57) and the
-/// stiffness coefficient `k_h` (FB 1981, Eq. 64 form, as the explicit kernel).
-fn hourglass_vectors(b: &[[f64; 8]; 3], x: &[[f64; 8]; 3], vol: f64) -> [[f64; 8]; 4] {
-    std::array::from_fn(|al| {
-        let gam = &GAMMA[al];
-        let h: [f64; 3] = std::array::from_fn(|i| (0..8).map(|a| gam[a] * x[i][a]).sum());
-        std::array::from_fn(|a| gam[a] - (b[0][a] * h[0] + b[1][a] * h[1] + b[2][a] * h[2]) / vol)
-    })
 }
 
 impl Structure {
@@ -190,36 +161,35 @@ impl Structure {
             let p = self.topo.parts[*pi].params;
             for e in range.clone() {
                 let conn = self.topo.conn[e];
-                let (b, x, vol) = element_gradients(&self.topo.pos0, &conn);
-                if !(vol > 0.0) {
+                // The hourglass modes are held by k_h whatever the form (module docs).
+                let Some(el) = ElementStiffness::new(conn, &self.topo.pos0, &p, true) else {
                     return Err(StructureError::invalid(
                         what,
                         format!(
-                            "element {e} of part '{}' has volume {vol:e}",
+                            "element {e} of part '{}' has a non-positive volume",
                             self.topo.parts[*pi].name
                         ),
                     ));
-                }
-                let gam = hourglass_vectors(&b, &x, vol);
-                let bb: f64 = (0..8)
-                    .map(|a| b[0][a] * b[0][a] + b[1][a] * b[1][a] + b[2][a] * b[2][a])
-                    .sum();
-                let k_h = p.qh * (p.lambda + 2.0 * p.mu) * bb / (3.0 * vol);
+                };
+                let (b, inv_v) = (&el.b, el.inv_v);
                 for a in 0..8 {
                     for bn in 0..8 {
                         let (na, nb) = (conn[a] as usize, conn[bn] as usize);
                         let dot_ab = b[0][a] * b[0][bn] + b[1][a] * b[1][bn] + b[2][a] * b[2][bn];
-                        let hg: f64 = (0..4).map(|al| gam[al][a] * gam[al][bn]).sum();
+                        let hg = el.hourglass.as_ref().map_or(0.0, |(k_h, g)| {
+                            k_h * (0..4).map(|al| g[al][a] * g[al][bn]).sum::<f64>()
+                        });
                         for i in 0..3 {
                             for j in 0..3 {
+                                // K_ab,ij = (λ b_ai b_bj + μ b_aj b_bi + μ δ_ij b_a·b_b)/V.
                                 let mut v =
                                     p.lambda * b[i][a] * b[j][bn] + p.mu * b[j][a] * b[i][bn];
                                 if i == j {
                                     v += p.mu * dot_ab;
                                 }
-                                v /= vol;
+                                v *= inv_v;
                                 if i == j {
-                                    v += k_h * hg;
+                                    v += hg;
                                 }
                                 asm.add(na, i, nb, j, v);
                             }
@@ -320,14 +290,19 @@ impl Structure {
             let p = self.topo.parts[*pi].params;
             for e in range.clone() {
                 let conn = self.topo.conn[e];
-                let (b, x, vol) = element_gradients(&self.topo.pos0, &conn);
+                let Some(el) =
+                    ElementStiffness::new(conn, &self.topo.pos0, &p, p.hourglass_stiffness)
+                else {
+                    continue; // refused above
+                };
+                let (b, inv_v) = (&el.b, el.inv_v);
                 // ε (engineering shear) = (1/V)·Σ_a sym(u_a ⊗ b_a) (FB 1981, Eq. 15).
                 let mut g = [[0.0; 3]; 3];
                 for a in 0..8 {
                     let ua = disp[conn[a] as usize];
                     for i in 0..3 {
                         for j in 0..3 {
-                            g[i][j] += ua[i] * b[j][a] / vol;
+                            g[i][j] += ua[i] * b[j][a] * inv_v;
                         }
                     }
                 }
@@ -346,14 +321,10 @@ impl Structure {
                     st.stress[k + 3] = p.mu * eps[k + 3];
                 }
                 st.internal_energy_j =
-                    0.5 * vol * (0..6).map(|k| st.stress[k] * eps[k]).sum::<f64>();
+                    0.5 / inv_v * (0..6).map(|k| st.stress[k] * eps[k]).sum::<f64>();
                 stored += st.internal_energy_j;
-                if p.qh > 0.0 && p.hourglass_stiffness {
-                    let gam = hourglass_vectors(&b, &x, vol);
-                    let bb: f64 = (0..8)
-                        .map(|a| b[0][a] * b[0][a] + b[1][a] * b[1][a] + b[2][a] * b[2][a])
-                        .sum();
-                    let k_h = p.qh * (p.lambda + 2.0 * p.mu) * bb / (3.0 * vol);
+                // The stiffness form's state: the integrated hourglass velocities g_α = γ_α·u.
+                if let Some((k_h, gam)) = &el.hourglass {
                     let hg = &mut self.elements.hourglass[e];
                     let mut sq = 0.0;
                     for al in 0..4 {

@@ -27,15 +27,71 @@ use std::ops::Range;
 
 use super::element::{volume_derivatives, ElementParams, GAMMA};
 
-/// Per-element constants of the one-point stiffness.
-struct ElementStiffness {
-    conn: [u32; 8],
-    b: [[f64; 8]; 3],
-    inv_v: f64,
-    lambda: f64,
-    mu: f64,
-    /// FB stiffness-form hourglass: `k_h` and the four γ vectors (`None` for the viscous form).
-    hourglass: Option<(f64, [[f64; 8]; 4])>,
+/// Per-element constants of the one-point stiffness (shared with the static preload's
+/// assembly, [`super::preload`]).
+pub(crate) struct ElementStiffness {
+    pub conn: [u32; 8],
+    /// `b_a = ∂V/∂x_a` per direction (FB 1981 Eq. 79).
+    pub b: [[f64; 8]; 3],
+    pub inv_v: f64,
+    pub lambda: f64,
+    pub mu: f64,
+    /// FB stiffness-form hourglass: `k_h` and the four γ vectors (`None` without it).
+    pub hourglass: Option<(f64, [[f64; 8]; 4])>,
+}
+
+impl ElementStiffness {
+    /// The constants of element `conn` at positions `pos`, with the hourglass stiffness when
+    /// `hourglass` (and `QH > 0`); `None` for an element of non-positive volume.
+    pub fn new(
+        conn: [u32; 8],
+        pos: &[[f64; 3]],
+        p: &ElementParams,
+        hourglass: bool,
+    ) -> Option<Self> {
+        let x: [f64; 8] = std::array::from_fn(|a| pos[conn[a] as usize][0]);
+        let y: [f64; 8] = std::array::from_fn(|a| pos[conn[a] as usize][1]);
+        let z: [f64; 8] = std::array::from_fn(|a| pos[conn[a] as usize][2]);
+        let (bx, by, bz) = volume_derivatives(&x, &y, &z);
+        let mut v = 0.0;
+        for a in 0..8 {
+            v += x[a] * bx[a] + y[a] * by[a] + z[a] * bz[a];
+        }
+        v /= 3.0;
+        if !(v > 0.0) {
+            return None;
+        }
+        let inv_v = 1.0 / v;
+        let hourglass = (hourglass && p.qh > 0.0).then(|| {
+            let mut bb = 0.0;
+            for a in 0..8 {
+                bb += bx[a] * bx[a] + by[a] * by[a] + bz[a] * bz[a];
+            }
+            // As in the element kernel: k = QH·(λ+2μ)·(B·B)/(3V), γ_α = Γ_α − (1/V)(Γ_α·x) B.
+            let k_h = p.qh * (p.lambda + 2.0 * p.mu) * bb * inv_v / 3.0;
+            let mut g = [[0.0; 8]; 4];
+            for (al, gam) in GAMMA.iter().enumerate() {
+                let (mut hx, mut hy, mut hz) = (0.0, 0.0, 0.0);
+                for a in 0..8 {
+                    hx += gam[a] * x[a];
+                    hy += gam[a] * y[a];
+                    hz += gam[a] * z[a];
+                }
+                for a in 0..8 {
+                    g[al][a] = gam[a] - inv_v * (bx[a] * hx + by[a] * hy + bz[a] * hz);
+                }
+            }
+            (k_h, g)
+        });
+        Some(ElementStiffness {
+            conn,
+            b: [bx, by, bz],
+            inv_v,
+            lambda: p.lambda,
+            mu: p.mu,
+            hourglass,
+        })
+    }
 }
 
 /// Lanczos steps at most, and the relative change of the largest Ritz value between checks
@@ -59,51 +115,13 @@ pub(crate) fn max_eigenvalue(
     for (r, p) in ranges {
         for e in r.clone() {
             let c = conn[e];
-            let x: [f64; 8] = std::array::from_fn(|a| pos[c[a] as usize][0]);
-            let y: [f64; 8] = std::array::from_fn(|a| pos[c[a] as usize][1]);
-            let z: [f64; 8] = std::array::from_fn(|a| pos[c[a] as usize][2]);
-            let (bx, by, bz) = volume_derivatives(&x, &y, &z);
-            let mut v = 0.0;
-            for a in 0..8 {
-                v += x[a] * bx[a] + y[a] * by[a] + z[a] * bz[a];
-            }
-            v /= 3.0;
-            if !(v > 0.0) {
+            let Some(el) = ElementStiffness::new(c, pos, p, p.hourglass_stiffness) else {
                 continue;
-            }
-            let inv_v = 1.0 / v;
-            let hourglass = (p.hourglass_stiffness && p.qh > 0.0).then(|| {
-                let mut bb = 0.0;
-                for a in 0..8 {
-                    bb += bx[a] * bx[a] + by[a] * by[a] + bz[a] * bz[a];
-                }
-                // As in the element kernel: k = QH·(λ+2μ)·(B·B)/(3V), γ_α = Γ_α − (1/V)(Γ_α·x) B.
-                let k_h = p.qh * (p.lambda + 2.0 * p.mu) * bb * inv_v / 3.0;
-                let mut g = [[0.0; 8]; 4];
-                for (al, gam) in GAMMA.iter().enumerate() {
-                    let (mut hx, mut hy, mut hz) = (0.0, 0.0, 0.0);
-                    for a in 0..8 {
-                        hx += gam[a] * x[a];
-                        hy += gam[a] * y[a];
-                        hz += gam[a] * z[a];
-                    }
-                    for a in 0..8 {
-                        g[al][a] = gam[a] - inv_v * (bx[a] * hx + by[a] * hy + bz[a] * hz);
-                    }
-                }
-                (k_h, g)
-            });
+            };
             for &n in &c {
                 active[n as usize] = true;
             }
-            elems.push(ElementStiffness {
-                conn: c,
-                b: [bx, by, bz],
-                inv_v,
-                lambda: p.lambda,
-                mu: p.mu,
-                hourglass,
-            });
+            elems.push(el);
         }
     }
     if elems.is_empty() {
