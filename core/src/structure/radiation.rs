@@ -13,6 +13,7 @@
 //! pressure: no radiation efficiency below one, no cancellation between parts of the surface
 //! moving in opposite phase. (Book: structure.md#radiated-noise-indicator.)
 
+use super::mesh::{add, dot, norm, quad_area_vector, scale};
 use super::solver::Structure;
 
 /// Air at 20 °C and 1 atm: density [kg/m³].
@@ -31,47 +32,31 @@ impl Structure {
         let (pos, vel) = (&self.nodes.pos, &self.nodes.vel);
         let mut sum = 0.0;
         for seg in segments {
-            let [a, b, c, d] = seg.map(|n| n as usize);
-            let d1 = sub(pos[c], pos[a]);
-            let d2 = sub(pos[d], pos[b]);
-            let area_vector = cross(d1, d2).map(|x| 0.5 * x);
-            let area = norm(area_vector);
-            if area == 0.0 {
-                continue;
+            let (area, flux) = area_and_flux(pos, vel, seg);
+            if area > 0.0 {
+                // A·v_n² = (a·v)²/|a|, with `a` the area vector.
+                sum += flux * flux / area;
             }
-            let mut v = [0.0; 3];
-            for n in [a, b, c, d] {
-                for k in 0..3 {
-                    v[k] += 0.25 * vel[n][k];
-                }
-            }
-            // A·v_n² = (a·v)²/|a|, with `a` the area vector.
-            let flux = area_vector[0] * v[0] + area_vector[1] * v[1] + area_vector[2] * v[2];
-            sum += flux * flux / area;
         }
         rho_c * sum
     }
 }
 
+/// A segment's area `|a|` [m²] and volume flux `a·v̄` [m³/s]: `a = ½ (x₃ − x₁) × (x₄ − x₂)` the
+/// area vector of the bilinear quadrilateral, `v̄` the mean of its nodes' velocities.
+#[inline]
+fn area_and_flux(pos: &[[f64; 3]], vel: &[[f64; 3]], seg: &[u32; 4]) -> (f64, f64) {
+    let area_vector = quad_area_vector(seg.map(|n| pos[n as usize]));
+    let mut v = [0.0; 3];
+    for &n in seg {
+        v = add(v, scale(vel[n as usize], 0.25));
+    }
+    (norm(area_vector), dot(area_vector, v))
+}
+
 /// The sound power level of `power_w` [dB re 1 pW]; −∞ for no power.
 pub fn power_level_db(power_w: f64) -> f64 {
     10.0 * (power_w / REFERENCE_POWER_W).log10()
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 /// The one-third-octave band centre frequencies `1000·10^(n/10)` Hz (IEC 61260-1, base ten)
@@ -223,15 +208,9 @@ impl RadiationSpectrum {
     pub fn accumulate(&mut self, s: &Structure) {
         let (pos, vel) = (&s.nodes.pos, &s.nodes.vel);
         for (i, seg) in self.segments.iter().enumerate() {
-            let [a, b, c, d] = seg.map(|n| n as usize);
-            let area_vector = cross(sub(pos[c], pos[a]), sub(pos[d], pos[b])).map(|x| 0.5 * x);
-            let area = norm(area_vector);
+            let (area, flux) = area_and_flux(pos, vel, seg);
             self.area[i] = area;
             if area > 0.0 {
-                let mut flux = 0.0;
-                for k in 0..3 {
-                    flux += area_vector[k] * 0.25 * (vel[a][k] + vel[b][k] + vel[c][k] + vel[d][k]);
-                }
                 self.vn_sum[i] += flux / area;
             }
         }
