@@ -196,6 +196,22 @@ fn a_structure_free_to_move_is_refused_with_a_hint() {
         err.contains("rigid body") && err.contains("constraint"),
         "{err}"
     );
+    // Held across its axis only (as a piston in its guides): free along z, and said so.
+    let mut b = StructureBuilder::new(IntegrationParameters::default());
+    b.add_material(steel()).unwrap();
+    b.add_part("bar", "steel", bar(0.01, 0.1, 5, 0.0), PartOptions::default())
+        .unwrap();
+    b.add_constraint(ConstraintSpec::Fixed {
+        node_set: "bar.zmin".into(),
+        dofs: 0b011,
+    });
+    let err = b
+        .build()
+        .unwrap()
+        .apply_static_preload()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains(": part 'bar' along z ("), "{err}");
     let mut stepped = cantilever(0.0).build().unwrap();
     stepped.step().unwrap();
     let err = stepped.apply_static_preload().unwrap_err().to_string();

@@ -151,6 +151,19 @@ impl Structure {
         if dofs == 0 {
             return Err(StructureError::invalid(what, "no free degree of freedom"));
         }
+        let free = self.parts_held_by_nothing(&held);
+        if !free.is_empty() {
+            return Err(StructureError::invalid(
+                what,
+                format!(
+                    "free to move as a rigid body under the preload: {} (no constrained dof and \
+                     no spring to ground or to a held part in that direction; contacts and stops \
+                     are open in the preload solve) — add a [[structure.constraint]] or a spring \
+                     to ground",
+                    free.join("; ")
+                ),
+            ));
+        }
         let mut asm = Assembly {
             triplets: Vec::new(),
             dof,
@@ -380,6 +393,69 @@ impl Structure {
     /// What the static preload found, when the initial state is one.
     pub fn preload_report(&self) -> Option<&PreloadReport> {
         self.preload.as_ref()
+    }
+
+    /// The deformable parts and directions that nothing holds in the preload solve, as
+    /// `"part 'piston' along z"`: no node of the part is held in that direction (`held`, bit k:
+    /// dof k) and no linear spring with a component along it joins the part to ground, a rigid
+    /// part or a part so held. (Rotations are not checked: a part held along every axis but free
+    /// to turn is found by the factorisation.)
+    fn parts_held_by_nothing(&self, held: &[u8]) -> Vec<String> {
+        let parts = &self.topo.parts;
+        // anchored[part] bit k: the part is held along k.
+        let mut anchored: Vec<u8> = parts
+            .iter()
+            .map(|p| if p.rigid.is_some() { 0b111 } else { 0 })
+            .collect();
+        for (n, &h) in held.iter().enumerate() {
+            anchored[self.topo.node_part[n] as usize] |= h;
+        }
+        let springs: Vec<(usize, Option<usize>, u8)> = self
+            .discretes
+            .iter()
+            .filter(|d| d.stop_travel.is_none() && d.k > 0.0)
+            .map(|d| {
+                let part = |n: u32| self.topo.node_part[n as usize] as usize;
+                let dirs = match d.dir {
+                    None => 0b111,
+                    Some(n) => (0..3).filter(|&k| n[k] != 0.0).fold(0, |m, k| m | (1 << k)),
+                };
+                (part(d.a), (d.b != GROUND).then(|| part(d.b)), dirs)
+            })
+            .collect();
+        // Springs pass the hold on from part to part until nothing changes.
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for &(a, b, dirs) in &springs {
+                let from = b.map_or(0b111, |b| anchored[b]) | anchored[a];
+                let gain = from & dirs;
+                if anchored[a] | gain != anchored[a] {
+                    anchored[a] |= gain;
+                    changed = true;
+                }
+                if let Some(b) = b {
+                    if anchored[b] | gain != anchored[b] {
+                        anchored[b] |= gain;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        let mut free = Vec::new();
+        for (p, &a) in parts.iter().zip(&anchored) {
+            if p.rigid.is_some() || p.elements.is_empty() || a == 0b111 {
+                continue;
+            }
+            let axes: Vec<&str> = ["x", "y", "z"]
+                .into_iter()
+                .enumerate()
+                .filter(|(k, _)| a & (1 << k) == 0)
+                .map(|(_, axis)| axis)
+                .collect();
+            free.push(format!("part '{}' along {}", p.name, axes.join(", ")));
+        }
+        free
     }
 
     /// The external nodal forces the first explicit step applies (pressures, cavities, node
