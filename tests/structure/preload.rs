@@ -169,8 +169,9 @@ fn the_preload_agrees_with_dynamic_relaxation_of_the_same_cantilever() {
     assert!(ke < 1e-6 * report.stored_energy_j, "{ke}");
 }
 
-#[test]
-fn a_structure_free_to_move_is_refused_with_a_hint() {
+/// The preload error of a bar (5 hexes) pulled at its end, its end face held in `dofs` (none:
+/// nothing holds it).
+fn preload_error_of_a_bar_held_in(dofs: Option<u8>) -> String {
     let mut b = StructureBuilder::new(IntegrationParameters::default());
     b.add_material(steel()).unwrap();
     b.add_part(
@@ -185,32 +186,27 @@ fn a_structure_free_to_move_is_refused_with_a_hint() {
         force_n: [0.0, 0.0, 100.0],
         scale: TimeFunction::Constant(1.0),
     });
-    let err = b
-        .build()
-        .unwrap()
-        .apply_static_preload()
-        .unwrap_err()
-        .to_string();
+    if let Some(dofs) = dofs {
+        b.add_constraint(ConstraintSpec::Fixed {
+            node_set: "bar.zmin".into(),
+            dofs,
+        });
+    }
+    let err = b.build().unwrap().apply_static_preload().unwrap_err();
+    err.to_string()
+}
+
+#[test]
+fn a_structure_free_to_move_is_refused_with_a_hint() {
+    let err = preload_error_of_a_bar_held_in(None);
     eprintln!("{err}");
     assert!(
-        err.contains("rigid body") && err.contains("constraint"),
+        err.contains("free to move as a rigid body under the preload: part 'bar' along x, y, z (")
+            && err.contains("[[structure.constraint]]"),
         "{err}"
     );
     // Held across its axis only (as a piston in its guides): free along z, and said so.
-    let mut b = StructureBuilder::new(IntegrationParameters::default());
-    b.add_material(steel()).unwrap();
-    b.add_part("bar", "steel", bar(0.01, 0.1, 5, 0.0), PartOptions::default())
-        .unwrap();
-    b.add_constraint(ConstraintSpec::Fixed {
-        node_set: "bar.zmin".into(),
-        dofs: 0b011,
-    });
-    let err = b
-        .build()
-        .unwrap()
-        .apply_static_preload()
-        .unwrap_err()
-        .to_string();
+    let err = preload_error_of_a_bar_held_in(Some(0b011));
     assert!(err.contains(": part 'bar' along z ("), "{err}");
     let mut stepped = cantilever(0.0).build().unwrap();
     stepped.step().unwrap();
