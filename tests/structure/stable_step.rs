@@ -127,3 +127,71 @@ fn flat_bar_elements_keep_the_element_estimate() {
     );
     assert!(rel(s.time_step_s(), element) < 1e-9);
 }
+
+/// The stiffness hourglass form has no viscous part (LS-DYNA IHQ 4): the step sized for bulk
+/// viscosity alone is stable with it. A 20³-hex steel block clamped at one end under a sudden
+/// 100 MPa end pressure at TSSFAC 0.9 (with a viscous hourglass term added to the stiffness form,
+/// as an earlier version did, this ran away within 3.4 µs) runs 400 steps (53 µs, two round
+/// trips of the dilatational wave) with kinetic, strain and hourglass energy bounded by the
+/// external work and the energy balance kept.
+#[test]
+fn stiffness_hourglass_block_is_stable_at_tssfac_0_9() {
+    use percussim_core::structure::{
+        ConstraintSpec, HourglassForm, LoadSpec, Material, TimeFunction, DOF_XYZ,
+    };
+    let n = 20;
+    let mut b = StructureBuilder::new(IntegrationParameters {
+        tssfac: 0.9,
+        ..Default::default()
+    });
+    b.add_material(Material::new("steel", 2.1e11, 0.3, 7850.0))
+        .unwrap();
+    let opts = PartOptions {
+        hourglass: HourglassForm::Stiffness,
+        ..Default::default()
+    };
+    b.add_part(
+        "block",
+        "steel",
+        mesher::block([0.02; 3], [n; 3]).unwrap(),
+        opts,
+    )
+    .unwrap();
+    b.add_constraint(ConstraintSpec::Fixed {
+        node_set: "block.zmin".into(),
+        dofs: DOF_XYZ,
+    });
+    b.add_load(LoadSpec::Pressure {
+        segment_set: "block.zmax".into(),
+        pressure_pa: TimeFunction::Constant(1e8),
+    });
+    let mut s = b.build().unwrap();
+    let (mut peak_work, mut peak_motion, mut peak_hourglass, mut worst_balance) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..400 {
+        s.step().unwrap();
+        let e = s.energy_report();
+        peak_work = peak_work.max(e.external_work_j);
+        peak_motion = peak_motion.max(e.kinetic_j + e.internal_j + e.hourglass_j);
+        peak_hourglass = peak_hourglass.max(e.hourglass_j);
+        worst_balance = worst_balance.max(e.balance_error_j.abs());
+    }
+    eprintln!(
+        "stiffness hourglass block: dt {:.4e} s, t {:.3e} s, peak external work {peak_work:.4e} J, \
+         peak kinetic+strain+hourglass {peak_motion:.4e} J, peak hourglass {peak_hourglass:.3e} J, \
+         worst balance error {worst_balance:.2e} J",
+        s.time_step_s(),
+        s.energy_report().time_s,
+    );
+    // A sudden constant load on an elastic body does work F·u with u at most twice the static
+    // displacement, so at most four times the static strain energy ½·p²·A·L/E of a free-sided
+    // rod (0.19 J here; the clamp stiffens the block): a bounded run stays below that.
+    let static_energy = 0.5 * 1e8f64.powi(2) * 0.02 * 0.02 * 0.02 / 2.1e11;
+    assert!(peak_work > 0.1 * static_energy && peak_work < 4.0 * static_energy);
+    // The balance of a load switched on suddenly closes to ~2 % in either hourglass form (the
+    // viscous form's run: 1.4e-2 J of 0.67 J); the stored hourglass energy ½·k_h·g² stays
+    // below 1 % of the work (counted with g_new·h·Δt it grew without bound, to 12 % here).
+    assert!(peak_motion < 1.03 * peak_work);
+    assert!(worst_balance < 0.03 * peak_work);
+    assert!(peak_hourglass < 0.01 * peak_work);
+}

@@ -291,8 +291,14 @@ pub fn element_step(
     // Flanagan–Belytschko hourglass control (FB 1981 Eqs. 57–60): γ_α = Γ_α − (1/V)(Γ_α·x_i) B_i,
     // hourglass rates h_α = Σ_a v_a γ_αa, forces −a_h Σ_α h_α γ_α (viscous) and −k_h Σ_α g_α γ_α
     // (stiffness, g_α = ∫ h_α dt). Viscous coefficient a_h = QH·ρ·c·V^(2/3)/4 (LS-DYNA §3.6).
+    // The stiffness form has no viscous part (LS-DYNA IHQ 4/5): a_h = 0 there, so the stable
+    // step needs no reduction for hourglass viscosity.
     if p.qh > 0.0 {
-        let a_h = p.qh * p.rho * p.c * len[1] * 0.25;
+        let a_h = if p.hourglass_stiffness {
+            0.0
+        } else {
+            p.qh * p.rho * p.c * len[1] * 0.25
+        };
         let k_h = if p.hourglass_stiffness {
             let mut bb = 0.0;
             for a in 0..8 {
@@ -337,7 +343,11 @@ pub fn element_step(
                 fx += k_h * h[0];
                 fy += k_h * h[1];
                 fz += k_h * h[2];
-                power += k_h * (h[0] * qx + h[1] * qy + h[2] * qz);
+                // Stored energy ½·k_h·g² exactly: the midpoint g − ½·Δt·h of the increment
+                // (g_new·h·Δt overstates it by ½·k_h·(Δt·h)² every step).
+                let half = 0.5 * dt_prev;
+                power += k_h
+                    * ((h[0] - half * qx) * qx + (h[1] - half * qy) * qy + (h[2] - half * qz) * qz);
             }
             for a in 0..8 {
                 force[3 * a] -= fx * g[a];
@@ -676,8 +686,13 @@ pub(crate) fn element_block<const W: usize, const STIFF: bool>(
     // (stiffness, g_α = ∫ h_α dt). Viscous coefficient a_h = QH·ρ·c·V^(2/3)/4 (LS-DYNA §3.6).
     // Regrouped without forming γ: with H_α = Γ_α·x and L the velocity gradient,
     // Σ_a v_a γ_αa = Γ_α·v − L·H_α, and Σ_α F_α γ_αa = Σ_α Γ_αa F_α − (1/V)(Σ_α F_α ⊗ H_α)·B_a.
+    // The stiffness form has no viscous part (LS-DYNA IHQ 4/5).
     if p.qh > 0.0 {
-        let a_h = V::splat(p.qh * p.rho * p.c) * b.len[1] * V::splat(0.25);
+        let a_h = if STIFF {
+            zero
+        } else {
+            V::splat(p.qh * p.rho * p.c) * b.len[1] * V::splat(0.25)
+        };
         let k_h = if STIFF {
             let mut bb = zero;
             for a in 0..8 {
@@ -709,7 +724,12 @@ pub(crate) fn element_block<const W: usize, const STIFF: bool>(
                     gs[i] += dt * qv[i];
                     fv[i] += k_h * gs[i];
                 }
-                power += k_h * (gs[0] * qv[0] + gs[1] * qv[1] + gs[2] * qv[2]);
+                // Stored energy ½·k_h·g² exactly: the midpoint g − ½·Δt·h of the increment.
+                let half = V::splat(0.5) * dt;
+                power += k_h
+                    * ((gs[0] - half * qv[0]) * qv[0]
+                        + (gs[1] - half * qv[1]) * qv[1]
+                        + (gs[2] - half * qv[2]) * qv[2]);
             }
             for i in 0..3 {
                 fa[i][al] = fv[i];
