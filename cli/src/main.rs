@@ -146,6 +146,12 @@ enum Command {
         #[arg(long)]
         mpi: bool,
     },
+    /// The seed's studies on a co-simulated model: `percussim study gaps MODEL` (the four
+    /// sealing-gap cases of Andersson (2022) Paper IV, Table 5).
+    Study {
+        #[command(subcommand)]
+        command: StudyCommand,
+    },
     /// Parse, validate and assemble a model without running it.
     Check {
         /// Model file (TOML).
@@ -209,6 +215,46 @@ enum SweepCommand {
         /// Merge even when some cases are in none of the folders (they show as not run).
         #[arg(long)]
         partial: bool,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyCommand {
+    /// Sealing-gap study: four runs of a coupled model whose sealing gaps are fitted from the
+    /// FE surfaces and fed to the network — I constant concentric, II constant fully eccentric,
+    /// III dynamic (straight impact), IV dynamic with a misaligned impact — and per gap over
+    /// time h/h0, e/h and the normalised leakage, as gap_study.csv/.md/.json and
+    /// plots/gaps_<gap>.png.
+    ///
+    /// Example: percussim study gaps models/ref200-fsi.toml --stop-time 0.002
+    Gaps {
+        /// Coupled model file (TOML) with sealing gaps fed to the network.
+        model: PathBuf,
+        /// Override a parameter in every case, as `run --set` (repeatable).
+        #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
+        set: Vec<String>,
+        /// Study folder: a sub-folder per case and the tables (default:
+        /// results/<model>-gap-study).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Stop time [s] of every case, overriding the model's.
+        #[arg(long, value_name = "S")]
+        stop_time: Option<f64>,
+        /// The cases to run, e.g. `--cases I,III` (default: all four).
+        #[arg(long, value_delimiter = ',', value_name = "I,II,III,IV")]
+        cases: Vec<commands::study::gaps::GapCase>,
+        /// What makes case IV's impact misaligned, as `--set` edits (repeatable; default: the
+        /// part `tool` tilted 0.5° about y through the edge of its top face:
+        /// `structure.part.tool.rotation_deg=[0.0, 0.5, 0.0]` and
+        /// `structure.part.tool.rotation_point_m=[-0.032923667674396, 0.0, 0.0]`).
+        #[arg(long, value_name = "TABLE.KEY=VALUE")]
+        misaligned: Vec<String>,
+        /// Do not draw plots/gaps_<gap>.png.
+        #[arg(long)]
+        no_plots: bool,
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
@@ -299,7 +345,7 @@ fn main() -> ExitCode {
     };
     if matches!(
         command,
-        Command::Run { .. } | Command::Sweep { .. } | Command::Serve { .. }
+        Command::Run { .. } | Command::Sweep { .. } | Command::Serve { .. } | Command::Study { .. }
     ) {
         // Ctrl-C and SIGTERM stop a run at its next step and keep what it recorded.
         if let Err(report) = interrupt::install() {
@@ -456,6 +502,28 @@ fn dispatch(command: Command) -> miette::Result<()> {
             yes,
             shard,
             mpi,
+        }),
+        Command::Study {
+            command:
+                StudyCommand::Gaps {
+                    model,
+                    set,
+                    out,
+                    stop_time,
+                    cases,
+                    misaligned,
+                    no_plots,
+                    quiet,
+                },
+        } => commands::study::gap_study(commands::study::GapStudyArgs {
+            model,
+            set,
+            out,
+            stop_time,
+            cases,
+            misaligned,
+            quiet,
+            no_plots,
         }),
         Command::Check { model, set } => commands::check::check(&model, &set),
         Command::Components { format } => commands::components::components(format),

@@ -94,7 +94,14 @@ fn has_our_summary(dir: &Path) -> bool {
 
 /// A plot file name `percussim run` or `percussim plot` writes.
 fn is_plot(name: &str) -> bool {
-    crate::commands::plot::PLOT_FILES.contains(&name) || is_radiation_plot(name)
+    crate::commands::plot::PLOT_FILES.contains(&name)
+        || is_radiation_plot(name)
+        || is_wear_map_plot(name)
+}
+
+/// The unrolled wear map of a contact with a wear law, `wear_map_<contact>[_b].png`.
+pub fn is_wear_map_plot(name: &str) -> bool {
+    name.starts_with("wear_map_") && name.ends_with(".png")
 }
 
 /// The band-spectrum plot of a `"radiation"` history, `erp_<name>.png`.

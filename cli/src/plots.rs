@@ -488,6 +488,115 @@ fn draw_band_levels_inner(
     Ok(())
 }
 
+/// A map of values at scattered points of a plane (an unrolled surface): each point a cell of
+/// `cell` (width, height) in data units, coloured from white (0) through the viridis scale to the
+/// largest value; the colour scale is drawn beside the map.
+pub struct HeatMap<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// x axis description with unit.
+    pub x_label: &'a str,
+    /// y axis description with unit.
+    pub y_label: &'a str,
+    /// The value's description with unit (the colour bar).
+    pub value_label: &'a str,
+    /// `(x, y, value)`.
+    pub points: &'a [(f64, f64, f64)],
+    /// Cell size (width, height) in data units.
+    pub cell: (f64, f64),
+}
+
+/// Draws a [`HeatMap`] into a PNG (atomically).
+pub fn draw_heat_map(path: &Path, map: &HeatMap<'_>) -> Result<(), String> {
+    ensure_font()?;
+    draw_atomically(path, |tmp| {
+        draw_heat_map_inner(tmp, map).map_err(|e| plot_err(path, e))
+    })
+}
+
+/// White for 0, then the viridis scale (linear between five of its colours, #440154 #3b528b
+/// #21918c #5ec962 #fde725) from its dark end to `t = 1`.
+fn heat_colour(t: f64) -> RGBColor {
+    const STOPS: [[f64; 3]; 5] = [
+        [68.0, 1.0, 84.0],
+        [59.0, 82.0, 139.0],
+        [33.0, 145.0, 140.0],
+        [94.0, 201.0, 98.0],
+        [253.0, 231.0, 37.0],
+    ];
+    if t.is_nan() || t <= 0.0 {
+        return RGBColor(255, 255, 255);
+    }
+    let x = t.min(1.0) * (STOPS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f64;
+    let c = |k: usize| (STOPS[i][k] + f * (STOPS[i + 1][k] - STOPS[i][k])).round() as u8;
+    RGBColor(c(0), c(1), c(2))
+}
+
+fn draw_heat_map_inner(path: &Path, map: &HeatMap<'_>) -> Result<(), Box<dyn std::error::Error>> {
+    let finite: Vec<(f64, f64, f64)> = map
+        .points
+        .iter()
+        .copied()
+        .filter(|(x, y, v)| x.is_finite() && y.is_finite() && v.is_finite())
+        .collect();
+    let (dx, dy) = (map.cell.0.abs().max(1e-12), map.cell.1.abs().max(1e-12));
+    let x_lo = finite.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) - 0.5 * dx;
+    let x_hi = finite.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) + 0.5 * dx;
+    let y_lo = finite.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) - 0.5 * dy;
+    let y_hi = finite.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) + 0.5 * dy;
+    if !(x_hi > x_lo && y_hi > y_lo) {
+        return Err("no points to draw".into());
+    }
+    let v_max = finite.iter().map(|p| p.2).fold(0.0, f64::max);
+    let root = BitMapBackend::new(path, (1100, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (main, bar) = root.split_horizontally(960);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(map.title, (FAMILY, 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(map.x_label)
+        .y_desc(map.y_label)
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .draw()?;
+    chart.draw_series(finite.iter().map(|&(x, y, v)| {
+        let t = if v_max > 0.0 { v / v_max } else { 0.0 };
+        Rectangle::new(
+            [(x - 0.5 * dx, y - 0.5 * dy), (x + 0.5 * dx, y + 0.5 * dy)],
+            heat_colour(t).filled(),
+        )
+    }))?;
+    // The colour bar: 0 at the bottom, the largest value at the top.
+    let mut scale = ChartBuilder::on(&bar)
+        .margin_top(60)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(0)
+        .x_label_area_size(0)
+        .build_cartesian_2d(0.0..1.0, -0.06..1.08)?;
+    let steps = 100;
+    scale.draw_series((0..steps).map(|k| {
+        let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
+        Rectangle::new([(0.0, a), (0.35, b)], heat_colour(b).filled())
+    }))?;
+    let style = (FAMILY, 14).into_font();
+    scale.draw_series([
+        Text::new(format!("{v_max:.3e}"), (0.4, 0.98), style.clone()),
+        Text::new("0".to_string(), (0.4, 0.02), style.clone()),
+        Text::new(map.value_label.to_string(), (0.0, 1.06), style),
+    ])?;
+    root.present()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

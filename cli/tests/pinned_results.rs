@@ -48,8 +48,8 @@ const PINNED_FILES: &[&str] = &[
 ];
 
 /// Models too long for the suite run their first part only (`--stop-time`): the elastic
-/// co-simulated REF-200 takes minutes for its 0.4 s.
-const SLICES: &[(&str, f64)] = &[("ref200-elastic", 2e-3)];
+/// co-simulated REF-200 takes minutes for its 0.4 s, the fluid–structure one longer.
+const SLICES: &[(&str, f64)] = &[("ref200-elastic", 2e-3), ("ref200-fsi", 3e-4)];
 
 /// Flattens a JSON value to `path = text` lines, skipping volatile keys.
 fn flatten(value: &Value, path: &str, out: &mut Vec<String>) {

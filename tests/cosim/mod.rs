@@ -4,6 +4,7 @@
 
 mod common;
 mod errors;
+mod fsi;
 mod mechanical_coupling;
 mod multi_rate;
 mod rigid_equivalence;

@@ -298,3 +298,81 @@ fn sliding_wear_model_wears_as_its_comment_states() {
         "{warnings:?}"
     );
 }
+
+/// `rotation_deg` turns a part about `rotation_point_m` after `offset_m`: a 10 mm cube moved to
+/// z = −10 mm and tilted 30° about y through the point (0, 0, 0) has its corner (10, 0, 0) mm
+/// at (10·cos 30°, 0, −10·sin 30°) mm and its corner (0, 0, −10) mm at (−10·sin 30°, 0,
+/// −10·cos 30°) mm (Rodrigues' formula, exact to round-off); a rotation that is not a number
+/// is refused with the part's name.
+#[test]
+fn part_rotation_turns_the_mesh_about_its_point() {
+    let model = |rotation: &str| {
+        format!(
+            "[structure]\nend_time_s = 1e-6\n\
+             [[structure.material]]\nname = \"steel\"\nyoungs_modulus_pa = 2.1e11\n\
+             poisson_ratio = 0.3\ndensity_kg_m3 = 7850.0\n\
+             [[structure.part]]\nname = \"cube\"\nmaterial = \"steel\"\n\
+             mesh = {{ kind = \"block\", size_m = [0.01, 0.01, 0.01], divisions = [1, 1, 1] }}\n\
+             offset_m = [0.0, 0.0, -0.01]\nrotation_deg = {rotation}\n\
+             rotation_point_m = [0.0, 0.0, 0.0]\n"
+        )
+    };
+    let w: Wrapper = toml::from_str(&model("[0.0, 30.0, 0.0]")).unwrap();
+    let s = w.structure.build(&models_dir()).unwrap();
+    let (c, sn) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let near = |p: [f64; 3], q: [f64; 3]| (0..3).all(|i| (p[i] - q[i]).abs() < 1e-15);
+    let has = |q: [f64; 3]| s.positions().iter().any(|&p| near(p, q));
+    assert!(has([0.01 * c, 0.0, -0.01 * sn]), "{:?}", s.positions());
+    assert!(has([-0.01 * sn, 0.0, -0.01 * c]), "{:?}", s.positions());
+    assert!(has([0.0, 0.01, 0.0]), "a node on the axis stays");
+    let w: Wrapper = toml::from_str(&model("[0.0, nan, 0.0]")).unwrap();
+    let Err(err) = w.structure.build(&models_dir()) else {
+        panic!("a NaN rotation builds");
+    };
+    let err = err.to_string();
+    assert!(err.contains("part 'cube' rotation_deg"), "{err}");
+}
+
+/// `structure/wear_map_<contact>.csv`: every slave node of the worn side once, at its initial
+/// position, with its angle about the z axis through the side's centroid and the depth and
+/// sliding distance the contact accumulated (read back exactly: `{:e}` is the shortest
+/// round-trip form), for the 5 × 5 face of `models/sliding_wear.toml`.
+#[test]
+fn wear_map_lists_every_worn_node_with_its_depth() {
+    let text = std::fs::read_to_string(models_dir().join("sliding_wear.toml")).unwrap();
+    let w: Wrapper = toml::from_str(&text).unwrap();
+    let mut s = w.structure.build(&models_dir()).unwrap();
+    let out = std::env::temp_dir().join(format!("percussim_wear_map_{}", std::process::id()));
+    s.run_with(&w.structure.run_settings(), &out, &mut |_| {})
+        .unwrap();
+    let side = &s.contacts()[0].sides[0];
+    let wear = side.wear.as_ref().unwrap();
+    let csv = std::fs::read_to_string(out.join("structure/wear_map_sliding.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "side,node,x_m,y_m,z_m,angle_deg,wear_depth_m,sliding_distance_m"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), side.slave_nodes.len());
+    assert_eq!(rows.len(), 25);
+    let n = rows.len() as f64;
+    let pos0 = s.initial_positions();
+    let (cx, cy) = side.slave_nodes.iter().fold((0.0, 0.0), |(x, y), &i| {
+        (x + pos0[i as usize][0] / n, y + pos0[i as usize][1] / n)
+    });
+    for (i, row) in rows.iter().enumerate() {
+        let num = |k: usize| row[k].parse::<f64>().unwrap();
+        let node = side.slave_nodes[i];
+        let p = pos0[node as usize];
+        assert_eq!(row[0], "a");
+        assert_eq!(row[1].parse::<u32>().unwrap(), node);
+        assert_eq!([num(2), num(3), num(4)], p);
+        let angle = (p[1] - cy).atan2(p[0] - cx).to_degrees();
+        assert!((num(5) - angle).abs() < 1e-6);
+        assert_eq!(num(6), wear.depth_m[i]);
+        assert_eq!(num(7), wear.sliding_distance_m[i]);
+        assert!(num(6) > 3.9e-8, "the face wore: {}", num(6));
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -10,6 +10,7 @@ pub mod restart;
 pub mod run;
 pub mod serve;
 pub mod structure_run;
+pub mod study;
 pub mod sweep;
 
 use std::path::Path;

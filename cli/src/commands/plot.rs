@@ -79,6 +79,15 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
     // the zero-phase filter), or the whole run thinned to at most 2·MAX_PLOT_ROWS rows, so a
     // long run's file of any length is plotted in bounded memory.
     let hammer = summary.get("analysis").filter(|a| a.is_object());
+    if !dir.join("timeseries.csv").exists() && dir.join("structure").is_dir() {
+        // A structure-only run: its plots are the structure's, the ERP spectra and wear maps.
+        let mut report = PlotReport::default();
+        for (files, notes) in [radiation_plots(dir), wear_map_plots(dir)] {
+            report.files.extend(files);
+            report.notes.extend(notes);
+        }
+        return Ok(report);
+    }
     let end_s = summary["end_time_s"].as_f64().filter(|t| t.is_finite());
     let from_s = match (hammer, end_s) {
         (Some(analysis), Some(end)) => {
@@ -110,6 +119,9 @@ pub fn write_plots(dir: &Path) -> Result<PlotReport, String> {
     }
     let (erp, notes) = radiation_plots(dir);
     report.files.extend(erp);
+    report.notes.extend(notes);
+    let (wear, notes) = wear_map_plots(dir);
+    report.files.extend(wear);
     report.notes.extend(notes);
     // Plots of ours this pass did not draw are an earlier run's: they would mislead.
     for name in PLOT_FILES {
@@ -461,6 +473,132 @@ pub fn radiation_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
         }
     }
     (files, notes)
+}
+
+/// Draws `plots/wear_map_<contact>.png` (and `wear_map_<contact>_b.png` for a two-way
+/// contact's second side) — the wear depth of `structure/wear_map_<contact>.csv` over the
+/// unrolled surface, angle × axial position — for every worn surface, and removes earlier ones
+/// this run did not write. Returns the files drawn and notes on the ones that could not be.
+pub fn wear_map_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
+    let (mut files, mut notes) = (Vec::new(), Vec::new());
+    let plots = dir.join("plots");
+    let names: Vec<String> = std::fs::read_dir(dir.join("structure"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.strip_prefix("wear_map_")?
+                .strip_suffix(".csv")
+                .map(String::from)
+        })
+        .collect();
+    for name in names {
+        let csv = dir.join("structure").join(format!("wear_map_{name}.csv"));
+        let sides = match read_wear_map(&csv) {
+            Ok(s) => s,
+            Err(e) => {
+                notes.push(e);
+                continue;
+            }
+        };
+        for (side, points) in sides {
+            if !points.iter().any(|p| p.2 > 0.0) {
+                continue; // nothing worn: a blank map says less than the summary
+            }
+            if let Err(e) = std::fs::create_dir_all(&plots) {
+                notes.push(format!("cannot create {}: {e}", plots.display()));
+                return (files, notes);
+            }
+            let file = match side.as_str() {
+                "a" => format!("wear_map_{name}.png"),
+                s => format!("wear_map_{name}_{s}.png"),
+            };
+            let png = plots.join(file);
+            let distinct = |k: usize| {
+                let mut v: Vec<i64> = points
+                    .iter()
+                    .map(|p| ((if k == 0 { p.0 } else { p.1 }) * 1e6).round() as i64)
+                    .collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            };
+            let n_angle = distinct(0).len().max(1);
+            let z = distinct(1);
+            let dz = if z.len() > 1 {
+                (z[z.len() - 1] - z[0]) as f64 * 1e-6 / (z.len() - 1) as f64
+            } else {
+                1.0
+            };
+            let title = format!(
+                "Wear depth of contact {name} (surface {side}), unrolled (max {:.3e} m)",
+                points.iter().map(|p| p.2).fold(0.0, f64::max)
+            );
+            let map = crate::plots::HeatMap {
+                title: &title,
+                x_label: "angle about the axis [°]",
+                y_label: "axial position z [mm]",
+                value_label: "wear depth [m]",
+                points: &points,
+                cell: (360.0 / n_angle as f64, dz),
+            };
+            match crate::plots::draw_heat_map(&png, &map) {
+                Ok(()) => files.push(png),
+                Err(e) => notes.push(e),
+            }
+        }
+    }
+    for entry in std::fs::read_dir(&plots).into_iter().flatten().flatten() {
+        let path = entry.path();
+        let n = entry.file_name().to_string_lossy().into_owned();
+        if crate::outdir::is_wear_map_plot(&n) && !files.contains(&path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+    (files, notes)
+}
+
+/// One side of a wear map: its label and `(angle [°], z [mm], wear depth [m])` per node.
+type WearMapSide = (String, Vec<(f64, f64, f64)>);
+
+/// Per side of a `wear_map_<contact>.csv`: `(angle [°], z [mm], wear depth [m])` per node.
+fn read_wear_map(path: &Path) -> Result<Vec<WearMapSide>, String> {
+    let mut reader =
+        csv::Reader::from_path(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let headers = reader
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{} has no column {name}", path.display()))
+    };
+    let (side, z, angle, depth) = (
+        col("side")?,
+        col("z_m")?,
+        col("angle_deg")?,
+        col("wear_depth_m")?,
+    );
+    let mut sides: Vec<WearMapSide> = Vec::new();
+    for (line, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
+        let num = |i: usize| -> Result<f64, String> {
+            record
+                .get(i)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .ok_or_else(|| format!("{} row {}: not a number", path.display(), line + 2))
+        };
+        let s = record.get(side).unwrap_or("a").to_string();
+        let point = (num(angle)?, num(z)? * 1e3, num(depth)?);
+        match sides.iter_mut().find(|(n, _)| *n == s) {
+            Some((_, v)) => v.push(point),
+            None => sides.push((s, vec![point])),
+        }
+    }
+    Ok(sides)
 }
 
 /// (band centre [Hz], ERP level [dB]) per row of an `erp_<name>_bands.csv`.

@@ -127,9 +127,10 @@ pub fn run_structure(
                 }
             }
             if !no_plots {
-                // The ERP band spectra, the only plots of a structure run; a plot that cannot
-                // be drawn is a note, not a failed run.
-                let (_, notes) = super::plot::radiation_plots(out);
+                // The ERP band spectra and the wear maps, the plots of a structure run; a plot
+                // that cannot be drawn is a note, not a failed run.
+                let (_, mut notes) = super::plot::radiation_plots(out);
+                notes.extend(super::plot::wear_map_plots(out).1);
                 for note in notes {
                     eprintln!("warning: plots: {note}");
                 }

@@ -54,13 +54,14 @@ use crate::registry::Registry;
 use crate::structure::{Structure, StructureSection};
 
 /// The tables of a model file that `--set` can edit (besides components' parameters).
-pub const TABLES: [&str; 6] = [
+pub const TABLES: [&str; 7] = [
     "simulation",
     "structure",
     "cosim",
     "analysis",
     "record",
     "model",
+    "network",
 ];
 
 /// The tables of [`TABLES`] a model file may leave out, which `--set` writes when it has none.

@@ -549,6 +549,13 @@ pub struct PartToml {
     /// Translation applied to the mesh [m].
     #[serde(default)]
     pub offset_m: [f64; 3],
+    /// Rotation applied after the translation: the rotation vector (axis × angle) in degrees,
+    /// e.g. `[0, 0.5, 0]` tilts the part by 0.5° about y.
+    #[serde(default)]
+    pub rotation_deg: [f64; 3],
+    /// The point the rotation turns about, in the model's coordinates [m].
+    #[serde(default)]
+    pub rotation_point_m: [f64; 3],
     /// Initial velocity [m/s].
     #[serde(default)]
     pub initial_velocity_m_s: [f64; 3],
@@ -1139,6 +1146,17 @@ impl StructureSection {
                 other => other,
             })?;
             mesh.translate(p.offset_m);
+            if p.rotation_deg.iter().any(|&a| a != 0.0) {
+                if p.rotation_deg.iter().any(|a| !a.is_finite())
+                    || p.rotation_point_m.iter().any(|a| !a.is_finite())
+                {
+                    return Err(StructureError::invalid(
+                        format!("part '{}' rotation_deg", p.name),
+                        "the rotation and its point must be finite numbers",
+                    ));
+                }
+                mesh.rotate(p.rotation_point_m, p.rotation_deg.map(f64::to_radians));
+            }
             let hourglass = match p.hourglass.as_deref() {
                 None | Some("viscous") => HourglassForm::Viscous,
                 Some("stiffness") => HourglassForm::Stiffness,

@@ -114,6 +114,26 @@ impl Mesh {
         }
     }
 
+    /// Rotates every node about `point` by the rotation vector `rotation_rad` (unit axis × angle
+    /// [rad]), by Rodrigues' formula `x' = p + r·cos θ + (k × r)·sin θ + k·(k·r)·(1 − cos θ)`,
+    /// `r = x − p`.
+    pub fn rotate(&mut self, point: [f64; 3], rotation_rad: [f64; 3]) {
+        let theta = norm(rotation_rad);
+        if theta == 0.0 {
+            return;
+        }
+        let k = rotation_rad.map(|c| c / theta);
+        let (sin, cos) = theta.sin_cos();
+        for x in &mut self.nodes {
+            let r = sub(*x, point);
+            let kxr = cross(k, r);
+            let kr = dot(k, r);
+            *x = std::array::from_fn(|i| {
+                point[i] + r[i] * cos + kxr[i] * sin + k[i] * kr * (1.0 - cos)
+            });
+        }
+    }
+
     /// Exterior faces (faces used by exactly one element), outward oriented, each with the index of
     /// its element. Faces that collapse to fewer than three distinct nodes are dropped.
     pub fn exterior_faces(&self) -> Vec<([u32; 4], usize)> {

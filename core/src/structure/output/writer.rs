@@ -330,11 +330,56 @@ impl StructureWriter {
         Ok(())
     }
 
+    /// `structure/wear_map_<contact>.csv` of every contact with a wear law: per slave node of
+    /// each side, its initial position, its angle about the z axis through the side's centroid
+    /// (the unrolled surface's abscissa, degrees in (−180, 180]), the wear depth and the sliding
+    /// distance at the end of the run (book: structure.md#wear-maps).
+    fn write_wear_maps(&mut self, s: &Structure) -> Result<(), StructureError> {
+        for c in &s.contacts {
+            if c.wear.is_none() {
+                continue;
+            }
+            let mut text =
+                String::from("side,node,x_m,y_m,z_m,angle_deg,wear_depth_m,sliding_distance_m\n");
+            for (k, side) in c.sides.iter().enumerate() {
+                let Some(w) = &side.wear else { continue };
+                let n = side.slave_nodes.len().max(1) as f64;
+                let (cx, cy) = side.slave_nodes.iter().fold((0.0, 0.0), |(x, y), &i| {
+                    let p = s.topo.pos0[i as usize];
+                    (x + p[0] / n, y + p[1] / n)
+                });
+                for (i, &node) in side.slave_nodes.iter().enumerate() {
+                    let p = s.topo.pos0[node as usize];
+                    let angle = (p[1] - cy).atan2(p[0] - cx).to_degrees();
+                    let _ = writeln!(
+                        text,
+                        "{},{node},{:e},{:e},{:e},{angle:.6},{:e},{:e}",
+                        if k == 0 { "a" } else { "b" },
+                        p[0],
+                        p[1],
+                        p[2],
+                        w.depth_m[i],
+                        w.sliding_distance_m[i]
+                    );
+                }
+            }
+            let file = format!("wear_map_{}.csv", c.name);
+            let path = self.dir.join(&file);
+            io(
+                &path,
+                write_atomically(&path, |f| f.write_all(text.as_bytes())),
+            )?;
+            self.files.push(PathBuf::from("structure").join(file));
+        }
+        Ok(())
+    }
+
     /// Writes the final frame (also after a failure: the state that failed), flushes the CSV
     /// files, writes `structure.pvd` (with frames on) and `energy_report.txt`, and returns the files written and
     /// the warnings raised while recording.
     pub fn finish(mut self, s: &Structure) -> Result<WrittenFiles, StructureError> {
         self.write_frame(s)?;
+        self.write_wear_maps(s)?;
         if self.vtu.enabled {
             self.write_pvd()?;
         }

@@ -1,0 +1,105 @@
+//! The fluid–structure REF-200 (`models/ref200-fsi.toml`; issue: the seed's studies, item 1):
+//! elastic piston, tool, liner and front guide, three sealing gaps fitted from the deformed bores
+//! and fed to the network, oil films stacked with wearing metal contacts. Its first 0.3 ms, with
+//! chamber B at the supply pressure from the start:
+//!
+//! - the fitted gaps start at the clearance h_p = 20 µm (the bores' nodes sit h_p outside the
+//!   piston's, at the same angles) with no eccentricity, and the chamber volumes at the
+//!   description's `V_A0 + A_A·x_geo` and `V_B0` (the clearance annulus taken off the dead
+//!   volumes);
+//! - the bore in chamber B breathes about the Lamé displacement of an open thick tube,
+//!   `u(a) = p·a/E·((b² + a²)/(b² − a²) + ν)` (10.4 µm at 150 bar), within 5 %;
+//! - the fitted clearance of the collar's lower land grows by the mean radial displacement of
+//!   the bore's nodes less that of the land's nodes: the least-squares cylinders of an
+//!   axisymmetric deformation are on the axis with the mean radii, so the fit (started from the
+//!   algebraic circles, refined by Levenberg–Marquardt on a bore that bulges over half its
+//!   length) must land there, to 1e-4.
+
+use super::common::{column, couple, parse, replace_once};
+use percussim_core::cosim::Coupler;
+
+const MODEL: &str = include_str!("../../models/ref200-fsi.toml");
+const H_P: f64 = 20e-6;
+/// The bore radius of the liner (the collar's node radius + h_p) and its outer radius [m].
+const A: f64 = 0.034_664_653_223_954;
+const B: f64 = 0.045;
+const E: f64 = 2.1e11;
+const NU: f64 = 0.3;
+/// The liner's node ring nearest the middle of chamber B's interval (0.12 + 7·0.255/26) [m].
+const Z_RING: f64 = 0.12 + 7.0 * 0.255 / 26.0;
+
+/// Mean radial displacement of `nodes` (axis z through the origin), optionally only those at
+/// height `z` in the initial mesh.
+fn mean_radial_displacement(
+    s: &percussim_core::structure::Structure,
+    nodes: &[u32],
+    z: Option<f64>,
+) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for &i in nodes {
+        let (x0, x) = (s.initial_positions()[i as usize], s.positions()[i as usize]);
+        if z.is_some_and(|z| (x0[2] - z).abs() > 1e-9) {
+            continue;
+        }
+        sum += x[0].hypot(x[1]) - x0[0].hypot(x0[1]);
+        n += 1;
+    }
+    assert!(n > 0, "no nodes selected");
+    sum / n as f64
+}
+
+#[test]
+fn fsi_model_gaps_start_at_the_clearance_and_open_as_lame_predicts() {
+    let source = replace_once(MODEL, "stop_time_s = 0.4\n", "stop_time_s = 3e-4\n");
+    let model = parse(&source);
+    let mut built = couple(&model).expect("ref200-fsi couples");
+    built
+        .simulation
+        .run(3e-4, &mut |_| {})
+        .expect("the slice runs");
+    let sim = &built.simulation;
+    let at0 = |name: &str| column(sim, name)[0];
+    let last = |name: &str| *column(sim, name).last().unwrap();
+
+    for gap in ["front", "land_b", "land_a"] {
+        let (h, e) = (
+            at0(&format!("h_{gap}.value")),
+            at0(&format!("e_{gap}.value")),
+        );
+        eprintln!("gap {gap}: h(0) = {h:.12e} m, e(0) = {e:.2e} m");
+        assert!((h - H_P).abs() < 1e-9 * H_P, "{gap}: h(0) = {h:e}");
+        assert!(e < 1e-12, "{gap}: e(0) = {e:e}");
+    }
+    let (va, vb) = (at0("cavity_a.V"), at0("cavity_b.V"));
+    let (va_exact, vb_exact) = (40e-6 + 6.90e-4 * 0.110, 40e-6);
+    eprintln!(
+        "chambers at t = 0: V_A {va:.6e} m³ vs {va_exact:.6e}, V_B {vb:.6e} m³ vs {vb_exact:.6e}"
+    );
+    assert!((va / va_exact - 1.0).abs() < 1e-4);
+    assert!((vb / vb_exact - 1.0).abs() < 1e-4);
+
+    let coupler = built.simulation.hook::<Coupler>().unwrap();
+    let s = coupler.structure();
+    let p_b = last("cavity_b.p");
+    let lame = p_b * A / E * ((B * B + A * A) / (B * B - A * A) + NU);
+    let bore = s.node_set("liner.inner").unwrap();
+    let u_ring = mean_radial_displacement(s, bore, Some(Z_RING));
+    eprintln!(
+        "bore in chamber B (z = {Z_RING:.5} m) at p_B = {:.2} bar: u = {u_ring:.5e} m vs Lamé \
+         {lame:.5e} m ({:+.2} %)",
+        p_b * 1e-5,
+        100.0 * (u_ring / lame - 1.0)
+    );
+    assert!((u_ring / lame - 1.0).abs() < 0.05);
+
+    let land = s.node_set("collar_lower_surface").unwrap();
+    let expected_growth =
+        mean_radial_displacement(s, bore, None) - mean_radial_displacement(s, land, None);
+    let growth = last("h_land_b.value") - H_P;
+    eprintln!(
+        "land B: fitted clearance grew {growth:.5e} m, bore − land mean radial displacement \
+         {expected_growth:.5e} m ({:+.2} %)",
+        100.0 * (growth / expected_growth - 1.0)
+    );
+    assert!((growth / expected_growth - 1.0).abs() < 1e-4);
+}
