@@ -103,3 +103,62 @@ fn fsi_model_gaps_start_at_the_clearance_and_open_as_lame_predicts() {
     );
     assert!((growth / expected_growth - 1.0).abs() < 1e-4);
 }
+
+/// One blow of the fluid–structure model (issue: the seed's studies, verification 2): the piston
+/// started 0.5 mm above the tool at 8.7 m/s, 0.4 ms. The Eq. 19 energy at the tool's gauge,
+/// `W = A·c0/E·∫σ² dt` over the compressive pulse, is within 5 % of `½·m·v²` of the piston just
+/// before contact (measured 2.7 % below: the stepped piston keeps some energy as rebound and
+/// ringing, as in `ref200-elastic.toml`), and the front gap closes during the pulse as the
+/// front stem swells by its Poisson strain, `ν·|σ|/E·r` (about 9 µm at the blow's 190 MPa),
+/// then reopens.
+#[test]
+fn fsi_model_blow_carries_the_impact_energy_to_the_gauge() {
+    use percussim_core::analysis::hammer::impact_energy_from_stress;
+    let rear = "  { radius_m = 0.031222906424080, length_m = 0.128381778097453, axial_divisions = 13 },  # rear stem Ø61.6\n] }\n";
+    let source = replace_once(MODEL, "stop_time_s = 0.4\n", "stop_time_s = 4e-4\n");
+    let source = replace_once(
+        &source,
+        rear,
+        &format!("{rear}offset_m = [0.0, 0.0, 0.0005]\ninitial_velocity_m_s = [0.0, 0.0, -8.7]\n"),
+    );
+    let model = parse(&source);
+    let mut built = couple(&model).expect("ref200-fsi couples");
+    built
+        .simulation
+        .run(4e-4, &mut |_| {})
+        .expect("the blow runs");
+    let sim = &built.simulation;
+    let (t, x, v) = (
+        column(sim, "time_s"),
+        column(sim, "x_piston.value"),
+        column(sim, "v_piston.value"),
+    );
+    let sigma = column(sim, "gauge.value");
+    let hit = x
+        .iter()
+        .position(|&x| x <= 1e-6)
+        .expect("the piston reaches the tool");
+    let kinetic = 0.5 * 10.0 * v[hit - 1] * v[hit - 1];
+    let (a, e, rho) = (3.318_532_431_344_766e-3, 2.1e11, 7850.0);
+    let energy = impact_energy_from_stress(&t, &sigma, &[t[hit]], a, e, rho)[0];
+    let peak = sigma.iter().fold(0.0f64, |m, &s| m.min(s));
+    let h_front = column(sim, "h_front.value");
+    let h_min = h_front.iter().copied().fold(f64::INFINITY, f64::min);
+    let swell = NU * peak.abs() / E * 0.032_923_667_674_396;
+    eprintln!(
+        "fsi blow: contact at {:.1} µs, v = {:.4} m/s, ½mv² = {kinetic:.2} J, Eq. 19 W = \
+         {energy:.2} J ({:+.2} %), peak gauge stress {:.1} MPa; front gap {:.2} µm at its \
+         narrowest (Poisson swell of the stem {:.2} µm), {:.2} µm at the end",
+        t[hit] * 1e6,
+        v[hit - 1],
+        100.0 * (energy / kinetic - 1.0),
+        peak * 1e-6,
+        h_min * 1e6,
+        swell * 1e6,
+        h_front.last().unwrap() * 1e6,
+    );
+    assert!((energy / kinetic - 1.0).abs() < 0.05);
+    // The gap narrows by about the swell (the guide's bore moves too) and reopens.
+    assert!(H_P - h_min > 0.5 * swell && H_P - h_min < 1.5 * swell);
+    assert!((h_front.last().unwrap() - H_P).abs() < 0.25 * swell);
+}
