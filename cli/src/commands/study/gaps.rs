@@ -313,50 +313,34 @@ pub fn leakage_ratio(h_over_h0: f64, eccentricity_ratio: f64) -> f64 {
 /// One gap's fitted `(time [s], h [m], e [m])` rows.
 type Fitted = (Vec<f64>, Vec<f64>, Vec<f64>);
 
-/// Reads `structure/gaps.csv` of a case: per gap, the fitted `(time, h, e)`.
+/// The most rows of a case's `gaps.csv` the study holds (a longer file is read evenly thinned).
+const MAX_GAP_ROWS: usize = 200_000;
+
+/// Reads `structure/gaps.csv` of a case (all numbers, time first, as the time series are):
+/// per gap, the fitted `(time, h, e)`.
 fn read_fitted(path: &Path, gaps: &[FedGap]) -> Result<Vec<Fitted>, String> {
-    let mut reader =
-        csv::Reader::from_path(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let headers = reader
-        .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .clone();
+    let (rec, _) = percussim_core::results::read_timeseries_csv_thinned(
+        path,
+        f64::NEG_INFINITY,
+        MAX_GAP_ROWS,
+    )?;
     let column = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
+        rec.column_by_name(name)
             .ok_or_else(|| format!("{} has no column {name}", path.display()))
     };
     let time = column("time_s")?;
-    let cols: Vec<(usize, usize)> = gaps
-        .iter()
+    if time.is_empty() {
+        return Err(format!("{} has no rows", path.display()));
+    }
+    gaps.iter()
         .map(|g| {
             Ok((
+                time.clone(),
                 column(&format!("{}.h_m", g.gap))?,
                 column(&format!("{}.e_m", g.gap))?,
             ))
         })
-        .collect::<Result<_, String>>()?;
-    let mut out = vec![(Vec::new(), Vec::new(), Vec::new()); gaps.len()];
-    for (line, record) in reader.records().enumerate() {
-        let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
-        let value = |i: usize| -> Result<f64, String> {
-            record
-                .get(i)
-                .and_then(|v| v.trim().parse::<f64>().ok())
-                .ok_or_else(|| format!("{} row {}: not a number", path.display(), line + 2))
-        };
-        let t = value(time)?;
-        for (k, &(h, e)) in cols.iter().enumerate() {
-            out[k].0.push(t);
-            out[k].1.push(value(h)?);
-            out[k].2.push(value(e)?);
-        }
-    }
-    if out.first().is_none_or(|o| o.0.is_empty()) {
-        return Err(format!("{} has no rows", path.display()));
-    }
-    Ok(out)
+        .collect()
 }
 
 /// The series of every fed gap in one case from its `structure/gaps.csv`.
