@@ -428,23 +428,39 @@ fn generic_plots(plots: &Path, model: &str, rec: &Recording) -> Result<PlotRepor
     Ok(report)
 }
 
+/// The `<name>` of every `structure/<prefix><name><suffix>` of a results folder.
+fn structure_file_names(dir: &Path, prefix: &str, suffix: &str) -> Vec<String> {
+    std::fs::read_dir(dir.join("structure"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.strip_prefix(prefix)?
+                .strip_suffix(suffix)
+                .map(String::from)
+        })
+        .collect()
+}
+
+/// Removes the plots in `plots` that `ours` names and this pass did not draw (an earlier run's:
+/// they would mislead).
+fn remove_stale_plots(plots: &Path, drawn: &[std::path::PathBuf], ours: fn(&str) -> bool) {
+    for entry in std::fs::read_dir(plots).into_iter().flatten().flatten() {
+        let path = entry.path();
+        if ours(&entry.file_name().to_string_lossy()) && !drawn.contains(&path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+}
+
 /// Draws `plots/erp_<name>.png` — the band levels of `structure/erp_<name>_bands.csv`, the ERP
 /// spectrum of each `"radiation"` history — and removes earlier ones this run did not write.
 /// Returns the files drawn and notes on the ones that could not be.
 pub fn radiation_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
     let (mut files, mut notes) = (Vec::new(), Vec::new());
     let plots = dir.join("plots");
-    let names: Vec<String> = std::fs::read_dir(dir.join("structure"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            n.strip_prefix("erp_")?
-                .strip_suffix("_bands.csv")
-                .map(String::from)
-        })
-        .collect();
+    let names = structure_file_names(dir, "erp_", "_bands.csv");
     for name in names {
         let csv = dir.join("structure").join(format!("erp_{name}_bands.csv"));
         let bands = match read_band_levels(&csv) {
@@ -465,13 +481,7 @@ pub fn radiation_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
             Err(e) => notes.push(e),
         }
     }
-    for entry in std::fs::read_dir(&plots).into_iter().flatten().flatten() {
-        let path = entry.path();
-        let n = entry.file_name().to_string_lossy().into_owned();
-        if crate::outdir::is_radiation_plot(&n) && !files.contains(&path) {
-            let _ = std::fs::remove_file(&path);
-        }
-    }
+    remove_stale_plots(&plots, &files, crate::outdir::is_radiation_plot);
     (files, notes)
 }
 
@@ -482,17 +492,7 @@ pub fn radiation_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
 pub fn wear_map_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
     let (mut files, mut notes) = (Vec::new(), Vec::new());
     let plots = dir.join("plots");
-    let names: Vec<String> = std::fs::read_dir(dir.join("structure"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            n.strip_prefix("wear_map_")?
-                .strip_suffix(".csv")
-                .map(String::from)
-        })
-        .collect();
+    let names = structure_file_names(dir, "wear_map_", ".csv");
     for name in names {
         let csv = dir.join("structure").join(format!("wear_map_{name}.csv"));
         let sides = match read_wear_map(&csv) {
@@ -549,13 +549,7 @@ pub fn wear_map_plots(dir: &Path) -> (Vec<std::path::PathBuf>, Vec<String>) {
             }
         }
     }
-    for entry in std::fs::read_dir(&plots).into_iter().flatten().flatten() {
-        let path = entry.path();
-        let n = entry.file_name().to_string_lossy().into_owned();
-        if crate::outdir::is_wear_map_plot(&n) && !files.contains(&path) {
-            let _ = std::fs::remove_file(&path);
-        }
-    }
+    remove_stale_plots(&plots, &files, crate::outdir::is_wear_map_plot);
     (files, notes)
 }
 

@@ -148,6 +148,14 @@ pub struct FedGap {
     pub h_constant_m: f64,
 }
 
+/// The model's `[network] connections` as port-name pairs.
+fn connections(model: &Model) -> impl Iterator<Item = (&String, &String)> {
+    model.file.network.connections.iter().map(|pair| {
+        let [a, b] = &pair.get_ref().0;
+        (a.get_ref(), b.get_ref())
+    })
+}
+
 /// The fed gaps of `model` (module documentation), in the order of their couplings.
 pub fn fed_gaps(model: &Model) -> Result<Vec<FedGap>, String> {
     let mut gaps: Vec<FedGap> = Vec::new();
@@ -160,14 +168,8 @@ pub fn fed_gaps(model: &Model) -> Result<Vec<FedGap>, String> {
             continue;
         };
         let output = format!("{}.out", signal.get_ref());
-        let fed: Vec<(String, String)> = model
-            .file
-            .network
-            .connections
-            .iter()
-            .filter_map(|pair| {
-                let [a, b] = &pair.get_ref().0;
-                let (a, b) = (a.get_ref(), b.get_ref());
+        let fed: Vec<(String, String)> = connections(model)
+            .filter_map(|(a, b)| {
                 if *a == output {
                     Some((a.clone(), b.clone()))
                 } else if *b == output {
@@ -248,14 +250,8 @@ pub fn case_model(
     match case {
         GapCase::ConstantConcentric | GapCase::ConstantEccentric => {
             let removed: Vec<&(String, String)> = fed.iter().flat_map(|g| &g.connections).collect();
-            let kept: Vec<String> = base
-                .file
-                .network
-                .connections
-                .iter()
-                .filter_map(|pair| {
-                    let [a, b] = &pair.get_ref().0;
-                    let (a, b) = (a.get_ref(), b.get_ref());
+            let kept: Vec<String> = connections(base)
+                .filter_map(|(a, b)| {
                     let is_removed = removed
                         .iter()
                         .any(|(f, t)| (f == a && t == b) || (f == b && t == a));
