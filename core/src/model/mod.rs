@@ -961,14 +961,15 @@ impl Model {
                 ),
             ));
         }
-        if let Some(sim) = &mut self.file.simulation {
-            sim.stop_time_s = Spanned::new(0..0, stop_time_s);
+        // Written into the model's text, as `--set` writes a table key: a later `--set` of a
+        // table re-reads the text and must keep it (a sweep's grid over `simulation.time_step_s`
+        // lost it before).
+        let value = format!("{stop_time_s:e}");
+        if self.file.simulation.is_some() {
+            self.set_parameter(&format!("simulation.stop_time_s={value}"))?;
         }
-        if let Some(structure) = &mut self.file.structure {
-            let span = structure.span();
-            let mut section = structure.get_ref().clone();
-            section.end_time_s = stop_time_s;
-            *structure = Spanned::new(span, section);
+        if self.file.structure.is_some() {
+            self.set_parameter(&format!("structure.end_time_s={value}"))?;
         }
         Ok(())
     }
@@ -1033,5 +1034,38 @@ mod span_tests {
         assert_eq!(&src[r], "\"w\"");
         let r = quoted_name_span(src, within.clone(), "invalid part 'nowhere' mesh");
         assert_eq!(r, within, "a name the section does not write: the section");
+    }
+}
+
+#[cfg(test)]
+mod stop_time_tests {
+    use super::Model;
+
+    /// `--stop-time` survives a later `--set` of a table key (which re-reads the model's text),
+    /// a component `--set` made before it survives too, and a coupled model's structure ends
+    /// with the network.
+    #[test]
+    fn the_stop_time_survives_a_later_table_edit() {
+        let src = "[simulation]\ntime_step_s = 1e-6\nstop_time_s = 0.4\n\n\
+                   [[component]]\nname = \"supply\"\ntype = \"hydraulic.pressure_source\"\n\
+                   parameters = { p = 150e5 }\n";
+        let mut m = Model::parse(src, "m.toml").unwrap();
+        m.set_parameter("supply.p=100e5").unwrap();
+        m.set_stop_time(0.01).unwrap();
+        m.set_parameter("simulation.time_step_s=2e-6").unwrap();
+        let sim = m.file.simulation.as_ref().unwrap();
+        assert_eq!(*sim.stop_time_s.get_ref(), 0.01);
+        assert_eq!(*sim.time_step_s.get_ref(), 2e-6);
+        let p = m.file.component[0]
+            .parameters
+            .iter()
+            .find(|(k, _)| k.get_ref() == "p")
+            .map(|(_, v)| v.get_ref().clone());
+        assert!(
+            matches!(p, Some(super::ParamToml::Real(v)) if v == 100e5),
+            "{p:?}"
+        );
+        assert!(m.set_stop_time(f64::NAN).is_err());
+        assert!(m.set_stop_time(-1.0).is_err());
     }
 }

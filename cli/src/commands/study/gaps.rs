@@ -417,6 +417,9 @@ pub fn gap_study(args: GapStudyArgs) -> miette::Result<()> {
     for s in &args.set {
         base.set_parameter(s).map_err(model_report)?;
     }
+    if let Some(t) = args.stop_time {
+        base.set_stop_time(t).map_err(model_report)?;
+    }
     if base.file.structure.is_none() {
         return Err(miette!(
             "{}: the gap study needs a coupled model with a [structure] and sealing gaps fed to \
@@ -446,16 +449,9 @@ pub fn gap_study(args: GapStudyArgs) -> miette::Result<()> {
     cases.sort();
     cases.dedup();
     // Every case's model is made (and its edits checked) before the first one runs.
-    // The stop time last: an edit of a table re-reads the model's text, where it is not.
     let models: Vec<(GapCase, Model)> = cases
         .iter()
-        .map(|&c| {
-            let mut model = case_model(&base, c, &fed, &misaligned)?;
-            if let Some(t) = args.stop_time {
-                model.set_stop_time(t).map_err(model_report)?;
-            }
-            Ok((c, model))
-        })
+        .map(|&c| Ok((c, case_model(&base, c, &fed, &misaligned)?)))
         .collect::<miette::Result<_>>()?;
     let registry = crate::plugins::registry(Some(&base))?;
     let stem = args
