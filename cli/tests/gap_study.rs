@@ -1,6 +1,7 @@
-//! `percussim study gaps`: the four sealing-gap cases of Andersson (2022) Paper IV, Table 5 on
-//! `models/ref200-fsi.toml`, in a 50 µs slice (chamber B at 150 bar from the start, so the
-//! liner's bore opens as Lamé says while the network runs each case's gaps).
+//! Studies of `models/ref200-fsi.toml`: `percussim study gaps`, the four sealing-gap cases of
+//! Andersson (2022) Paper IV, Table 5, in a 50 µs slice (chamber B at 150 bar from the start, so
+//! the liner's bore opens as Lamé says while the network runs each case's gaps), and a
+//! `percussim sweep` of the coupled model (the running conditions of Section 4.4).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -135,5 +136,41 @@ fn gap_study_refuses_what_it_cannot_run() {
     assert!(!o.status.success());
     assert!(text(&o).contains("chisel"), "{}", text(&o));
     assert!(!out.join("IV_dynamic_misaligned").exists(), "nothing runs");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A sweep of the coupled model: its cases run one at a time by default (each structure on
+/// its own threads), each a complete coupled run with its structure files, tabulated as a
+/// network model's sweep is.
+#[test]
+fn a_coupled_model_sweeps_one_case_at_a_time() {
+    let out = temp_dir("sweep");
+    let o = percussim()
+        .arg("sweep")
+        .arg(model("ref200-fsi.toml"))
+        .args([
+            "--grid",
+            "supply.p=150e5,100e5",
+            "--stop-time",
+            "3e-5",
+            "--no-plots",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(md.contains("2 cases (2 × supply.p), 0 failed."), "{md}");
+    assert!(md.contains("Ran as 1 parallel jobs"), "{md}");
+    for case in ["case_000_p=150e5", "case_001_p=100e5"] {
+        let dir = out.join(case);
+        assert!(dir.join("structure/gaps.csv").is_file(), "{case}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["end_time_s"].as_f64(), Some(3e-5), "{case}");
+    }
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -571,12 +571,6 @@ pub(crate) fn prepare(args: &SweepArgs) -> miette::Result<Study> {
         // `set_stop_time` refuses a negative or non-finite time with a clear message.
         model.set_stop_time(t).map_err(model_report)?;
     }
-    if model.file.structure.is_some() {
-        return Err(miette!(
-            "{}: sweeps run network models; a model with a [structure] table cannot be swept yet",
-            model.path
-        ));
-    }
     let registry = crate::plugins::registry(Some(&model))?;
     check_axes(&model, &axes, &registry)?;
     let model_name = args
@@ -677,7 +671,13 @@ pub fn sweep(args: SweepArgs) -> miette::Result<()> {
     }
     let study = prepare(&args)?;
     let cases = shard::selected(args.shard, study.combos.len());
-    let (jobs, jobs_note) = job_count(args.jobs, cases.len().max(1)).map_err(|e| miette!("{e}"))?;
+    // A coupled model's cases run one at a time unless --jobs says otherwise: each runs its
+    // structure on the threads its `[structure] threads` asks for.
+    let requested = match (args.jobs, study.model.file.structure.is_some()) {
+        (None, true) => Some(1),
+        (jobs, _) => jobs,
+    };
+    let (jobs, jobs_note) = job_count(requested, cases.len().max(1)).map_err(|e| miette!("{e}"))?;
     if !args.quiet {
         if let Some(w) = &study.size_warning {
             eprintln!("warning: {w}");
