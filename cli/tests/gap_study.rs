@@ -82,6 +82,37 @@ fn gap_study_runs_the_four_cases_and_tabulates_them() {
         assert!((at(case, "front", "h_over_h0", "max") - 1.0).abs() < 0.02);
         assert_eq!(json["cases"][case]["status"], "completed");
     }
+    // What the network did with them: at t = 0 every case has the same pressures, so the
+    // leakage flows compare as the conductances, (1 + 1.5·ε²) of Eq. 14 — 2.5 for case II's
+    // ε = 1 (within 1e-3, the issue asks 2 %: the closed form q = K·Δc/(1 + K·ΣZc) puts the
+    // ratio 1.5·K·ΣZc below 2.5, 1e-4 for the control edge into the small chamber C; an ε of
+    // 0.99 would be 1.2 % off) — and the fitted
+    // gaps of III and IV are the clearance itself then (the same flow as case I).
+    let first_row = |case: &str| -> std::collections::HashMap<String, f64> {
+        let text = std::fs::read_to_string(out.join(case).join("timeseries.csv")).unwrap();
+        let mut lines = text.lines();
+        let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let values = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse::<f64>().unwrap());
+        names.into_iter().zip(values).collect()
+    };
+    let one = first_row("I_constant_concentric");
+    let two = first_row("II_constant_eccentric");
+    let three = first_row("III_dynamic_straight");
+    let four = first_row("IV_dynamic_misaligned");
+    for flow in ["seal_b_tank.q", "seal_b_a.q", "edge_bc.q"] {
+        let ratio = two[flow] / one[flow];
+        eprintln!(
+            "{flow} at t = 0: II/I = {ratio:.6}, III/I = {:.12}",
+            three[flow] / one[flow]
+        );
+        assert!((ratio / 2.5 - 1.0).abs() < 1e-3, "{flow}: {ratio}");
+        assert!((three[flow] / one[flow] - 1.0).abs() < 1e-9, "{flow}");
+        assert!((four[flow] / one[flow] - 1.0).abs() < 1e-9, "{flow}");
+    }
     let csv = std::fs::read_to_string(out.join("gap_study.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(

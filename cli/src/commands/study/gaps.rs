@@ -286,6 +286,8 @@ pub fn case_model(
 /// One gap's normalised quantities over time in one case.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GapSeries {
+    /// The fitted clearance at t = 0, `h₀` [m].
+    pub h0_m: f64,
     /// Times [s].
     pub time_s: Vec<f64>,
     /// Clearance the network used [m].
@@ -379,6 +381,7 @@ pub fn case_series(
                 .map(|(r, eps)| leakage_ratio(*r, *eps))
                 .collect();
             GapSeries {
+                h0_m: h0,
                 time_s,
                 h_m,
                 e_m,
@@ -663,7 +666,7 @@ fn write_outputs(
             gaps_json.insert(
                 g.gap.clone(),
                 serde_json::json!({
-                    "h0_m": s.h_m.first().map(|h| h / s.h_over_h0[0]),
+                    "h0_m": s.h0_m,
                     "h_over_h0": { "min": hmin, "max": hmax, "mean": hmean },
                     "e_over_h": { "max": emax, "mean": emean, "end": s.e_over_h.last() },
                     "leakage_ratio": { "min": qmin, "max": qmax, "mean": qmean },
