@@ -259,6 +259,72 @@ enum StudyCommand {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Wear study (Andersson (2022) Paper V, Table 3): the supply pressure raised in five steps
+    /// (0.69, 0.78, 0.89, 0.92, 1.0 of the top) with the housing's oil squeezing the liner, from
+    /// the start of the first return stroke, and a misaligned impact; per case the largest
+    /// outside-minus-inside pressure of the liner, the smallest piston–liner gap, the worn area,
+    /// the deepest wear and where, scaled to an operating time; wear maps per case, as
+    /// wear_study.csv/.md/.json and plots/wear_study.png.
+    ///
+    /// Example: percussim study wear models/ref200-fsi.toml
+    Wear {
+        /// Coupled model file (TOML) with a wear law on its contacts.
+        model: PathBuf,
+        /// Override a parameter in every case, as `run --set` (repeatable).
+        #[arg(long = "set", value_name = "COMP.PARAM=VALUE")]
+        set: Vec<String>,
+        /// Study folder (default: results/<model>-wear-study).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// The top supply pressure [Pa]; the conditions are Table 3's fractions of it
+        /// (default 300e5: REF-200's liner closes its clearance at about 246 bar).
+        #[arg(long, value_name = "PA")]
+        top_pressure: Option<f64>,
+        /// The conditions' supply pressures [Pa], instead of the fractions of the top one,
+        /// e.g. `--pressures 150e5,400e5`.
+        #[arg(long, value_delimiter = ',', value_name = "PA,PA,...")]
+        pressures: Vec<f64>,
+        /// Stop time [s] of the pressure conditions (default 0.006).
+        #[arg(long, value_name = "S")]
+        stop_time: Option<f64>,
+        /// Edits every case gets, as `--set` (repeatable; default:
+        /// `coupling.liner_housing.scale=1` and `structure.contact.metal_collar.one_way=false`).
+        #[arg(long, value_name = "TABLE.KEY=VALUE")]
+        setup: Vec<String>,
+        /// Edits that set a condition's pressure, `{p}` the pressure and `{p*K}` a multiple
+        /// (repeatable; default: supply.p, hp.p_start, cavity_b.p0, pilot_chamber.p0, the
+        /// cavities b and pilot's initial pressures, and relief.p_crack={p*1.3333333333}).
+        #[arg(long, value_name = "COMP.PARAM={p}")]
+        condition_set: Vec<String>,
+        /// What makes the misaligned impact, as `--set` edits (repeatable; default: the tool
+        /// tilted 0.5° as in the gap study and the piston 0.5 mm above it at 8.7 m/s).
+        #[arg(long, value_name = "TABLE.KEY=VALUE")]
+        misaligned: Vec<String>,
+        /// Stop time [s] of the misaligned impact (default 0.0015).
+        #[arg(long, value_name = "S")]
+        misaligned_stop_time: Option<f64>,
+        /// Leave the misaligned impact out.
+        #[arg(long)]
+        no_misaligned: bool,
+        /// The recorded pressure outside the liner.
+        #[arg(long, value_name = "PROBE", default_value = "hp.p")]
+        outside: String,
+        /// The recorded pressures inside the liner (default: cavity_a.p, cavity_b.p).
+        #[arg(long, value_delimiter = ',', value_name = "PROBE,...")]
+        inside: Vec<String>,
+        /// Cycles per hour of operation, for the scaled wear (default: REF-200's 21.4 Hz).
+        #[arg(long, value_name = "N", default_value_t = commands::study::wear::DEFAULT_CYCLES_PER_HOUR)]
+        cycles_per_hour: f64,
+        /// Hours of operation, for the scaled wear.
+        #[arg(long, value_name = "H", default_value_t = 1.0)]
+        hours: f64,
+        /// Do not draw the plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -522,6 +588,46 @@ fn dispatch(command: Command) -> miette::Result<()> {
             stop_time,
             cases,
             misaligned,
+            quiet,
+            no_plots,
+        }),
+        Command::Study {
+            command:
+                StudyCommand::Wear {
+                    model,
+                    set,
+                    out,
+                    top_pressure,
+                    pressures,
+                    stop_time,
+                    setup,
+                    condition_set,
+                    misaligned,
+                    misaligned_stop_time,
+                    no_misaligned,
+                    outside,
+                    inside,
+                    cycles_per_hour,
+                    hours,
+                    no_plots,
+                    quiet,
+                },
+        } => commands::study::wear_study(commands::study::WearStudyArgs {
+            model,
+            set,
+            out,
+            top_pressure,
+            pressures,
+            stop_time,
+            setup,
+            condition_set,
+            misaligned,
+            misaligned_stop_time,
+            no_misaligned,
+            outside,
+            inside,
+            cycles_per_hour,
+            hours,
             quiet,
             no_plots,
         }),

@@ -10,4 +10,5 @@ mod multi_rate;
 mod rigid_equivalence;
 mod rigid_oscillator;
 mod stress_wave;
+mod surface_pressure;
 mod two_way_compliance;

@@ -304,3 +304,38 @@ fn a_time_step_longer_than_the_run_is_refused() {
     assert!(e.message.contains("longer than stop_time_s"), "{e}");
     assert_eq!(e.line, Some(2), "{e}");
 }
+
+/// A sensor's read-only port on a multiport (a volume's P1) would be one more sub-port of the
+/// volume, of no flow, which changes its dynamics: refused at the sensor's end, with where to
+/// connect it instead. On the orifice's port that shares the volume's node it is accepted.
+#[test]
+fn a_read_only_port_on_a_multiport_is_refused() {
+    let body = |to: &str| {
+        model(&format!(
+            "[[component]]\nname = \"s\"\ntype = \"hydraulic.pressure_source\"\n\
+             [[component]]\nname = \"o\"\ntype = \"hydraulic.turbulent_orifice\"\n\
+             [[component]]\nname = \"v\"\ntype = \"hydraulic.volume\"\n\
+             [[component]]\nname = \"sensor\"\ntype = \"hydraulic.pressure_sensor\"\n\
+             [network]\nconnections = [[\"s.P1\", \"o.P1\"], [\"o.P2\", \"v.P1\"], [\"sensor.P1\", \"{to}\"]]\n"
+        ))
+    };
+    let src = body("v.P1");
+    let e = build_error(&src);
+    assert!(
+        e.message
+            .contains("read-only port `sensor.P1` cannot be connected to multiport `v.P1`"),
+        "{e}"
+    );
+    assert!(
+        e.help
+            .as_deref()
+            .unwrap_or("")
+            .contains("`v`'s own variables"),
+        "{e}"
+    );
+    let (l, c) = position_of(&src, "\"sensor.P1\"");
+    assert_eq!((e.line, e.column), (Some(l), Some(c)), "{e}");
+    let registry = percussim_components::builtin_registry();
+    let m = percussim_core::model::Model::parse(body("o.P2"), "m.toml").unwrap();
+    assert!(m.build(&registry).is_ok());
+}

@@ -8,6 +8,7 @@ pub mod interface_c;
 pub mod laminar_orifice;
 pub mod line;
 pub mod piston;
+pub mod pressure_sensor;
 pub mod pressure_source;
 pub mod relief_valve;
 pub mod sealing_gap;

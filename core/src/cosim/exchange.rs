@@ -21,7 +21,8 @@ pub enum Direction {
 pub struct Quantity {
     /// The coupling's name.
     pub coupling: String,
-    /// The coupling's kind (`cavity`, `mechanical`, `signal`, `node_force`, `node_velocity`).
+    /// The coupling's kind (`cavity`, `mechanical`, `signal`, `node_force`, `node_velocity`,
+    /// `surface_pressure`).
     pub kind: &'static str,
     /// The quantity (`c`, `Zc`, `q`, `p`, `v`, `F`, `x`, `value`, `scale`).
     pub name: &'static str,
@@ -56,6 +57,7 @@ fn slots(c: &Coupling) -> (&'static str, Slots) {
         Coupling::Signal { .. } => ("signal", (&[], &[("value", "SI")])),
         Coupling::NodeForce { .. } => ("node_force", (&[("scale", "1")], &[])),
         Coupling::NodeVelocity { .. } => ("node_velocity", (&[("scale", "1")], &[])),
+        Coupling::SurfacePressure { .. } => ("surface_pressure", (&[("value", "SI")], &[])),
     }
 }
 
@@ -144,7 +146,9 @@ impl NetworkPorts {
                     to_structure[i + 1] = n.zc;
                     i += 2;
                 }
-                Coupling::NodeForce { signal, .. } | Coupling::NodeVelocity { signal, .. } => {
+                Coupling::NodeForce { signal, .. }
+                | Coupling::NodeVelocity { signal, .. }
+                | Coupling::SurfacePressure { signal, .. } => {
                     to_structure[i] = nodes[*signal];
                     i += 1;
                 }
@@ -177,7 +181,9 @@ impl NetworkPorts {
                     nodes[*out] = to_network[i];
                     i += 1;
                 }
-                Coupling::NodeForce { .. } | Coupling::NodeVelocity { .. } => {}
+                Coupling::NodeForce { .. }
+                | Coupling::NodeVelocity { .. }
+                | Coupling::SurfacePressure { .. } => {}
             }
         }
     }
@@ -222,7 +228,9 @@ impl NetworkPorts {
                     nodes[*out] = to_network[o];
                     o += 1;
                 }
-                Coupling::NodeForce { .. } | Coupling::NodeVelocity { .. } => i += 1,
+                Coupling::NodeForce { .. }
+                | Coupling::NodeVelocity { .. }
+                | Coupling::SurfacePressure { .. } => i += 1,
             }
         }
     }

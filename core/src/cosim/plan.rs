@@ -1,7 +1,9 @@
 //! What a model's couplings resolve to: handles into the network and the structure.
 
 use crate::network::{HydraulicPort, MechanicalPort, SignalPort};
-use crate::structure::{CavityId, ForceSetId, GapId, SectionSelection, Structure, VelocitySetId};
+use crate::structure::{
+    CavityId, ForceSetId, GapId, PressureSetId, SectionSelection, Structure, VelocitySetId,
+};
 
 /// One coupling between the network and the structure, resolved.
 #[derive(Clone, Debug)]
@@ -65,6 +67,18 @@ pub enum Coupling {
         /// The scaling signal.
         signal: SignalPort,
     },
+    /// A pressure on a segment set, `scale × signal` [Pa]: a load from the network with no
+    /// volume handed back (the oil in a housing channel around a liner).
+    SurfacePressure {
+        /// Name in messages.
+        name: String,
+        /// The segment set's coupled pressure.
+        set: PressureSetId,
+        /// Pressure per unit signal.
+        scale: f64,
+        /// The signal (a pressure sensor's output).
+        signal: SignalPort,
+    },
 }
 
 impl Coupling {
@@ -75,7 +89,8 @@ impl Coupling {
             | Coupling::Mechanical { name, .. }
             | Coupling::Signal { name, .. }
             | Coupling::NodeForce { name, .. }
-            | Coupling::NodeVelocity { name, .. } => name,
+            | Coupling::NodeVelocity { name, .. }
+            | Coupling::SurfacePressure { name, .. } => name,
         }
     }
 }

@@ -272,6 +272,11 @@ impl StructureSide {
                     self.structure
                         .set_node_set_velocity(*set, velocity_m_s.map(|v| v * s));
                 }
+                Coupling::SurfacePressure { set, scale, .. } => {
+                    let s = to_structure[i];
+                    i += 1;
+                    self.structure.set_segment_set_pressure(*set, scale * s);
+                }
                 Coupling::Signal { .. } => {}
             }
         }

@@ -29,6 +29,12 @@
 //! node_set = "piston.zmax"
 //! force_n = [0.0, 0.0, -1.0]
 //! signal = "friction.out"
+//!
+//! [[coupling]]                    # a network pressure on a segment set (no volume back)
+//! kind = "surface_pressure"
+//! segment_set = "liner.outer"
+//! signal = "p_hp.out"             # e.g. a hydraulic.pressure_sensor [Pa]
+//! scale = 1.0                     # p = scale × signal (default 1)
 //! ```
 //!
 //! The structure side is resolved first (its start values — a cavity's volume, a signal's value
@@ -43,7 +49,7 @@ use serde_spanned::Spanned;
 use super::{Model, ModelError};
 use crate::cosim::{Coupling, CouplingPlan, GapQuantity, SignalSource, SubstepChoice};
 use crate::network::{ComponentKind, Domain, Network, NetworkSpec, ParamValue, PortNodes};
-use crate::structure::{parse_dofs, CavityId, ForceSetId, Structure, VelocitySetId};
+use crate::structure::{parse_dofs, CavityId, ForceSetId, PressureSetId, Structure, VelocitySetId};
 
 /// The network type a cavity coupling binds.
 pub const CAVITY_TYPE: &str = "cosim.cavity";
@@ -71,7 +77,7 @@ pub const MAX_EXCHANGE_LAG_STEPS: u32 = 10_000;
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingEntry {
-    /// `cavity`, `mechanical`, `signal`, `node_force` or `node_velocity`.
+    /// `cavity`, `mechanical`, `signal`, `node_force`, `node_velocity` or `surface_pressure`.
     pub kind: Spanned<String>,
     /// Name in messages and in the summary (default: the component, port or node set).
     #[serde(default)]
@@ -121,6 +127,12 @@ pub struct CouplingEntry {
     /// A network signal `component.port`.
     #[serde(default)]
     pub signal: Option<Spanned<String>>,
+    /// A structure segment set `part.set` (surface_pressure).
+    #[serde(default)]
+    pub segment_set: Option<Spanned<String>>,
+    /// Factor on the signal (surface_pressure: pressure per unit signal, default 1).
+    #[serde(default)]
+    pub scale: Option<Spanned<f64>>,
 }
 
 /// The fields each kind takes (besides `kind` and `name`).
@@ -146,6 +158,7 @@ const FIELDS: &[(&str, &[&str])] = &[
         "node_velocity",
         &["node_set", "part", "velocity_m_s", "dofs", "signal"],
     ),
+    ("surface_pressure", &["segment_set", "signal", "scale"]),
 ];
 
 /// A coupling with its structure side resolved, waiting for the network.
@@ -178,6 +191,12 @@ pub(super) enum Pending {
         name: String,
         set: VelocitySetId,
         velocity_m_s: [f64; 3],
+        signal: Spanned<String>,
+    },
+    SurfacePressure {
+        name: String,
+        set: PressureSetId,
+        scale: f64,
         signal: Spanned<String>,
     },
 }
@@ -213,6 +232,8 @@ impl CouplingEntry {
         field!(velocity_m_s);
         field!(dofs);
         field!(signal);
+        field!(segment_set);
+        field!(scale);
         v
     }
 }
@@ -479,6 +500,26 @@ impl Model {
                         signal: signal.clone(),
                     }
                 }
+                "surface_pressure" => {
+                    let set = self.need(e, &e.segment_set, "segment_set")?;
+                    let signal = self.need(e, &e.signal, "signal")?;
+                    let scale = match &e.scale {
+                        Some(k) if !k.get_ref().is_finite() => {
+                            return Err(self.coupling_err(span(k), "`scale` must be finite", None))
+                        }
+                        Some(k) => *k.get_ref(),
+                        None => 1.0,
+                    };
+                    let id = structure
+                        .add_segment_set_pressure(set.get_ref())
+                        .map_err(|x| serr(span(set), x))?;
+                    Pending::SurfacePressure {
+                        name: name_or(set.get_ref()),
+                        set: id,
+                        scale,
+                        signal: signal.clone(),
+                    }
+                }
                 _ => {
                     let v = self.finite3(
                         self.need(e, &e.velocity_m_s, "velocity_m_s")?,
@@ -659,6 +700,17 @@ impl Model {
                     name,
                     set,
                     velocity_m_s,
+                    signal: self.signal_node(network, &signal)?,
+                },
+                Pending::SurfacePressure {
+                    name,
+                    set,
+                    scale,
+                    signal,
+                } => Coupling::SurfacePressure {
+                    name,
+                    set,
+                    scale,
                     signal: self.signal_node(network, &signal)?,
                 },
             });

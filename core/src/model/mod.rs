@@ -54,7 +54,7 @@ use crate::registry::Registry;
 use crate::structure::{Structure, StructureSection};
 
 /// The tables of a model file that `--set` can edit (besides components' parameters).
-pub const TABLES: [&str; 7] = [
+pub const TABLES: [&str; 8] = [
     "simulation",
     "structure",
     "cosim",
@@ -62,6 +62,7 @@ pub const TABLES: [&str; 7] = [
     "record",
     "model",
     "network",
+    "coupling",
 ];
 
 /// The tables of [`TABLES`] a model file may leave out, which `--set` writes when it has none.
@@ -1067,5 +1068,22 @@ mod stop_time_tests {
         );
         assert!(m.set_stop_time(f64::NAN).is_err());
         assert!(m.set_stop_time(-1.0).is_err());
+    }
+
+    /// `--set coupling.NAME.key=value` edits the `[[coupling]]` of that name; an unknown name
+    /// lists the named ones.
+    #[test]
+    fn couplings_are_edited_by_their_names() {
+        let src = "[simulation]\ntime_step_s = 1e-6\nstop_time_s = 0.4\n\n\
+                   [[coupling]]\nkind = \"surface_pressure\"\nname = \"housing\"\n\
+                   segment_set = \"liner.outer\"\nsignal = \"p.out\"\nscale = 0.0\n";
+        let mut m = Model::parse(src, "m.toml").unwrap();
+        m.set_parameter("coupling.housing.scale=1").unwrap();
+        assert_eq!(
+            m.file.coupling[0].scale.as_ref().map(|s| *s.get_ref()),
+            Some(1.0)
+        );
+        let err = m.set_parameter("coupling.channel.scale=1").unwrap_err();
+        assert!(err.to_string().contains("housing"), "{err}");
     }
 }

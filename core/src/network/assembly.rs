@@ -634,6 +634,33 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             resolve(&conn.a, &conn.a_span)?,
             resolve(&conn.b, &conn.b_span)?,
         ];
+        // A read-only port on a multiport would be one more sub-port of it, of no flow, which
+        // changes how the multiport shares its impedance: refused, with what to do instead.
+        for k in 0..2 {
+            let (multi, read) = (ends[k], ends[1 - k]);
+            if infos[multi.0].ports[multi.1].multi
+                && infos[read.0].ports[read.1].role == PortRole::Read
+            {
+                let (m, r) = if k == 0 {
+                    (&conn.a, &conn.b)
+                } else {
+                    (&conn.b, &conn.a)
+                };
+                return Err(AssemblyError::new(
+                    format!(
+                        "read-only port `{r}` cannot be connected to multiport `{m}`: it would \
+                         be one more port of `{m}`, of no flow, and change how it shares its \
+                         impedance"
+                    ),
+                    if k == 0 { &conn.b_span } else { &conn.a_span },
+                )
+                .help(format!(
+                    "connect `{r}` to the port of a component joined to `{m}`, or record \
+                     `{}`'s own variables",
+                    m.split('.').next().unwrap_or(m)
+                )));
+            }
+        }
         let mut ids = [0usize; 2];
         for (k, (inst, port)) in ends.into_iter().enumerate() {
             let pspec = &infos[inst].ports[port];

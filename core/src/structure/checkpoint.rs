@@ -150,6 +150,11 @@ impl Structure {
             s.f64s(&mut v.impulse_n_s);
             s.f64(&mut v.work_j);
         }
+        for p in &mut l.coupled_pressures {
+            s.f64(&mut p.pressure_pa);
+            s.f64_arrays(&mut p.load.seg_force);
+            s.f64(&mut p.load.work_j);
+        }
 
         s.section("structure energy");
         let en = &mut self.energy;

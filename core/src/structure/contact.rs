@@ -149,6 +149,9 @@ pub struct ContactSideState {
     // bucket grid
     centroid: Vec<[f64; 3]>,
     radius: Vec<f64>,
+    /// Per master segment: its box (`[lo, hi]`, widened for the 2 % extension), unit mean
+    /// normal and warp (largest node distance from its mean plane), for [`Self::lower_bound`].
+    bounds: Vec<SegmentBounds>,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     cell_fill: Vec<u32>,
@@ -259,6 +262,7 @@ impl ContactSideState {
             master_k,
             centroid: vec![[0.0; 3]; nm],
             radius: vec![0.0; nm],
+            bounds: vec![SegmentBounds::default(); nm],
             cell_of: vec![0; nm],
             cell_start: vec![0; cells + 1],
             cell_fill: vec![0; cells],
@@ -644,6 +648,95 @@ impl Contact {
     }
 }
 
+/// A bilinear face's points with `|s|, |t| ≤ 1.02` (the extent a projection is accepted in) lie
+/// within `1.0404·r` of its centroid, `r` the largest centroid-to-node distance: `x − c` is
+/// `Σ N_a·(p_a − c)` and the shape functions' absolute values sum to `max(1, |s|)·max(1, |t|)`,
+/// at most 1.02² = 1.0404 there. Rounded up.
+const EXTENT_BALL: f64 = 1.05;
+
+/// What bounds a master segment's distance from below: its box and its mean plane.
+#[derive(Clone, Copy, Debug, Default)]
+struct SegmentBounds {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    normal: [f64; 3],
+    warp: f64,
+}
+
+impl SegmentBounds {
+    /// The bounds of the face with nodes `p` and centroid `c`. Its points with `|s|, |t| ≤ 1.02`
+    /// are `Σ N_a·p_a` with `Σ N_a = 1` and negative weights of at most 0.0202 in all, so each
+    /// coordinate lies within 2.02 % of the nodes' spread outside their range (the box is
+    /// widened by 3 %), and their distance from the mean plane is at most `1.0404·warp`.
+    fn of(p: &[[f64; 3]; 4], c: [f64; 3]) -> Self {
+        let (mut lo, mut hi) = (p[0], p[0]);
+        for q in &p[1..] {
+            for k in 0..3 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        for k in 0..3 {
+            let pad = 0.03 * (hi[k] - lo[k]);
+            lo[k] -= pad;
+            hi[k] += pad;
+        }
+        let a = quad_area_vector(*p);
+        let l = norm(a);
+        if !(l > 0.0) || !l.is_finite() {
+            // A degenerate face: only the box bounds it.
+            return SegmentBounds {
+                lo,
+                hi,
+                normal: [0.0; 3],
+                warp: f64::INFINITY,
+            };
+        }
+        let normal = scale(a, 1.0 / l);
+        let warp = p
+            .iter()
+            .map(|q| dot(sub(*q, c), normal).abs())
+            .fold(0.0, f64::max);
+        SegmentBounds {
+            lo,
+            hi,
+            normal,
+            warp,
+        }
+    }
+
+    /// `true` when no point of a nearly flat face (warp at most 1 % of `r`) can be accepted:
+    /// `q` is more than `search` in front of it or more than `r` behind it. For such a face the
+    /// projection's foot `x` is the nearest point, so `q − x` lies along the local normal, which
+    /// is within a degree of the mean one: the signed gap `g` has the sign of `(q − x)·n` and
+    /// `|g| ≥ |(q − x)·n|`, while `(q − x)·n` differs from `(q − c)·n` by `(x − c)·n`, at most
+    /// `1.0404·warp` — the same test as [`ContactSideState::candidate`]'s band, made before the
+    /// projection (with `10⁻⁹·r` to spare for round-off, which the band counts as touching).
+    #[inline]
+    fn rejects(&self, q: [f64; 3], c: [f64; 3], search: f64, r: f64) -> bool {
+        if !(self.warp <= 0.01 * r) {
+            return false;
+        }
+        let h = dot(sub(q, c), self.normal);
+        // A gap within round-off of zero counts as touching (`candidate`): keep those.
+        let w = EXTENT_BALL * self.warp + 1e-9 * r;
+        h - w > search || h + w < -r
+    }
+
+    /// A lower bound of the distance from `q` to the face (within its 2 % extension): the
+    /// larger of the distance to its box and the distance to its mean plane less the warp.
+    #[inline]
+    fn lower_bound(&self, q: [f64; 3], c: [f64; 3]) -> f64 {
+        let mut d2 = 0.0;
+        for k in 0..3 {
+            let d = (self.lo[k] - q[k]).max(q[k] - self.hi[k]).max(0.0);
+            d2 += d * d;
+        }
+        let plane = dot(sub(q, c), self.normal).abs() - EXTENT_BALL * self.warp;
+        d2.sqrt().max(plane)
+    }
+}
+
 /// The bucket grid of one side for the current step.
 pub(crate) struct Grid {
     lo: [f64; 3],
@@ -666,6 +759,7 @@ impl ContactSideState {
             let r = p.iter().map(|q| norm(sub(*q, c))).fold(0.0, f64::max);
             self.centroid[j] = c;
             self.radius[j] = r;
+            self.bounds[j] = SegmentBounds::of(&p, c);
             rmax = rmax.max(r);
             for k in 0..3 {
                 lo[k] = lo[k].min(c[k]);
@@ -713,8 +807,42 @@ impl ContactSideState {
         Grid { lo, h, dims }
     }
 
+    /// Projects `q` on master segment `j`: `(s, t, signed gap)` when the foot lies on it (within
+    /// 2 % of its parametric extent) and the gap is in the search band, as [`Self::closest`]
+    /// accepts a candidate.
+    #[inline]
+    fn candidate(
+        &self,
+        pos: &[[f64; 3]],
+        j: u32,
+        q: [f64; 3],
+        search: f64,
+    ) -> Option<([f64; 2], f64)> {
+        let seg = self.master[j as usize];
+        let r = self.radius[j as usize];
+        let p = seg.map(|n| pos[n as usize]);
+        let (s, t, g, _) = project(&p, q);
+        // Touching to round-off counts as touching (gap 0).
+        let g = if g.abs() <= 1e-12 * r { 0.0 } else { g };
+        if s.abs() > 1.02 || t.abs() > 1.02 || g > search || g < -r {
+            return None;
+        }
+        Some(([s, t], g))
+    }
+
     /// The nearest master segment to point `q` within the search band, skipping segments that
-    /// share a node with `exclude`: `(segment, [s, t], signed gap)`.
+    /// share a node with `exclude`: `(segment, [s, t], signed gap)`; of equally near ones the
+    /// first in the bucket order.
+    ///
+    /// `hint` is the segment the point found in the last step (or `NONE`): its gap `|g|` bounds
+    /// the answer's, so a segment whose nearest possible point is farther than `|g|` cannot be
+    /// nearer or as near and is not projected. Its distance is bounded from below by
+    /// `|q − c| − 1.05·r` (`c` its centroid, `r` its largest centroid-to-node distance: the face
+    /// and its 2 % extension lie in the ball of radius `1.0404·r`, [`EXTENT_BALL`]), by the
+    /// distance to its box and by the distance to its mean plane less its warp
+    /// ([`SegmentBounds`]). The answer is the one the full
+    /// search gives; the hint only saves the projections of the segments around it (one or two
+    /// instead of about ten for a point sliding in a bore).
     #[allow(clippy::too_many_arguments)]
     fn closest(
         &self,
@@ -723,7 +851,17 @@ impl ContactSideState {
         q: [f64; 3],
         exclude: &[u32; 4],
         search: f64,
+        hint: u32,
     ) -> Option<(u32, [f64; 2], f64)> {
+        let mut bound = f64::INFINITY;
+        if hint != NONE && (hint as usize) < self.master.len() {
+            let seg = self.master[hint as usize];
+            if !seg.iter().any(|n| exclude.contains(n)) {
+                if let Some((_, g)) = self.candidate(pos, hint, q, search) {
+                    bound = g.abs();
+                }
+            }
+        }
         let Grid { lo, h, dims } = *grid;
         let mut ci = [0i64; 3];
         for k in 0..3 {
@@ -733,6 +871,35 @@ impl ContactSideState {
             }
             ci[k] = f;
         }
+        let (best, best_abs) = self.scan(pos, grid, ci, q, exclude, search, bound);
+        if best_abs <= bound {
+            return best;
+        }
+        // Nothing as near as the hint among the cells around q (the hint was skipped or lies
+        // outside them): the full search, which is what the answer must be.
+        if bound.is_finite() {
+            return self
+                .scan(pos, grid, ci, q, exclude, search, f64::INFINITY)
+                .0;
+        }
+        best
+    }
+
+    /// The bucket cells around cell `ci`: the nearest accepted segment and its `|gap|`,
+    /// projecting only the segments whose ball reaches within `bound` of `q`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn scan(
+        &self,
+        pos: &[[f64; 3]],
+        grid: &Grid,
+        ci: [i64; 3],
+        q: [f64; 3],
+        exclude: &[u32; 4],
+        search: f64,
+        bound: f64,
+    ) -> (Option<(u32, [f64; 2], f64)>, f64) {
+        let dims = grid.dims;
         let mut best: Option<(u32, [f64; 2], f64)> = None;
         let mut best_abs = f64::INFINITY;
         for dz in -1..=1i64 {
@@ -763,22 +930,30 @@ impl ContactSideState {
                         if dc > 2.0 * r + search {
                             continue;
                         }
-                        let p = seg.map(|n| pos[n as usize]);
-                        let (s, t, g, _) = project(&p, q);
-                        // Touching to round-off counts as touching (gap 0).
-                        let g = if g.abs() <= 1e-12 * r { 0.0 } else { g };
-                        if s.abs() > 1.02 || t.abs() > 1.02 || g > search || g < -r {
+                        let bounds = &self.bounds[j as usize];
+                        if bounds.rejects(q, self.centroid[j as usize], search, r) {
                             continue;
                         }
+                        if bound.is_finite()
+                            && (dc - EXTENT_BALL * r > bound
+                                || self.bounds[j as usize]
+                                    .lower_bound(q, self.centroid[j as usize])
+                                    > bound)
+                        {
+                            continue;
+                        }
+                        let Some((st, g)) = self.candidate(pos, j, q, search) else {
+                            continue;
+                        };
                         if g.abs() < best_abs {
                             best_abs = g.abs();
-                            best = Some((j, [s, t], g));
+                            best = Some((j, st, g));
                         }
                     }
                 }
             }
         }
-        best
+        (best, best_abs)
     }
 
     /// Unit normal of master segment `j` at `(s, t)` and the master velocity there.
@@ -817,10 +992,12 @@ impl ContactSideState {
     ) {
         for i in 0..self.slave_nodes.len() {
             let sn = self.slave_nodes[i];
+            let hint = self.seg_of_slave[i];
             self.gap_m[i] = f64::INFINITY;
             self.gap_rate_m_s[i] = 0.0;
             self.seg_of_slave[i] = NONE;
-            let Some((j, st, g)) = self.closest(pos, grid, pos[sn as usize], &[sn; 4], search)
+            let Some((j, st, g)) =
+                self.closest(pos, grid, pos[sn as usize], &[sn; 4], search, hint)
             else {
                 continue;
             };
@@ -869,10 +1046,11 @@ impl ContactSideState {
                 // Gauss weight 1 on [−1, 1]²: the point's area is the Jacobian |x_ξ × x_η|.
                 let area = norm(cross(xs, xt));
                 gp.area_m2[g] = area;
+                let hint = gp.seg[g];
                 gp.gap_m[g] = f64::INFINITY;
                 gp.gap_rate_m_s[g] = 0.0;
                 gp.seg[g] = NONE;
-                let Some((j, st, gap)) = self.closest(pos, grid, x, seg, search) else {
+                let Some((j, st, gap)) = self.closest(pos, grid, x, seg, search, hint) else {
                     continue;
                 };
                 let (nrm, vm) = self.master_state(pos, vel, j, st);

@@ -29,7 +29,10 @@ use super::error::StructureError;
 use super::mesh::{add, dot, norm, quad_area_vector, scale};
 use super::model::DofMask;
 use super::solver::Structure;
-use super::state::{perp_part, AxialBody, AxialSplit, Cavity, CoupledForce, CoupledVelocity};
+use super::state::{
+    perp_part, AxialBody, AxialSplit, Cavity, CoupledForce, CoupledPressure, CoupledVelocity,
+    SegmentLoad,
+};
 
 /// Handle of a cavity ([`Structure::cavity_id`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -38,6 +41,10 @@ pub struct CavityId(usize);
 /// Handle of a node set whose total force a coupler sets ([`Structure::add_node_set_force`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ForceSetId(usize);
+
+/// Handle of a segment set whose pressure a coupler sets ([`Structure::add_segment_set_pressure`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PressureSetId(usize);
 
 /// Handle of a node set whose velocity a coupler prescribes
 /// ([`Structure::add_node_set_velocity`]).
@@ -435,6 +442,46 @@ impl Structure {
     /// The total force last set on a coupled node set [N].
     pub fn node_set_force(&self, set: ForceSetId) -> [f64; 3] {
         self.loads.coupled_forces[set.0].total_n
+    }
+
+    // ------------------------------------------------------------------ segment-set pressures
+
+    /// Makes the pressure on segment set `set` settable by [`Structure::set_segment_set_pressure`]
+    /// (zero until set): a pressure load whose value comes from outside, as the oil in a housing
+    /// channel around a liner. Unlike a cavity it loads every segment of the set and hands no
+    /// volume back. Setup-time call (it allocates). Errors: an unknown set (naming the known
+    /// ones), a set already coupled for pressure.
+    pub fn add_segment_set_pressure(&mut self, set: &str) -> Result<PressureSetId, StructureError> {
+        let segments = self.topo.segment_set(set)?.clone();
+        if self.loads.coupled_pressures.iter().any(|p| p.name == set) {
+            return Err(StructureError::invalid(
+                format!("coupled pressure on '{set}'"),
+                "the set already has a coupled pressure",
+            ));
+        }
+        self.loads.coupled_pressures.push(CoupledPressure {
+            name: set.to_string(),
+            load: SegmentLoad::new(segments),
+            pressure_pa: 0.0,
+        });
+        Ok(PressureSetId(self.loads.coupled_pressures.len() - 1))
+    }
+
+    /// Sets the pressure on a coupled segment set [Pa], applied as `F = −p·A` on each segment
+    /// (a quarter to each node) in every step from the next one on until changed. Its work
+    /// enters the energy balance as external work.
+    pub fn set_segment_set_pressure(&mut self, set: PressureSetId, pressure_pa: f64) {
+        self.loads.coupled_pressures[set.0].pressure_pa = pressure_pa;
+    }
+
+    /// The pressure last set on a coupled segment set [Pa].
+    pub fn segment_set_pressure(&self, set: PressureSetId) -> f64 {
+        self.loads.coupled_pressures[set.0].pressure_pa
+    }
+
+    /// Work done on the structure by a coupled segment-set pressure since it was added [J].
+    pub fn segment_set_pressure_work_j(&self, set: PressureSetId) -> f64 {
+        self.loads.coupled_pressures[set.0].load.work_j
     }
 
     // ------------------------------------------------------------------ node-set velocities

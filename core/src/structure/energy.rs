@@ -123,6 +123,13 @@ impl Structure {
         if !coupled.coupled_forces.is_empty() {
             r.external_work_j += coupled.coupled_forces.iter().map(|l| l.work_j).sum::<f64>();
         }
+        if !coupled.coupled_pressures.is_empty() {
+            r.external_work_j += coupled
+                .coupled_pressures
+                .iter()
+                .map(|l| l.load.work_j)
+                .sum::<f64>();
+        }
         if !coupled.coupled_velocities.is_empty() {
             r.external_work_j += coupled
                 .coupled_velocities

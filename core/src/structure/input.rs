@@ -888,6 +888,13 @@ pub enum HistoryToml {
         /// Contact name.
         contact: String,
     },
+    /// A contact's smallest gap, largest pressure and area in contact.
+    Clearance {
+        /// Column prefix.
+        name: String,
+        /// Contact name.
+        contact: String,
+    },
     /// Cross-section mean normal stress.
     Section {
         /// Column prefix.
@@ -1582,6 +1589,10 @@ impl StructureSection {
                     point_m: *point_m,
                 },
                 HistoryToml::Contact { name, contact } => HistorySpec::Contact {
+                    name: name.clone(),
+                    contact: contact.clone(),
+                },
+                HistoryToml::Clearance { name, contact } => HistorySpec::Clearance {
                     name: name.clone(),
                     contact: contact.clone(),
                 },

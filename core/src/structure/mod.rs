@@ -84,7 +84,7 @@ pub mod wear;
 
 pub use accessors::PrescribedVelocityId;
 pub use contact::{ContactBatch, ContactIntegration, ContactLaw, ContactSideState, PenaltyLaw};
-pub use coupling::{CavityId, ForceSetId, VelocitySetId};
+pub use coupling::{CavityId, ForceSetId, PressureSetId, VelocitySetId};
 pub use energy::{EnergyReport, PartEnergy};
 pub use error::StructureError;
 pub use gap::{

@@ -364,6 +364,10 @@ impl Structure {
             l.load
                 .apply(&self.nodes.pos, &mut self.nodes.force, p, None);
         }
+        for l in &mut self.loads.coupled_pressures {
+            l.load
+                .apply(&self.nodes.pos, &mut self.nodes.force, l.pressure_pa, None);
+        }
         let pos = &self.nodes.pos;
         for c in &mut self.loads.cavities {
             let inside = |s: &[u32; 4]| {
@@ -678,6 +682,10 @@ impl Structure {
         let dt = self.clock.dt;
         let (vel, vo) = (&self.nodes.vel, &self.nodes.vel_old);
         for l in &mut self.loads.pressure {
+            let w = l.load.accumulate_work(vel, vo, dt);
+            self.energy.abs_work += w.abs();
+        }
+        for l in &mut self.loads.coupled_pressures {
             let w = l.load.accumulate_work(vel, vo, dt);
             self.energy.abs_work += w.abs();
         }

@@ -3,5 +3,7 @@
 //! (book: studies.md).
 
 pub mod gaps;
+pub mod wear;
 
 pub use gaps::{gap_study, GapStudyArgs};
+pub use wear::{wear_study, WearStudyArgs};

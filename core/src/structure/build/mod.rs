@@ -129,6 +129,7 @@ fn finish(
             functions: a.cons.functions,
             coupled_forces: Vec::new(),
             coupled_velocities: Vec::new(),
+            coupled_pressures: Vec::new(),
         },
         clock: Clock::new(a.step.dt, a.step.stable, a.step.stable_limit),
         energy: EnergyLedger::new(np),

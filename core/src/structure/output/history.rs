@@ -16,6 +16,7 @@ pub(crate) enum Channel {
     Element(usize),
     Reaction(Vec<u32>, [f64; 3]),
     Contact(usize),
+    Clearance(usize),
     /// The segments of a radiating surface and the air's `ρc`.
     Radiation(Vec<[u32; 4]>, f64),
 }
@@ -127,23 +128,22 @@ impl Structure {
                     ch.push(Channel::Reaction(nodes, *point_m));
                 }
                 HistorySpec::Contact { name, contact } => {
-                    let c = self
-                        .contacts
-                        .iter()
-                        .position(|c| &c.name == contact)
-                        .ok_or_else(|| {
-                            StructureError::unknown(
-                                "contact",
-                                contact,
-                                self.contacts.iter().map(|c| c.name.as_str()),
-                            )
-                        })?;
+                    let c = self.contact_index(contact)?;
                     columns(
                         &mut header,
                         name,
                         &["fx_n", "fy_n", "fz_n", "normal_n", "friction_n"],
                     );
                     ch.push(Channel::Contact(c));
+                }
+                HistorySpec::Clearance { name, contact } => {
+                    let c = self.contact_index(contact)?;
+                    columns(
+                        &mut header,
+                        name,
+                        &["min_gap_m", "max_pressure_pa", "contact_area_m2"],
+                    );
+                    ch.push(Channel::Clearance(c));
                 }
                 HistorySpec::Section {
                     name,
@@ -256,6 +256,10 @@ impl Structure {
                         f[0], f[1], f[2]
                     );
                 }
+                Channel::Clearance(c) => {
+                    let (gap, pressure, area) = self.contact_clearance(*c);
+                    let _ = write!(out, ",{gap:e},{pressure:e},{area:e}");
+                }
             }
         }
         out.push('\n');
@@ -263,6 +267,40 @@ impl Structure {
 }
 
 impl Structure {
+    fn contact_index(&self, contact: &str) -> Result<usize, StructureError> {
+        self.contacts
+            .iter()
+            .position(|c| c.name == contact)
+            .ok_or_else(|| {
+                StructureError::unknown(
+                    "contact",
+                    contact,
+                    self.contacts.iter().map(|c| c.name.as_str()),
+                )
+            })
+    }
+
+    /// Contact `c`'s smallest signed gap over its slave points [m] (`INFINITY` when no point
+    /// faces a segment), largest contact pressure [Pa] and area in contact [m²], over all its
+    /// sides, from the last step. A segment-integrated side counts its Gauss points.
+    pub fn contact_clearance(&self, c: usize) -> (f64, f64, f64) {
+        let (mut gap, mut pressure, mut area) = (f64::INFINITY, 0.0f64, 0.0);
+        for side in &self.contacts[c].sides {
+            let (gaps, pressures, areas): (&[f64], &[f64], &[f64]) = match &side.gauss {
+                Some(g) => (&g.gap_m, &g.pressure_pa, &g.area_m2),
+                None => (&side.gap_m, &side.pressure_pa, &side.slave_area_m2),
+            };
+            for ((g, p), a) in gaps.iter().zip(pressures).zip(areas) {
+                gap = gap.min(*g);
+                pressure = pressure.max(*p);
+                if *p > 0.0 {
+                    area += a;
+                }
+            }
+        }
+        (gap, pressure, area)
+    }
+
     /// Reaction force on `nodes` over the last step (the constraints' `m (v_held − v_free)/Δt`
     /// on fixed and prescribed dofs) [N], and its moment about `point` at the current
     /// positions [N·m].

@@ -65,6 +65,15 @@ pub enum HistorySpec {
         /// Contact name.
         contact: String,
     },
+    /// The clearance a contact sees: the smallest signed gap over its slave points (negative:
+    /// penetration), the largest contact pressure and the area in contact (slave points with a
+    /// pressure, by their tributary areas).
+    Clearance {
+        /// Column prefix.
+        name: String,
+        /// Contact name.
+        contact: String,
+    },
     /// Mean normal (axial) stress of a cross-section, for Andersson (2022) Eq. 19 (book: theory/hammer-analysis.md#impact-energy).
     Section {
         /// Column prefix.

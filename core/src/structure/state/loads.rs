@@ -20,6 +20,8 @@ pub(crate) struct Loads {
     pub coupled_forces: Vec<CoupledForce>,
     /// Node-set velocities set by a coupler ([`Structure::set_node_set_velocity`](super::super::Structure::set_node_set_velocity)).
     pub coupled_velocities: Vec<CoupledVelocity>,
+    /// Segment-set pressures set by a coupler ([`Structure::set_segment_set_pressure`](super::super::Structure::set_segment_set_pressure)).
+    pub coupled_pressures: Vec<CoupledPressure>,
 }
 
 /// A prescribed velocity `velocity·scale(t)` on one node.
@@ -328,6 +330,15 @@ pub(crate) struct CoupledForce {
     /// `total / nodes` [N].
     pub per_node: [f64; 3],
     pub work_j: f64,
+}
+
+/// A pressure on a segment set, set by a coupler and applied every step until changed (a
+/// pressure load whose value comes from outside; no volume is taken back).
+pub(crate) struct CoupledPressure {
+    pub name: String,
+    pub load: SegmentLoad,
+    /// The pressure [Pa].
+    pub pressure_pa: f64,
 }
 
 /// A velocity on a node set's degrees of freedom, set by a coupler and prescribed every step.

@@ -24,8 +24,8 @@ pub(crate) use elements::{Discrete, ElementData, GROUND};
 pub(crate) use energy::EnergyLedger;
 pub use loads::Cavity;
 pub(crate) use loads::{
-    perp_part, AxialBody, AxialSplit, CoupledForce, CoupledVelocity, Loads, NodeForce, Prescribed,
-    PressureLoad, SegmentLoad,
+    perp_part, AxialBody, AxialSplit, CoupledForce, CoupledPressure, CoupledVelocity, Loads,
+    NodeForce, Prescribed, PressureLoad, SegmentLoad,
 };
 pub(crate) use nodes::NodeState;
 pub use ties::TieSummary;
