@@ -27,7 +27,6 @@
 //! unrolled surfaces; the VTU frames carry `wear_depth`).
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use miette::miette;
 use percussim_core::model::Model;
@@ -584,31 +583,15 @@ pub fn wear_study(args: WearStudyArgs) -> miette::Result<()> {
                 None => println!("case {}: {} s …", case.label, case.stop_time_s),
             }
         }
-        let started = Instant::now();
-        let how = super::super::run::How {
-            show_progress: !args.quiet,
-            remote: None,
-        };
-        let executed =
-            super::super::run::execute(model, &model_name, &registry, &dir, how, None, |_| {});
-        let wall_time_s = started.elapsed().as_secs_f64();
-        let mut error = match &executed {
-            Ok(x) => x.result.as_ref().err().map(|e| e.to_string()),
-            Err(e) => Some(format!("{e}")),
-        };
-        if let Ok(x) = &executed {
-            if error.is_none()
-                && super::super::run::interrupted(&x.built.simulation, x.built.stop_time_s)
-            {
-                error = Some(format!("interrupted at t = {} s", x.built.simulation.time));
-            }
-        }
-        drop(executed);
-        if !args.no_plots && error.is_none() {
-            if let Err(e) = super::super::plot::write_plots(&dir) {
-                eprintln!("warning: case {} plots: {e}", case.label);
-            }
-        }
+        let (mut error, wall_time_s) = super::run_case(
+            model,
+            &model_name,
+            &registry,
+            &dir,
+            &case.label,
+            args.quiet,
+            !args.no_plots,
+        );
         let mut outcome = WearOutcome {
             label: case.label.clone(),
             folder: case.dir_name.clone(),
