@@ -112,3 +112,46 @@ fn wear_appears_once_the_squeezed_liner_closes_the_clearance() {
     assert!(csv.lines().count() >= 5, "{csv}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// What the study cannot run is refused before anything runs, saying why: a model without a
+/// structure, a model without the housing coupling the default setup switches on, a template
+/// that is not `{p}` or `{p*K}`, a pressure that is not positive.
+#[test]
+fn wear_study_refuses_what_it_cannot_run() {
+    let out = std::env::temp_dir().join(format!("percussim-wear-refused-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = |model_file: &str, extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_percussim"))
+            .args(["study", "wear"])
+            .arg(model(model_file))
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            !o.status.success(),
+            "{model_file} {extra:?} was not refused"
+        );
+        format!(
+            "{}\n{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        )
+    };
+    let t = run("ref200.toml", &[]);
+    assert!(t.contains("needs a coupled model"), "{t}");
+    let t = run("ref200-elastic.toml", &[]);
+    assert!(t.contains("--setup") && t.contains("liner_housing"), "{t}");
+    let t = run("ref200-fsi.toml", &["--condition-set", "supply.p={p+1e5}"]);
+    assert!(t.contains("{p*K}"), "{t}");
+    let t = run("ref200-fsi.toml", &["--pressures", "150e5,-1"]);
+    assert!(t.contains("not a positive number"), "{t}");
+    let t = run("ref200-fsi.toml", &["--hours", "0"]);
+    assert!(t.contains("--hours"), "{t}");
+    assert!(
+        !out.join("condition_1_150bar").exists() && !out.join("condition_1_207bar").exists(),
+        "nothing runs"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -150,7 +150,7 @@ pub struct ContactSideState {
     centroid: Vec<[f64; 3]>,
     radius: Vec<f64>,
     /// Per master segment: its box (`[lo, hi]`, widened for the 2 % extension), unit mean
-    /// normal and warp (largest node distance from its mean plane), for [`Self::lower_bound`].
+    /// normal and warp (largest node distance from its mean plane), for [`SegmentBounds`].
     bounds: Vec<SegmentBounds>,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
