@@ -456,17 +456,7 @@ pub fn gap_study(args: GapStudyArgs) -> miette::Result<()> {
         .map(|&c| Ok((c, case_model(&base, c, &fed, &misaligned)?)))
         .collect::<miette::Result<_>>()?;
     let registry = crate::plugins::registry(Some(&base))?;
-    let stem = args
-        .model
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "model".into());
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(format!("{stem}-gap-study")));
-    std::fs::create_dir_all(&out)
-        .map_err(|e| miette!("cannot create the study folder {}: {e}", out.display()))?;
+    let out = super::study_folder(&args.model, args.out.as_deref(), "gap")?;
     let model_name = args.model.display().to_string();
     if !args.quiet {
         println!(
@@ -522,26 +512,15 @@ pub fn gap_study(args: GapStudyArgs) -> miette::Result<()> {
         print!("{}", summary_table(&fed, &outcomes));
         println!("study: {}", out.display());
     }
-    let failed: Vec<String> = outcomes
-        .iter()
-        .filter_map(|o| {
+    super::study_result(
+        "gap",
+        outcomes.iter().filter_map(|o| {
             o.error
                 .as_ref()
-                .map(|e| format!("case {}: {e}", o.case.label()))
-        })
-        .collect();
-    if crate::interrupt::requested() || !failed.is_empty() {
-        return Err(miette!(
-            "the gap study did not complete{}; what ran is in {}",
-            if failed.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", failed.join("; "))
-            },
-            out.display()
-        ));
-    }
-    Ok(())
+                .map(|e| (o.case.label().to_string(), e.clone()))
+        }),
+        &out,
+    )
 }
 
 /// The markdown table of ranges per case and gap.

@@ -8,8 +8,10 @@ pub mod wear;
 pub use gaps::{gap_study, GapStudyArgs};
 pub use wear::{wear_study, WearStudyArgs};
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+use miette::miette;
 
 use percussim_core::model::Model;
 use percussim_core::registry::Registry;
@@ -49,4 +51,44 @@ pub(crate) fn run_case(
         }
     }
     (error, wall_time_s)
+}
+
+/// The study folder: `out`, or `results/<model stem>-<kind>-study`; created.
+pub(crate) fn study_folder(
+    model: &Path,
+    out: Option<&Path>,
+    kind: &str,
+) -> miette::Result<PathBuf> {
+    let stem = model
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "model".into());
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("{stem}-{kind}-study")));
+    std::fs::create_dir_all(&out)
+        .map_err(|e| miette!("cannot create the study folder {}: {e}", out.display()))?;
+    Ok(out)
+}
+
+/// The study's end: an error naming the cases that failed (`(label, error)`) or the
+/// interruption, and where what ran is; `Ok` when every case completed.
+pub(crate) fn study_result(
+    kind: &str,
+    failures: impl Iterator<Item = (String, String)>,
+    out: &Path,
+) -> miette::Result<()> {
+    let failed: Vec<String> = failures.map(|(c, e)| format!("case {c}: {e}")).collect();
+    if crate::interrupt::requested() || !failed.is_empty() {
+        return Err(miette!(
+            "the {kind} study did not complete{}; what ran is in {}",
+            if failed.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", failed.join("; "))
+            },
+            out.display()
+        ));
+    }
+    Ok(())
 }

@@ -541,17 +541,7 @@ pub fn wear_study(args: WearStudyArgs) -> miette::Result<()> {
         })
         .collect::<miette::Result<_>>()?;
     let registry = crate::plugins::registry(Some(&base))?;
-    let stem = args
-        .model
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "model".into());
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(format!("{stem}-wear-study")));
-    std::fs::create_dir_all(&out)
-        .map_err(|e| miette!("cannot create the study folder {}: {e}", out.display()))?;
+    let out = super::study_folder(&args.model, args.out.as_deref(), "wear")?;
     let model_name = args.model.display().to_string();
     let inside: Vec<String> = if args.inside.is_empty() {
         vec!["cavity_a.p".into(), "cavity_b.p".into()]
@@ -627,22 +617,13 @@ pub fn wear_study(args: WearStudyArgs) -> miette::Result<()> {
         println!("{}", scaling_note(&args));
         println!("study: {}", out.display());
     }
-    let failed: Vec<String> = outcomes
-        .iter()
-        .filter_map(|o| o.error.as_ref().map(|e| format!("case {}: {e}", o.label)))
-        .collect();
-    if crate::interrupt::requested() || !failed.is_empty() {
-        return Err(miette!(
-            "the wear study did not complete{}; what ran is in {}",
-            if failed.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", failed.join("; "))
-            },
-            out.display()
-        ));
-    }
-    Ok(())
+    super::study_result(
+        "wear",
+        outcomes
+            .iter()
+            .filter_map(|o| o.error.as_ref().map(|e| (o.label.clone(), e.clone()))),
+        &out,
+    )
 }
 
 fn scaling_note(args: &WearStudyArgs) -> String {
