@@ -92,7 +92,13 @@ fn wear_appears_once_the_squeezed_liner_closes_the_clearance() {
         let z = f(w, "max_at_z_m");
         assert!(z > 0.2 && z < 0.27, "deepest at z = {z} on side {side}");
     }
-    assert!(f(high, "scaled_max_depth_m") > f(high, "max_depth_m") * 1e4);
+    // Scaled by the default operating time: 21.4 Hz × 3600 s cycles in 1 h.
+    let scaled = f(high, "scaled_max_depth_m") / f(high, "max_depth_m");
+    assert!(
+        (scaled / (21.4 * 3600.0) - 1.0).abs() < 1e-12,
+        "scale {scaled}"
+    );
+    assert_eq!(json["cycles_per_hour"].as_f64(), Some(21.4 * 3600.0));
     for png in [
         "plots/wear_study.png",
         "condition_2_400bar/plots/wear_map_metal_collar.png",
