@@ -5,6 +5,7 @@
 mod common;
 mod errors;
 mod fsi;
+mod half_model;
 mod mechanical_coupling;
 mod multi_rate;
 mod rigid_equivalence;

@@ -19,6 +19,7 @@ mod energy;
 mod friction;
 mod gap_fit;
 mod gmsh_import;
+mod half_model;
 mod history_outputs;
 mod initial_velocity;
 mod lame;

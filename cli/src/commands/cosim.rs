@@ -152,6 +152,9 @@ pub fn table(r: &CouplerReport) -> String {
         "  structure: {} sub-steps of {:.3e} s per network step (stable {:.3e} s)\n",
         r.substeps, r.structure_time_step_s, r.structure_stable_step_s
     );
+    if r.structure.as_ref().is_some_and(|s| s.half_model) {
+        t += "  structure: half model (y ≥ 0, symmetry plane y = 0): the network and the couplings see the whole machine, the structure's files are the half's\n";
+    }
     t += &format!(
         "  wall time: structure {:.3} s, coupling {:.3} s, structure files {:.3} s\n",
         r.structure_wall_s, r.coupling_wall_s, r.output_wall_s

@@ -65,6 +65,9 @@ pub struct StructureSide {
     work0: Vec<f64>,
     substeps: u32,
     dt_network: f64,
+    /// The structure's [`Structure::mirror_count`]: what a half model's mesh bounds or does,
+    /// times this, is the whole machine's.
+    mirror: f64,
     needs_gaps: bool,
     writer: Option<StructureWriter>,
     /// The settings and folder the writer was opened with (a restore reopens it).
@@ -107,11 +110,11 @@ impl StructureSide {
         for c in &plan.couplings {
             let kind = match c {
                 Coupling::Cavity { cavity, .. } => {
-                    work0.push(structure.cavity_load_work_j(*cavity));
+                    work0.push(structure.mirror_count() * structure.cavity_load_work_j(*cavity));
                     Some(CouplingKind::Cavity)
                 }
                 Coupling::Mechanical { force, .. } => {
-                    work0.push(structure.node_set_force_work_j(*force));
+                    work0.push(structure.mirror_count() * structure.node_set_force_work_j(*force));
                     Some(CouplingKind::Mechanical)
                 }
                 _ => None,
@@ -165,6 +168,7 @@ impl StructureSide {
             work0,
             substeps: k,
             dt_network: dt_network_s,
+            mirror: structure.mirror_count(),
             needs_gaps,
             writer,
             output: output.map(|(settings, dir)| (settings.clone(), dir.to_path_buf())),
@@ -240,8 +244,13 @@ impl StructureSide {
 
     fn structure_work(&self, c: &Coupling) -> f64 {
         match c {
-            Coupling::Cavity { cavity, .. } => self.structure.cavity_load_work_j(*cavity),
-            Coupling::Mechanical { force, .. } => self.structure.node_set_force_work_j(*force),
+            // The whole machine's work (a half model's mesh does half of it).
+            Coupling::Cavity { cavity, .. } => {
+                self.structure.mirror_count() * self.structure.cavity_load_work_j(*cavity)
+            }
+            Coupling::Mechanical { force, .. } => {
+                self.structure.mirror_count() * self.structure.node_set_force_work_j(*force)
+            }
             _ => 0.0,
         }
     }
@@ -290,8 +299,9 @@ impl StructureSide {
             match c {
                 Coupling::Cavity { cavity, .. } => {
                     // Q side of the wall: p = c + Zc·q, q = −dV/dt into the chamber; a chamber
-                    // cannot pull (p ≥ 0).
-                    let q = -self.structure.cavity_volume_rate_m3_s(*cavity);
+                    // cannot pull (p ≥ 0). The whole machine's flow (a half model's mesh
+                    // bounds half the chamber).
+                    let q = -self.mirror * self.structure.cavity_volume_rate_m3_s(*cavity);
                     let p = (x.c + x.zc * q).max(0.0);
                     self.structure.set_cavity_pressure(*cavity, p);
                 }
@@ -343,7 +353,9 @@ impl StructureSide {
             match c {
                 Coupling::Cavity { cavity, .. } => {
                     let dv_forward = self.structure.end_exchange_volume_change_m3(*cavity);
-                    let dv = 0.5 * (dv_forward + self.before_last[i] - self.before_last_prev[i]);
+                    let dv = self.mirror
+                        * 0.5
+                        * (dv_forward + self.before_last[i] - self.before_last_prev[i]);
                     self.before_last_prev[i] = self.before_last[i];
                     let q = -dv / dt;
                     let p = (x.c + x.zc * q).max(0.0);
@@ -394,6 +406,18 @@ impl StructureSide {
     ) -> Result<(), StructureError> {
         self.exchanges += 1;
         let timed = self.exchanges.is_multiple_of(self.timing_every);
+        // The burst of steps runs on the structure's thread pool (book: structure.md#threads).
+        let threads = self.structure.step_threads();
+        threads.run(|| self.advance_on_pool(to_structure, to_network, timed))
+    }
+
+    /// [`Self::advance`] on the structure's thread pool.
+    fn advance_on_pool(
+        &mut self,
+        to_structure: &[f64],
+        to_network: &mut [f64],
+        timed: bool,
+    ) -> Result<(), StructureError> {
         let lap = |t: &mut Instant, into: &mut Duration| {
             if timed {
                 let now = Instant::now();

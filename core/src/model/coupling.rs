@@ -441,6 +441,8 @@ impl Model {
                             Some("a cavity's segments are the walls around the oil: a bore adds, a rod subtracts".into()),
                         ));
                     }
+                    // The whole machine's chamber (a half model's mesh bounds half of it).
+                    let v0 = v0 * structure.mirror_count();
                     self.inject(spec, component, CAVITY_TYPE, "V_wall0", v0)?;
                     // The chamber's line takes in the lag (book: theory/coupling.md#exchange-lag).
                     let lag = self.exchange_lag_steps()?;
@@ -455,7 +457,8 @@ impl Model {
                     let port = self.need(e, &e.port, "port")?;
                     let axis = self.unit(self.need(e, &e.axis, "axis")?, "axis")?;
                     let (set, s) = self.set_of(e)?;
-                    let nodes = structure.node_set(&set).map_err(|x| serr(s.clone(), x))?.to_vec();
+                    let nodes = structure.node_set(&set).map_err(|x| serr(s.clone(), x))?;
+                    let nodes = structure.whole_machine_nodes(nodes);
                     let force = structure
                         .add_node_set_force(&set)
                         .map_err(|x| serr(s.clone(), x))?;
@@ -565,7 +568,8 @@ impl Model {
         };
         let nodes = || -> Result<Vec<u32>, ModelError> {
             let (set, s) = self.set_of(e)?;
-            Ok(structure.node_set(&set).map_err(|x| serr(s, x))?.to_vec())
+            let nodes = structure.node_set(&set).map_err(|x| serr(s, x))?;
+            Ok(structure.whole_machine_nodes(nodes))
         };
         Ok(match q.get_ref().as_str() {
             "position" => SignalSource::Position {

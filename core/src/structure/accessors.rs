@@ -25,6 +25,34 @@ impl PrescribedVelocityId {
 }
 
 impl Structure {
+    /// Copies of the modelled mesh that make the whole machine: 2 for a half model
+    /// ([`super::StructureBuilder::set_half_model`]), else 1. The structure's own outputs
+    /// (energies, forces, volumes) are the mesh's; a coupler multiplies the extensive ones it
+    /// hands on (a cavity's volume and flow, the work through a coupling) by it.
+    pub fn mirror_count(&self) -> f64 {
+        self.topo.mirror_count()
+    }
+
+    /// `nodes` for a plain mean over the whole machine: in a half model the nodes off the
+    /// symmetry plane are listed twice (once for their mirror image), so that the mean along x
+    /// or z of the list is the whole machine's (along y the whole's is 0 by symmetry); in a
+    /// whole model `nodes` as they are. For the node lists of means taken every step (a
+    /// coupling's position or velocity).
+    pub fn whole_machine_nodes(&self, nodes: &[u32]) -> Vec<u32> {
+        let on_plane = &self.topo.on_plane;
+        if on_plane.is_empty() {
+            return nodes.to_vec();
+        }
+        let mut out = nodes.to_vec();
+        out.extend(nodes.iter().filter(|&&n| !on_plane[n as usize]));
+        out
+    }
+
+    /// Whether the model is a half model (symmetry plane `y = 0`).
+    pub fn is_half_model(&self) -> bool {
+        !self.topo.on_plane.is_empty()
+    }
+
     /// The clock: time, step, step count, stable step.
     pub fn clock(&self) -> &Clock {
         &self.clock

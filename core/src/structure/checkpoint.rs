@@ -141,7 +141,6 @@ impl Structure {
         }
         for f in &mut l.coupled_forces {
             s.f64s(&mut f.total_n);
-            s.f64s(&mut f.per_node);
             s.f64(&mut f.work_j);
         }
         for v in &mut l.coupled_velocities {

@@ -417,9 +417,9 @@ impl Structure {
         }
         self.loads.coupled_forces.push(CoupledForce {
             name: set.to_string(),
+            shares: self.topo.shares(&nodes),
             nodes,
             total_n: [0.0; 3],
-            per_node: [0.0; 3],
             work_j: 0.0,
         });
         Ok(ForceSetId(self.loads.coupled_forces.len() - 1))
@@ -427,11 +427,10 @@ impl Structure {
 
     /// Sets the total force on a coupled node set [N], spread evenly over its nodes and applied
     /// in every step from the next one on until changed. Its work enters the energy balance as
-    /// external work.
+    /// external work. In a half model it is the whole machine's force: the half takes half
+    /// ([`Structure::mirror_count`]; plane nodes count half).
     pub fn set_node_set_force(&mut self, set: ForceSetId, force_n: [f64; 3]) {
-        let f = &mut self.loads.coupled_forces[set.0];
-        f.total_n = force_n;
-        f.per_node = scale(force_n, 1.0 / f.nodes.len() as f64);
+        self.loads.coupled_forces[set.0].total_n = force_n;
     }
 
     /// Work done on the structure by a coupled node-set force since it was added [J].

@@ -411,18 +411,28 @@ pub struct Gap {
     pub signals: [f64; 4],
     /// Whether the last evaluation succeeded.
     pub valid: bool,
+    /// A half model's region nodes off the symmetry plane, whose mirror images `(x, −y, z)`
+    /// follow the nodes in the parametriser's points (empty in a whole model).
+    liner_mirrored: Vec<u32>,
+    piston_mirrored: Vec<u32>,
     liner_buf: Vec<[f64; 3]>,
     piston_buf: Vec<[f64; 3]>,
 }
 
 impl Gap {
-    pub(crate) fn new(spec: GapSpec, liner_nodes: Vec<u32>, piston_nodes: Vec<u32>) -> Self {
+    /// A gap over the region nodes `[nodes, mirrored]` of liner and piston (`mirrored`: the
+    /// half model's nodes whose mirror images are fitted too).
+    pub(crate) fn new(spec: GapSpec, liner: [Vec<u32>; 2], piston: [Vec<u32>; 2]) -> Self {
+        let [liner_nodes, liner_mirrored] = liner;
+        let [piston_nodes, piston_mirrored] = piston;
         Gap {
             name: spec.name,
-            liner_buf: vec![[0.0; 3]; liner_nodes.len()],
-            piston_buf: vec![[0.0; 3]; piston_nodes.len()],
+            liner_buf: vec![[0.0; 3]; liner_nodes.len() + liner_mirrored.len()],
+            piston_buf: vec![[0.0; 3]; piston_nodes.len() + piston_mirrored.len()],
             liner_nodes,
             piston_nodes,
+            liner_mirrored,
+            piston_mirrored,
             parametriser: spec.parametriser,
             signals: [f64::NAN; 4],
             valid: false,
@@ -459,11 +469,26 @@ impl Structure {
     pub fn update_gaps(&mut self) -> Result<(), StructureError> {
         let t = self.clock.time;
         for g in &mut self.gaps {
-            for (b, &n) in g.liner_buf.iter_mut().zip(&g.liner_nodes) {
-                *b = self.nodes.pos[n as usize];
+            let pos = &self.nodes.pos;
+            let mirror = |n: &u32| {
+                let x = pos[*n as usize];
+                [x[0], -x[1], x[2]]
+            };
+            for (b, x) in g.liner_buf.iter_mut().zip(
+                g.liner_nodes
+                    .iter()
+                    .map(|&n| pos[n as usize])
+                    .chain(g.liner_mirrored.iter().map(mirror)),
+            ) {
+                *b = x;
             }
-            for (b, &n) in g.piston_buf.iter_mut().zip(&g.piston_nodes) {
-                *b = self.nodes.pos[n as usize];
+            for (b, x) in g.piston_buf.iter_mut().zip(
+                g.piston_nodes
+                    .iter()
+                    .map(|&n| pos[n as usize])
+                    .chain(g.piston_mirrored.iter().map(mirror)),
+            ) {
+                *b = x;
             }
             let batch = GapBatch {
                 liner_m: &g.liner_buf,

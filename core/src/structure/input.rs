@@ -136,6 +136,11 @@ pub struct StructureSection {
     /// pre-stress): [`Structure::apply_static_preload`]. Default `false`.
     #[serde(default)]
     pub static_preload: bool,
+    /// Half model with the symmetry plane `y = 0` ([`StructureBuilder::set_half_model`]): the
+    /// parts are meshed whole and cut to `y ≥ 0`; everything else is given for the whole
+    /// machine. Default `false`.
+    #[serde(default)]
+    pub half_model: bool,
 }
 
 /// `[[structure.curve]]`: a named load curve (LS-DYNA's `*DEFINE_CURVE`), the piecewise linear
@@ -1133,6 +1138,7 @@ impl StructureSection {
             }
         }
         let mut b = StructureBuilder::new(self.integration_parameters());
+        b.set_half_model(self.half_model);
         for m in &self.material {
             let mut mat = Material::new(
                 &m.name,

@@ -107,6 +107,91 @@ impl Mesh {
         ]
     }
 
+    /// The half of the mesh at `y ≥ 0`, for a half model with the symmetry plane `y = 0`
+    /// (book: structure.md#half-models): the elements whose nodes all lie at `y ≥ −tol`, the
+    /// nodes they use (renumbered in their order), the node sets' kept nodes and the segments
+    /// whose nodes are all kept. `None` when no element is kept. Errors (the message names the
+    /// element): an element with nodes on both sides of the plane — the mesh needs a node plane
+    /// at `y = 0` (a parametric tube or shaft: an even number of circumferential divisions and
+    /// its axis in the plane).
+    pub fn half_at_y_nonnegative(&self, tol: f64) -> Result<Option<Mesh>, String> {
+        let below = |n: u32| self.nodes[n as usize][1] < -tol;
+        let above = |n: u32| self.nodes[n as usize][1] > tol;
+        let mut kept_elements = Vec::new();
+        for (e, conn) in self.elements.iter().enumerate() {
+            let (b, a) = (
+                conn.iter().any(|&n| below(n)),
+                conn.iter().any(|&n| above(n)),
+            );
+            if b && a {
+                let y = conn.map(|n| self.nodes[n as usize][1]);
+                return Err(format!(
+                    "element {e} crosses the symmetry plane y = 0 (node y from {:.4e} to {:.4e} m): \
+                     a half model needs a node plane at y = 0",
+                    y.iter().copied().fold(f64::INFINITY, f64::min),
+                    y.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                ));
+            }
+            if !b {
+                kept_elements.push(*conn);
+            }
+        }
+        if kept_elements.is_empty() {
+            return Ok(None);
+        }
+        const GONE: u32 = u32::MAX;
+        let mut new_index = vec![GONE; self.nodes.len()];
+        let mut nodes = Vec::new();
+        for conn in &kept_elements {
+            for &n in conn {
+                if new_index[n as usize] == GONE {
+                    new_index[n as usize] = nodes.len() as u32;
+                    nodes.push(self.nodes[n as usize]);
+                }
+            }
+        }
+        let elements = kept_elements
+            .iter()
+            .map(|c| c.map(|n| new_index[n as usize]))
+            .collect();
+        let node_sets = self
+            .node_sets
+            .iter()
+            .map(|s| {
+                let mut nodes: Vec<u32> = s
+                    .nodes
+                    .iter()
+                    .map(|&n| new_index[n as usize])
+                    .filter(|&n| n != GONE)
+                    .collect();
+                nodes.sort_unstable();
+                NodeSet {
+                    name: s.name.clone(),
+                    nodes,
+                }
+            })
+            .collect();
+        let segment_sets = self
+            .segment_sets
+            .iter()
+            .map(|s| SegmentSet {
+                name: s.name.clone(),
+                segments: s
+                    .segments
+                    .iter()
+                    .filter(|g| g.iter().all(|&n| new_index[n as usize] != GONE))
+                    .map(|g| g.map(|n| new_index[n as usize]))
+                    .collect(),
+            })
+            .collect();
+        Ok(Some(Mesh {
+            nodes,
+            elements,
+            node_sets,
+            segment_sets,
+        }))
+    }
+
     /// Moves every node by `offset` [m].
     pub fn translate(&mut self, offset: [f64; 3]) {
         for p in &mut self.nodes {

@@ -99,6 +99,7 @@ pub use output::{
     HistorySpec, Recorded, RunSettings, StructureSummary, StructureWriter, WrittenFiles,
 };
 pub use preload::PreloadReport;
+pub use schedule::StepThreads;
 pub use section::SectionSelection;
 pub use solver::Structure;
 pub use state::{Cavity, Clock, PartInfo, TieSummary};

@@ -741,6 +741,9 @@ pub struct StructureBuilder {
     pub(crate) curves: Vec<CurveSpec>,
     pub(crate) initial_velocities: Vec<InitialVelocitySpec>,
     pub(crate) ties: Vec<TieSpec>,
+    /// Half model: only `y ≥ 0` is meshed, `y = 0` is a symmetry plane
+    /// ([`StructureBuilder::set_half_model`]).
+    pub(crate) half_model: bool,
 }
 
 impl StructureBuilder {
@@ -750,6 +753,20 @@ impl StructureBuilder {
             params,
             ..Default::default()
         }
+    }
+
+    /// Makes the model a half model with the symmetry plane `y = 0` (book:
+    /// structure.md#half-models), as the seed's LS-DYNA model of a hammer that is symmetric
+    /// about a plane through its axis: the build keeps each part's elements at `y ≥ 0`, holds
+    /// the `y` velocity of every deformable node on the plane and the `y` translation and the
+    /// `x`, `z` rotations of every rigid part, and halves what is given for the whole machine:
+    /// a rigid part's given mass and inertia, and the totals spread over node sets (node forces,
+    /// discrete springs, dampers, stops and masses, coupled node-set forces), a node on the plane
+    /// counting half. The structure's own outputs are the half's; a co-simulation hands the
+    /// network the whole machine's volumes and flows ([`super::Structure::mirror_count`]).
+    pub fn set_half_model(&mut self, half: bool) -> &mut Self {
+        self.half_model = half;
+        self
     }
 
     /// Adds a material; names must be unique.

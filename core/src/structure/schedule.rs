@@ -1,6 +1,7 @@
 //! How the element phase runs: the element schedule (coloured chunks) and the thread pool.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use super::error::StructureError;
 
@@ -11,7 +12,9 @@ pub(crate) const MAX_THREADS: usize = 1024;
 /// The element schedule and the thread pool of a structure (`None`: serial).
 pub(crate) struct Execution {
     pub schedule: ElementSchedule,
-    pub pool: Option<rayon::ThreadPool>,
+    /// Shared so that a driver can run a burst of steps inside it
+    /// ([`super::Structure::run_in_thread_pool`]).
+    pub pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 impl Execution {
@@ -31,16 +34,45 @@ impl Execution {
         let schedule = ElementSchedule::new(conn, deformable_ranges, nn);
         let threads = threads.max(1);
         let pool = if threads > 1 {
-            Some(
+            Some(Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
                     .map_err(|e| StructureError::invalid("threads", e.to_string()))?,
-            )
+            ))
         } else {
             None
         };
         Ok(Execution { schedule, pool })
+    }
+}
+
+/// A handle on a structure's thread pool for a driver that steps it ([`super::Structure::step_threads`]).
+///
+/// The parallel stages of a step run on the pool, the serial ones (contact, loads, couplings) on
+/// the thread that calls [`super::Structure::step`]. Called from outside the pool, every parallel
+/// stage wakes the pool and sends the caller to sleep, and between the stages the pool's workers
+/// spin for work: with as many threads as cores, three threads share two cores and the serial
+/// stages lose theirs (`ref200-fsi` ran slower on two threads than on one). A driver that runs
+/// its burst of steps through [`StepThreads::run`] steps on a worker of the pool instead, so the
+/// threads are the pool's alone.
+#[derive(Clone, Default)]
+pub struct StepThreads(Option<Arc<rayon::ThreadPool>>);
+
+impl StepThreads {
+    /// Runs `f` on a worker of the pool while this thread waits (here, without a pool).
+    pub fn run<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.0 {
+            Some(pool) => pool.install(f),
+            None => f(),
+        }
+    }
+}
+
+impl Execution {
+    /// The handle on the pool ([`StepThreads`]).
+    pub fn step_threads(&self) -> StepThreads {
+        StepThreads(self.pool.clone())
     }
 }
 

@@ -24,7 +24,7 @@ use super::mesh::{add, dot, scale};
 use super::model::CurveSpec;
 use super::model::IntegrationParameters;
 use super::rigid::RigidBody;
-use super::schedule::Execution;
+use super::schedule::{Execution, StepThreads};
 use super::state::{
     Clock, Discrete, ElementData, EnergyLedger, Loads, NodeState, Tie, Topology, GROUND, TIED,
 };
@@ -180,6 +180,12 @@ fn gather(conn: &[u32; 8], pos: &[[f64; 3]], vel: &[[f64; 3]]) -> ElementNodes {
 const NODE_CHUNK: usize = 2048;
 
 impl Structure {
+    /// The thread pool to run bursts of [`Structure::step`] in ([`StepThreads`]: a driver that
+    /// steps many times between its own work should step inside it).
+    pub fn step_threads(&self) -> StepThreads {
+        self.exec.step_threads()
+    }
+
     /// One explicit step, stage by stage.
     pub fn step(&mut self) -> Result<(), StructureError> {
         self.calc_force_for_elements()?; //       stress (Jaumann), bulk viscosity, f_int, hourglass
@@ -448,21 +454,21 @@ impl Structure {
     pub(crate) fn calc_point_loads(&mut self) {
         let t = self.clock.time;
         for l in &mut self.loads.node_forces {
-            let f = scale(l.force_per_node, l.scale.at(t));
+            let f = scale(l.force_n, l.scale.at(t));
             l.current = f;
-            for &n in &l.nodes {
+            for (&n, &w) in l.nodes.iter().zip(&l.shares) {
                 let fi = &mut self.nodes.force[n as usize];
                 for k in 0..3 {
-                    fi[k] += f[k];
+                    fi[k] += w * f[k];
                 }
             }
         }
         for l in &self.loads.coupled_forces {
-            let f = l.per_node;
-            for &n in &l.nodes {
+            let f = l.total_n;
+            for (&n, &w) in l.nodes.iter().zip(&l.shares) {
                 let fi = &mut self.nodes.force[n as usize];
                 for k in 0..3 {
-                    fi[k] += f[k];
+                    fi[k] += w * f[k];
                 }
             }
         }
@@ -722,18 +728,18 @@ impl Structure {
         }
         for l in &mut self.loads.node_forces {
             let mut w = 0.0;
-            for &n in &l.nodes {
+            for (&n, &share) in l.nodes.iter().zip(&l.shares) {
                 let v = add(vel[n as usize], vo[n as usize]);
-                w += 0.5 * dot(l.current, v) * dt;
+                w += 0.5 * share * dot(l.current, v) * dt;
             }
             l.work_j += w;
             self.energy.abs_work += w.abs();
         }
         for l in &mut self.loads.coupled_forces {
             let mut w = 0.0;
-            for &n in &l.nodes {
+            for (&n, &share) in l.nodes.iter().zip(&l.shares) {
                 let v = add(vel[n as usize], vo[n as usize]);
-                w += 0.5 * dot(l.per_node, v) * dt;
+                w += 0.5 * share * dot(l.total_n, v) * dt;
             }
             l.work_j += w;
             self.energy.abs_work += w.abs();

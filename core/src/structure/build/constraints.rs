@@ -24,6 +24,14 @@ pub(super) fn apply(
 ) -> Result<Constraints, StructureError> {
     let specs = &b.constraints;
     let mut fixed_mask = vec![0u8; topo.pos0.len()];
+    // Half model: the symmetry plane y = 0 holds the y velocity of its deformable nodes (the
+    // rigid parts are guided instead, phase 0).
+    for (n, _) in topo.on_plane.iter().enumerate().filter(|(_, &on)| on) {
+        if !topo.is_rigid_node(n as u32) {
+            fixed_mask[n] |= 1 << 1;
+            vel[n][1] = 0.0;
+        }
+    }
     let mut prescribed = Vec::new();
     let mut functions = Vec::new();
     for c in specs {

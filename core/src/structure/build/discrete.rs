@@ -71,7 +71,9 @@ pub(super) fn assemble(
                         format!("restitution must lie in [0, 1], got {e}"),
                     ));
                 }
-                let m = moved_mass(topo, masses, rigid, &s.node_set_a, s.node_set_b.as_deref())?;
+                // The whole machine's mass: the stiffness is the whole machine's too.
+                let m = topo.mirror_count()
+                    * moved_mass(topo, masses, rigid, &s.node_set_a, s.node_set_b.as_deref())?;
                 restitution_damping(e, s.stiffness_n_m, m)
             }
         };
@@ -196,39 +198,45 @@ fn push_elements(
     };
     // 1/m of a node for the step check: a rigid body's mass shared by the set's nodes on it.
     let body_of = |n: u32| rigid.iter().position(|r| r.nodes.contains(&(n as usize)));
-    let count_on_bodies = |set: &[u32]| {
-        let mut count = vec![0usize; rigid.len()];
-        for &n in set {
+    // The set's total spread by node shares (`1/n`; a half model's plane nodes count half:
+    // `Topology::shares`); the body's `1/m` scaled so that the element's share of the body's
+    // elements of the set sees the body's mass: `(Σ_body share / share_i)/m`.
+    let shares_a = topo.shares(a);
+    let share_on_bodies = |set: &[u32], shares: &[f64]| {
+        let mut sum = vec![0.0; rigid.len()];
+        for (&n, &w) in set.iter().zip(shares) {
             if let Some(r) = body_of(n) {
-                count[r] += 1;
+                sum[r] += w;
             }
         }
-        count
+        sum
     };
-    let on_body_a = count_on_bodies(a);
-    let on_body_b = b.map(|b| count_on_bodies(b)).unwrap_or_default();
-    let inverse_mass = |n: u32, on_body: &[usize]| -> f64 {
+    let on_body_a = share_on_bodies(a, &shares_a);
+    let shares_b = b.map(|b| topo.shares(b)).unwrap_or_default();
+    let on_body_b = b.map(|b| share_on_bodies(b, &shares_b)).unwrap_or_default();
+    let inverse_mass = |n: u32, on_body: &[f64], share: f64| -> f64 {
         match body_of(n) {
             Some(r) if rigid[r].fixed => 0.0,
-            Some(r) => on_body[r] as f64 / rigid[r].mass_kg,
+            Some(r) => on_body[r] / share / rigid[r].mass_kg,
             None => 1.0 / masses.nodal[n as usize],
         }
     };
-    let k = d.stiffness_n_m / a.len() as f64;
-    let c = d.damping_n_s_m / a.len() as f64;
-    if !(k >= 0.0 && c >= 0.0) {
+    if !(d.stiffness_n_m >= 0.0 && d.damping_n_s_m >= 0.0) {
         return Err(StructureError::invalid(
             d.what,
             "stiffness and damping must be ≥ 0",
         ));
     }
     for (i, &na) in a.iter().enumerate() {
-        let nb = b
-            .map(|b| if b.len() == 1 { b[0] } else { b[i] })
-            .unwrap_or(GROUND);
-        let inv_m = inverse_mass(na, &on_body_a)
+        let (k, c) = (d.stiffness_n_m * shares_a[i], d.damping_n_s_m * shares_a[i]);
+        let (nb, share_b) = match b {
+            Some(b) if b.len() == 1 => (b[0], shares_a[i]),
+            Some(b) => (b[i], shares_a[i]),
+            None => (GROUND, 1.0),
+        };
+        let inv_m = inverse_mass(na, &on_body_a, shares_a[i])
             + if nb != GROUND {
-                inverse_mass(nb, &on_body_b)
+                inverse_mass(nb, &on_body_b, share_b)
             } else {
                 0.0
             };

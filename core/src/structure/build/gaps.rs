@@ -16,7 +16,24 @@ pub(super) fn resolve(specs: Vec<GapSpec>, topo: &Topology) -> Result<Vec<Gap>, 
         }
         let liner = region_nodes(&topo.node_sets, &topo.segment_sets, &g.liner)?;
         let piston = region_nodes(&topo.node_sets, &topo.segment_sets, &g.piston)?;
-        gaps.push(Gap::new(g, liner, piston));
+        // A half model's surfaces are fitted whole: the nodes off the plane with their mirror
+        // images (book: structure.md#half-models).
+        let off_plane = |nodes: &[u32]| -> Vec<u32> {
+            if topo.on_plane.is_empty() {
+                return Vec::new();
+            }
+            nodes
+                .iter()
+                .copied()
+                .filter(|&n| !topo.on_plane[n as usize])
+                .collect()
+        };
+        let (liner_mirrored, piston_mirrored) = (off_plane(&liner), off_plane(&piston));
+        gaps.push(Gap::new(
+            g,
+            [liner, liner_mirrored],
+            [piston, piston_mirrored],
+        ));
     }
     Ok(gaps)
 }

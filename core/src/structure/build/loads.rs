@@ -14,8 +14,8 @@ pub(super) struct ResolvedLoads {
     pub cavities: Vec<Cavity>,
 }
 
-/// Resolves the load and cavity specifications to their sets; a node force is spread evenly
-/// over its set's nodes.
+/// Resolves the load and cavity specifications to their sets; a node force is spread over its
+/// set's nodes by their shares (evenly; a half model's plane nodes count half).
 pub(super) fn resolve(
     b: &StructureBuilder,
     topo: &Topology,
@@ -42,11 +42,11 @@ pub(super) fn resolve(
                 scale: s,
             } => {
                 let nodes = topo.node_set(node_set)?.clone();
-                let k = 1.0 / nodes.len() as f64;
                 let what = format!("node force on '{node_set}' scale");
                 node_forces.push(NodeForce {
+                    shares: topo.shares(&nodes),
                     nodes,
-                    force_per_node: scale(*force_n, k),
+                    force_n: *force_n,
                     scale: resolve_time_function(s, &b.curves, &what)?,
                     current: [0.0; 3],
                     work_j: 0.0,

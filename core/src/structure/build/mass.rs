@@ -77,8 +77,8 @@ pub(super) fn lump(b: &StructureBuilder, topo: &mut Topology) -> Result<Masses, 
                 "must be ≥ 0",
             ));
         }
-        for &n in nodes {
-            mass[n as usize] += m / nodes.len() as f64;
+        for (&n, w) in nodes.iter().zip(topo.shares(nodes)) {
+            mass[n as usize] += m * w;
         }
     }
     Ok(Masses {

@@ -8,6 +8,7 @@ mod contacts;
 mod curves;
 mod discrete;
 mod gaps;
+mod half_model;
 mod loads;
 mod mass;
 mod node_velocities;
@@ -35,7 +36,12 @@ impl StructureBuilder {
     pub fn build(mut self) -> Result<Structure, StructureError> {
         let b = &mut self;
         check_parameters(b)?; //                                 TSSFAC, at least one part
+        let plane_tol = half_model::plane_tolerance_m(b);
+        half_model::cut(b)?; //                                   half model: y ≥ 0, rigid parts
         let mut topo = numbering::number(b); //                  nodes, elements, "part.set" sets
+        if b.half_model {
+            topo.on_plane = topo.pos0.iter().map(|x| x[1].abs() <= plane_tol).collect();
+        }
         sets::define(b, &mut topo)?; //                          the user's named sets
         let mut m = mass::lump(b, &mut topo)?; //                ρV/8, discrete masses, Δt_e
         let mut step = time_step::choose(b, &mut topo, &mut m)?; // Δt, global estimate, scaling

@@ -84,5 +84,6 @@ pub(super) fn number(b: &mut StructureBuilder) -> Topology {
         element_sets: BTreeMap::new(),
         pos0,
         deformable_ranges: Vec::new(),
+        on_plane: Vec::new(),
     }
 }

@@ -134,6 +134,10 @@ pub struct StructureSummary {
     pub nodes: usize,
     /// Elements.
     pub elements: usize,
+    /// A half model (symmetry plane `y = 0`): the summary's masses and energies are the
+    /// half's. Written only when true.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub half_model: bool,
     /// Per part: name, mass, added mass.
     pub parts: Vec<PartSummary>,
     /// Final energy report.
@@ -335,6 +339,7 @@ impl Structure {
             stable_time_step_s: self.clock.stable_step_s,
             nodes: self.nodes.pos.len(),
             elements: self.topo.conn.len(),
+            half_model: self.is_half_model(),
             parts: self
                 .topo
                 .parts

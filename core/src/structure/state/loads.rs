@@ -312,11 +312,16 @@ pub(crate) fn perp_part(x: [f64; 3], d: [f64; 3]) -> [f64; 3] {
     [x[0] - s * d[0], x[1] - s * d[1], x[2] - s * d[2]]
 }
 
-/// A force `force_n·scale(t)` spread evenly over a node set.
+/// A force `force_n·scale(t)` spread over a node set by the nodes' shares
+/// ([`Topology::shares`](super::Topology::shares): evenly; a half model's plane nodes half).
 pub(crate) struct NodeForce {
     pub nodes: Vec<u32>,
-    pub force_per_node: [f64; 3],
+    /// Each node's share of the total.
+    pub shares: Vec<f64>,
+    /// The total force for the whole machine [N].
+    pub force_n: [f64; 3],
     pub scale: TimeFunction,
+    /// `force_n·scale(t)` of the current step [N].
     pub current: [f64; 3],
     pub work_j: f64,
 }
@@ -325,10 +330,10 @@ pub(crate) struct NodeForce {
 pub(crate) struct CoupledForce {
     pub name: String,
     pub nodes: Vec<u32>,
-    /// The total force [N].
+    /// Each node's share of the total ([`Topology::shares`](super::Topology::shares)).
+    pub shares: Vec<f64>,
+    /// The total force for the whole machine [N].
     pub total_n: [f64; 3],
-    /// `total / nodes` [N].
-    pub per_node: [f64; 3],
     pub work_j: f64,
 }
 

@@ -54,9 +54,40 @@ pub(crate) struct Topology {
     /// Element ranges of the deformable parts, with their part (the fused kernel runs part by
     /// part).
     pub deformable_ranges: Vec<(usize, Range<usize>)>,
+    /// Half model: per node, whether it lies on the symmetry plane `y = 0` (empty for a whole
+    /// model; book: structure.md#half-models).
+    pub on_plane: Vec<bool>,
 }
 
 impl Topology {
+    /// Copies of the model the mesh stands for: 2 for a half model, else 1.
+    pub fn mirror_count(&self) -> f64 {
+        if self.on_plane.is_empty() {
+            1.0
+        } else {
+            2.0
+        }
+    }
+
+    /// Each node's share of a total given for the whole machine and spread over `nodes`: `1/n`
+    /// in a whole model; in a half model `w_i/(2·Σw)` with `w = ½` for a node on the symmetry
+    /// plane (its mirror image is itself) and 1 otherwise, so that the half carries half the
+    /// total and every node what it carries in the whole model. Empty for an empty set.
+    pub fn shares(&self, nodes: &[u32]) -> Vec<f64> {
+        if nodes.is_empty() {
+            return Vec::new();
+        }
+        if self.on_plane.is_empty() {
+            return vec![1.0 / nodes.len() as f64; nodes.len()];
+        }
+        let w: Vec<f64> = nodes
+            .iter()
+            .map(|&n| if self.on_plane[n as usize] { 0.5 } else { 1.0 })
+            .collect();
+        let sum: f64 = w.iter().sum();
+        w.iter().map(|w| w / (2.0 * sum)).collect()
+    }
+
     /// The nodes of set `name`.
     pub fn node_set(&self, name: &str) -> Result<&Vec<u32>, StructureError> {
         lookup(&self.node_sets, name, "node set")
