@@ -36,6 +36,7 @@ mod rigid_body;
 mod soft_contact;
 mod stable_step;
 mod symmetry;
+mod threads;
 mod tie;
 mod two_way_contact;
 mod user_sets;

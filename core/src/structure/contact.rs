@@ -481,37 +481,27 @@ impl Contact {
         }
     }
 
-    /// Evaluates all sides: search, law, forces (added to `nodes.force`), then wear. A failing law
-    /// stops it with [`StructureError::LawFailed`].
-    pub(crate) fn calc_forces(
+    /// The first half of a step's contact: the search and the law's pressures of every side. It
+    /// reads the positions and velocities only and writes only this contact's state, so the
+    /// contacts of a structure can evaluate concurrently; [`Self::apply`] then adds the forces
+    /// in the contacts' order.
+    pub(crate) fn evaluate(
         &mut self,
-        nodes: &mut ContactNodes<'_>,
+        pos: &[[f64; 3]],
+        vel: &[[f64; 3]],
         dt: f64,
         time_s: f64,
     ) -> Result<(), StructureError> {
         let search = self.law.search_distance_m().max(0.0);
-        let weight = if self.sides.len() == 2 && self.law.prescribed_pressure() {
-            0.5
-        } else {
-            1.0
-        };
         for side in &mut self.sides {
             side.resultant_force_n = [0.0; 3];
             if side.master.is_empty() {
                 continue;
             }
-            let grid = side.rebuild_buckets(nodes.pos, search);
-            match self.integration {
+            let grid = side.rebuild_buckets(pos, search);
+            let failed = match self.integration {
                 ContactIntegration::Node => {
-                    side.search(
-                        nodes.pos,
-                        nodes.vel,
-                        &grid,
-                        search,
-                        self.penalty_scale,
-                        self.soft,
-                        dt,
-                    );
+                    side.search(pos, vel, &grid, search, self.penalty_scale, self.soft, dt);
                     let batch = ContactBatch {
                         gap_m: &side.gap_m,
                         gap_rate_m_s: &side.gap_rate_m_s,
@@ -521,40 +511,62 @@ impl Contact {
                         mass_kg: &side.entry_mass,
                         time_step_s: dt,
                     };
-                    if let Err(m) = self.law.pressure(&batch, &mut side.pressure_pa) {
-                        return Err(law_failed(
-                            &self.name,
-                            "contact law",
-                            self.law.name(),
-                            time_s,
-                            m,
-                        ));
-                    }
-                    side.apply_forces(nodes, self.friction, dt, weight);
+                    self.law.pressure(&batch, &mut side.pressure_pa).err()
                 }
                 ContactIntegration::Segment => {
-                    side.search_gauss(nodes.pos, nodes.vel, &grid, search);
-                    if let Some(gp) = &mut side.gauss {
-                        let batch = ContactBatch {
-                            gap_m: &gp.gap_m,
-                            gap_rate_m_s: &gp.gap_rate_m_s,
-                            penalty_pa_per_m: &gp.penalty_pa_per_m,
-                            time_s,
-                            area_m2: &gp.area_m2,
-                            mass_kg: &gp.mass_kg,
-                            time_step_s: dt,
-                        };
-                        if let Err(m) = self.law.pressure(&batch, &mut gp.pressure_pa) {
-                            return Err(law_failed(
-                                &self.name,
-                                "contact law",
-                                self.law.name(),
+                    side.search_gauss(pos, vel, &grid, search);
+                    match &mut side.gauss {
+                        Some(gp) => {
+                            let batch = ContactBatch {
+                                gap_m: &gp.gap_m,
+                                gap_rate_m_s: &gp.gap_rate_m_s,
+                                penalty_pa_per_m: &gp.penalty_pa_per_m,
                                 time_s,
-                                m,
-                            ));
+                                area_m2: &gp.area_m2,
+                                mass_kg: &gp.mass_kg,
+                                time_step_s: dt,
+                            };
+                            self.law.pressure(&batch, &mut gp.pressure_pa).err()
                         }
+                        None => None,
                     }
-                    side.apply_gauss_forces(nodes, self.friction, dt, weight);
+                }
+            };
+            if let Some(m) = failed {
+                return Err(law_failed(
+                    &self.name,
+                    "contact law",
+                    self.law.name(),
+                    time_s,
+                    m,
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The second half ([`Self::evaluate`] first): the forces of every side added to
+    /// `nodes.force`, then the wear. A failing wear law stops it with
+    /// [`StructureError::LawFailed`].
+    pub(crate) fn apply(
+        &mut self,
+        nodes: &mut ContactNodes<'_>,
+        dt: f64,
+        time_s: f64,
+    ) -> Result<(), StructureError> {
+        let weight = if self.sides.len() == 2 && self.law.prescribed_pressure() {
+            0.5
+        } else {
+            1.0
+        };
+        for side in &mut self.sides {
+            if side.master.is_empty() {
+                continue;
+            }
+            match self.integration {
+                ContactIntegration::Node => side.apply_forces(nodes, self.friction, dt, weight),
+                ContactIntegration::Segment => {
+                    side.apply_gauss_forces(nodes, self.friction, dt, weight)
                 }
             }
             if let (Some(law), Some(w)) = (&self.wear, &mut side.wear) {

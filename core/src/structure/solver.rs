@@ -535,13 +535,30 @@ impl Structure {
     }
 
     fn calc_contact_forces(&mut self) -> Result<(), StructureError> {
+        let (dt, t) = (self.clock.dt, self.clock.time);
+        let (pos, vel) = (&self.nodes.pos, &self.nodes.vel);
+        // Search and law of every contact (each reads the motion and writes its own state: in
+        // parallel on the pool), then the forces in the contacts' order, so the result does not
+        // depend on the thread count.
+        match &self.exec.pool {
+            Some(pool) if self.contacts.len() > 1 => pool.install(|| {
+                self.contacts
+                    .par_iter_mut()
+                    .try_for_each(|c| c.evaluate(pos, vel, dt, t))
+            })?,
+            _ => {
+                for c in &mut self.contacts {
+                    c.evaluate(pos, vel, dt, t)?;
+                }
+            }
+        }
         let mut nodes = ContactNodes {
-            pos: &self.nodes.pos,
-            vel: &self.nodes.vel,
+            pos,
+            vel,
             force: &mut self.nodes.force,
         };
         for c in &mut self.contacts {
-            c.calc_forces(&mut nodes, self.clock.dt, self.clock.time)?;
+            c.apply(&mut nodes, dt, t)?;
         }
         Ok(())
     }
