@@ -5,6 +5,16 @@ use percussim_core::structure::{
     Structure, StructureBuilder,
 };
 
+/// The `[structure]` table of a model's TOML text, built (`dir`: where its files are found).
+pub fn structure_from_toml(text: &str, dir: &std::path::Path) -> Structure {
+    #[derive(serde::Deserialize)]
+    struct Wrapper {
+        structure: percussim_core::structure::StructureSection,
+    }
+    let w: Wrapper = toml::from_str(text).expect("the model parses");
+    w.structure.build(dir).expect("the structure builds")
+}
+
 /// Steel with ν = 0 (1D bar behaviour).
 pub fn steel_nu0() -> Material {
     Material::new("steel", 2.1e11, 0.0, 7850.0)

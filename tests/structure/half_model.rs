@@ -13,6 +13,8 @@
 
 use percussim_core::structure::{Structure, StructureSection};
 
+use super::common::structure_from_toml;
+
 #[derive(serde::Deserialize)]
 struct Wrapper {
     structure: StructureSection,
@@ -78,8 +80,7 @@ fn machine(half: bool) -> Structure {
     } else {
         MACHINE.to_string()
     };
-    let w: Wrapper = toml::from_str(&text).unwrap();
-    w.structure.build(std::path::Path::new(".")).unwrap()
+    structure_from_toml(&text, std::path::Path::new("."))
 }
 
 /// The index in `s` of the node initially at `x` (within 1 nm).
@@ -250,8 +251,7 @@ velocity_m_s = [2.0, 0.0, 0.0]
         } else {
             GAP.to_string()
         };
-        let w: Wrapper = toml::from_str(&text).unwrap();
-        let mut s = w.structure.build(std::path::Path::new(".")).unwrap();
+        let mut s = structure_from_toml(&text, std::path::Path::new("."));
         s.set_time_step_s(1e-7).unwrap();
         while s.time_s() < 5e-6 - 1e-12 {
             s.step().unwrap();

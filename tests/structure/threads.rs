@@ -4,12 +4,9 @@
 //! in coloured chunks in one order on any count, and the contacts' searches run concurrently
 //! but add their forces in the contacts' order (book: structure.md#threads).
 
-use percussim_core::structure::{Structure, StructureSection};
+use percussim_core::structure::Structure;
 
-#[derive(serde::Deserialize)]
-struct Wrapper {
-    structure: StructureSection,
-}
+use super::common::structure_from_toml;
 
 fn build(threads: usize) -> Structure {
     let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
@@ -19,8 +16,7 @@ fn build(threads: usize) -> Structure {
         &format!("[structure]\nthreads = {threads}\n"),
         1,
     );
-    let w: Wrapper = toml::from_str(&text).unwrap();
-    w.structure.build(&dir).unwrap()
+    structure_from_toml(&text, &dir)
 }
 
 #[test]

@@ -231,7 +231,7 @@ fn push_elements(
         let (k, c) = (d.stiffness_n_m * shares_a[i], d.damping_n_s_m * shares_a[i]);
         let (nb, share_b) = match b {
             Some(b) if b.len() == 1 => (b[0], shares_a[i]),
-            Some(b) => (b[i], shares_a[i]),
+            Some(b) => (b[i], shares_b[i]),
             None => (GROUND, 1.0),
         };
         let inv_m = inverse_mass(na, &on_body_a, shares_a[i])
