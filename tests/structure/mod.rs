@@ -33,6 +33,7 @@ mod prescribed_velocity;
 mod radiation;
 mod resting_contact;
 mod rigid_body;
+mod shaft_rings;
 mod soft_contact;
 mod stable_step;
 mod symmetry;

@@ -503,6 +503,18 @@ pub enum MeshToml {
         core_divisions: usize,
         /// Rings between the square and the smallest radius.
         radial_divisions: usize,
+        /// `"through"` (default): one ring per larger radius through every section that reaches
+        /// it; `"graded"`: each section's rings spread over its own radius, thin rings only on
+        /// the shoulder faces (a larger stable step; book: structure.md#stepped-shafts-and-the-time-step).
+        #[serde(default, skip_serializing_if = "is_through")]
+        rings: mesher::ShaftRings,
+        /// The O-grid core's half-width over the smallest radius (default 0.55; smaller makes
+        /// the rings thicker and the core's hexes smaller).
+        #[serde(
+            default = "default_core_fraction",
+            skip_serializing_if = "is_default_core_fraction"
+        )]
+        core_fraction: f64,
     },
     /// Tube along z.
     Tube {
@@ -527,6 +539,20 @@ pub enum MeshToml {
         #[serde(default)]
         volume: Option<String>,
     },
+}
+
+fn default_core_fraction() -> f64 {
+    mesher::CORE_FRACTION
+}
+
+/// Whether a shaft's core fraction is the default (then not written out).
+fn is_default_core_fraction(f: &f64) -> bool {
+    *f == mesher::CORE_FRACTION
+}
+
+/// Whether a shaft's ring layout is the default (then not written out).
+fn is_through(r: &mesher::ShaftRings) -> bool {
+    *r == mesher::ShaftRings::Through
 }
 
 /// One section of a `kind = "shaft"` mesh.
@@ -1050,18 +1076,32 @@ impl MeshToml {
                 sections,
                 core_divisions,
                 radial_divisions,
-            } => mesher::shaft(
-                &sections
+                rings,
+                core_fraction,
+            } => {
+                let sections: Vec<_> = sections
                     .iter()
                     .map(|s| mesher::ShaftSection {
                         radius_m: s.radius_m,
                         length_m: s.length_m,
                         axial_divisions: s.axial_divisions,
                     })
-                    .collect::<Vec<_>>(),
-                *core_divisions,
-                *radial_divisions,
-            ),
+                    .collect();
+                match rings {
+                    mesher::ShaftRings::Through => mesher::shaft(
+                        &sections,
+                        *core_divisions,
+                        *radial_divisions,
+                        *core_fraction,
+                    ),
+                    mesher::ShaftRings::Graded => mesher::shaft_graded(
+                        &sections,
+                        *core_divisions,
+                        *radial_divisions,
+                        *core_fraction,
+                    ),
+                }
+            }
             MeshToml::Tube {
                 inner_radius_m,
                 outer_radius_m,
