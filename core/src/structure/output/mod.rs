@@ -182,6 +182,10 @@ impl RunSettings {
     }
 }
 
+/// Steps per burst on the structure's pool in [`Structure::run_with_restart`] (between bursts
+/// the progress callback is told; a burst of a few milliseconds of wall time).
+const STEPS_PER_BURST: usize = 32;
+
 /// `r`, with an I/O error naming `path`.
 fn io<T>(path: &Path, r: std::io::Result<T>) -> Result<T, StructureError> {
     r.map_err(|e| StructureError::io(path, e))
@@ -249,48 +253,69 @@ impl Structure {
         if let Some(plan) = restart.as_deref_mut() {
             plan.skip_to(self.clock.time, self.clock.dt);
         }
+        // Steps run in bursts on a worker of the structure's pool (`StepThreads`: called from
+        // outside it, every parallel stage would wake the pool and leave its serial stages a
+        // core short); `progress`, which need not be `Send`, is told between bursts.
+        let threads = self.step_threads();
+        let (mut done_fraction, mut stopped) = (None, false);
         while result.is_ok() && k < total_steps {
-            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                if let Some(plan) = restart.as_deref_mut().filter(|p| p.on_interrupt) {
-                    result = self.write_restart(plan, "interrupted");
+            let burst: Result<(), StructureError> = threads.run(|| {
+                for _ in 0..STEPS_PER_BURST {
+                    if !(result.is_ok() && k < total_steps) {
+                        break;
+                    }
+                    if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                        if let Some(plan) = restart.as_deref_mut().filter(|p| p.on_interrupt) {
+                            result = self.write_restart(plan, "interrupted");
+                        }
+                        stopped = true;
+                        break;
+                    }
+                    // The last step ends at `end_time_s` exactly (shortened when the step
+                    // does not divide the time); the step in use is restored after it.
+                    let full_dt = (k + 1 == total_steps)
+                        .then(|| self.clock.shorten_to_reach(settings.end_time_s))
+                        .flatten();
+                    let stepped = self.step();
+                    if let Some(dt) = full_dt {
+                        self.clock.set_dt(dt);
+                    }
+                    if let Err(e) = stepped {
+                        result = Err(e);
+                        break;
+                    }
+                    k += 1;
+                    // A failing gap parametriser stops the run like a failing step.
+                    let gaps = if writer.history_due(self) {
+                        self.update_gaps()
+                    } else {
+                        Ok(())
+                    };
+                    let gaps_ok = gaps.is_ok();
+                    let t = std::time::Instant::now();
+                    let done = writer.record_step(self, gaps_ok)?;
+                    timed(&mut output_s, t);
+                    if let Err(e) = gaps {
+                        result = Err(e);
+                        break;
+                    }
+                    if done.energy {
+                        done_fraction = Some(k as f64 / total_steps as f64);
+                    }
+                    if let Some(plan) = restart.as_deref_mut() {
+                        if plan.due(self.clock.time, self.clock.dt) {
+                            result = self.write_restart(plan, "scheduled");
+                        }
+                    }
                 }
-                break;
-            }
-            // The last step ends at `end_time_s` exactly (shortened when the step does not
-            // divide the time); the step in use is restored after it.
-            let full_dt = (k + 1 == total_steps)
-                .then(|| self.clock.shorten_to_reach(settings.end_time_s))
-                .flatten();
-            let stepped = self.step();
-            if let Some(dt) = full_dt {
-                self.clock.set_dt(dt);
-            }
-            if let Err(e) = stepped {
-                result = Err(e);
-                break;
-            }
-            k += 1;
-            // A failing gap parametriser stops the run like a failing step.
-            let gaps = if writer.history_due(self) {
-                self.update_gaps()
-            } else {
                 Ok(())
-            };
-            let gaps_ok = gaps.is_ok();
-            let t = std::time::Instant::now();
-            let done = writer.record_step(self, gaps_ok)?;
-            timed(&mut output_s, t);
-            if let Err(e) = gaps {
-                result = Err(e);
+            });
+            burst?;
+            if let Some(f) = done_fraction.take() {
+                progress(f);
+            }
+            if stopped {
                 break;
-            }
-            if done.energy {
-                progress(k as f64 / total_steps as f64);
-            }
-            if let Some(plan) = restart.as_deref_mut() {
-                if plan.due(self.clock.time, self.clock.dt) {
-                    result = self.write_restart(plan, "scheduled");
-                }
             }
         }
         let t = std::time::Instant::now();
