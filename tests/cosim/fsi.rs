@@ -162,3 +162,64 @@ fn fsi_model_blow_carries_the_impact_energy_to_the_gauge() {
     assert!(H_P - h_min > 0.5 * swell && H_P - h_min < 1.5 * swell);
     assert!((h_front.last().unwrap() - H_P).abs() < 0.25 * swell);
 }
+
+/// Case IV of the sealing-gap study (issue "the seed's studies", verification: "in case IV the
+/// eccentricity rises at impact and decays afterwards: the oil film recentres the piston"). The
+/// tool tilted 0.5° about y through the edge of its top face (the study's default
+/// misalignment), the piston started 0.5 mm above it at 8.7 m/s, the half model (the tilt keeps
+/// y = 0 a plane of symmetry), 6 ms. Every gap is thrown fully eccentric (e/h ≥ 0.9, e taken
+/// at most h as the network's components take it) in the first millisecond, and over the sixth
+/// its mean e/h is below 0.7 of the first's.
+#[test]
+fn misaligned_blow_throws_the_piston_off_centre_and_the_oil_films_recentre_it() {
+    let rear = "  { radius_m = 0.031222906424080, length_m = 0.128381778097453, axial_divisions = 13 },  # rear stem Ø61.6\n] }\n";
+    let source = replace_once(MODEL, "stop_time_s = 0.4\n", "stop_time_s = 6e-3\n");
+    let source = replace_once(&source, "[structure]\n", "[structure]\nhalf_model = true\n");
+    let source = replace_once(
+        &source,
+        rear,
+        &format!("{rear}offset_m = [0.0, 0.0, 0.0005]\ninitial_velocity_m_s = [0.0, 0.0, -8.7]\n"),
+    );
+    let source = replace_once(
+        &source,
+        "offset_m = [0.0, 0.0, -0.6]\n",
+        "offset_m = [0.0, 0.0, -0.6]\nrotation_deg = [0.0, 0.5, 0.0]\n\
+         rotation_point_m = [-0.032923667674396, 0.0, 0.0]\n",
+    );
+    let mut built = couple(&parse(&source)).expect("ref200-fsi couples");
+    built
+        .simulation
+        .run(6e-3, &mut |_| {})
+        .expect("the misaligned blow runs");
+    let sim = &built.simulation;
+    let t = column(sim, "time_s");
+    let window = |a: f64, b: f64, ratio: &[f64]| -> (f64, f64) {
+        let v: Vec<f64> = t
+            .iter()
+            .zip(ratio)
+            .filter(|(&t, _)| t > a && t <= b)
+            .map(|(_, &r)| r)
+            .collect();
+        let max = v.iter().copied().fold(0.0, f64::max);
+        (max, v.iter().sum::<f64>() / v.len() as f64)
+    };
+    for gap in ["front", "land_b", "land_a"] {
+        let (h, e) = (
+            column(sim, &format!("h_{gap}.value")),
+            column(sim, &format!("e_{gap}.value")),
+        );
+        // As the network uses it (and the study writes it): e at most h.
+        let ratio: Vec<f64> = e.iter().zip(&h).map(|(e, h)| (e / h).min(1.0)).collect();
+        let (first_max, first_mean) = window(0.0, 1e-3, &ratio);
+        let (last_max, last_mean) = window(5e-3, 6e-3, &ratio);
+        eprintln!(
+            "misaligned blow, gap {gap}: e/h in the 1st ms largest {first_max:.3}, mean \
+             {first_mean:.3}; in the 6th ms largest {last_max:.3}, mean {last_mean:.3}"
+        );
+        assert!(first_max >= 0.9, "{gap}: e/h reaches only {first_max}");
+        assert!(
+            last_mean < 0.7 * first_mean,
+            "{gap}: mean e/h {first_mean} in the 1st ms, {last_mean} in the 6th"
+        );
+    }
+}

@@ -68,10 +68,18 @@ pub fn hammer_table(s: &HammerSummary, a: &EnergyAudit) -> String {
     row("losses", a.losses_total_J);
     row("stored (change)", a.stored_change_J);
     row("residual", a.residual_J);
-    t.push_str(&format!(
-        "    {:<26} {:>12.3} %\n",
-        "residual / supplied",
-        a.residual_relative * 100.0
-    ));
+    if a.supply_J.abs() > a.residual_J.abs() {
+        t.push_str(&format!(
+            "    {:<26} {:>12.3} %\n",
+            "residual / supplied",
+            a.residual_relative * 100.0
+        ));
+    } else {
+        // A run too short for the supply to pass the start's stored energy: no ratio to tell.
+        t.push_str(&format!(
+            "    {:<26} {:>12} (less supplied than the residual: too short a run)\n",
+            "residual / supplied", "—"
+        ));
+    }
     t
 }
