@@ -1,6 +1,7 @@
 //! Rigid equivalence (issue: co-simulation, verification 1): `models/ref200-rigid.toml` — REF-200
 //! with a rigid FE piston and spool whose chambers are cavity couplings — against the network-only
-//! `models/ref200.toml`, both run the full 0.4 s. Impact frequency, impact energy, supply flow and
+//! `models/ref200.toml`, both run the full 0.4 s; and `models/ref200-fsi.toml` with its parts
+//! rigid and its gaps constant against the same (issue: the seed's studies, verification 1). Impact frequency, impact energy, supply flow and
 //! efficiency agree within 1 %; every coupling's energy residual stays below 0.5 % of the work
 //! through it; the network's own energy audit closes once the work into the structure is counted.
 
@@ -90,4 +91,129 @@ fn rigid_fe_piston_and_spool_reproduce_the_network_model() {
         "{}",
         audit.residual_relative
     );
+}
+
+const FSI: &str = include_str!("../../models/ref200-fsi.toml");
+
+/// `models/ref200-fsi.toml` reduced to what the network model assumes: its piston rigid and
+/// guided (held sideways and in rotation), its liner, front guide and tool rigid and fixed, the
+/// sealing gaps constant (the gap signals' connections to the network's gap components taken
+/// out, so those keep their `h = h₀` and `e = 0`, as the sealing-gap study's case I), and the
+/// impact on the tool replaced by the 1D model's stop with restitution 0.1 on the piston's axis
+/// (as `ref200-rigid.toml`); the housing springs and the tool's guide and rock go with the
+/// parts they held. Everything else — the cavities from the FE surfaces, the oil films, the
+/// spool, the control edges, the gap fits — is the model's own.
+fn fsi_rigid_constant_gaps() -> String {
+    let mut doc: toml::Table = toml::from_str(FSI).unwrap();
+    // The rigid tool carries no stress wave: the impact energy is ½·m·v², as the network's.
+    let analysis = doc["analysis"].as_table_mut().unwrap();
+    for key in [
+        "tool_stress",
+        "tool_area_m2",
+        "tool_youngs_modulus_pa",
+        "tool_density_kg_m3",
+    ] {
+        assert!(analysis.remove(key).is_some(), "[analysis] {key}");
+    }
+    let net = doc["network"].as_table_mut().unwrap();
+    let conns = net["connections"].as_array_mut().unwrap();
+    let before = conns.len();
+    conns.retain(|c| {
+        let from = c.as_array().unwrap()[0].as_str().unwrap();
+        !((from.starts_with("h_") || from.starts_with("e_")) && from.ends_with(".out"))
+    });
+    assert_eq!(
+        before - conns.len(),
+        8,
+        "the six gap signals feed eight inputs"
+    );
+    let s = doc["structure"].as_table_mut().unwrap();
+    for part in s["part"].as_array_mut().unwrap() {
+        let p = part.as_table_mut().unwrap();
+        match p["name"].as_str().unwrap() {
+            "piston" => {
+                p.insert("rigid".into(), true.into());
+                p.insert("rigid_held_translations".into(), "xy".into());
+                p.insert("rigid_held_rotations".into(), "xyz".into());
+            }
+            "liner" | "front_guide" | "tool" => {
+                p.insert("rigid".into(), true.into());
+                p.insert("rigid_fixed".into(), true.into());
+            }
+            _ => {}
+        }
+    }
+    let on_fixed = |set: &str| {
+        ["tool.", "liner.", "front_guide."]
+            .iter()
+            .any(|p| set.starts_with(p))
+    };
+    s["contact"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|c| c["name"].as_str() != Some("impact"));
+    s["constraint"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|c| !on_fixed(c["node_set"].as_str().unwrap()));
+    let discrete = s["discrete"].as_array_mut().unwrap();
+    discrete.retain(|d| !on_fixed(d["node_set_a"].as_str().unwrap()));
+    let stop: toml::Table = toml::from_str(
+        "kind = \"stop\"\nnode_set_a = \"piston.axis\"\ndirection = [0.0, 0.0, -1.0]\n\
+         stiffness_n_m = 1e11\nrestitution = 0.1\n",
+    )
+    .unwrap();
+    discrete.push(stop.into());
+    toml::to_string(&doc).unwrap()
+}
+
+/// Issue "the seed's studies", verification 1: with rigid parts and constant gaps
+/// `ref200-fsi.toml` reproduces the network-only REF-200 over the full 0.4 s — the issue asks
+/// for impact frequency and energy (½·m·v²) within 2 %; held here to 1 %, with the supply flow
+/// and the efficiency (measured: f −0.22 %, ½·m·v² −0.07 %, v −0.04 %, Q −0.14 %, η −0.15 %).
+/// Many minutes of wall time (33 on a busy 2-core machine;
+/// the oil films' contact searches and the gap fits over the FE surfaces every step):
+/// `cargo test -p percussim-tests --test verification fsi_model_with_rigid -- --ignored`.
+#[test]
+#[ignore = "minutes: the full 0.4 s of ref200-fsi with rigid parts"]
+fn fsi_model_with_rigid_parts_and_constant_gaps_reproduces_the_network_model() {
+    let (built, report) = run(&fsi_rigid_constant_gaps());
+    let c = hammer_results(&built.simulation).unwrap().summary;
+    let n = network_only();
+    let rel = |a: f64, b: f64| a / b - 1.0;
+    let rows = [
+        (
+            "impact frequency [Hz]",
+            c.impact_frequency_Hz,
+            n.impact_frequency_Hz,
+        ),
+        ("impact energy [J]", c.impact_energy_J, n.impact_energy_J),
+        (
+            "impact velocity [m/s]",
+            c.impact_velocity_m_s,
+            n.impact_velocity_m_s,
+        ),
+        ("supply flow [l/min]", c.supply_flow_lpm, n.supply_flow_lpm),
+        ("efficiency", c.efficiency, n.efficiency),
+    ];
+    for (name, a, b) in rows {
+        eprintln!(
+            "ref200-fsi rigid: {name:<22} co-simulated {a:.6e}, network {b:.6e} ({:+.3} %)",
+            100.0 * rel(a, b)
+        );
+    }
+    assert!(c.n_impacts >= 5, "{} impacts", c.n_impacts);
+    for (name, a, b) in &rows {
+        if !name.starts_with("impact velocity") {
+            assert!(rel(*a, *b).abs() < 0.01, "{name}: {a} vs {b}");
+        }
+    }
+    for a in &report.audits {
+        assert!(
+            a.residual_relative.abs() < 5e-3,
+            "{}: {}",
+            a.name,
+            a.residual_relative
+        );
+    }
 }
