@@ -26,13 +26,11 @@ fn network_only() -> HammerSummary {
     hammer_results(&built.simulation).unwrap().summary
 }
 
-#[test]
-fn rigid_fe_piston_and_spool_reproduce_the_network_model() {
-    let (built, report) = run(RIGID);
-    let coupled = hammer_results(&built.simulation).unwrap();
-    let (c, n) = (&coupled.summary, network_only());
-    let rel = |a: f64, b: f64| a / b - 1.0;
-    let rows = [
+/// The co-simulated run's results beside the network's, printed with `label`: impact frequency,
+/// impact energy, supply flow and efficiency first (what the tests hold to 1 %), then impact
+/// velocity, stroke and HP mean.
+fn compared(label: &str, c: &HammerSummary, n: &HammerSummary) -> Vec<(&'static str, f64, f64)> {
+    let rows = vec![
         (
             "impact frequency [Hz]",
             c.impact_frequency_Hz,
@@ -49,12 +47,22 @@ fn rigid_fe_piston_and_spool_reproduce_the_network_model() {
         ("stroke [m]", c.stroke_m, n.stroke_m),
         ("HP mean [Pa]", c.hp_pressure_mean_Pa, n.hp_pressure_mean_Pa),
     ];
-    for (name, a, b) in rows {
+    for (name, a, b) in &rows {
         eprintln!(
-            "rigid equivalence: {name:<22} co-simulated {a:.6e}, network {b:.6e} ({:+.3} %)",
-            100.0 * rel(a, b)
+            "{label}: {name:<22} co-simulated {a:.6e}, network {b:.6e} ({:+.3} %)",
+            100.0 * (a / b - 1.0)
         );
     }
+    rows
+}
+
+#[test]
+fn rigid_fe_piston_and_spool_reproduce_the_network_model() {
+    let (built, report) = run(RIGID);
+    let coupled = hammer_results(&built.simulation).unwrap();
+    let (c, n) = (&coupled.summary, network_only());
+    let rel = |a: f64, b: f64| a / b - 1.0;
+    let rows = compared("rigid equivalence", c, &n);
     assert!(
         c.n_impacts >= 5 && n.n_impacts >= 5,
         "{} / {} impacts",
@@ -181,32 +189,10 @@ fn fsi_model_with_rigid_parts_and_constant_gaps_reproduces_the_network_model() {
     let c = hammer_results(&built.simulation).unwrap().summary;
     let n = network_only();
     let rel = |a: f64, b: f64| a / b - 1.0;
-    let rows = [
-        (
-            "impact frequency [Hz]",
-            c.impact_frequency_Hz,
-            n.impact_frequency_Hz,
-        ),
-        ("impact energy [J]", c.impact_energy_J, n.impact_energy_J),
-        (
-            "impact velocity [m/s]",
-            c.impact_velocity_m_s,
-            n.impact_velocity_m_s,
-        ),
-        ("supply flow [l/min]", c.supply_flow_lpm, n.supply_flow_lpm),
-        ("efficiency", c.efficiency, n.efficiency),
-    ];
-    for (name, a, b) in rows {
-        eprintln!(
-            "ref200-fsi rigid: {name:<22} co-simulated {a:.6e}, network {b:.6e} ({:+.3} %)",
-            100.0 * rel(a, b)
-        );
-    }
+    let rows = compared("ref200-fsi rigid", &c, &n);
     assert!(c.n_impacts >= 5, "{} impacts", c.n_impacts);
-    for (name, a, b) in &rows {
-        if !name.starts_with("impact velocity") {
-            assert!(rel(*a, *b).abs() < 0.01, "{name}: {a} vs {b}");
-        }
+    for (name, a, b) in &rows[..4] {
+        assert!(rel(*a, *b).abs() < 0.01, "{name}: {a} vs {b}");
     }
     for a in &report.audits {
         assert!(
