@@ -537,19 +537,26 @@ pub fn shaft_graded(
             nc + (c - 1) * m4 + k % m4
         }
     };
-    for &(plane, g) in &layers {
-        let mut quads: Vec<[usize; 4]> = core_quads.iter().map(|q| q.map(|i| i as usize)).collect();
-        for c in 1..=rings[g] {
-            for k in 0..m4 {
-                quads.push([
-                    ring_slot(c - 1, k),
-                    ring_slot(c - 1, k + 1),
-                    ring_slot(c, k + 1),
-                    ring_slot(c, k),
-                ]);
+    // The quads (node slots) of each group's cross-section: the core, then its rings.
+    let group_quads: Vec<Vec<[usize; 4]>> = (0..ng)
+        .map(|g| {
+            let mut quads: Vec<[usize; 4]> =
+                core_quads.iter().map(|q| q.map(|i| i as usize)).collect();
+            for c in 1..=rings[g] {
+                for k in 0..m4 {
+                    quads.push([
+                        ring_slot(c - 1, k),
+                        ring_slot(c - 1, k + 1),
+                        ring_slot(c, k + 1),
+                        ring_slot(c, k),
+                    ]);
+                }
             }
-        }
-        for q in quads {
+            quads
+        })
+        .collect();
+    for &(plane, g) in &layers {
+        for &q in &group_quads[g] {
             let mut conn = [0u32; 8];
             for i in 0..4 {
                 conn[i] = node(&mut m, plane, q[i]);
@@ -988,7 +995,9 @@ mod tests {
                 v.dedup();
                 v
             };
-            if set != "zmin" && set != "zmax" && set != "steps" {
+            // The outer nodes are the same; the end and shoulder faces' inner nodes are not
+            // (the graded stems have fewer rings).
+            if set == "outer" {
                 let (p, q) = (nodes(&through), nodes(&graded));
                 assert_eq!(p.len(), q.len(), "{set}");
                 for (x, y) in p.iter().zip(&q) {
