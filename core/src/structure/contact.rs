@@ -1,9 +1,10 @@
 //! Segment-based node-to-surface contact with a pluggable normal law.
 //!
 //! Each contact side holds the slave nodes of one surface and the master segments of the other; a
-//! two-way contact has two sides. Every step a bucket grid of master-segment centroids is rebuilt
-//! (counting sort into preallocated arrays, no allocation), each slave node is projected onto the
-//! nearby bilinear segments, and the [`ContactLaw`] turns gap and gap rate into a pressure, applied
+//! two-way contact has two sides. Each slave point keeps a list of the master segments it can
+//! reach ([`candidates`]: built from a bucket grid of master-segment centroids, counting sort into
+//! preallocated arrays, and kept until a node has moved a skin); every step each slave point is
+//! projected onto the nearby bilinear segments of its list, and the [`ContactLaw`] turns gap and gap rate into a pressure, applied
 //! over the slave node's tributary area. Coulomb friction acts on the relative tangential velocity.
 //!
 //! Two integration schemes ([`ContactIntegration`]):
@@ -26,9 +27,12 @@
 //! [`ContactSideState::sliding_speed_m_s`] hold the last step's contact pressure and sliding speed;
 //! a contact with a [`WearLaw`] accumulates [`ContactSideState::wear`] after each force evaluation.
 
+mod candidates;
+
 use super::error::StructureError;
 use super::mesh::{cross, dot, norm, quad_area_vector, scale, sub};
 use super::wear::{WearBatch, WearHistory, WearHistoryVariable, WearLaw, WearState, WearSummary};
+use candidates::{CandidateLists, SKIN_FRACTION};
 
 /// Inputs of one batched law evaluation: one entry per slave node (node integration) or per Gauss
 /// point (segment integration) of a contact side.
@@ -156,6 +160,8 @@ pub struct ContactSideState {
     cell_start: Vec<u32>,
     cell_fill: Vec<u32>,
     sorted: Vec<u32>,
+    /// Per slave point, the master segments it can reach ([`candidates`]).
+    lists: CandidateLists,
 }
 
 /// Per-Gauss-point arrays of a segment-integrated side (4 per slave face).
@@ -238,6 +244,17 @@ impl ContactSideState {
             .collect();
         let gauss = (integration == ContactIntegration::Segment)
             .then(|| GaussPoints::new(4 * slave_segments.len()));
+        let points = match integration {
+            ContactIntegration::Node => ns,
+            ContactIntegration::Segment => 4 * slave_segments.len(),
+        };
+        let mut tracked: Vec<u32> = slaves
+            .iter()
+            .copied()
+            .chain(master.iter().flatten().copied())
+            .collect();
+        tracked.sort_unstable();
+        tracked.dedup();
         ContactSideState {
             slave_nodes: slaves,
             slave_area_m2: slave_area,
@@ -267,6 +284,7 @@ impl ContactSideState {
             cell_start: vec![0; cells + 1],
             cell_fill: vec![0; cells],
             sorted: vec![0; nm],
+            lists: CandidateLists::new(points, tracked),
         }
     }
 }
@@ -498,10 +516,10 @@ impl Contact {
             if side.master.is_empty() {
                 continue;
             }
-            let grid = side.rebuild_buckets(pos, search);
+            side.prepare_search(pos, search, self.integration);
             let failed = match self.integration {
                 ContactIntegration::Node => {
-                    side.search(pos, vel, &grid, search, self.penalty_scale, self.soft, dt);
+                    side.search(pos, vel, search, self.penalty_scale, self.soft, dt);
                     let batch = ContactBatch {
                         gap_m: &side.gap_m,
                         gap_rate_m_s: &side.gap_rate_m_s,
@@ -514,7 +532,7 @@ impl Contact {
                     self.law.pressure(&batch, &mut side.pressure_pa).err()
                 }
                 ContactIntegration::Segment => {
-                    side.search_gauss(pos, vel, &grid, search);
+                    side.search_gauss(pos, vel, search);
                     match &mut side.gauss {
                         Some(gp) => {
                             let batch = ContactBatch {
@@ -749,15 +767,61 @@ impl SegmentBounds {
     }
 }
 
-/// The bucket grid of one side for the current step.
+/// The bucket grid of one side (built with the candidate lists).
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Grid {
     lo: [f64; 3],
     h: f64,
     dims: [usize; 3],
 }
 
+impl Grid {
+    /// The cell of point `q` (its indices may lie one outside the grid: the neighbours then
+    /// still reach into it), or `None` when no cell around it is in the grid.
+    #[inline]
+    fn cell_of(&self, q: [f64; 3]) -> Option<[i64; 3]> {
+        let mut ci = [0i64; 3];
+        for k in 0..3 {
+            let f = ((q[k] - self.lo[k]) / self.h).floor();
+            // `!(≥)` also refuses a non-finite coordinate.
+            if !(f >= -1.0 && f <= self.dims[k] as f64) {
+                return None;
+            }
+            ci[k] = f as i64;
+        }
+        Some(ci)
+    }
+
+    /// Calls `f` with every cell of the grid among the 27 around cell `ci`.
+    #[inline]
+    fn for_each_neighbour(&self, ci: [i64; 3], mut f: impl FnMut(usize)) {
+        let dims = self.dims;
+        for dz in -1..=1i64 {
+            let cz = ci[2] + dz;
+            if cz < 0 || cz >= dims[2] as i64 {
+                continue;
+            }
+            for dy in -1..=1i64 {
+                let cy = ci[1] + dy;
+                if cy < 0 || cy >= dims[1] as i64 {
+                    continue;
+                }
+                for dx in -1..=1i64 {
+                    let cx = ci[0] + dx;
+                    if cx < 0 || cx >= dims[0] as i64 {
+                        continue;
+                    }
+                    f(((cz as usize * dims[1]) + cy as usize) * dims[0] + cx as usize);
+                }
+            }
+        }
+    }
+}
+
 impl ContactSideState {
-    fn rebuild_buckets(&mut self, pos: &[[f64; 3]], reach: f64) -> Grid {
+    /// Centroid, radius and bounds of every master segment at `pos`; returns the centroids' box
+    /// and the largest radius.
+    fn update_segments(&mut self, pos: &[[f64; 3]]) -> ([f64; 3], [f64; 3], f64) {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         let mut rmax: f64 = 0.0;
@@ -778,6 +842,12 @@ impl ContactSideState {
                 hi[k] = hi[k].max(c[k]);
             }
         }
+        (lo, hi, rmax)
+    }
+
+    /// Sorts the master segments into a bucket grid of cells at least `rmax + reach` wide over
+    /// the centroids' box `lo..hi` (counting sort into preallocated arrays, no allocation).
+    fn bucket_sort(&mut self, lo: [f64; 3], hi: [f64; 3], rmax: f64, reach: f64) -> Grid {
         let cap = self.cell_fill.len();
         let mut h = (rmax + reach).max(1e-12);
         let mut dims = [1usize; 3];
@@ -819,6 +889,74 @@ impl ContactSideState {
         Grid { lo, h, dims }
     }
 
+    /// Slave point `p` at `pos` and the nodes its search skips: slave node `p` (node
+    /// integration) or Gauss point `p % 4` of slave face `p / 4` (segment integration).
+    #[inline]
+    fn slave_point(
+        &self,
+        pos: &[[f64; 3]],
+        p: usize,
+        integration: ContactIntegration,
+    ) -> ([f64; 3], [u32; 4]) {
+        match integration {
+            ContactIntegration::Node => {
+                let sn = self.slave_nodes[p];
+                (pos[sn as usize], [sn; 4])
+            }
+            ContactIntegration::Segment => {
+                let seg = self.slave_segments[p / 4];
+                let [xi, eta] = GAUSS_2X2[p % 4];
+                let (n, _, _) = shape(xi, eta);
+                let mut x = [0.0; 3];
+                for a in 0..4 {
+                    let pa = pos[seg[a] as usize];
+                    for c in 0..3 {
+                        x[c] += n[a] * pa[c];
+                    }
+                }
+                (x, seg)
+            }
+        }
+    }
+
+    /// Before a step's search: the master segments' centroids, radii and bounds at `pos`, and
+    /// the candidate lists built again when some node of the side has moved a skin since they
+    /// were built ([`candidates`]).
+    fn prepare_search(&mut self, pos: &[[f64; 3]], search: f64, integration: ContactIntegration) {
+        let (lo, hi, rmax) = self.update_segments(pos);
+        if !self.lists.stale(pos) {
+            return;
+        }
+        let skin = SKIN_FRACTION * rmax;
+        let margin = 6.0 * skin;
+        // Cells `2·r_max + s + 6·δ` wide: the 27 around a point hold every segment it can list.
+        let grid = self.bucket_sort(lo, hi, rmax, rmax + search + margin);
+        self.lists.start(pos, skin, grid);
+        let points = match integration {
+            ContactIntegration::Node => self.slave_nodes.len(),
+            ContactIntegration::Segment => 4 * self.slave_segments.len(),
+        };
+        for p in 0..points {
+            let (q, exclude) = self.slave_point(pos, p, integration);
+            let Some(ci) = grid.cell_of(q) else { continue };
+            grid.for_each_neighbour(ci, |cell| {
+                for &j in
+                    &self.sorted[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
+                {
+                    let seg = self.master[j as usize];
+                    if seg.iter().any(|n| exclude.contains(n)) {
+                        continue;
+                    }
+                    let reach = 2.0 * self.radius[j as usize] + search + margin;
+                    let d = sub(q, self.centroid[j as usize]);
+                    if dot(d, d) <= reach * reach {
+                        self.lists.push(p, j);
+                    }
+                }
+            });
+        }
+    }
+
     /// Projects `q` on master segment `j`: `(s, t, signed gap)` when the foot lies on it (within
     /// 2 % of its parametric extent) and the gap is in the search band, as [`Self::closest`]
     /// accepts a candidate.
@@ -842,24 +980,27 @@ impl ContactSideState {
         Some(([s, t], g))
     }
 
-    /// The nearest master segment to point `q` within the search band, skipping segments that
-    /// share a node with `exclude`: `(segment, [s, t], signed gap)`; of equally near ones the
-    /// first in the bucket order.
+    /// The nearest master segment to slave point `p` (at `q`) within the search band:
+    /// `(segment, [s, t], signed gap)`; of equally near ones the first in the list's order.
+    ///
+    /// The segments looked at are those of the point's candidate list (or, when the list
+    /// overflowed, the 27 bucket cells around it, skipping segments that share a node with
+    /// `exclude`); of them a segment is taken only with `|q − c| ≤ 2·r + s` (`c` its centroid,
+    /// `r` its largest centroid-to-node distance, `s` the search distance), so the answer is the
+    /// one a search over all segments gives ([`candidates`]).
     ///
     /// `hint` is the segment the point found in the last step (or `NONE`): its gap `|g|` bounds
     /// the answer's, so a segment whose nearest possible point is farther than `|g|` cannot be
     /// nearer or as near and is not projected. Its distance is bounded from below by
-    /// `|q − c| − 1.05·r` (`c` its centroid, `r` its largest centroid-to-node distance: the face
-    /// and its 2 % extension lie in the ball of radius `1.0404·r`, [`EXTENT_BALL`]), by the
-    /// distance to its box and by the distance to its mean plane less its warp
-    /// ([`SegmentBounds`]). The answer is the one the full
-    /// search gives; the hint only saves the projections of the segments around it (one or two
-    /// instead of about ten for a point sliding in a bore).
+    /// `|q − c| − 1.05·r` (the face and its 2 % extension lie in the ball of radius `1.0404·r`,
+    /// [`EXTENT_BALL`]), by the distance to its box and by the distance to its mean plane less
+    /// its warp ([`SegmentBounds`]). The hint only saves the projections of the segments around
+    /// it (one or two instead of about ten for a point sliding in a bore).
     #[allow(clippy::too_many_arguments)]
     fn closest(
         &self,
         pos: &[[f64; 3]],
-        grid: &Grid,
+        p: usize,
         q: [f64; 3],
         exclude: &[u32; 4],
         search: f64,
@@ -874,95 +1015,78 @@ impl ContactSideState {
                 }
             }
         }
-        let Grid { lo, h, dims } = *grid;
-        let mut ci = [0i64; 3];
-        for k in 0..3 {
-            let f = ((q[k] - lo[k]) / h).floor() as i64;
-            if f < -1 || f > dims[k] as i64 {
-                return None;
-            }
-            ci[k] = f;
-        }
-        let (best, best_abs) = self.scan(pos, grid, ci, q, exclude, search, bound);
+        let (best, best_abs) = self.scan(pos, p, q, exclude, search, bound);
         if best_abs <= bound {
             return best;
         }
-        // Nothing as near as the hint among the cells around q (the hint was skipped or lies
-        // outside them): the full search, which is what the answer must be.
+        // Nothing as near as the hint among the candidates (the hint was skipped or is no
+        // longer one): the unbounded search, which is what the answer must be.
         if bound.is_finite() {
-            return self
-                .scan(pos, grid, ci, q, exclude, search, f64::INFINITY)
-                .0;
+            return self.scan(pos, p, q, exclude, search, f64::INFINITY).0;
         }
         best
     }
 
-    /// The bucket cells around cell `ci`: the nearest accepted segment and its `|gap|`,
-    /// projecting only the segments whose ball reaches within `bound` of `q`.
-    #[allow(clippy::too_many_arguments)]
+    /// Point `p`'s candidates: the nearest accepted segment and its `|gap|`, projecting only
+    /// the segments whose ball reaches within `bound` of `q`.
     #[inline]
     fn scan(
         &self,
         pos: &[[f64; 3]],
-        grid: &Grid,
-        ci: [i64; 3],
+        p: usize,
         q: [f64; 3],
         exclude: &[u32; 4],
         search: f64,
         bound: f64,
     ) -> (Option<(u32, [f64; 2], f64)>, f64) {
-        let dims = grid.dims;
         let mut best: Option<(u32, [f64; 2], f64)> = None;
         let mut best_abs = f64::INFINITY;
-        for dz in -1..=1i64 {
-            let cz = ci[2] + dz;
-            if cz < 0 || cz >= dims[2] as i64 {
-                continue;
+        let mut consider = |j: u32| {
+            let r = self.radius[j as usize];
+            let c = self.centroid[j as usize];
+            let d = sub(q, c);
+            let dc2 = dot(d, d);
+            let reach = 2.0 * r + search;
+            if dc2 > reach * reach {
+                return;
             }
-            for dy in -1..=1i64 {
-                let cy = ci[1] + dy;
-                if cy < 0 || cy >= dims[1] as i64 {
-                    continue;
-                }
-                for dx in -1..=1i64 {
-                    let cx = ci[0] + dx;
-                    if cx < 0 || cx >= dims[0] as i64 {
-                        continue;
-                    }
-                    let cell = ((cz as usize * dims[1]) + cy as usize) * dims[0] + cx as usize;
+            let bounds = &self.bounds[j as usize];
+            if bounds.rejects(q, c, search, r) {
+                return;
+            }
+            if bound.is_finite()
+                && (dc2.sqrt() - EXTENT_BALL * r > bound || bounds.lower_bound(q, c) > bound)
+            {
+                return;
+            }
+            let Some((st, g)) = self.candidate(pos, j, q, search) else {
+                return;
+            };
+            if g.abs() < best_abs {
+                best_abs = g.abs();
+                best = Some((j, st, g));
+            }
+        };
+        match self.lists.of(p) {
+            Some(list) => list.iter().for_each(|&j| consider(j)),
+            None => {
+                // An overflowed list: the bucket grid of the last build (valid while no node
+                // has moved a skin, [`candidates`]).
+                let Some(grid) = self.lists.grid() else {
+                    return (None, f64::INFINITY);
+                };
+                let Some(ci) = grid.cell_of(q) else {
+                    return (None, f64::INFINITY);
+                };
+                grid.for_each_neighbour(ci, |cell| {
                     for &j in &self.sorted
                         [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
                     {
-                        let seg = self.master[j as usize];
-                        if seg.iter().any(|n| exclude.contains(n)) {
-                            continue;
-                        }
-                        let r = self.radius[j as usize];
-                        let dc = norm(sub(q, self.centroid[j as usize]));
-                        if dc > 2.0 * r + search {
-                            continue;
-                        }
-                        let bounds = &self.bounds[j as usize];
-                        if bounds.rejects(q, self.centroid[j as usize], search, r) {
-                            continue;
-                        }
-                        if bound.is_finite()
-                            && (dc - EXTENT_BALL * r > bound
-                                || self.bounds[j as usize]
-                                    .lower_bound(q, self.centroid[j as usize])
-                                    > bound)
-                        {
-                            continue;
-                        }
-                        let Some((st, g)) = self.candidate(pos, j, q, search) else {
-                            continue;
-                        };
-                        if g.abs() < best_abs {
-                            best_abs = g.abs();
-                            best = Some((j, st, g));
+                        if !self.master[j as usize].iter().any(|n| exclude.contains(n)) {
+                            consider(j);
                         }
                     }
-                }
+                });
             }
         }
         (best, best_abs)
@@ -996,7 +1120,6 @@ impl ContactSideState {
         &mut self,
         pos: &[[f64; 3]],
         vel: &[[f64; 3]],
-        grid: &Grid,
         search: f64,
         f_scale: f64,
         soft: bool,
@@ -1008,8 +1131,7 @@ impl ContactSideState {
             self.gap_m[i] = f64::INFINITY;
             self.gap_rate_m_s[i] = 0.0;
             self.seg_of_slave[i] = NONE;
-            let Some((j, st, g)) =
-                self.closest(pos, grid, pos[sn as usize], &[sn; 4], search, hint)
+            let Some((j, st, g)) = self.closest(pos, i, pos[sn as usize], &[sn; 4], search, hint)
             else {
                 continue;
             };
@@ -1035,7 +1157,7 @@ impl ContactSideState {
     }
 
     /// Segment integration: gap, rate, penalty, area and reduced mass of every Gauss point.
-    fn search_gauss(&mut self, pos: &[[f64; 3]], vel: &[[f64; 3]], grid: &Grid, search: f64) {
+    fn search_gauss(&mut self, pos: &[[f64; 3]], vel: &[[f64; 3]], search: f64) {
         let Some(mut gp) = self.gauss.take() else {
             return;
         };
@@ -1044,6 +1166,14 @@ impl ContactSideState {
             let p = seg.map(|n| pos[n as usize]);
             for (q, &[xi, eta]) in GAUSS_2X2.iter().enumerate() {
                 let g = 4 * k + q;
+                if self.lists.of(g).is_some_and(|l| l.is_empty()) {
+                    // No segment in reach (the search would find none): no geometry needed
+                    // (the point's area stays that of its last contact; no force uses it).
+                    gp.gap_m[g] = f64::INFINITY;
+                    gp.gap_rate_m_s[g] = 0.0;
+                    gp.seg[g] = NONE;
+                    continue;
+                }
                 let (n, ns, nt) = shape(xi, eta);
                 let (mut x, mut v, mut xs, mut xt) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
                 for a in 0..4 {
@@ -1062,7 +1192,7 @@ impl ContactSideState {
                 gp.gap_m[g] = f64::INFINITY;
                 gp.gap_rate_m_s[g] = 0.0;
                 gp.seg[g] = NONE;
-                let Some((j, st, gap)) = self.closest(pos, grid, x, seg, search, hint) else {
+                let Some((j, st, gap)) = self.closest(pos, g, x, seg, search, hint) else {
                     continue;
                 };
                 let (nrm, vm) = self.master_state(pos, vel, j, st);
@@ -1354,5 +1484,168 @@ mod tests {
         }
         // A soft penalty scale beyond 8·TSSFAC² leaves no stable step.
         assert!(cube_on_plate(steel_plate, true, 7.0, None).is_err());
+    }
+
+    /// The nearest accepted segment to `q` over all master segments (`|q − c| ≤ 2·r + s`, no
+    /// shared node with `exclude`), as [`ContactSideState::closest`] defines it.
+    fn nearest_of_all(
+        side: &ContactSideState,
+        pos: &[[f64; 3]],
+        q: [f64; 3],
+        exclude: &[u32; 4],
+        search: f64,
+    ) -> Option<(u32, f64)> {
+        let mut best = None;
+        let mut best_abs = f64::INFINITY;
+        for j in 0..side.master.len() {
+            if side.master[j].iter().any(|n| exclude.contains(n)) {
+                continue;
+            }
+            let r = side.radius[j];
+            if norm(sub(q, side.centroid[j])) > 2.0 * r + search {
+                continue;
+            }
+            if let Some((_, g)) = side.candidate(pos, j as u32, q, search) {
+                if g.abs() < best_abs {
+                    best_abs = g.abs();
+                    best = Some((j as u32, g));
+                }
+            }
+        }
+        best
+    }
+
+    /// A piston (Ø40 mm, 16 angles) in a liner with 20 µm of clearance, sliding 5 µm per step
+    /// (REF-200's fastest piston, 10 m/s, at a 5e-7 s step) while it swings sideways through the
+    /// clearance and tilts, the liner breathing and every node jittering by up to 1 µm: at
+    /// every step, for node and segment integration and two search distances, each slave
+    /// point's list holds every segment within its reach, its segment from the list is the
+    /// nearest accepted one over all master segments (the same gap; a different segment only at a tie), and the lists are built
+    /// again only every few dozen steps.
+    #[test]
+    fn candidate_lists_find_what_a_search_over_all_segments_finds() {
+        let (radius, clearance) = (0.02, 20e-6);
+        for integration in [ContactIntegration::Node, ContactIntegration::Segment] {
+            for search in [0.0, 60e-6] {
+                let mut b = StructureBuilder::new(IntegrationParameters::default());
+                b.add_material(Material::new("steel", 2.1e11, 0.3, 7850.0))
+                    .unwrap();
+                let piston = mesher::shaft(
+                    &[mesher::ShaftSection {
+                        radius_m: radius,
+                        length_m: 0.2,
+                        axial_divisions: 20,
+                    }],
+                    4,
+                    2,
+                    mesher::CORE_FRACTION,
+                )
+                .unwrap();
+                b.add_part("piston", "steel", piston, PartOptions::default())
+                    .unwrap();
+                let mut liner =
+                    mesher::tube(radius + clearance, radius + 0.01, 0.1, 16, 1, 10).unwrap();
+                liner.translate([0.0, 0.0, 0.04]);
+                b.add_part("liner", "steel", liner, PartOptions::default())
+                    .unwrap();
+                let mut c = ContactSpec::penalty("bore", "piston.outer", "liner.inner");
+                c.two_way = false;
+                c.integration = integration;
+                b.add_contact(c);
+                let mut s = b.build().unwrap();
+                let start = s.nodes.pos.clone();
+                let vel = vec![[0.0; 3]; start.len()];
+                let piston_nodes = s.parts()[0].nodes.end;
+                let side = &mut s.contacts[0].sides[0];
+                let steps = 400;
+                let (mut found, mut ties) = (0usize, 0usize);
+                for n in 0..steps {
+                    let t = n as f64;
+                    let (dz, dx) = (5e-6 * t, 1.6 * clearance * (t / 23.0).sin());
+                    let (tilt, breathe) = (2e-4 * (t / 37.0).sin(), 1.0 + 3e-4 * (t / 17.0).sin());
+                    let pos: Vec<[f64; 3]> = start
+                        .iter()
+                        .enumerate()
+                        .map(|(i, p)| {
+                            let h = (i as u64 * 2654435761 + n as u64 * 40503) % 1000;
+                            let jitter = 1e-6 * (h as f64 / 500.0 - 1.0);
+                            if i < piston_nodes {
+                                let z = p[2] - 0.1;
+                                [
+                                    p[0] + dx + tilt * z + jitter,
+                                    p[1] - jitter,
+                                    p[2] + dz - tilt * p[0],
+                                ]
+                            } else {
+                                [p[0] * breathe + jitter, p[1] * breathe, p[2] + jitter]
+                            }
+                        })
+                        .collect();
+                    side.prepare_search(&pos, search, integration);
+                    match integration {
+                        ContactIntegration::Node => {
+                            side.search(&pos, &vel, search, 0.1, false, 1e-7)
+                        }
+                        ContactIntegration::Segment => side.search_gauss(&pos, &vel, search),
+                    }
+                    let points = match integration {
+                        ContactIntegration::Node => side.slave_nodes.len(),
+                        ContactIntegration::Segment => 4 * side.slave_segments.len(),
+                    };
+                    for p in 0..points {
+                        let (q, exclude) = side.slave_point(&pos, p, integration);
+                        let (seg, gap) = match (&side.gauss, integration) {
+                            (Some(gp), ContactIntegration::Segment) => (gp.seg[p], gp.gap_m[p]),
+                            _ => (side.seg_of_slave[p], side.gap_m[p]),
+                        };
+                        // The lists' invariant: every segment that passes the filter is listed.
+                        if let Some(list) = side.lists.of(p) {
+                            for j in 0..side.master.len() {
+                                let reach = 2.0 * side.radius[j] + search;
+                                let excluded = side.master[j].iter().any(|n| exclude.contains(n));
+                                if !excluded && norm(sub(q, side.centroid[j])) <= reach {
+                                    assert!(
+                                        list.contains(&(j as u32)),
+                                        "step {n}, point {p}: {j} unlisted"
+                                    );
+                                }
+                            }
+                        }
+                        let listed = (seg != NONE).then_some((seg, gap));
+                        let all = nearest_of_all(side, &pos, q, &exclude, search);
+                        match (listed, all) {
+                            (None, None) => {}
+                            (Some((j, g)), Some((k, h))) => {
+                                found += 1;
+                                if j != k {
+                                    ties += 1;
+                                    assert!(
+                                        (g.abs() - h.abs()).abs() <= 1e-12 * radius,
+                                        "step {n}, point {p}: segment {j} gap {g} vs {k} gap {h}"
+                                    );
+                                } else {
+                                    assert_eq!(g, h, "step {n}, point {p}");
+                                }
+                            }
+                            (l, a) => panic!("step {n}, point {p}: lists {l:?}, all {a:?}"),
+                        }
+                    }
+                }
+                let builds = side.lists.builds();
+                assert!(
+                    (2..=steps as u64 / 20).contains(&builds),
+                    "{integration:?}, search {search}: {builds} builds in {steps} steps"
+                );
+                // The swing presses the piston into the bore: contacts were found (and ties at
+                // the corners the piston's nodes face).
+                assert!(
+                    found > steps,
+                    "{integration:?}, search {search}: {found} found"
+                );
+                eprintln!(
+                    "{integration:?}, search {search}: {builds} builds, {found} found, {ties} ties"
+                );
+            }
+        }
     }
 }
