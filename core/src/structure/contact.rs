@@ -331,6 +331,20 @@ pub struct Contact {
     pub wear_history: Vec<WearHistoryVariable>,
 }
 
+/// `Σ N_a·f_a` over the face's nodes `seg`: a nodal field (positions, velocities) at the point
+/// whose shape functions are `n`.
+#[inline]
+fn interpolate(n: &[f64; 4], seg: [u32; 4], field: &[[f64; 3]]) -> [f64; 3] {
+    let mut x = [0.0; 3];
+    for a in 0..4 {
+        let fa = field[seg[a] as usize];
+        for c in 0..3 {
+            x[c] += n[a] * fa[c];
+        }
+    }
+    x
+}
+
 /// Shape functions of the bilinear quad at (s, t) and their derivatives.
 #[inline]
 fn shape(s: f64, t: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
@@ -907,14 +921,7 @@ impl ContactSideState {
                 let seg = self.slave_segments[p / 4];
                 let [xi, eta] = GAUSS_2X2[p % 4];
                 let (n, _, _) = shape(xi, eta);
-                let mut x = [0.0; 3];
-                for a in 0..4 {
-                    let pa = pos[seg[a] as usize];
-                    for c in 0..3 {
-                        x[c] += n[a] * pa[c];
-                    }
-                }
-                (x, seg)
+                (interpolate(&n, seg, pos), seg)
             }
         }
     }
@@ -1105,14 +1112,7 @@ impl ContactSideState {
         let p = seg.map(|n| pos[n as usize]);
         let (_, _, _, nrm) = project_normal_at(&p, st[0], st[1]);
         let (n, _, _) = shape(st[0], st[1]);
-        let mut vm = [0.0; 3];
-        for a in 0..4 {
-            let va = vel[seg[a] as usize];
-            for k in 0..3 {
-                vm[k] += n[a] * va[k];
-            }
-        }
-        (nrm, vm)
+        (nrm, interpolate(&n, seg, vel))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -1297,14 +1297,7 @@ impl ContactSideState {
                 let area = gp.area_m2[g];
                 let st = gp.st[g];
                 let (nrm, vm) = self.master_state(nodes.pos, nodes.vel, j, st);
-                let mut v = [0.0; 3];
-                for a in 0..4 {
-                    let va = nodes.vel[seg[a] as usize];
-                    for c in 0..3 {
-                        v[c] += n[a] * va[c];
-                    }
-                }
-                let vr = sub(v, vm);
+                let vr = sub(interpolate(&n, *seg, nodes.vel), vm);
                 let vt = sub(vr, scale(nrm, dot(vr, nrm)));
                 let vts = norm(vt);
                 let p_c = gp.pressure_pa[g];
