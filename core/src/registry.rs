@@ -14,7 +14,9 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use crate::network::component::{BuiltinType, ComponentFactory, ComponentType, InstanceInfoFn};
+use crate::network::component::{
+    BatchSupport, BuiltinType, ComponentFactory, ComponentType, InstanceInfoFn,
+};
 use crate::network::metadata::{ComponentInfo, StaticComponentInfo};
 use crate::structure::law::{
     LawCatalog, LawConstructor, LawEntry, LawInfo, LawKind, LawRegistration, LawSetup, ResolvedLaw,
@@ -34,6 +36,9 @@ pub struct ComponentRegistration {
     /// Per-instance metadata, for a type whose ports or variables depend on its parameters
     /// (`None`: every instance has the type's).
     pub instance_info: Option<InstanceInfoFn>,
+    /// Steps runs of consecutive instances in one call ([`ComponentRegistration::batched`];
+    /// `None`: one call per instance).
+    pub batch: Option<BatchSupport>,
 }
 
 impl ComponentRegistration {
@@ -43,6 +48,7 @@ impl ComponentRegistration {
             info,
             factory,
             instance_info: None,
+            batch: None,
         }
     }
     /// A type that builds each instance's metadata from its parameters.
@@ -55,11 +61,22 @@ impl ComponentRegistration {
             info,
             factory,
             instance_info: Some(instance_info),
+            batch: None,
         }
+    }
+    /// The same type, its runs of consecutive batchable instances in a stage stepped as one
+    /// [`ComponentBatch`](crate::network::ComponentBatch) (book: concepts.md#batches).
+    pub const fn batched(mut self, batch: BatchSupport) -> Self {
+        self.batch = Some(batch);
+        self
     }
     /// The registered type.
     pub fn component_type(&self) -> BuiltinType {
-        BuiltinType::new(self.info.to_arc(), self.factory, self.instance_info)
+        let t = BuiltinType::new(self.info.to_arc(), self.factory, self.instance_info);
+        match self.batch {
+            Some(b) => t.with_batches(b),
+            None => t,
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! TLM network: components against analytical solutions, model-file errors.
 
+mod batches;
 mod checkpoint;
 mod coupling;
 mod hydraulic;

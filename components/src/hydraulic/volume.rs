@@ -36,26 +36,51 @@ pub static INFO: StaticComponentInfo = StaticComponentInfo {
     ],
 };
 
-inventory::submit! { ComponentRegistration::new(&INFO, create) }
+inventory::submit! {
+    ComponentRegistration::new(&INFO, create).batched(BatchSupport {
+        create: create_batch,
+        // A driven volume changes every step: it steps on its own.
+        admits: |setup| setup.driven("V").is_ok_and(|v| !v.is_driven()),
+    })
+}
 
-fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+/// A volume of constant size from its setup.
+fn constant_volume(setup: &ComponentSetup<'_>) -> Result<Volume, String> {
     let ports = setup.hydraulic_multi("P1")?;
     let v = setup.driven("V")?;
-    let (beta, alpha) = (setup.real("beta")?, setup.real("alpha")?);
-    let p0 = setup.real("p0")?;
     if v.is_driven() {
-        return Ok(Box::new(DrivenVolume {
-            chamber: Chamber::with_internal_port(ports, alpha),
-            v,
-            v_last: 0.0,
-            beta,
-            dt: setup.dt,
-            p0,
-        }));
+        return Err("a driven volume cannot step in a batch".into());
     }
-    let mut chamber = Chamber::new(ports, alpha);
-    chamber.set_volume(v.model_value(), beta, setup.dt);
-    Ok(Box::new(Volume { chamber, p0 }))
+    let mut chamber = Chamber::new(ports, setup.real("alpha")?);
+    chamber.set_volume(v.model_value(), setup.real("beta")?, setup.dt);
+    Ok(Volume {
+        chamber,
+        p0: setup.real("p0")?,
+    })
+}
+
+fn create_batch(setups: &[ComponentSetup<'_>]) -> Result<Box<dyn ComponentBatch>, (usize, String)> {
+    let members = setups
+        .iter()
+        .enumerate()
+        .map(|(k, s)| constant_volume(s).map_err(|e| (k, e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Box::new(VolumeBatch { members }))
+}
+
+fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
+    let v = setup.driven("V")?;
+    if !v.is_driven() {
+        return Ok(Box::new(constant_volume(setup)?));
+    }
+    Ok(Box::new(DrivenVolume {
+        chamber: Chamber::with_internal_port(setup.hydraulic_multi("P1")?, setup.real("alpha")?),
+        v,
+        v_last: 0.0,
+        beta: setup.real("beta")?,
+        dt: setup.dt,
+        p0: setup.real("p0")?,
+    }))
 }
 
 /// A volume of constant size.
@@ -93,6 +118,45 @@ impl Component for Volume {
             0 => self.chamber.pressure(),
             _ => self.chamber.ports().iter().map(|&p| nodes[p].q).sum(),
         }
+    }
+}
+
+/// A run of consecutive constant volumes of the C stage stepped in one call (book:
+/// concepts.md#batches): the members' chamber laws in order, with no call per member.
+struct VolumeBatch {
+    members: Vec<Volume>,
+}
+
+impl ComponentBatch for VolumeBatch {
+    fn len(&self) -> usize {
+        self.members.len()
+    }
+    fn initialize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.members[k].initialize(ctx)
+    }
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        for v in &mut self.members {
+            v.chamber.step(ctx.nodes);
+        }
+    }
+    fn bind_variable(&self, k: usize, name: &str) -> Option<VariableId> {
+        self.members[k].bind_variable(name)
+    }
+    fn read_variable(&self, k: usize, id: VariableId, nodes: &NodesRef) -> f64 {
+        self.members[k].read_variable(id, nodes)
+    }
+    fn notes(&self, k: usize) -> Vec<String> {
+        self.members[k].notes()
+    }
+    fn finalize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.members[k].finalize(ctx)
+    }
+    fn checkpoint(
+        &mut self,
+        k: usize,
+        state: &mut StateVisitor<'_>,
+    ) -> Result<(), NotCheckpointable> {
+        self.members[k].checkpoint(state)
     }
 }
 

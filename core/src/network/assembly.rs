@@ -923,7 +923,7 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
         .collect();
 
     // 6. Create the components stage by stage: a run of consecutive instances of one batching
-    // type (plugin types) becomes one batch, stepped in one call.
+    // type (plugin types, the hot built-ins) becomes one batch, stepped in one call.
     let mut stages = [
         Stage::new(ComponentKind::S),
         Stage::new(ComponentKind::C),
@@ -953,8 +953,8 @@ pub fn assemble(spec: &NetworkSpec, registry: &Registry) -> Result<Network, Asse
             let batchable = |j: usize| {
                 !spec.unbatched
                     && spec.instances[j].substeps == 1
-                    && factories[j].batches()
                     && Arc::ptr_eq(&factories[j], &factories[i])
+                    && factories[j].batches_instance(&setup_of(j))
             };
             let mut end = k + 1;
             if batchable(i) {

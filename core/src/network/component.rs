@@ -288,6 +288,13 @@ pub trait ComponentType: Send + Sync {
     fn batches(&self) -> bool {
         false
     }
+    /// True when this instance may be a member of a batch (its type [batches](Self::batches)
+    /// and nothing in its setup keeps it out, such as a driven parameter the batch does not
+    /// handle). Default: [`ComponentType::batches`].
+    fn batches_instance(&self, setup: &ComponentSetup<'_>) -> bool {
+        let _ = setup;
+        self.batches()
+    }
     /// Creates the instances of `setups` as one batch, stepped in order in one call. Only called
     /// when [`ComponentType::batches`] is true; an error names the index of the failing setup.
     fn create_batch(
@@ -336,12 +343,28 @@ pub trait ComponentBatch: Send {
     }
 }
 
+/// Creates the members of a run of consecutive batchable instances as one batch; an error names
+/// the index of the failing setup.
+pub type BatchFactory =
+    fn(&[ComponentSetup<'_>]) -> Result<Box<dyn ComponentBatch>, (usize, String)>;
+
+/// How a built-in type steps in batches: the batch's constructor and which instances may join.
+#[derive(Clone, Copy)]
+pub struct BatchSupport {
+    /// Creates a batch.
+    pub create: BatchFactory,
+    /// True when an instance may be a member (e.g. not with a driven parameter).
+    pub admits: fn(&ComponentSetup<'_>) -> bool,
+}
+
 /// A built-in component type: a static metadata table, a constructor and, for types whose
-/// ports or variables depend on their parameters, a per-instance metadata builder.
+/// ports or variables depend on their parameters, a per-instance metadata builder; a type that
+/// steps many instances in one call also has a [`BatchSupport`].
 pub struct BuiltinType {
     info: Arc<ComponentInfo>,
     factory: ComponentFactory,
     instance_info: Option<InstanceInfoFn>,
+    batch: Option<BatchSupport>,
 }
 
 impl BuiltinType {
@@ -355,7 +378,13 @@ impl BuiltinType {
             info,
             factory,
             instance_info,
+            batch: None,
         }
+    }
+    /// The same type, stepping runs of consecutive admitted instances as one batch.
+    pub fn with_batches(mut self, batch: BatchSupport) -> Self {
+        self.batch = Some(batch);
+        self
     }
     /// A type from a static table and constructor.
     pub fn from_static(info: &'static StaticComponentInfo, factory: ComponentFactory) -> Self {
@@ -375,5 +404,20 @@ impl ComponentType for BuiltinType {
     }
     fn create(&self, setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
         (self.factory)(setup)
+    }
+    fn batches(&self) -> bool {
+        self.batch.is_some()
+    }
+    fn batches_instance(&self, setup: &ComponentSetup<'_>) -> bool {
+        self.batch.is_some_and(|b| (b.admits)(setup))
+    }
+    fn create_batch(
+        &self,
+        setups: &[ComponentSetup<'_>],
+    ) -> Result<Box<dyn ComponentBatch>, (usize, String)> {
+        match self.batch {
+            Some(b) => (b.create)(setups),
+            None => Err((0, "this component type does not step in batches".into())),
+        }
     }
 }

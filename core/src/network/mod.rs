@@ -15,8 +15,9 @@ pub use assembly::{
     Network, NetworkSpec, Span, Stage, Stepper, Substepped,
 };
 pub use component::{
-    BuiltinType, Component, ComponentBatch, ComponentFactory, ComponentSetup, ComponentType,
-    Inertia, InstanceInfoFn, ParamValue, PortNodes, StepContext, VariableId,
+    BatchFactory, BatchSupport, BuiltinType, Component, ComponentBatch, ComponentFactory,
+    ComponentSetup, ComponentType, Inertia, InstanceInfoFn, ParamValue, PortNodes, StepContext,
+    VariableId,
 };
 pub use driven::DrivenParam;
 pub use limits::{CheckLevel, NodeLimits};

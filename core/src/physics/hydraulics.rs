@@ -129,6 +129,95 @@ pub fn turbulent_flow(ks: f64, p_cr: f64, c1: f64, zc1: f64, c2: f64, zc2: f64, 
     sign * q
 }
 
+/// Lanes of [`turbulent_flow_lanes`]: four orifices at a time (one AVX register of `f64`).
+pub const ORIFICE_LANES: usize = 4;
+
+/// Four lanes of `f64` ([`wide::f64x4`]), the vector [`turbulent_flow_lanes`] works in.
+pub use wide::f64x4;
+
+/// [`turbulent_flow`] of [`ORIFICE_LANES`] orifices at once in one vector register, each lane
+/// bit for bit what [`turbulent_flow`] returns for it: the same IEEE operations in the same
+/// order (no fused multiply–add), the branches taken as selects and Newton's loop run until
+/// every lane has stopped (a stopped lane keeps its flow), so that the divisions and square
+/// roots of four orifices overlap. Returns the flows and a bit mask of the lanes that need
+/// [`turbulent_flow`] itself (bit `l` set: ports of zero impedance on both sides, `Zs ≤ 0`).
+/// Build the arguments from values in registers ([`f64x4::new`] of loads), not from arrays
+/// written just before: a vector load of four fresh scalar stores stalls.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn turbulent_flow_lanes(
+    ks: f64x4,
+    p_cr: f64x4,
+    c1: f64x4,
+    zc1: f64x4,
+    c2: f64x4,
+    zc2: f64x4,
+    guess: f64x4,
+) -> (f64x4, i32) {
+    use wide::{CmpEq, CmpGt, CmpLe, CmpLt};
+    let k = f64x4::splat;
+    let (zero, one) = (f64x4::ZERO, f64x4::ONE);
+    let dc = c1 - c2;
+    // The cases of `turbulent_flow` in its order: not finite, no flow, no impedance.
+    let finite = dc.is_finite() & zc1.is_finite() & zc2.is_finite();
+    let no_flow = ks.cmp_le(zero) | dc.cmp_eq(zero);
+    let zs = zc1 + zc2;
+    let no_impedance = zs.cmp_le(zero);
+    let sign = dc.cmp_lt(zero).blend(k(-1.0), one);
+    let dc = dc.abs();
+    let kz = ks * zs;
+    let a2 = p_cr * p_cr;
+    // The plain square-root root and the turbulent closed form.
+    let u = dc / ((dc + k(0.25) * kz * kz).sqrt() + k(0.5) * kz);
+    let u2 = u * u;
+    let closed = a2.cmp_le(k(1e-8) * dc * dc) & a2.cmp_le(k(1e-8) * u2 * u2);
+    let q_closed = sign * ks * (u - a2 / (k(2.0) * u2 * (k(2.0) * u + kz)));
+    let mut q = q_closed;
+    // The rest (rare in a transient, none in a steady state) only where a lane needs it.
+    let rest = finite & !no_flow & !no_impedance & !closed;
+    if rest.any() {
+        // The deep laminar closed form.
+        let kl = ks / p_cr.sqrt();
+        let x = dc / (one + kl * zs);
+        let laminar = (x * x).cmp_le(k(1e-8) * a2);
+        let q_laminar = sign * kl * x * (one - x * x / (k(4.0) * a2 * (one + kl * zs)));
+        q = closed.blend(q_closed, q_laminar);
+        let newton = rest & !laminar;
+        if newton.any() {
+            let q_max = dc / zs;
+            let g = sign * guess;
+            let mut qn = (g.cmp_gt(zero) & g.cmp_lt(q_max)).blend(g, (ks * u).min(kl * x));
+            let mut active = newton;
+            for _ in 0..40 {
+                let dp = dc - zs * qn;
+                let s = dp * dp + a2;
+                let r = s.sqrt().sqrt();
+                let f = qn - ks * dp / r;
+                let df = one + kz * (k(0.5) * dp * dp + a2) / (s * r);
+                // `clamp(0, q_max)`.
+                let mut next = qn - f / df;
+                next = next.cmp_lt(zero).blend(zero, next);
+                next = next.cmp_gt(q_max).blend(q_max, next);
+                let step = (next - qn).abs();
+                // `turbulent_flow`'s two stopping rules.
+                let stop = step.cmp_eq(zero)
+                    | (step.cmp_le(k(1e-8) * next)
+                        & (zs * step).cmp_le(k(0.5) * dp)
+                        & (k(1.15) * kz * zs * r * step * step).cmp_le(k(1e-15) * next * df * s));
+                qn = active.blend(next, qn);
+                active &= !stop;
+                if active.none() {
+                    break;
+                }
+            }
+            q = newton.blend(sign * qn, q);
+        }
+    }
+    q = no_flow.blend(zero, q);
+    q = finite.blend(q, k(f64::NAN));
+    (q, (finite & !no_flow & no_impedance).move_mask())
+}
+
 /// The warm start of an iterative solve (a flow, a pressure drop): the linear extrapolation
 /// `2·x_n − x_(n−1)` of the last two steps' solutions. In a smooth transient its error is second
 /// order in the step, so the Newton solve of [`turbulent_flow`] mostly lands on the root in one
@@ -333,6 +422,77 @@ pub fn smooth_sqrt_slope(dp: f64, p_cr: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every lane of `turbulent_flow_lanes` is `turbulent_flow` bit for bit, over a grid of
+    /// pressure differences (both signs, 1e-12 to 1e9 Pa: no flow, deep laminar, Newton, the
+    /// closed form), impedances (one side zero, both zero: flagged for the scalar law),
+    /// transition pressures and warm starts (none, near, far, of the wrong sign), with the lanes
+    /// of one call in different cases; and non-finite inputs give NaN as the scalar law does.
+    #[test]
+    fn turbulent_flow_lanes_are_turbulent_flow_bit_for_bit() {
+        const L: usize = ORIFICE_LANES;
+        let ks = turbulent_coefficient(0.65, 1e-5, 870.0);
+        let mut cases: Vec<[f64; 7]> = Vec::new();
+        for &p_cr in &[1e-3, 1e4] {
+            for e in -24..=36 {
+                let dc = 10f64.powf(e as f64 / 4.0 - 3.0);
+                for &sign in &[1.0, -1.0] {
+                    for &(zc1, zc2) in &[
+                        (1e10, 5e9),
+                        (0.0, 2e8),
+                        (1e6, 0.0),
+                        (0.0, 0.0),
+                        (1e14, 1e13),
+                    ] {
+                        let c2 = 1e5;
+                        let c1 = c2 + sign * dc;
+                        let exact = turbulent_flow(ks, p_cr, c1, zc1, c2, zc2, 0.0);
+                        for guess in [0.0, exact, exact * (1.0 + 1e-7), exact * 1.3, -exact, 1e3] {
+                            cases.push([ks, p_cr, c1, zc1, c2, zc2, guess]);
+                        }
+                    }
+                }
+            }
+        }
+        cases.push([ks, 1e4, f64::NAN, 1e9, 1e5, 1e9, 0.0]);
+        cases.push([ks, 1e4, 2e5, f64::INFINITY, 1e5, 1e9, 0.0]);
+        cases.push([0.0, 1e4, 2e5, 1e9, 1e5, 1e9, 0.0]);
+        cases.push([ks, 1e4, 1e5, 1e9, 1e5, 1e9, 0.0]);
+        // Lanes of one call from cases far apart (different cases of the law).
+        let stride = cases.len() / L + 1;
+        let (mut flagged, mut compared) = (0, 0);
+        for start in 0..stride {
+            let idx: [usize; L] = std::array::from_fn(|l| (start + l * stride) % cases.len());
+            let col = |k: usize| -> [f64; L] { std::array::from_fn(|l| cases[idx[l]][k]) };
+            let v = |k: usize| f64x4::new(col(k));
+            let (q, alone) = turbulent_flow_lanes(v(0), v(1), v(2), v(3), v(4), v(5), v(6));
+            let q = q.to_array();
+            for l in 0..L {
+                let [k, a, c1, z1, c2, z2, g] = cases[idx[l]];
+                if alone & (1 << l) != 0 {
+                    assert!(z1 + z2 <= 0.0, "lane {l} of case {}: flagged", idx[l]);
+                    flagged += 1;
+                    continue;
+                }
+                let want = turbulent_flow(k, a, c1, z1, c2, z2, g);
+                assert_eq!(
+                    q[l].to_bits(),
+                    want.to_bits(),
+                    "case {:?}: lanes {} against {}",
+                    cases[idx[l]],
+                    q[l],
+                    want
+                );
+                compared += 1;
+            }
+        }
+        // Every case in some lane (the last call wraps around to the first ones).
+        assert!(
+            flagged > 0 && flagged + compared >= cases.len(),
+            "{flagged} flagged, {compared} compared of {}",
+            cases.len()
+        );
+    }
 
     #[test]
     fn turbulent_flow_satisfies_the_orifice_law_and_port_equations() {
