@@ -254,6 +254,21 @@ impl Chamber {
             n.zc = zc;
             return p;
         }
+        if let [a, b] = self.ports[..] {
+            // Two ports (a volume in a line), the loop below unrolled: the same operations, and
+            // `sum·0.5` is `sum/2` exactly (halving is exact up to the rounding both share).
+            let (na, nb) = (nodes[a], nodes[b]);
+            let sum = 0.0 + (na.c + zc2 * na.q) + (nb.c + zc2 * nb.q);
+            let p_mean = sum * 0.5;
+            self.p = p_mean;
+            for (port, n) in [(a, na), (b, nb)] {
+                let c_new = 2.0 * p_mean - n.c - zc2 * n.q;
+                let node = &mut nodes[port];
+                node.c = alpha * n.c + (1.0 - alpha) * c_new;
+                node.zc = zc;
+            }
+            return p_mean;
+        }
         let mut sum = 0.0;
         for &port in &self.ports {
             let n = &nodes[port];
