@@ -108,16 +108,17 @@ impl NodeStore {
                 a
             }
         }
-        let mut sum = [0.0_f64; 4];
-        let (mut p, mut q) = (0.0_f64, 0.0_f64);
+        // A hydraulic node is four f64 (p, q, c, Zc): one vector each, summed and its
+        // magnitudes kept lane by lane (wide's `max` keeps the other lane where one is NaN, as
+        // `max` above does).
+        let (mut sum4, mut big4) = (wide::f64x4::ZERO, wide::f64x4::ZERO);
         for n in &self.hydraulic {
-            sum[0] += n.p;
-            sum[1] += n.q;
-            sum[2] += n.c;
-            sum[3] += n.zc;
-            p = max(p, n.p.abs());
-            q = max(q, n.q.abs());
+            let v = wide::f64x4::new([n.p, n.q, n.c, n.zc]);
+            sum4 += v;
+            big4 = big4.max(v.abs());
         }
+        let mut sum = sum4.to_array();
+        let [p, q, _, _] = big4.to_array();
         let (mut f, mut v, mut x) = (0.0_f64, 0.0_f64, 0.0_f64);
         for n in &self.mechanical {
             sum[0] += n.f + n.x;
@@ -223,8 +224,19 @@ mod tests {
         store.mechanical[0].x = 0.1;
 
         store.hydraulic[0].p = 1e28;
+        assert!(!store.within(&limits));
         assert_eq!(store.first_beyond(&limits).unwrap().quantity, "p");
         store.hydraulic[0].p = 2e7;
+        // A second hydraulic node, its flow beyond the limit, then NaN.
+        store.hydraulic.push(store.hydraulic[0]);
+        assert!(store.within(&limits));
+        store.hydraulic[1].q = -2e3;
+        assert!(!store.within(&limits));
+        assert_eq!(store.first_beyond(&limits).unwrap().quantity, "q");
+        store.hydraulic[1].q = f64::NAN;
+        assert!(!store.within(&limits));
+        store.hydraulic[1].q = 1e-3;
+        assert!(store.within(&limits));
 
         // Non-finite values fail `within`, but are the NaN check's to report.
         store.hydraulic[0].zc = f64::INFINITY;
