@@ -254,6 +254,37 @@ pub struct Simulation {
     clock: StepTime,
     /// Set from outside (a signal handler) to stop [`Simulation::run_until`] at the next step.
     stop: Option<Arc<AtomicBool>>,
+    /// When the stage timing, the node check and the recorder are next due.
+    due: [Every; 3],
+}
+
+/// `n.is_multiple_of(k)` for a step counter, without an integer division per step: the next
+/// multiple of `k` is kept, and computed again when `k` changes or `n` is not where the counter
+/// was going (a restart).
+#[derive(Clone, Copy, Debug, Default)]
+struct Every {
+    k: u64,
+    next: u64,
+}
+
+impl Every {
+    #[inline(always)]
+    fn due(&mut self, n: u64, k: u64) -> bool {
+        if k == 0 {
+            return n == 0;
+        }
+        if k != self.k || n > self.next || self.next - n >= k {
+            // The smallest multiple of k at or after n (below 2n + k: no overflow for the
+            // step counts of a run).
+            self.k = k;
+            self.next = n.div_ceil(k) * k;
+        }
+        if n == self.next {
+            self.next = self.next.saturating_add(k);
+            return true;
+        }
+        false
+    }
 }
 
 /// A mass the step does not resolve ([`Simulation::unresolved_masses`]).
@@ -348,6 +379,7 @@ impl Simulation {
             failed_step: None,
             clock,
             stop: None,
+            due: [Every::default(); 3],
         }
     }
 
@@ -445,7 +477,7 @@ impl Simulation {
             self.clock = StepTime::new(self.network.dt);
         }
         self.time = self.clock.at(self.steps);
-        let timed = self.timing_every != 0 && self.steps.is_multiple_of(self.timing_every);
+        let timed = self.timing_every != 0 && self.due[0].due(self.steps, self.timing_every);
         let mut clock = StageClock::start(timed);
         let net = &mut self.network;
         let time = self.time;
@@ -482,11 +514,11 @@ impl Simulation {
         for o in &mut self.observers {
             o.observe(time, &self.network);
         }
-        if self.steps.is_multiple_of(self.check_every) {
+        if self.due[1].due(self.steps, self.check_every) {
             self.check_nodes()?;
         }
         clock.lap(&mut self.stage_times.checks);
-        if self.steps.is_multiple_of(self.recorder.every) {
+        if self.due[2].due(self.steps, self.recorder.every) {
             self.recorder.record(time, &self.network);
             self.last_recorded_step = Some(self.steps);
         }
@@ -651,6 +683,8 @@ impl Simulation {
         let first = self.steps;
         let total = ((stop_time / self.network.dt) - 1e-9).ceil().max(0.0) as u64;
         let chunk = (total.saturating_sub(first) / 100).max(1);
+        // Progress at steps first + m·chunk (counted, not divided for).
+        let mut next_progress = first.saturating_add(chunk);
         let mut result = Ok(());
         while self.steps < total {
             if self.stop_requested() {
@@ -660,8 +694,9 @@ impl Simulation {
                 result = Err(e);
                 break;
             }
-            if (self.steps - first).is_multiple_of(chunk) {
+            if self.steps == next_progress {
                 progress(self.time);
+                next_progress = next_progress.saturating_add(chunk);
             }
         }
         if result.is_ok() {
@@ -803,6 +838,39 @@ impl StageClock {
             let now = Instant::now();
             *into += now - *last;
             *last = now;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Every;
+
+    /// `Every` says what `is_multiple_of` says, counting up, when `k` changes and when the
+    /// counter jumps (a restart) either way.
+    #[test]
+    fn every_is_is_multiple_of() {
+        let mut e = Every::default();
+        let mut n = 0u64;
+        let check = |e: &mut Every, n: u64, k: u64| {
+            assert_eq!(e.due(n, k), n.is_multiple_of(k), "n = {n}, k = {k}");
+        };
+        for k in [1u64, 2, 3, 7, 256, 1000, u64::MAX, 0, 5] {
+            for _ in 0..3000 {
+                n += 1;
+                check(&mut e, n, k);
+            }
+        }
+        for (jump, k) in [
+            (10_000u64, 7u64),
+            (3, 7),
+            (1 << 40, 1000),
+            (999, 1000),
+            (0, 3),
+        ] {
+            for m in 0..50 {
+                check(&mut e, jump + m, k);
+            }
         }
     }
 }
