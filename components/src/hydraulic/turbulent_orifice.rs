@@ -69,7 +69,7 @@ fn create_batch(setups: &[ComponentSetup<'_>]) -> Result<Box<dyn ComponentBatch>
         .enumerate()
         .map(|(k, s)| orifice(s).map_err(|e| (k, e)))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(Box::new(TurbulentOrificeBatch { members }))
+    Ok(Box::new(MemberBatch::new(members, step_batch)))
 }
 
 struct TurbulentOrifice {
@@ -93,84 +93,51 @@ impl TurbulentOrifice {
     }
 }
 
-/// A run of consecutive orifices of the Q stage stepped in one call (book:
+/// Steps a run of consecutive orifices of the Q stage in one call (book:
 /// concepts.md#batches): four at a time through [`turbulent_flow_lanes`], whose lanes
 /// are [`turbulent_flow`] bit for bit, so the batch gives what stepping the members one by one
 /// gives. The Q stage's members share no node (each node joins one Q-type port), so the four
 /// read their ports before any writes (the last group of fewer than four fills its lanes with
 /// its first member, whose extra results are dropped). A lane whose ports have no impedance, or
 /// whose solution falls below the pressure floor, is stepped on its own.
-struct TurbulentOrificeBatch {
-    members: Vec<TurbulentOrifice>,
-}
-
-impl TurbulentOrificeBatch {
-    /// Steps up to four members through the lanes (the lanes past them repeat the first).
-    #[inline(always)]
-    fn step_lanes(group: &mut [TurbulentOrifice], nodes: &mut Nodes<'_>) {
-        use wide::CmpLt;
-        let m = |l: usize| &group[if l < group.len() { l } else { 0 }];
-        let lanes =
-            |f: &dyn Fn(&TurbulentOrifice) -> f64| f64x4::new([f(m(0)), f(m(1)), f(m(2)), f(m(3))]);
-        let c1 = lanes(&|o| nodes[o.p1].c);
-        let zc1 = lanes(&|o| nodes[o.p1].zc);
-        let c2 = lanes(&|o| nodes[o.p2].c);
-        let zc2 = lanes(&|o| nodes[o.p2].zc);
-        let ks = lanes(&|o| o.ks);
-        let p_cr = lanes(&|o| o.p_cr);
-        let guess = lanes(&|o| o.warm_start.guess());
-        let (q, flagged) = turbulent_flow_lanes(ks, p_cr, c1, zc1, c2, zc2, guess);
-        // `solve_two_port`'s pressures; below the floor a member solves again on its own.
-        let (p1, p2) = (c1 - zc1 * q, c2 + zc2 * q);
-        let zero = f64x4::ZERO;
-        let alone = flagged | (p1.cmp_lt(zero) | p2.cmp_lt(zero)).move_mask();
-        let (q, p1, p2) = (q.to_array(), p1.to_array(), p2.to_array());
-        for (l, o) in group.iter_mut().enumerate() {
-            if alone & (1 << l) != 0 {
-                o.step_alone(nodes);
-                continue;
-            }
-            let a = &mut nodes[o.p1];
-            a.q = -q[l];
-            a.p = p1[l];
-            let b = &mut nodes[o.p2];
-            b.q = q[l];
-            b.p = p2[l];
-            o.warm_start.push(q[l]);
-        }
+fn step_batch(members: &mut [TurbulentOrifice], nodes: &mut Nodes<'_>) {
+    for group in members.chunks_mut(ORIFICE_LANES) {
+        step_lanes(group, nodes);
     }
 }
 
-impl ComponentBatch for TurbulentOrificeBatch {
-    fn len(&self) -> usize {
-        self.members.len()
-    }
-    fn initialize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        self.members[k].initialize(ctx)
-    }
-    fn step(&mut self, ctx: &mut StepContext<'_>) {
-        for group in self.members.chunks_mut(ORIFICE_LANES) {
-            Self::step_lanes(group, ctx.nodes);
+/// Steps up to four members through the lanes (the lanes past them repeat the first).
+#[inline(always)]
+fn step_lanes(group: &mut [TurbulentOrifice], nodes: &mut Nodes<'_>) {
+    use wide::CmpLt;
+    let m = |l: usize| &group[if l < group.len() { l } else { 0 }];
+    let lanes =
+        |f: &dyn Fn(&TurbulentOrifice) -> f64| f64x4::new([f(m(0)), f(m(1)), f(m(2)), f(m(3))]);
+    let c1 = lanes(&|o| nodes[o.p1].c);
+    let zc1 = lanes(&|o| nodes[o.p1].zc);
+    let c2 = lanes(&|o| nodes[o.p2].c);
+    let zc2 = lanes(&|o| nodes[o.p2].zc);
+    let ks = lanes(&|o| o.ks);
+    let p_cr = lanes(&|o| o.p_cr);
+    let guess = lanes(&|o| o.warm_start.guess());
+    let (q, flagged) = turbulent_flow_lanes(ks, p_cr, c1, zc1, c2, zc2, guess);
+    // `solve_two_port`'s pressures; below the floor a member solves again on its own.
+    let (p1, p2) = (c1 - zc1 * q, c2 + zc2 * q);
+    let zero = f64x4::ZERO;
+    let alone = flagged | (p1.cmp_lt(zero) | p2.cmp_lt(zero)).move_mask();
+    let (q, p1, p2) = (q.to_array(), p1.to_array(), p2.to_array());
+    for (l, o) in group.iter_mut().enumerate() {
+        if alone & (1 << l) != 0 {
+            o.step_alone(nodes);
+            continue;
         }
-    }
-    fn bind_variable(&self, k: usize, name: &str) -> Option<VariableId> {
-        self.members[k].bind_variable(name)
-    }
-    fn read_variable(&self, k: usize, id: VariableId, nodes: &NodesRef) -> f64 {
-        self.members[k].read_variable(id, nodes)
-    }
-    fn notes(&self, k: usize) -> Vec<String> {
-        self.members[k].notes()
-    }
-    fn finalize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        self.members[k].finalize(ctx)
-    }
-    fn checkpoint(
-        &mut self,
-        k: usize,
-        state: &mut StateVisitor<'_>,
-    ) -> Result<(), NotCheckpointable> {
-        self.members[k].checkpoint(state)
+        let a = &mut nodes[o.p1];
+        a.q = -q[l];
+        a.p = p1[l];
+        let b = &mut nodes[o.p2];
+        b.q = q[l];
+        b.p = p2[l];
+        o.warm_start.push(q[l]);
     }
 }
 

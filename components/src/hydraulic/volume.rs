@@ -65,7 +65,7 @@ fn create_batch(setups: &[ComponentSetup<'_>]) -> Result<Box<dyn ComponentBatch>
         .enumerate()
         .map(|(k, s)| constant_volume(s).map_err(|e| (k, e)))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(Box::new(VolumeBatch { members }))
+    Ok(Box::new(MemberBatch::new(members, step_batch)))
 }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {
@@ -121,42 +121,11 @@ impl Component for Volume {
     }
 }
 
-/// A run of consecutive constant volumes of the C stage stepped in one call (book:
+/// Steps a run of consecutive constant volumes of the C stage in one call (book:
 /// concepts.md#batches): the members' chamber laws in order, with no call per member.
-struct VolumeBatch {
-    members: Vec<Volume>,
-}
-
-impl ComponentBatch for VolumeBatch {
-    fn len(&self) -> usize {
-        self.members.len()
-    }
-    fn initialize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        self.members[k].initialize(ctx)
-    }
-    fn step(&mut self, ctx: &mut StepContext<'_>) {
-        for v in &mut self.members {
-            v.chamber.step(ctx.nodes);
-        }
-    }
-    fn bind_variable(&self, k: usize, name: &str) -> Option<VariableId> {
-        self.members[k].bind_variable(name)
-    }
-    fn read_variable(&self, k: usize, id: VariableId, nodes: &NodesRef) -> f64 {
-        self.members[k].read_variable(id, nodes)
-    }
-    fn notes(&self, k: usize) -> Vec<String> {
-        self.members[k].notes()
-    }
-    fn finalize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
-        self.members[k].finalize(ctx)
-    }
-    fn checkpoint(
-        &mut self,
-        k: usize,
-        state: &mut StateVisitor<'_>,
-    ) -> Result<(), NotCheckpointable> {
-        self.members[k].checkpoint(state)
+fn step_batch(members: &mut [Volume], nodes: &mut Nodes<'_>) {
+    for v in members {
+        v.chamber.step(nodes);
     }
 }
 

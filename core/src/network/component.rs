@@ -357,6 +357,52 @@ pub struct BatchSupport {
     pub admits: fn(&ComponentSetup<'_>) -> bool,
 }
 
+/// A batch of built-in members of one type ([`BatchSupport`]): `step` steps them all in one call
+/// (giving what stepping them one by one in order gives); the per-member methods are the
+/// members' own.
+pub struct MemberBatch<T> {
+    members: Vec<T>,
+    step: fn(&mut [T], &mut Nodes<'_>),
+}
+
+impl<T: Component> MemberBatch<T> {
+    /// The batch of `members`, stepped by `step`.
+    pub fn new(members: Vec<T>, step: fn(&mut [T], &mut Nodes<'_>)) -> Self {
+        MemberBatch { members, step }
+    }
+}
+
+impl<T: Component> ComponentBatch for MemberBatch<T> {
+    fn len(&self) -> usize {
+        self.members.len()
+    }
+    fn initialize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.members[k].initialize(ctx)
+    }
+    fn step(&mut self, ctx: &mut StepContext<'_>) {
+        (self.step)(&mut self.members, ctx.nodes);
+    }
+    fn bind_variable(&self, k: usize, name: &str) -> Option<VariableId> {
+        self.members[k].bind_variable(name)
+    }
+    fn read_variable(&self, k: usize, id: VariableId, nodes: &NodesRef) -> f64 {
+        self.members[k].read_variable(id, nodes)
+    }
+    fn notes(&self, k: usize) -> Vec<String> {
+        self.members[k].notes()
+    }
+    fn finalize(&mut self, k: usize, ctx: &mut StepContext<'_>) -> Result<(), String> {
+        self.members[k].finalize(ctx)
+    }
+    fn checkpoint(
+        &mut self,
+        k: usize,
+        state: &mut StateVisitor<'_>,
+    ) -> Result<(), NotCheckpointable> {
+        self.members[k].checkpoint(state)
+    }
+}
+
 /// A built-in component type: a static metadata table, a constructor and, for types whose
 /// ports or variables depend on their parameters, a per-instance metadata builder; a type that
 /// steps many instances in one call also has a [`BatchSupport`].

@@ -16,8 +16,8 @@ pub use assembly::{
 };
 pub use component::{
     BatchFactory, BatchSupport, BuiltinType, Component, ComponentBatch, ComponentFactory,
-    ComponentSetup, ComponentType, Inertia, InstanceInfoFn, ParamValue, PortNodes, StepContext,
-    VariableId,
+    ComponentSetup, ComponentType, Inertia, InstanceInfoFn, MemberBatch, ParamValue, PortNodes,
+    StepContext, VariableId,
 };
 pub use driven::DrivenParam;
 pub use limits::{CheckLevel, NodeLimits};
