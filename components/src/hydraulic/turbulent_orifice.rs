@@ -64,12 +64,7 @@ fn orifice(setup: &ComponentSetup<'_>) -> Result<TurbulentOrifice, String> {
 }
 
 fn create_batch(setups: &[ComponentSetup<'_>]) -> Result<Box<dyn ComponentBatch>, (usize, String)> {
-    let members = setups
-        .iter()
-        .enumerate()
-        .map(|(k, s)| orifice(s).map_err(|e| (k, e)))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Box::new(MemberBatch::new(members, step_batch)))
+    MemberBatch::from_setups(setups, orifice, step_batch)
 }
 
 struct TurbulentOrifice {

@@ -60,12 +60,7 @@ fn constant_volume(setup: &ComponentSetup<'_>) -> Result<Volume, String> {
 }
 
 fn create_batch(setups: &[ComponentSetup<'_>]) -> Result<Box<dyn ComponentBatch>, (usize, String)> {
-    let members = setups
-        .iter()
-        .enumerate()
-        .map(|(k, s)| constant_volume(s).map_err(|e| (k, e)))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Box::new(MemberBatch::new(members, step_batch)))
+    MemberBatch::from_setups(setups, constant_volume, step_batch)
 }
 
 fn create(setup: &ComponentSetup<'_>) -> Result<Box<dyn Component>, String> {

@@ -370,6 +370,23 @@ impl<T: Component> MemberBatch<T> {
     pub fn new(members: Vec<T>, step: fn(&mut [T], &mut Nodes<'_>)) -> Self {
         MemberBatch { members, step }
     }
+    /// The batch of the members `make` creates from `setups` (a [`BatchFactory`]'s body); an
+    /// error names the index of the failing setup.
+    pub fn from_setups(
+        setups: &[ComponentSetup<'_>],
+        make: impl Fn(&ComponentSetup<'_>) -> Result<T, String>,
+        step: fn(&mut [T], &mut Nodes<'_>),
+    ) -> Result<Box<dyn ComponentBatch>, (usize, String)>
+    where
+        T: 'static,
+    {
+        let members = setups
+            .iter()
+            .enumerate()
+            .map(|(k, s)| make(s).map_err(|e| (k, e)))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Box::new(MemberBatch::new(members, step)))
+    }
 }
 
 impl<T: Component> ComponentBatch for MemberBatch<T> {
